@@ -1,0 +1,1 @@
+//! The paper's quadcopter as a user crate of mpcgen.

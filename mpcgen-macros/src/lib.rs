@@ -1,0 +1,1 @@
+//! The `mpc_solver!` proc macro (arrives with the emitter).

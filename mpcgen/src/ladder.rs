@@ -1,0 +1,199 @@
+//! Stage 4: the ladder of penalties and the Cholesky factor of each rung's KKT matrix.
+//!
+//! The generated solver never factorises anything: a change of rho moves an index along
+//! `rho_i = rho_min * ratio^i`, `ratio = 10^(1/steps_per_decade)`, and uses the factor of
+//!
+//! ```text
+//! K_i = 2H + sigma I + rho_i C'C
+//! ```
+//!
+//! precomputed here. Each factor is checked twice: the factorisation must succeed, and
+//! `||K - L L'||_F / ||K||_F` must be at rounding level, so a badly conditioned rung is an
+//! error at generation time rather than a wrong answer in flight.
+//!
+//! For `method = "fixed"` the ladder has the single rung `rho` (no snapping).
+
+use nalgebra::DMatrix;
+
+use crate::condense::Condensed;
+use crate::error::Error;
+use crate::validate::{Method, Problem};
+
+/// Largest accepted relative factorisation residual `||K - LL'|| / ||K||`.
+pub const MAX_FACTOR_RESIDUAL: f64 = 1e-12;
+
+/// The rungs and their factors.
+#[derive(Debug, Clone)]
+pub struct Ladder {
+    /// The penalties, increasing.
+    pub rhos: Vec<f64>,
+    /// For each rung, the lower-triangular Cholesky factor `L` of `K_i` (n x n).
+    pub factors: Vec<DMatrix<f64>>,
+    /// For each rung, the achieved `||K - LL'||_F / ||K||_F`.
+    pub residuals: Vec<f64>,
+    /// Index of the rung the solver starts on (nearest to the requested rho).
+    pub initial: usize,
+    /// Rungs moved up when rho is raised (at least one, zero for a single rung).
+    pub steps_up: usize,
+    /// Rungs moved down when rho is lowered (at least one, zero for a single rung).
+    pub steps_down: usize,
+    /// The ratio between neighbouring rungs (1 for a single rung).
+    pub ratio: f64,
+}
+
+impl Ladder {
+    /// Number of rungs.
+    pub fn len(&self) -> usize {
+        self.rhos.len()
+    }
+
+    /// Whether the ladder is empty (never, for a built ladder).
+    pub fn is_empty(&self) -> bool {
+        self.rhos.is_empty()
+    }
+
+    /// The factor by which one raise actually multiplies rho.
+    pub fn effective_tau_incr(&self) -> f64 {
+        self.ratio.powi(self.steps_up as i32)
+    }
+
+    /// The factor by which one lowering actually divides rho.
+    pub fn effective_tau_decr(&self) -> f64 {
+        self.ratio.powi(self.steps_down as i32)
+    }
+
+    /// Entries of one packed triangular factor: `n (n + 1) / 2`.
+    pub fn packed_len(&self) -> usize {
+        let n = self.factors.first().map_or(0, |f| f.nrows());
+        n * (n + 1) / 2
+    }
+
+    /// Bytes all rungs' packed factors take when stored with `scalar_bytes`-wide numbers.
+    pub fn table_bytes(&self, scalar_bytes: usize) -> usize {
+        self.len() * self.packed_len() * scalar_bytes
+    }
+}
+
+/// The rung values from the settings (before any factorisation).
+pub fn rung_values(p: &Problem) -> (Vec<f64>, f64) {
+    let s = &p.settings;
+    if s.method == Method::Fixed {
+        return (vec![s.rho], 1.0);
+    }
+    let ratio = 10f64.powf(1.0 / s.steps_per_decade as f64);
+    let count =
+        (s.steps_per_decade as f64 * (s.rho_max / s.rho_min).log10() + 1e-9).floor() as usize + 1;
+    // Each rung from its index (not by repeated multiplication) so rounding does not drift.
+    let rhos = (0..count)
+        .map(|i| s.rho_min * 10f64.powf(i as f64 / s.steps_per_decade as f64))
+        .collect();
+    (rhos, ratio)
+}
+
+/// Builds the ladder for a condensed problem.
+pub fn build(p: &Problem, c: &Condensed) -> Result<Ladder, Error> {
+    let s = &p.settings;
+    let (rhos, ratio) = rung_values(p);
+    let n = c.n;
+    let base = &c.h * 2.0 + DMatrix::<f64>::identity(n, n) * s.sigma;
+    let ctc = c.c.transpose() * &c.c;
+    let mut factors = Vec::with_capacity(rhos.len());
+    let mut residuals = Vec::with_capacity(rhos.len());
+    for &rho in &rhos {
+        let k = &base + &ctc * rho;
+        let Some(chol) = k.clone().cholesky() else {
+            return Err(p
+                .locations
+                .sigma
+                .error(format!(
+                    "the KKT matrix for rho = {rho:e} is not positive definite; increase solver.sigma"
+                ))
+                .into());
+        };
+        let l = chol.l();
+        let residual = (&k - &l * l.transpose()).norm() / k.norm();
+        if !(residual <= MAX_FACTOR_RESIDUAL) {
+            return Err(p
+                .locations
+                .sigma
+                .error(format!(
+                    "the Cholesky factor for rho = {rho:e} is inaccurate (relative residual {residual:e}); \
+                     the problem is too badly scaled for this ladder"
+                ))
+                .into());
+        }
+        factors.push(l);
+        residuals.push(residual);
+    }
+    let initial = nearest_rung(&rhos, s.rho);
+    let (steps_up, steps_down) = if rhos.len() == 1 {
+        (0, 0)
+    } else {
+        let steps = |tau: f64| ((tau.ln() / ratio.ln()).round() as usize).max(1);
+        (steps(s.tau_incr), steps(s.tau_decr))
+    };
+    Ok(Ladder {
+        rhos,
+        factors,
+        residuals,
+        initial,
+        steps_up,
+        steps_down,
+        ratio,
+    })
+}
+
+/// The rung nearest to `rho` on a log scale.
+fn nearest_rung(rhos: &[f64], rho: f64) -> usize {
+    let mut best = 0;
+    for (i, r) in rhos.iter().enumerate() {
+        if (r.ln() - rho.ln()).abs() < (rhos[best].ln() - rho.ln()).abs() {
+            best = i;
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::{Lcg, random_problem};
+
+    #[test]
+    fn default_ladder_has_nineteen_rungs_and_the_design_steps() {
+        let mut rng = Lcg(3);
+        let p = random_problem(&mut rng, 0);
+        let c = crate::condense::condense(&p).unwrap();
+        let l = build(&p, &c).unwrap();
+        assert_eq!(l.len(), 19);
+        assert!((l.rhos[0] - 1e-3).abs() < 1e-18);
+        assert!((l.rhos[18] - 1e3).abs() < 1e-9);
+        assert_eq!((l.steps_up, l.steps_down), (1, 3));
+        // rho = 0.7 snaps to 10^(-1/3) * ... the nearest rung on a log scale.
+        assert!((l.rhos[l.initial] / 0.7).ln().abs() <= (l.ratio.ln() / 2.0) + 1e-12);
+        assert!((l.effective_tau_decr() - 10.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn every_factor_reproduces_its_matrix() {
+        let mut rng = Lcg(9);
+        for trial in 0..10 {
+            let p = random_problem(&mut rng, trial);
+            let c = crate::condense::condense(&p).unwrap();
+            let l = build(&p, &c).unwrap();
+            for (i, f) in l.factors.iter().enumerate() {
+                let k = &c.h * 2.0
+                    + DMatrix::identity(c.n, c.n) * p.settings.sigma
+                    + c.c.transpose() * &c.c * l.rhos[i];
+                let err = (&k - f * f.transpose()).norm() / k.norm();
+                assert!(err < 1e-13, "trial {trial} rung {i}: {err}");
+                assert!(
+                    f.upper_triangle()
+                        .iter()
+                        .enumerate()
+                        .all(|(j, &x)| x == 0.0 || j % (c.n + 1) == 0)
+                );
+            }
+        }
+    }
+}

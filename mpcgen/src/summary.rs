@@ -1,0 +1,98 @@
+//! The short report `mpcgen check` prints.
+
+use std::fmt;
+
+use crate::Prepared;
+
+/// Sizes and numbers a control engineer wants to see before generating code.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Summary {
+    /// Problem name, if any.
+    pub name: Option<String>,
+    /// Number of states.
+    pub nx: usize,
+    /// Number of inputs.
+    pub nu: usize,
+    /// Horizon.
+    pub horizon: usize,
+    /// Decision variables `nu * N`.
+    pub variables: usize,
+    /// Constraint rows kept: inputs plus the finite state rows.
+    pub constraint_rows: usize,
+    /// Of those, state rows.
+    pub state_rows: usize,
+    /// Rungs on the ladder.
+    pub rungs: usize,
+    /// Smallest and largest rung.
+    pub rho_range: (f64, f64),
+    /// The rung the solver starts on.
+    pub initial_rho: f64,
+    /// What one raise and one lowering of rho really do.
+    pub effective_tau: (f64, f64),
+    /// Bytes of the factor tables in f64.
+    pub factor_bytes_f64: usize,
+    /// Bytes of the factor tables in f32.
+    pub factor_bytes_f32: usize,
+    /// Condition number of H.
+    pub h_condition: f64,
+    /// Largest relative factorisation residual over the rungs.
+    pub worst_factor_residual: f64,
+}
+
+impl Summary {
+    /// Summarises a prepared problem.
+    pub fn of(p: &Prepared) -> Self {
+        let (pr, c, l) = (&p.problem, &p.condensed, &p.ladder);
+        Self {
+            name: pr.name.clone(),
+            nx: pr.nx(),
+            nu: pr.nu(),
+            horizon: pr.horizon,
+            variables: c.n,
+            constraint_rows: c.m(),
+            state_rows: c.state_rows(),
+            rungs: l.len(),
+            rho_range: (l.rhos[0], l.rhos[l.len() - 1]),
+            initial_rho: l.rhos[l.initial],
+            effective_tau: (l.effective_tau_incr(), l.effective_tau_decr()),
+            factor_bytes_f64: l.table_bytes(8),
+            factor_bytes_f32: l.table_bytes(4),
+            h_condition: c.h_condition,
+            worst_factor_residual: l.residuals.iter().copied().fold(0.0, f64::max),
+        }
+    }
+}
+
+impl fmt::Display for Summary {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if let Some(name) = &self.name {
+            writeln!(f, "problem           {name}")?;
+        }
+        writeln!(f, "states (nx)       {}", self.nx)?;
+        writeln!(f, "inputs (nu)       {}", self.nu)?;
+        writeln!(f, "horizon (N)       {}", self.horizon)?;
+        writeln!(f, "variables         {}", self.variables)?;
+        writeln!(
+            f,
+            "constraint rows   {} ({} input rows + {} state rows)",
+            self.constraint_rows, self.variables, self.state_rows
+        )?;
+        writeln!(
+            f,
+            "ladder            {} rungs, rho {:e} .. {:e}, starts at {:.6}",
+            self.rungs, self.rho_range.0, self.rho_range.1, self.initial_rho
+        )?;
+        writeln!(
+            f,
+            "effective tau     incr {:.4}, decr {:.4}",
+            self.effective_tau.0, self.effective_tau.1
+        )?;
+        writeln!(
+            f,
+            "factor tables     {} bytes as f64, {} bytes as f32",
+            self.factor_bytes_f64, self.factor_bytes_f32
+        )?;
+        writeln!(f, "cond(H)           {:.3e}", self.h_condition)?;
+        write!(f, "worst factor res. {:.1e}", self.worst_factor_residual)
+    }
+}

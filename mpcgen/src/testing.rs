@@ -1,0 +1,81 @@
+//! Seeded random problems for the unit tests of the numerical stages.
+
+use crate::validate::Problem;
+
+/// A small linear congruential generator: reproducible, dependency-free.
+pub struct Lcg(pub u64);
+
+impl Lcg {
+    pub fn next_f64(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next_f64()
+    }
+    pub fn below(&mut self, n: usize) -> usize {
+        (self.next_f64() * n as f64) as usize % n
+    }
+}
+
+fn rows(rng: &mut Lcg, r: usize, c: usize, scale: f64) -> String {
+    let rows: Vec<String> = (0..r)
+        .map(|_| {
+            let row: Vec<String> = (0..c)
+                .map(|_| format!("{:?}", rng.uniform(-scale, scale)))
+                .collect();
+            format!("[{}]", row.join(", "))
+        })
+        .collect();
+    format!("[{}]", rows.join(", "))
+}
+
+/// A random problem with 1..=5 states, 1..=3 inputs, horizon 1..=8, a full PSD Q, a diagonal
+/// R, some finite state bounds, and (for odd trials) a DARE terminal weight.
+pub fn random_problem(rng: &mut Lcg, trial: usize) -> Problem {
+    let nx = 1 + rng.below(5);
+    let nu = 1 + rng.below(3);
+    let horizon = 1 + rng.below(8);
+    let a = rows(rng, nx, nx, 0.6);
+    let b = rows(rng, nx, nu, 1.0);
+    // Q = M M' is PSD by construction.
+    let m: Vec<Vec<f64>> = (0..nx)
+        .map(|_| (0..nx).map(|_| rng.uniform(-1.0, 1.0)).collect())
+        .collect();
+    let q: Vec<String> = (0..nx)
+        .map(|i| {
+            let row: Vec<String> = (0..nx)
+                .map(|j| format!("{:?}", (0..nx).map(|k| m[i][k] * m[j][k]).sum::<f64>()))
+                .collect();
+            format!("[{}]", row.join(", "))
+        })
+        .collect();
+    let r: Vec<String> = (0..nu)
+        .map(|_| format!("{:?}", rng.uniform(0.1, 2.0)))
+        .collect();
+    let x_max: Vec<String> = (0..nx)
+        .map(|_| {
+            if rng.next_f64() < 0.5 {
+                "inf".into()
+            } else {
+                format!("{:?}", rng.uniform(0.5, 2.0))
+            }
+        })
+        .collect();
+    let p = if trial % 2 == 1 { "P = \"dare\"\n" } else { "" };
+    let toml = format!(
+        "horizon = {horizon}\n[model]\nA = {a}\nB = {b}\n[cost]\nQ = [{}]\nR = [{}]\n{p}\
+         [constraints]\nx_max = [{}]\nu_min = [{}]\nu_max = [{}]\n",
+        q.join(", "),
+        r.join(", "),
+        x_max.join(", "),
+        vec!["-1.0"; nu].join(", "),
+        vec!["1.0"; nu].join(", "),
+    );
+    crate::prepare(&toml, "random.toml")
+        .unwrap_or_else(|e| panic!("{e}\n{toml}"))
+        .problem
+}

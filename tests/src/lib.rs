@@ -1,0 +1,1 @@
+//! Integration tests for mpcgen; everything lives under `tests/`.

@@ -1,0 +1,49 @@
+//! Every file in `fixtures/invalid` must fail with exactly the located messages its
+//! `# expect: LINE:COL: message` lines name, and none may panic.
+
+use std::path::Path;
+
+#[test]
+fn every_invalid_fixture_gives_its_located_errors() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/invalid");
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 25, "only {} invalid fixtures", files.len());
+    for path in &files {
+        let name = path.file_name().unwrap().to_str().unwrap();
+        let source = std::fs::read_to_string(path).unwrap();
+        let expected: Vec<String> = source
+            .lines()
+            .filter_map(|l| l.strip_prefix("# expect: "))
+            .map(|e| format!("{name}:{e}"))
+            .collect();
+        assert!(!expected.is_empty(), "{name} has no `# expect:` line");
+        let outcome = std::panic::catch_unwind(|| mpcgen::prepare(&source, name));
+        let err = match outcome {
+            Err(_) => panic!("{name}: mpcgen panicked"),
+            Ok(Ok(_)) => panic!("{name}: accepted, but it should fail with {expected:?}"),
+            Ok(Err(e)) => e,
+        };
+        let headlines: Vec<String> = err.diagnostics().iter().map(|d| d.headline()).collect();
+        assert_eq!(headlines, expected, "{name}");
+        // The rendering shows the offending line with a caret under the value.
+        let rendered = err.to_string();
+        for d in err.diagnostics() {
+            let l = &d.location;
+            assert!(l.line > 0, "{name}: diagnostic without a location");
+            let line_text = source.lines().nth(l.line - 1).unwrap();
+            assert!(
+                rendered.contains(&format!("{} | {line_text}", l.line)),
+                "{name}:\n{rendered}"
+            );
+            assert!(
+                rendered.contains(&"^".repeat(l.width)),
+                "{name}:\n{rendered}"
+            );
+        }
+    }
+}
