@@ -21,6 +21,20 @@ pub enum Command {
         /// The problem file (TOML).
         file: PathBuf,
     },
+    /// Generate the solver: the same items `mpc_solver!` expands to, formatted.
+    ///
+    /// Use the output as `mod quad { include!("quad.rs"); }`.
+    Emit {
+        /// The problem file (TOML).
+        file: PathBuf,
+        /// Write to this file instead of standard output (`-` is standard output).
+        #[arg(short, long, value_name = "OUT.rs")]
+        output: Option<PathBuf>,
+        /// Do not write anything; exit with status 1 if OUT.rs differs from what would be
+        /// generated (for CI of projects that keep the generated file).
+        #[arg(long, value_name = "OUT.rs", conflicts_with = "output")]
+        check: Option<PathBuf>,
+    },
 }
 
 /// Runs a parsed command line: `Ok` is what to print on stdout, `Err` what to print on stderr
@@ -31,6 +45,34 @@ pub fn run(args: &Args) -> Result<String, String> {
             let (source, name) = read(file)?;
             let prepared = crate::prepare(&source, &name).map_err(|e| e.to_string())?;
             Ok(format!("{}\n", crate::summary::Summary::of(&prepared)))
+        }
+        Command::Emit {
+            file,
+            output,
+            check,
+        } => {
+            let (source, name) = read(file)?;
+            let code = crate::emit_source(&source, &name).map_err(|e| e.to_string())?;
+            if let Some(existing) = check {
+                let shown = existing.display();
+                let current = std::fs::read_to_string(existing)
+                    .map_err(|e| format!("{shown}: cannot read the file: {e}"))?;
+                return if current == code {
+                    Ok(format!("{shown} is up to date with {name}\n"))
+                } else {
+                    Err(format!(
+                        "{shown} is out of date with {name}; regenerate it with `mpcgen emit {name} -o {shown}`"
+                    ))
+                };
+            }
+            match output {
+                Some(out) if out.as_os_str() != "-" => {
+                    std::fs::write(out, &code)
+                        .map_err(|e| format!("{}: cannot write the file: {e}", out.display()))?;
+                    Ok(String::new())
+                }
+                _ => Ok(code),
+            }
         }
     }
 }

@@ -347,17 +347,18 @@ fn check_horizon(cx: &mut Ctx, h: &Spanned<i64>, nu: Option<usize>) -> Option<us
         return None;
     }
     let n = n as usize;
-    if let Some(nu) = nu {
-        if nu * n > MAX_VARIABLES {
-            cx.err(
-                h.span(),
-                format!(
-                    "horizon {n} with {nu} inputs gives {} variables, more than the limit of {MAX_VARIABLES}",
-                    nu * n
-                ),
-            );
-            return None;
-        }
+    if let Some(nu) = nu
+        && nu * n > MAX_VARIABLES
+    {
+        cx.err(
+            h.span(),
+            format!(
+                "horizon {n} with {} gives {} variables, more than the limit of {MAX_VARIABLES}",
+                count(nu, "input"),
+                nu * n
+            ),
+        );
+        return None;
     }
     Some(n)
 }
@@ -570,18 +571,18 @@ fn numbers(
     what: &str,
 ) -> Option<Vec<f64>> {
     let list = v.get_ref();
-    if let Some(n) = dim {
-        if list.len() != n {
-            cx.err(
-                v.span(),
-                format!(
-                    "{name} has {} but the model has {}",
-                    count(list.len(), "entry"),
-                    count(n, what)
-                ),
-            );
-            return None;
-        }
+    if let Some(n) = dim
+        && list.len() != n
+    {
+        cx.err(
+            v.span(),
+            format!(
+                "{name} has {} but the model has {}",
+                count(list.len(), "entry"),
+                count(n, what)
+            ),
+        );
+        return None;
     }
     let mut ok = true;
     for (i, x) in list.iter().enumerate() {

@@ -1,0 +1,825 @@
+//! Stage 5: the solver module, as tokens.
+//!
+//! The emitted code implements the iteration of DESIGN.md §3 for one problem and nothing
+//! else: sizes are constants, the ladder's factors are `static` tables, and the products with
+//! `C = [I; Gamma_f]` and `C'` run through the dynamics recursion with the model's zero
+//! entries left out, so they cost `N (nnz(A) + nnz(B))` instead of a dense `m_x n`. It uses
+//! `core` only and never allocates.
+//!
+//! Layout of the factor tables: each rung's `L` is stored column by column, lower triangle
+//! only, with the diagonal entry replaced by its reciprocal. Both triangular sweeps then walk
+//! contiguous memory: the forward sweep `L y = b` as axpys down each column, the backward
+//! sweep `L' x = y` as dot products with each column.
+
+mod literal;
+
+use nalgebra::DMatrix;
+use proc_macro2::{Literal, TokenStream};
+use quote::{format_ident, quote};
+
+use crate::Prepared;
+use crate::validate::{Method, Scalar, Terminal};
+pub use literal::Literals;
+
+/// Counts the emitter reports in the generated docs (and `mpcgen check` prints).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Costs {
+    /// Multiply-adds of the two triangular sweeps.
+    pub sweep_macs: usize,
+    /// Multiply-adds of one product with `C` or `C'` (structural nonzeros only).
+    pub product_macs: usize,
+    /// Multiply-adds of one whole iteration (sweeps, three products, vector work).
+    pub iteration_macs: usize,
+    /// Bytes of all constant tables (factors, ladder, initial bounds).
+    pub table_bytes: usize,
+    /// Bytes of the `Solver` struct, as `core::mem::size_of` will report it.
+    pub solver_bytes: usize,
+}
+
+/// The sizes and costs of what [`emit`] produces for `p`.
+pub fn costs(p: &Prepared) -> Costs {
+    let (pr, c, l) = (&p.problem, &p.condensed, &p.ladder);
+    let w = Literals::new(pr.settings.scalar).bytes();
+    let (n, m, nx, nu, big_n) = (c.n, c.m(), pr.nx(), pr.nu(), pr.horizon);
+    let nnz = |a: &DMatrix<f64>| a.iter().filter(|&&x| x != 0.0).count();
+    let sweep_macs = n * n;
+    let product_macs = big_n * (nnz(&pr.a) + nnz(&pr.b));
+    // rhs (3 per variable), relaxation (2 per variable and 4 per row when alpha != 1),
+    // projection, dual update and norms (about 6 per row), dual-residual norms (2 per variable).
+    let vector_macs = 5 * n
+        + 6 * m
+        + if pr.settings.alpha != 1.0 {
+            2 * n + 4 * m
+        } else {
+            0
+        };
+    let table_bytes = (l.len() * l.packed_len() + 2 * l.len() + 2 * m) * w;
+    // Fields of `Solver`: six n-vectors, six m-vectors, x_ref, u_ref and 2 R u_ref, the
+    // settings (two reals, a u32 and a bool, padded to their alignment), the rung (usize) and
+    // the warm flag (bool); rustc orders fields so that only the tail is padded.
+    let reals = 6 * n + 6 * m + nx + 2 * nu;
+    let settings = (2 * w + 4 + 1).next_multiple_of(w.max(4));
+    let solver_bytes = (reals * w + settings + 8 + 1).next_multiple_of(8);
+    Costs {
+        sweep_macs,
+        product_macs,
+        iteration_macs: sweep_macs + 3 * product_macs + vector_macs,
+        table_bytes,
+        solver_bytes,
+    }
+}
+
+/// An unsuffixed integer literal (`12`, not `12usize`), for readable output.
+fn int(n: usize) -> Literal {
+    Literal::usize_unsuffixed(n)
+}
+
+/// The terms of a sparse row-times-vector product `sum_j coef[j] * v[j]`: zero coefficients
+/// left out, unit ones not multiplied; each term with its sign.
+fn sparse_terms(
+    lits: &Literals,
+    coefs: impl Iterator<Item = f64>,
+    v: &TokenStream,
+) -> Vec<(bool, TokenStream)> {
+    coefs
+        .enumerate()
+        .filter(|&(_, a)| a != 0.0)
+        .map(|(j, a)| {
+            let idx = int(j);
+            let magnitude = a.abs();
+            let term = if magnitude == 1.0 {
+                quote!(#v[#idx])
+            } else {
+                let lit = lits.real(magnitude);
+                quote!(#lit * #v[#idx])
+            };
+            (a < 0.0, term)
+        })
+        .collect()
+}
+
+/// Joins signed terms into `a - 0.1 * b + ...` (IEEE negation is exact, so subtracting is the
+/// same number as adding the negated product); no terms is `0.0`.
+fn sum(terms: Vec<(bool, TokenStream)>) -> TokenStream {
+    let mut out = TokenStream::new();
+    for (negative, term) in terms {
+        out.extend(match (out.is_empty(), negative) {
+            (true, false) => term,
+            (true, true) => quote!(-#term),
+            (false, false) => quote!(+ #term),
+            (false, true) => quote!(- #term),
+        });
+    }
+    if out.is_empty() { quote!(0.0) } else { out }
+}
+
+/// `fn name(arg: &[Real; COLS]) -> [Real; ROWS]` computing `M arg` (or `M' arg`).
+fn matvec_fn(
+    lits: &Literals,
+    name: &str,
+    doc: &str,
+    m: &DMatrix<f64>,
+    transpose: bool,
+) -> TokenStream {
+    let name = format_ident!("{name}");
+    let (rows, cols) = if transpose {
+        (m.ncols(), m.nrows())
+    } else {
+        (m.nrows(), m.ncols())
+    };
+    let v = quote!(v);
+    let (rows_lit, cols_lit) = (int(rows), int(cols));
+    let exprs = (0..rows).map(|i| {
+        let coefs: Vec<f64> = (0..cols)
+            .map(|j| if transpose { m[(j, i)] } else { m[(i, j)] })
+            .collect();
+        sum(sparse_terms(lits, coefs.into_iter(), &v))
+    });
+    let doc = format!(" {doc}");
+    quote! {
+        #[doc = #doc]
+        #[inline(always)]
+        fn #name(v: &[Real; #cols_lit]) -> [Real; #rows_lit] {
+            [#(#exprs),*]
+        }
+    }
+}
+
+/// `x_next = A x + B u`, one row expression per state.
+fn step_fn(lits: &Literals, a: &DMatrix<f64>, b: &DMatrix<f64>) -> TokenStream {
+    let (x, u) = (quote!(x), quote!(u));
+    let exprs = (0..a.nrows()).map(|i| {
+        let mut terms = sparse_terms(lits, a.row(i).iter().copied(), &x);
+        terms.extend(sparse_terms(lits, b.row(i).iter().copied(), &u));
+        sum(terms)
+    });
+    quote! {
+        /// One step of the model, `A x + B u` (for simulation, observers, or checking a
+        /// plan); the model's zero entries are left out.
+        #[inline(always)]
+        pub fn predict(x: &[Real; NX], u: &[Real; NU]) -> [Real; NX] {
+            [#(#exprs),*]
+        }
+    }
+}
+
+/// The packed, column-major factor of one rung with reciprocal diagonal (see module docs).
+fn packed_factor(l: &DMatrix<f64>) -> Vec<f64> {
+    let n = l.nrows();
+    let mut out = Vec::with_capacity(n * (n + 1) / 2);
+    for j in 0..n {
+        out.push(1.0 / l[(j, j)]);
+        for i in j + 1..n {
+            out.push(l[(i, j)]);
+        }
+    }
+    out
+}
+
+/// The human-readable summary at the top of the `Solver` docs.
+fn overview(p: &Prepared, costs: &Costs) -> String {
+    let (pr, c, l) = (&p.problem, &p.condensed, &p.ladder);
+    let s = &pr.settings;
+    let name = pr.name.as_deref().unwrap_or("MPC problem");
+    let scalar = match s.scalar {
+        Scalar::F64 => "f64",
+        Scalar::F32 => "f32",
+    };
+    let terminal = match pr.terminal {
+        Terminal::StageWeight => "P = Q",
+        Terminal::Riccati => "P from the discrete algebraic Riccati equation",
+        Terminal::Given => "P as given",
+    };
+    let method = match s.method {
+        Method::Adaptive => format!(
+            "adaptive ADMM (residual balancing, mu = {}): {} rungs rho = {:e} .. {:e}, ratio {:.4}; \
+             a raise moves {} rung(s) (x{:.4}, asked tau_incr = {}), a lowering {} rung(s) \
+             (/{:.4}, asked tau_decr = {}); starts on rung {} (rho = {}, asked {})",
+            s.mu,
+            l.len(),
+            l.rhos[0],
+            l.rhos[l.len() - 1],
+            l.ratio,
+            l.steps_up,
+            l.effective_tau_incr(),
+            s.tau_incr,
+            l.steps_down,
+            l.effective_tau_decr(),
+            s.tau_decr,
+            l.initial,
+            l.rhos[l.initial],
+            s.rho
+        ),
+        Method::Fixed => format!("ADMM with fixed rho = {}", s.rho),
+    };
+    let kept: Vec<String> = c.kept_states.iter().map(|i| i.to_string()).collect();
+    format!(
+        " Solver for {name}, generated by mpcgen.\n\n \
+         Problem: {nx} states, {nu} inputs, horizon {n_h}; {terminal}. The condensed QP has \
+         {n} variables and {m} constraint rows: {n} input rows and {mx} state rows (states [{kept}] \
+         at each of the {n_h} stages; states unbounded on both sides are dropped).\n\n \
+         Method: {method}; alpha = {alpha}, sigma = {sigma:e}, {scalar}.\n\n \
+         Memory: {tb} bytes of constant tables ({rungs} packed factors of {pl} entries), \
+         {sb} bytes for a `Solver`.\n\n \
+         Work per iteration: about {it} multiply-adds ({sw} in the two triangular sweeps, \
+         3 x {pm} in the products with C and C' through the dynamics recursion).",
+        nx = pr.nx(),
+        nu = pr.nu(),
+        n_h = pr.horizon,
+        n = c.n,
+        m = c.m(),
+        mx = c.state_rows(),
+        kept = kept.join(", "),
+        alpha = s.alpha,
+        sigma = s.sigma,
+        tb = costs.table_bytes,
+        rungs = l.len(),
+        pl = l.packed_len(),
+        sb = costs.solver_bytes,
+        it = costs.iteration_macs,
+        sw = costs.sweep_macs,
+        pm = costs.product_macs,
+    )
+}
+
+/// Emits the solver items (to be placed inside a module) for a prepared problem.
+pub fn emit(p: &Prepared) -> TokenStream {
+    let (pr, c, l) = (&p.problem, &p.condensed, &p.ladder);
+    let s = &pr.settings;
+    let lits = Literals::new(s.scalar);
+    let costs = costs(p);
+    let real_ty = match s.scalar {
+        Scalar::F64 => quote!(f64),
+        Scalar::F32 => quote!(f32),
+    };
+    let (nx, nu, horizon, nv, nc) = (
+        int(pr.nx()),
+        int(pr.nu()),
+        int(pr.horizon),
+        int(c.n),
+        int(c.m()),
+    );
+    let ns = c.kept_states.len();
+    let rungs = int(l.len());
+
+    let rho_ladder = lits.list(l.rhos.iter().copied());
+    let inv_rho = lits.list(l.rhos.iter().map(|r| 1.0 / r));
+    let factors = l.factors.iter().map(|f| {
+        let body = lits.list(packed_factor(f));
+        quote!([#body])
+    });
+    let initial_rung = int(l.initial);
+    let steps_up = int(l.steps_up);
+    let steps_down = int(l.steps_down);
+
+    // Bounds for x0 = 0: the input rows are final, the state rows are shifted by the free
+    // response in `setup`.
+    let lo_init = lits.list(c.lower.iter().copied());
+    let hi_init = lits.list(c.upper.iter().copied());
+    let x_lo = lits.list(c.kept_states.iter().map(|&i| pr.x_min[i]));
+    let x_hi = lits.list(c.kept_states.iter().map(|&i| pr.x_max[i]));
+    let kept_idx: Vec<Literal> = c.kept_states.iter().map(|&i| int(i)).collect();
+    let kept_pos: Vec<Literal> = (0..ns).map(int).collect();
+    let ns = int(ns);
+
+    let x_ref = lits.list(pr.x_ref.iter().copied());
+    let u_ref = lits.list(pr.u_ref.iter().copied());
+    let r2 = &pr.r * 2.0;
+    let r2u: Vec<f64> = (&r2 * &pr.u_ref).iter().copied().collect();
+    let r2u = lits.list(r2u);
+
+    let eps_abs = lits.real(s.eps_abs);
+    let eps_rel = lits.real(s.eps_rel);
+    let max_iter = Literal::u32_unsuffixed(s.max_iter);
+    let warm_start = s.warm_start;
+    let sqrt_nc = lits.real((c.m() as f64).sqrt());
+    let sqrt_nv = lits.real((c.n as f64).sqrt());
+    let sigma = lits.real(s.sigma);
+    let mu2 = lits.real(s.mu * s.mu);
+
+    let a_fn = matvec_fn(&lits, "a_mul", "`A v` (free response).", &pr.a, false);
+    let at_fn = matvec_fn(&lits, "at_mul", "`A' v` (adjoint recursion).", &pr.a, true);
+    let bt_fn = matvec_fn(&lits, "bt_mul", "`B' v` (adjoint recursion).", &pr.b, true);
+    let r2_fn = matvec_fn(
+        &lits,
+        "r2_mul",
+        "`2 R v` (input-reference term of q).",
+        &r2,
+        false,
+    );
+    let q2_fn = matvec_fn(
+        &lits,
+        "q2_mul",
+        "`2 Q v` (stage weight).",
+        &(&pr.q * 2.0),
+        false,
+    );
+    let p2_fn = matvec_fn(
+        &lits,
+        "p2_mul",
+        "`2 P v` (terminal weight).",
+        &(&pr.p * 2.0),
+        false,
+    );
+    let step = step_fn(&lits, &pr.a, &pr.b);
+
+    // Relaxation: with alpha = 1 the relaxed point is the new point itself, and C U is the
+    // product just computed, so the extra vectors are not touched at all.
+    let alpha = s.alpha;
+    let relax_u = if alpha == 1.0 {
+        quote! { self.u = self.ut; }
+    } else {
+        let a = lits.real(alpha);
+        let b = lits.real(1.0 - alpha);
+        quote! {
+            for k in 0..HORIZON {
+                for j in 0..NU {
+                    self.u[k][j] = #a * self.ut[k][j] + #b * self.u[k][j];
+                }
+            }
+        }
+    };
+    let relax_row = if alpha == 1.0 {
+        quote! {
+            let zr = self.zt[i];
+            self.cu[i] = zr;
+        }
+    } else {
+        let a = lits.real(alpha);
+        let b = lits.real(1.0 - alpha);
+        quote! {
+            let zr = #a * self.zt[i] + #b * self.z[i];
+            self.cu[i] = #a * self.zt[i] + #b * self.cu[i];
+        }
+    };
+    let adapt = match s.method {
+        Method::Adaptive => quote! {
+            // Residual balancing (DESIGN.md §3): move along the ladder; with an unscaled dual
+            // nothing else has to change.
+            if rr > MU2 * ss {
+                self.rung = if self.rung + STEPS_UP < RUNGS { self.rung + STEPS_UP } else { RUNGS - 1 };
+            } else if ss > MU2 * rr {
+                self.rung = self.rung.saturating_sub(STEPS_DOWN);
+            }
+        },
+        Method::Fixed => quote! {},
+    };
+
+    let doc = overview(p, &costs);
+    let real_doc = format!(" The scalar type of this solver ({}).", real_ty);
+    let table_bytes = int(costs.table_bytes);
+    let solver_bytes = int(costs.solver_bytes);
+    let macs = int(costs.iteration_macs);
+
+    quote! {
+        #[doc = #real_doc]
+        pub type Real = #real_ty;
+        /// Number of states.
+        pub const NX: usize = #nx;
+        /// Number of inputs.
+        pub const NU: usize = #nu;
+        /// Prediction horizon.
+        pub const HORIZON: usize = #horizon;
+        /// Decision variables of the condensed QP, `NU * HORIZON`.
+        pub const NV: usize = #nv;
+        /// Constraint rows of the condensed QP: `NV` input rows, then the kept state rows.
+        pub const NC: usize = #nc;
+        /// State rows kept per stage (states with a finite bound).
+        pub const NS: usize = #ns;
+        /// Rungs on the rho ladder.
+        pub const RUNGS: usize = #rungs;
+        /// Bytes of this module's constant tables.
+        pub const TABLE_BYTES: usize = #table_bytes;
+        /// Bytes of a [`Solver`] (checked against `core::mem::size_of` by mpcgen's tests).
+        pub const SOLVER_BYTES: usize = #solver_bytes;
+        /// Multiply-adds per ADMM iteration (approximate for the vector work).
+        pub const MACS_PER_ITERATION: usize = #macs;
+        /// The penalties the solver can use, increasing.
+        pub const RHO_LADDER: [Real; RUNGS] = [#rho_ladder];
+        const INV_RHO: [Real; RUNGS] = [#inv_rho];
+        const INITIAL_RUNG: usize = #initial_rung;
+        const STEPS_UP: usize = #steps_up;
+        const STEPS_DOWN: usize = #steps_down;
+        const MU2: Real = #mu2;
+        const SIGMA: Real = #sigma;
+        const SQRT_NC: Real = #sqrt_nc;
+        const SQRT_NV: Real = #sqrt_nv;
+        const PACKED: usize = NV * (NV + 1) / 2;
+        /// Cholesky factors of `2H + sigma I + rho_i C'C`, one per rung: lower triangle by
+        /// columns, each column starting with the reciprocal of its diagonal entry.
+        static FACTORS: [[Real; PACKED]; RUNGS] = [#(#factors),*];
+        const LO_INIT: [Real; NC] = [#lo_init];
+        const HI_INIT: [Real; NC] = [#hi_init];
+        const X_LO: [Real; NS] = [#x_lo];
+        const X_HI: [Real; NS] = [#x_hi];
+
+        /// Run-time settings; [`Settings::DEFAULT`] holds the values from the problem file.
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub struct Settings {
+            /// Absolute tolerance on the primal and dual residuals.
+            pub eps_abs: Real,
+            /// Relative tolerance on the primal and dual residuals.
+            pub eps_rel: Real,
+            /// Iteration limit per solve.
+            pub max_iter: u32,
+            /// Start each solve from the previous solution shifted by one stage.
+            pub warm_start: bool,
+        }
+
+        impl Settings {
+            /// The settings written in the problem file.
+            pub const DEFAULT: Settings = Settings {
+                eps_abs: #eps_abs,
+                eps_rel: #eps_rel,
+                max_iter: #max_iter,
+                warm_start: #warm_start,
+            };
+        }
+
+        impl Default for Settings {
+            fn default() -> Self {
+                Self::DEFAULT
+            }
+        }
+
+        /// How a solve ended.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        #[non_exhaustive]
+        pub enum Status {
+            /// Both residuals met their tolerances.
+            Solved,
+            /// `max_iter` iterations ran first; the last iterate is still available.
+            MaxIterations,
+        }
+
+        /// What a solve did.
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub struct Info {
+            /// How it ended.
+            pub status: Status,
+            /// Iterations run.
+            pub iterations: u32,
+            /// The penalty in use at the end.
+            pub rho: Real,
+            /// Final `||C U - z||`.
+            pub primal_residual: Real,
+            /// Final `||rho C'(z - z_prev)||`.
+            pub dual_residual: Real,
+        }
+
+        /// Why a solve was refused. The solver's state is left as it was.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        #[non_exhaustive]
+        pub enum SolveError {
+            /// The initial state has a NaN or infinite entry.
+            NonFiniteState,
+            /// A reference set at run time has a NaN or infinite entry.
+            NonFiniteReference,
+        }
+
+        impl ::core::fmt::Display for SolveError {
+            fn fmt(&self, f: &mut ::core::fmt::Formatter<'_>) -> ::core::fmt::Result {
+                f.write_str(match self {
+                    SolveError::NonFiniteState => "the initial state is not finite",
+                    SolveError::NonFiniteReference => "a reference is not finite",
+                })
+            }
+        }
+
+        #[doc = #doc]
+        #[derive(Clone, Debug)]
+        pub struct Solver {
+            settings: Settings,
+            x_ref: [Real; NX],
+            u_ref: [Real; NU],
+            /// `2 R u_ref`, kept up to date by `set_input_reference`.
+            r2u: [Real; NU],
+            u: [[Real; NU]; HORIZON],
+            /// `u` projected on the input bounds: what `inputs` returns.
+            out: [[Real; NU]; HORIZON],
+            ut: [[Real; NU]; HORIZON],
+            q: [[Real; NU]; HORIZON],
+            ctz: [[Real; NU]; HORIZON],
+            cty: [[Real; NU]; HORIZON],
+            z: [Real; NC],
+            y: [Real; NC],
+            cu: [Real; NC],
+            zt: [Real; NC],
+            lo: [Real; NC],
+            hi: [Real; NC],
+            rung: usize,
+            warm: bool,
+        }
+
+        impl Default for Solver {
+            fn default() -> Self {
+                Self::new()
+            }
+        }
+
+        impl Solver {
+            /// A solver with the problem file's settings and references and a cold start.
+            pub const fn new() -> Self {
+                Self {
+                    settings: Settings::DEFAULT,
+                    x_ref: [#x_ref],
+                    u_ref: [#u_ref],
+                    r2u: [#r2u],
+                    u: [[0.0; NU]; HORIZON],
+                    out: [[0.0; NU]; HORIZON],
+                    ut: [[0.0; NU]; HORIZON],
+                    q: [[0.0; NU]; HORIZON],
+                    ctz: [[0.0; NU]; HORIZON],
+                    cty: [[0.0; NU]; HORIZON],
+                    z: [0.0; NC],
+                    y: [0.0; NC],
+                    cu: [0.0; NC],
+                    zt: [0.0; NC],
+                    lo: LO_INIT,
+                    hi: HI_INIT,
+                    rung: INITIAL_RUNG,
+                    warm: false,
+                }
+            }
+
+            /// Solves the MPC problem for the current state `x0`.
+            ///
+            /// A non-finite `x0` (or reference) is refused and leaves the solver untouched,
+            /// warm-start state included. `Ok` does not mean converged: check
+            /// [`Info::status`]. The input sequence is then in [`Solver::inputs`].
+            pub fn solve(&mut self, x0: &[Real; NX]) -> Result<Info, SolveError> {
+                if !x0.iter().all(|v| v.is_finite()) {
+                    return Err(SolveError::NonFiniteState);
+                }
+                if !self.x_ref.iter().chain(self.u_ref.iter()).all(|v| v.is_finite()) {
+                    return Err(SolveError::NonFiniteReference);
+                }
+                self.setup(x0);
+                if self.settings.warm_start && self.warm {
+                    self.shift();
+                } else {
+                    self.cold_start();
+                }
+                self.warm = true;
+
+                let eps_abs = self.settings.eps_abs;
+                let eps_rel = self.settings.eps_rel;
+                let mut status = Status::MaxIterations;
+                let mut iterations = 0;
+                let (mut rr, mut ss) = (0.0, 0.0);
+                while iterations < self.settings.max_iter {
+                    iterations += 1;
+                    let (r2, s2, cuz, yy) = self.iterate();
+                    rr = r2;
+                    ss = s2;
+                    // Squared norms throughout; one square root per threshold.
+                    let tp = SQRT_NC * eps_abs + eps_rel * sqrt(cuz);
+                    let td = SQRT_NV * eps_abs + eps_rel * sqrt(yy);
+                    if rr <= tp * tp && ss <= td * td {
+                        status = Status::Solved;
+                        break;
+                    }
+                    #adapt
+                }
+                // The iterate meets the input bounds only up to the primal residual; actuators
+                    // get its projection on them, which moves it by no more than that residual.
+                for k in 0..HORIZON {
+                    for j in 0..NU {
+                        let (v, lo, hi) = (self.u[k][j], LO_INIT[k * NU + j], HI_INIT[k * NU + j]);
+                        self.out[k][j] = if v < lo { lo } else if v > hi { hi } else { v };
+                    }
+                }
+                Ok(Info {
+                    status,
+                    iterations,
+                    rho: RHO_LADDER[self.rung],
+                    primal_residual: sqrt(rr),
+                    dual_residual: sqrt(ss),
+                })
+            }
+
+            /// The first input of the last solution: the one to apply now. Like
+            /// [`Solver::inputs`], it lies within the input bounds.
+            pub fn first_input(&self) -> [Real; NU] {
+                self.out[0]
+            }
+
+            /// The whole input sequence of the last solution, projected on the input bounds
+            /// (the ADMM iterate meets them up to the primal residual; the projection moves
+            /// it by no more than that).
+            pub fn inputs(&self) -> &[[Real; NU]; HORIZON] {
+                &self.out
+            }
+
+            /// Changes the state reference for the following solves.
+            pub fn set_state_reference(&mut self, x_ref: &[Real; NX]) {
+                self.x_ref = *x_ref;
+            }
+
+            /// Changes the input reference for the following solves.
+            pub fn set_input_reference(&mut self, u_ref: &[Real; NU]) {
+                self.u_ref = *u_ref;
+                self.r2u = r2_mul(u_ref);
+            }
+
+            /// The run-time settings.
+            pub fn settings_mut(&mut self) -> &mut Settings {
+                &mut self.settings
+            }
+
+            /// `q = 2 Gamma' Qbar (Phi x0 - X_ref) - 2 Rbar U_ref` and the state-row bounds
+            /// `x_min - Phi_f x0`, both from one pass of the free response `A^k x0`.
+            fn setup(&mut self, x0: &[Real; NX]) {
+                let mut xf = *x0;
+                let mut w = [[0.0; NX]; HORIZON];
+                for k in 0..HORIZON {
+                    xf = a_mul(&xf);
+                    let mut d = [0.0; NX];
+                    for i in 0..NX {
+                        d[i] = xf[i] - self.x_ref[i];
+                    }
+                    w[k] = if k + 1 < HORIZON { q2_mul(&d) } else { p2_mul(&d) };
+                    #(
+                        self.lo[NV + k * NS + #kept_pos] = X_LO[#kept_pos] - xf[#kept_idx];
+                        self.hi[NV + k * NS + #kept_pos] = X_HI[#kept_pos] - xf[#kept_idx];
+                    )*
+                }
+                let mut lam = [0.0; NX];
+                for k in (0..HORIZON).rev() {
+                    lam = at_mul(&lam);
+                    for i in 0..NX {
+                        lam[i] += w[k][i];
+                    }
+                    let g = bt_mul(&lam);
+                    for j in 0..NU {
+                        self.q[k][j] = g[j] - self.r2u[j];
+                    }
+                }
+            }
+
+            fn cold_start(&mut self) {
+                self.u = [[0.0; NU]; HORIZON];
+                self.z = [0.0; NC];
+                self.y = [0.0; NC];
+                self.cu = [0.0; NC];
+                self.ctz = [[0.0; NU]; HORIZON];
+                self.cty = [[0.0; NU]; HORIZON];
+                self.rung = INITIAL_RUNG;
+            }
+
+            /// Warm start: every stage takes the next one's values, the last is repeated;
+            /// the rung is kept.
+            fn shift(&mut self) {
+                self.u.copy_within(1.., 0);
+                self.z.copy_within(NU..NV, 0);
+                self.y.copy_within(NU..NV, 0);
+                self.z.copy_within(NV + NS.., NV);
+                self.y.copy_within(NV + NS.., NV);
+                c_mul(&self.u, &mut self.cu);
+                ct_mul(&self.z, &mut self.ctz);
+                ct_mul(&self.y, &mut self.cty);
+            }
+
+            /// One ADMM iteration; returns `||r||^2`, `||s||^2`, `max(||CU||^2, ||z||^2)` and
+            /// `||C'y||^2`.
+            fn iterate(&mut self) -> (Real, Real, Real, Real) {
+                let rung = if self.rung < RUNGS { self.rung } else { RUNGS - 1 };
+                let rho = RHO_LADDER[rung];
+                let inv_rho = INV_RHO[rung];
+                // U~ = K^{-1} (sigma U - q + C'(rho z - y))
+                for k in 0..HORIZON {
+                    for j in 0..NU {
+                        self.ut[k][j] = SIGMA * self.u[k][j] - self.q[k][j]
+                            + rho * self.ctz[k][j] - self.cty[k][j];
+                    }
+                }
+                solve_kkt(&FACTORS[rung], self.ut.as_flattened_mut());
+                c_mul(&self.ut, &mut self.zt);
+                #relax_u
+                let (mut rr, mut cc, mut zz) = (0.0, 0.0, 0.0);
+                for i in 0..NC {
+                    #relax_row
+                    let v = zr + inv_rho * self.y[i];
+                    let znew = if v < self.lo[i] { self.lo[i] } else if v > self.hi[i] { self.hi[i] } else { v };
+                    self.y[i] += rho * (zr - znew);
+                    self.z[i] = znew;
+                    let r = self.cu[i] - znew;
+                    rr += r * r;
+                    cc += self.cu[i] * self.cu[i];
+                    zz += znew * znew;
+                }
+                // s = rho C'(z+ - z): C'z+ is needed for the next right-hand side anyway.
+                let old = self.ctz;
+                ct_mul(&self.z, &mut self.ctz);
+                ct_mul(&self.y, &mut self.cty);
+                let (mut ss, mut yy) = (0.0, 0.0);
+                for k in 0..HORIZON {
+                    for j in 0..NU {
+                        let d = self.ctz[k][j] - old[k][j];
+                        ss += d * d;
+                        yy += self.cty[k][j] * self.cty[k][j];
+                    }
+                }
+                (rr, rho * rho * ss, if cc > zz { cc } else { zz }, yy)
+            }
+        }
+
+        /// `C U`: the inputs themselves, then the kept states of the simulated trajectory
+        /// from x0 = 0.
+        fn c_mul(u: &[[Real; NU]; HORIZON], out: &mut [Real; NC]) {
+            let mut x = [0.0; NX];
+            for k in 0..HORIZON {
+                x = predict(&x, &u[k]);
+                for j in 0..NU {
+                    out[k * NU + j] = u[k][j];
+                }
+                #( out[NV + k * NS + #kept_pos] = x[#kept_idx]; )*
+            }
+        }
+
+        /// `C' v`: the input rows of `v` plus the adjoint recursion over its state rows.
+        fn ct_mul(v: &[Real; NC], out: &mut [[Real; NU]; HORIZON]) {
+            let mut lam = [0.0; NX];
+            for k in (0..HORIZON).rev() {
+                lam = at_mul(&lam);
+                #( lam[#kept_idx] += v[NV + k * NS + #kept_pos]; )*
+                let g = bt_mul(&lam);
+                for j in 0..NU {
+                    out[k][j] = g[j] + v[k * NU + j];
+                }
+            }
+        }
+
+        /// Solves `L L' x = b` in place with one packed factor (layout above).
+        fn solve_kkt(l: &[Real; PACKED], b: &mut [Real]) {
+            // Forward, L y = b: scale the pivot, then an axpy down the column.
+            let mut rest: &[Real] = l;
+            for j in 0..NV {
+                let Some((col, tail)) = rest.split_at_checked(NV - j) else { return };
+                rest = tail;
+                let Some((inv_d, below)) = col.split_first() else { return };
+                let Some((bj, after)) = b[j..].split_first_mut() else { return };
+                let yj = *bj * *inv_d;
+                *bj = yj;
+                for (bi, lij) in after.iter_mut().zip(below) {
+                    *bi -= *lij * yj;
+                }
+            }
+            // Backward, L' x = y: a dot product with each column, last column first.
+            let mut rest: &[Real] = l;
+            for j in (0..NV).rev() {
+                let Some(at) = rest.len().checked_sub(NV - j) else { return };
+                let Some((head, col)) = rest.split_at_checked(at) else { return };
+                rest = head;
+                let Some((inv_d, below)) = col.split_first() else { return };
+                let Some((bj, after)) = b[j..].split_first_mut() else { return };
+                *bj = (*bj - dot(below, after)) * *inv_d;
+            }
+        }
+
+        /// Dot product with four independent accumulators, so the compiler can vectorise it
+        /// without reassociating a single sum.
+        #[inline(always)]
+        fn dot(a: &[Real], b: &[Real]) -> Real {
+            let (ac, ar) = a.as_chunks::<4>();
+            let (bc, br) = b.as_chunks::<4>();
+            let mut acc = [0.0; 4];
+            for (x, y) in ac.iter().zip(bc) {
+                for t in 0..4 {
+                    acc[t] += x[t] * y[t];
+                }
+            }
+            let mut tail = 0.0;
+            for (x, y) in ar.iter().zip(br) {
+                tail += x * y;
+            }
+            (acc[0] + acc[2]) + (acc[1] + acc[3]) + tail
+        }
+
+        /// Square root for `core`-only code (no `std`): an exponent-halving first guess and
+        /// Newton steps, to full precision for the stopping thresholds.
+        fn sqrt(x: Real) -> Real {
+            if !(x > 0.0) {
+                return 0.0;
+            }
+            if x == Real::INFINITY {
+                return x;
+            }
+            let mut y = Real::from_bits((x.to_bits() >> 1) + ((1.0 as Real).to_bits() >> 1));
+            let mut i = 0;
+            while i < 5 {
+                y = 0.5 * (y + x / y);
+                i += 1;
+            }
+            y
+        }
+
+        #step
+        #a_fn
+        #at_fn
+        #bt_fn
+        #r2_fn
+        #q2_fn
+        #p2_fn
+    }
+}

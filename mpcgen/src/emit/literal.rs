@@ -1,0 +1,127 @@
+//! Float literals that round-trip exactly.
+//!
+//! Rust's `Display` for floats prints the shortest decimal that parses back to the same
+//! value, so a constant in the generated code is bit-for-bit the number mpcgen computed.
+//! f32 tables are rounded once, from the f64 result.
+
+use proc_macro2::{Span, TokenStream};
+use quote::quote;
+
+use crate::validate::Scalar;
+
+/// Formats numbers for one scalar type.
+#[derive(Debug, Clone, Copy)]
+pub struct Literals {
+    scalar: Scalar,
+}
+
+impl Literals {
+    /// Literals for `scalar`.
+    pub fn new(scalar: Scalar) -> Self {
+        Self { scalar }
+    }
+
+    /// The shortest round-tripping decimal for `x` in this scalar type (no sign, no suffix),
+    /// always with a `.` or an exponent so that it is a float literal.
+    fn digits(&self, x: f64) -> String {
+        let a = x.abs();
+        let plain = match self.scalar {
+            Scalar::F64 => {
+                if a != 0.0 && !(1e-5..1e16).contains(&a) {
+                    format!("{a:e}")
+                } else {
+                    format!("{a}")
+                }
+            }
+            Scalar::F32 => {
+                let a = a as f32;
+                if a != 0.0 && !(1e-5..1e16).contains(&a) {
+                    format!("{a:e}")
+                } else {
+                    format!("{a}")
+                }
+            }
+        };
+        if plain.contains(['.', 'e']) {
+            plain
+        } else {
+            plain + ".0"
+        }
+    }
+
+    /// A `Real`-typed expression for `x`; infinities become `Real::INFINITY`.
+    ///
+    /// Callers only pass finite numbers or deliberate infinities (bounds); NaN never reaches
+    /// here because validation rejects it and every computed table is checked finite.
+    pub fn real(&self, x: f64) -> TokenStream {
+        if x.is_infinite() {
+            return if x > 0.0 {
+                quote!(Real::INFINITY)
+            } else {
+                quote!(Real::NEG_INFINITY)
+            };
+        }
+        let lit = syn::LitFloat::new(&self.digits(x), Span::call_site());
+        if x.is_sign_negative() {
+            quote!(-#lit)
+        } else {
+            quote!(#lit)
+        }
+    }
+
+    /// A comma-separated list of `real`s, for array bodies.
+    pub fn list(&self, xs: impl IntoIterator<Item = f64>) -> TokenStream {
+        let items = xs.into_iter().map(|x| self.real(x));
+        quote!(#(#items),*)
+    }
+
+    /// Bytes of one scalar.
+    pub fn bytes(&self) -> usize {
+        match self.scalar {
+            Scalar::F64 => 8,
+            Scalar::F32 => 4,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn literals_round_trip_exactly() {
+        let l = Literals::new(Scalar::F64);
+        for x in [
+            0.1,
+            1.0 / 3.0,
+            2.0,
+            1e-300,
+            6.02214076e23,
+            0.5235987755982988,
+            123456.789,
+        ] {
+            let s = l.digits(x);
+            assert_eq!(s.parse::<f64>().unwrap().to_bits(), x.to_bits(), "{s}");
+            assert!(s.contains(['.', 'e']), "{s}");
+        }
+        let l = Literals::new(Scalar::F32);
+        for x in [0.1, 1.0 / 3.0, 1e-30] {
+            let s = l.digits(x);
+            assert_eq!(
+                s.parse::<f32>().unwrap().to_bits(),
+                (x as f32).to_bits(),
+                "{s}"
+            );
+        }
+    }
+
+    #[test]
+    fn negative_numbers_and_infinities() {
+        let l = Literals::new(Scalar::F64);
+        assert_eq!(l.real(-0.5).to_string(), "- 0.5");
+        assert_eq!(
+            l.real(f64::NEG_INFINITY).to_string(),
+            "Real :: NEG_INFINITY"
+        );
+    }
+}
