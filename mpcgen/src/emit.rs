@@ -279,7 +279,13 @@ pub fn emit(p: &Prepared) -> TokenStream {
     let x_lo = lits.list(c.kept_states.iter().map(|&i| pr.x_min[i]));
     let x_hi = lits.list(c.kept_states.iter().map(|&i| pr.x_max[i]));
     let kept_idx: Vec<Literal> = c.kept_states.iter().map(|&i| int(i)).collect();
-    let kept_pos: Vec<Literal> = (0..ns).map(int).collect();
+    // `base`, `base + 1`, ...: the kept state rows of one stage (no `+ 0`, which clippy flags
+    // in the code users include).
+    let kept_pos: Vec<TokenStream> = (0..ns)
+        .map(|s| if s == 0 { quote!(base) } else { let s = int(s); quote!(base + #s) })
+        .collect();
+    let kept_at: Vec<Literal> = (0..ns).map(int).collect();
+    let base = if ns > 0 { quote!(let base = NV + k * NS;) } else { quote!() };
     let ns = int(ns);
 
     let x_ref = lits.list(pr.x_ref.iter().copied());
@@ -639,9 +645,10 @@ pub fn emit(p: &Prepared) -> TokenStream {
                         d[i] = xf[i] - self.x_ref[i];
                     }
                     w[k] = if k + 1 < HORIZON { q2_mul(&d) } else { p2_mul(&d) };
+                    #base
                     #(
-                        self.lo[NV + k * NS + #kept_pos] = X_LO[#kept_pos] - xf[#kept_idx];
-                        self.hi[NV + k * NS + #kept_pos] = X_HI[#kept_pos] - xf[#kept_idx];
+                        self.lo[#kept_pos] = X_LO[#kept_at] - xf[#kept_idx];
+                        self.hi[#kept_pos] = X_HI[#kept_at] - xf[#kept_idx];
                     )*
                 }
                 let mut lam = [0.0; NX];
@@ -733,7 +740,8 @@ pub fn emit(p: &Prepared) -> TokenStream {
                 for j in 0..NU {
                     out[k * NU + j] = u[k][j];
                 }
-                #( out[NV + k * NS + #kept_pos] = x[#kept_idx]; )*
+                #base
+                #( out[#kept_pos] = x[#kept_idx]; )*
             }
         }
 
@@ -742,7 +750,8 @@ pub fn emit(p: &Prepared) -> TokenStream {
             let mut lam = [0.0; NX];
             for k in (0..HORIZON).rev() {
                 lam = at_mul(&lam);
-                #( lam[#kept_idx] += v[NV + k * NS + #kept_pos]; )*
+                #base
+                #( lam[#kept_idx] += v[#kept_pos]; )*
                 let g = bt_mul(&lam);
                 for j in 0..NU {
                     out[k][j] = g[j] + v[k * NU + j];

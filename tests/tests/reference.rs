@@ -8,7 +8,7 @@ mod quad10 {
     mpcgen_macros::mpc_solver!("../generated-example/quad.toml");
 }
 mod quad40 {
-    mpcgen_macros::mpc_solver!("fixtures/quadcopter_n40.toml");
+    mpcgen_macros::mpc_solver!("../generated-example/quad_n40.toml");
 }
 
 const X_REF: [f64; 12] = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
@@ -56,5 +56,5 @@ compare_with_clarabel!(
 compare_with_clarabel!(
     quadcopter_n40_matches_clarabel,
     quad40,
-    "fixtures/quadcopter_n40.toml"
+    "../generated-example/quad_n40.toml"
 );

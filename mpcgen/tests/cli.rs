@@ -1,0 +1,90 @@
+//! The `mpcgen` binary itself: exit codes, output, and `emit --check`.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn mpcgen(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mpcgen"))
+        .args(args)
+        .current_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join(".."))
+        .output()
+        .unwrap()
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8(o.stdout.clone()).unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8(o.stderr.clone()).unwrap()
+}
+
+#[test]
+fn check_summarises_the_quadcopter() {
+    let out = mpcgen(&["check", "generated-example/quad.toml"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = stdout(&out);
+    for line in [
+        "states (nx)       12",
+        "inputs (nu)       4",
+        "horizon (N)       10",
+        "variables         40",
+        "constraint rows   70 (40 input rows + 30 state rows)",
+        "ladder            19 rungs",
+    ] {
+        assert!(text.contains(line), "missing {line:?} in\n{text}");
+    }
+}
+
+#[test]
+fn errors_are_located_and_exit_non_zero() {
+    let out = mpcgen(&["check", "tests/fixtures/invalid/b_rows.toml"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(out.stdout.is_empty());
+    let err = stderr(&out);
+    assert!(
+        err.starts_with(
+            "tests/fixtures/invalid/b_rows.toml:6:5: model.B has 3 rows but model.A is 2x2\n"
+        ),
+        "{err}"
+    );
+    assert!(err.contains("6 | B = [[0.005], [0.1], [0.0]]"), "{err}");
+
+    let missing = mpcgen(&["check", "no/such/file.toml"]);
+    assert_eq!(missing.status.code(), Some(1));
+    assert!(stderr(&missing).starts_with("no/such/file.toml: cannot read the file"));
+}
+
+#[test]
+fn emit_is_deterministic_and_matches_the_library() {
+    let file = "tests/fixtures/double_integrator.toml";
+    let first = mpcgen(&["emit", file]);
+    let second = mpcgen(&["emit", file]);
+    assert!(first.status.success(), "{}", stderr(&first));
+    assert_eq!(first.stdout, second.stdout);
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let source = std::fs::read_to_string(root.join(file)).unwrap();
+    assert_eq!(stdout(&first), mpcgen::emit_source(&source, file).unwrap());
+}
+
+#[test]
+fn emit_check_detects_drift() {
+    let dir = std::env::temp_dir().join(format!("mpcgen-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("di.rs");
+    let out_s = out.to_str().unwrap();
+    let file = "tests/fixtures/double_integrator.toml";
+    assert!(mpcgen(&["emit", file, "-o", out_s]).status.success());
+    let fresh = mpcgen(&["emit", "--check", out_s, file]);
+    assert!(fresh.status.success(), "{}", stderr(&fresh));
+    let text = std::fs::read_to_string(&out).unwrap();
+    std::fs::write(&out, text.replacen("0.1", "0.2", 1)).unwrap();
+    let stale = mpcgen(&["emit", "--check", out_s, file]);
+    assert_eq!(stale.status.code(), Some(1));
+    assert!(
+        stderr(&stale).contains("is out of date"),
+        "{}",
+        stderr(&stale)
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

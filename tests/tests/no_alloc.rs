@@ -1,0 +1,51 @@
+//! `solve` allocates nothing: a counting global allocator sees no allocation during it.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use mpcgen_tests::{Lcg, quadcopter_state};
+
+mod quad {
+    mpcgen_macros::mpc_solver!("../generated-example/quad.toml");
+}
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+// SAFETY: forwards to the system allocator unchanged; only counts calls.
+#[allow(
+    unsafe_code,
+    reason = "a global allocator is unsafe to implement by definition"
+)]
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        // SAFETY: same contract as ours.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as ours.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn solve_does_not_allocate() {
+    let mut rng = Lcg(3);
+    let states: Vec<[f64; 12]> = (0..20).map(|_| quadcopter_state(&mut rng)).collect();
+    let mut solver = Box::new(quad::Solver::new());
+    solver.settings_mut().warm_start = true;
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let mut iterations = 0;
+    for x0 in &states {
+        iterations += solver.solve(x0).unwrap().iterations;
+        let _ = solver.first_input();
+    }
+    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    assert!(iterations > 20, "the solves did real work");
+    assert_eq!(after - before, 0, "solve allocated");
+}
