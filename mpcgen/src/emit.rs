@@ -81,17 +81,29 @@ fn sparse_terms(
     coefs: impl Iterator<Item = f64>,
     v: &TokenStream,
 ) -> Vec<(bool, TokenStream)> {
-    coefs
-        .enumerate()
-        .filter(|&(_, a)| a != 0.0)
-        .map(|(j, a)| {
+    sparse_terms_at(
+        lits,
+        coefs.enumerate().map(|(j, a)| {
             let idx = int(j);
+            (a, quote!(#v[#idx]))
+        }),
+    )
+}
+
+/// The signed terms of `sum coef * operand` over the nonzero coefficients.
+fn sparse_terms_at(
+    lits: &Literals,
+    pairs: impl Iterator<Item = (f64, TokenStream)>,
+) -> Vec<(bool, TokenStream)> {
+    pairs
+        .filter(|(a, _)| *a != 0.0)
+        .map(|(a, operand)| {
             let magnitude = a.abs();
             let term = if magnitude == 1.0 {
-                quote!(#v[#idx])
+                operand
             } else {
                 let lit = lits.real(magnitude);
-                quote!(#lit * #v[#idx])
+                quote!(#lit * #operand)
             };
             (a < 0.0, term)
         })
@@ -161,6 +173,130 @@ fn step_fn(lits: &Literals, a: &DMatrix<f64>, b: &DMatrix<f64>) -> TokenStream {
             [#(#exprs),*]
         }
     }
+}
+
+/// Largest number of variables for which the triangular solves are emitted as straight-line
+/// code with the factors inline (one block per rung); above it they are loops over packed
+/// tables. Chosen from measurements (see the README's performance notes).
+pub const UNROLL_MAX_VARIABLES: usize = 24;
+
+/// The KKT solve: the items to emit and the statement that calls it for the current `rung`
+/// on `self.ut`.
+fn kkt_solver(p: &Prepared, lits: &Literals) -> (TokenStream, TokenStream) {
+    let l = &p.ladder;
+    let n = p.condensed.n;
+    let nu = p.problem.nu();
+    if n <= UNROLL_MAX_VARIABLES {
+        let at = |i: usize| {
+            let (k, j) = (int(i / nu), int(i % nu));
+            quote!(b[#k][#j])
+        };
+        let arms = l.factors.iter().enumerate().map(|(r, f)| {
+            let r = int(r);
+            let mut body = TokenStream::new();
+            for j in 0..n {
+                let (bj, d) = (at(j), lits.real(1.0 / f[(j, j)]));
+                body.extend(quote!(#bj *= #d;));
+                for i in j + 1..n {
+                    if f[(i, j)] != 0.0 {
+                        let (bi, lij) = (at(i), lits.real(f[(i, j)]));
+                        body.extend(quote!(#bi -= #lij * #bj;));
+                    }
+                }
+            }
+            for j in (0..n).rev() {
+                let terms = sparse_terms_at(lits, (j + 1..n).map(|i| (f[(i, j)], at(i))));
+                let (bj, d) = (at(j), lits.real(1.0 / f[(j, j)]));
+                if terms.is_empty() {
+                    body.extend(quote!(#bj *= #d;));
+                } else {
+                    let s = sum(terms);
+                    body.extend(quote!(#bj = (#bj - (#s)) * #d;));
+                }
+            }
+            quote!(#r => { #body })
+        });
+        let items = quote! {
+            /// Solves `L L' x = b` in place for the factor of `rung`, with the factors of all
+            /// rungs written out as straight-line code (small problems only).
+            fn solve_kkt(rung: usize, b: &mut [[Real; NU]; HORIZON]) {
+                match rung {
+                    #(#arms)*
+                    _ => {}
+                }
+            }
+        };
+        return (items, quote!(solve_kkt(rung, &mut self.ut);));
+    }
+    let factors = l.factors.iter().map(|f| {
+        let body = lits.list(packed_factor(f));
+        quote!([#body])
+    });
+    let items = quote! {
+        const PACKED: usize = NV * (NV + 1) / 2;
+        /// Cholesky factors of `2H + sigma I + rho_i C'C`, one per rung: lower triangle by
+        /// columns, each column starting with the reciprocal of its diagonal entry.
+        static FACTORS: [[Real; PACKED]; RUNGS] = [#(#factors),*];
+
+        /// Solves `L L' x = b` in place with one packed factor (layout above).
+        fn solve_kkt(l: &[Real; PACKED], b: &mut [[Real; NU]; HORIZON]) {
+            let b = b.as_flattened_mut();
+            // Forward, L y = b: columns in pairs, so each entry of b below them is loaded
+            // and stored once per two columns; the arithmetic is in the same order as one
+            // column at a time.
+            let mut rest: &[Real] = l;
+            let mut j = 0;
+            while j + 1 < NV {
+                let Some((c0, tail)) = rest.split_at_checked(NV - j) else { return };
+                let Some((c1, tail)) = tail.split_at_checked(NV - j - 1) else { return };
+                rest = tail;
+                let (Some((d0, below0)), Some((d1, below1))) = (c0.split_first(), c1.split_first()) else { return };
+                let Some((l10, below0)) = below0.split_first() else { return };
+                let Some([b0, b1, after @ ..]) = b.get_mut(j..) else { return };
+                let y0 = *b0 * *d0;
+                let y1 = (*b1 - *l10 * y0) * *d1;
+                *b0 = y0;
+                *b1 = y1;
+                for ((bi, a), c) in after.iter_mut().zip(below0).zip(below1) {
+                    *bi = (*bi - *a * y0) - *c * y1;
+                }
+                j += 2;
+            }
+            if let (Some(bj), Some(d)) = (b.get_mut(j), rest.first()) {
+                *bj *= *d;
+            }
+            // Backward, L' x = y: a dot product with each column, last column first.
+            let mut rest: &[Real] = l;
+            for j in (0..NV).rev() {
+                let Some(at) = rest.len().checked_sub(NV - j) else { return };
+                let Some((head, col)) = rest.split_at_checked(at) else { return };
+                rest = head;
+                let Some((inv_d, below)) = col.split_first() else { return };
+                let Some((bj, after)) = b[j..].split_first_mut() else { return };
+                *bj = (*bj - dot(below, after)) * *inv_d;
+            }
+        }
+
+        /// Dot product with four independent accumulators, so the compiler can vectorise it
+        /// without reassociating a single sum.
+        #[inline(always)]
+        fn dot(a: &[Real], b: &[Real]) -> Real {
+            let (ac, ar) = a.as_chunks::<4>();
+            let (bc, br) = b.as_chunks::<4>();
+            let mut acc = [0.0; 4];
+            for (x, y) in ac.iter().zip(bc) {
+                for t in 0..4 {
+                    acc[t] += x[t] * y[t];
+                }
+            }
+            let mut tail = 0.0;
+            for (x, y) in ar.iter().zip(br) {
+                tail += x * y;
+            }
+            (acc[0] + acc[2]) + (acc[1] + acc[3]) + tail
+        }
+    };
+    (items, quote!(solve_kkt(&FACTORS[rung], &mut self.ut);))
 }
 
 /// The packed, column-major factor of one rung with reciprocal diagonal (see module docs).
@@ -264,10 +400,7 @@ pub fn emit(p: &Prepared) -> TokenStream {
 
     let rho_ladder = lits.list(l.rhos.iter().copied());
     let inv_rho = lits.list(l.rhos.iter().map(|r| 1.0 / r));
-    let factors = l.factors.iter().map(|f| {
-        let body = lits.list(packed_factor(f));
-        quote!([#body])
-    });
+    let (kkt_items, kkt_call) = kkt_solver(p, &lits);
     let initial_rung = int(l.initial);
     let steps_up = int(l.steps_up);
     let steps_down = int(l.steps_down);
@@ -282,10 +415,21 @@ pub fn emit(p: &Prepared) -> TokenStream {
     // `base`, `base + 1`, ...: the kept state rows of one stage (no `+ 0`, which clippy flags
     // in the code users include).
     let kept_pos: Vec<TokenStream> = (0..ns)
-        .map(|s| if s == 0 { quote!(base) } else { let s = int(s); quote!(base + #s) })
+        .map(|s| {
+            if s == 0 {
+                quote!(base)
+            } else {
+                let s = int(s);
+                quote!(base + #s)
+            }
+        })
         .collect();
     let kept_at: Vec<Literal> = (0..ns).map(int).collect();
-    let base = if ns > 0 { quote!(let base = NV + k * NS;) } else { quote!() };
+    let base = if ns > 0 {
+        quote!(let base = NV + k * NS;)
+    } else {
+        quote!()
+    };
     let ns = int(ns);
 
     let x_ref = lits.list(pr.x_ref.iter().copied());
@@ -410,10 +554,6 @@ pub fn emit(p: &Prepared) -> TokenStream {
         const SIGMA: Real = #sigma;
         const SQRT_NC: Real = #sqrt_nc;
         const SQRT_NV: Real = #sqrt_nv;
-        const PACKED: usize = NV * (NV + 1) / 2;
-        /// Cholesky factors of `2H + sigma I + rho_i C'C`, one per rung: lower triangle by
-        /// columns, each column starting with the reciprocal of its diagonal entry.
-        static FACTORS: [[Real; PACKED]; RUNGS] = [#(#factors),*];
         const LO_INIT: [Real; NC] = [#lo_init];
         const HI_INIT: [Real; NC] = [#hi_init];
         const X_LO: [Real; NS] = [#x_lo];
@@ -700,7 +840,7 @@ pub fn emit(p: &Prepared) -> TokenStream {
                             + rho * self.ctz[k][j] - self.cty[k][j];
                     }
                 }
-                solve_kkt(&FACTORS[rung], self.ut.as_flattened_mut());
+                #kkt_call
                 c_mul(&self.ut, &mut self.zt);
                 #relax_u
                 let (mut rr, mut cc, mut zz) = (0.0, 0.0, 0.0);
@@ -759,51 +899,7 @@ pub fn emit(p: &Prepared) -> TokenStream {
             }
         }
 
-        /// Solves `L L' x = b` in place with one packed factor (layout above).
-        fn solve_kkt(l: &[Real; PACKED], b: &mut [Real]) {
-            // Forward, L y = b: scale the pivot, then an axpy down the column.
-            let mut rest: &[Real] = l;
-            for j in 0..NV {
-                let Some((col, tail)) = rest.split_at_checked(NV - j) else { return };
-                rest = tail;
-                let Some((inv_d, below)) = col.split_first() else { return };
-                let Some((bj, after)) = b[j..].split_first_mut() else { return };
-                let yj = *bj * *inv_d;
-                *bj = yj;
-                for (bi, lij) in after.iter_mut().zip(below) {
-                    *bi -= *lij * yj;
-                }
-            }
-            // Backward, L' x = y: a dot product with each column, last column first.
-            let mut rest: &[Real] = l;
-            for j in (0..NV).rev() {
-                let Some(at) = rest.len().checked_sub(NV - j) else { return };
-                let Some((head, col)) = rest.split_at_checked(at) else { return };
-                rest = head;
-                let Some((inv_d, below)) = col.split_first() else { return };
-                let Some((bj, after)) = b[j..].split_first_mut() else { return };
-                *bj = (*bj - dot(below, after)) * *inv_d;
-            }
-        }
-
-        /// Dot product with four independent accumulators, so the compiler can vectorise it
-        /// without reassociating a single sum.
-        #[inline(always)]
-        fn dot(a: &[Real], b: &[Real]) -> Real {
-            let (ac, ar) = a.as_chunks::<4>();
-            let (bc, br) = b.as_chunks::<4>();
-            let mut acc = [0.0; 4];
-            for (x, y) in ac.iter().zip(bc) {
-                for t in 0..4 {
-                    acc[t] += x[t] * y[t];
-                }
-            }
-            let mut tail = 0.0;
-            for (x, y) in ar.iter().zip(br) {
-                tail += x * y;
-            }
-            (acc[0] + acc[2]) + (acc[1] + acc[3]) + tail
-        }
+        #kkt_items
 
         /// Square root for `core`-only code (no `std`): an exponent-halving first guess and
         /// Newton steps, to full precision for the stopping thresholds.
