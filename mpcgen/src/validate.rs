@@ -316,7 +316,7 @@ pub fn validate(spec: &Spec, source: &str, file: &str) -> Result<Problem, Error>
 }
 
 /// "1 input", "2 inputs" (with the few irregular plurals the messages need).
-fn count(n: usize, noun: &str) -> String {
+pub(crate) fn count(n: usize, noun: &str) -> String {
     match (n, noun) {
         (1, _) => format!("1 {noun}"),
         (_, "entry") => format!("{n} entries"),

@@ -88,3 +88,16 @@ fn emit_check_detects_drift() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn help_texts() {
+    for (name, args) in [
+        ("help", &["--help"][..]),
+        ("emit_help", &["emit", "--help"][..]),
+        ("check_help", &["check", "--help"][..]),
+    ] {
+        let out = mpcgen(args);
+        assert!(out.status.success());
+        insta::assert_snapshot!(name, stdout(&out));
+    }
+}

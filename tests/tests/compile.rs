@@ -1,0 +1,76 @@
+//! Every valid fixture compiles through `mpc_solver!`, and every item of the API contract
+//! (DESIGN.md §5) is used on it, so a fixture whose expansion does not build, or an API item
+//! that goes missing, fails here.
+
+/// Uses every public item of one generated module and checks the basics of a solve.
+macro_rules! exercise {
+    ($test:ident, $file:literal) => {
+        #[test]
+        fn $test() {
+            mod m {
+                mpcgen_macros::mpc_solver!($file);
+            }
+            use m::*;
+            let _: usize = NX + NU + HORIZON + NV + NC + NS + RUNGS;
+            let _: usize = TABLE_BYTES + SOLVER_BYTES + MACS_PER_ITERATION;
+            assert_eq!(RHO_LADDER.len(), RUNGS);
+            assert!(RHO_LADDER.windows(2).all(|w| w[0] < w[1]));
+            assert_eq!(core::mem::size_of::<Solver>(), SOLVER_BYTES);
+            let defaults: Settings = Settings::default();
+            assert_eq!(defaults, Settings::DEFAULT);
+            let mut solver: Solver = Solver::default();
+            let settings: &mut Settings = solver.settings_mut();
+            settings.max_iter = 5000;
+            solver.set_state_reference(&[0.0 as Real; NX]);
+            solver.set_input_reference(&[0.0 as Real; NU]);
+            let x0 = [0.1 as Real; NX];
+            let info: Info = solver.solve(&x0).unwrap();
+            let _: (Status, u32, Real, Real, Real) = (
+                info.status,
+                info.iterations,
+                info.rho,
+                info.primal_residual,
+                info.dual_residual,
+            );
+            assert_eq!(info.status, Status::Solved, "{info:?}");
+            assert!(RHO_LADDER.contains(&info.rho));
+            let first: [Real; NU] = solver.first_input();
+            let all: &[[Real; NU]; HORIZON] = solver.inputs();
+            assert_eq!(first, all[0]);
+            let _next: [Real; NX] = predict(&x0, &first);
+            let mut bad = x0;
+            bad[0] = Real::NAN;
+            let err: SolveError = solver.solve(&bad).unwrap_err();
+            assert_eq!(err, SolveError::NonFiniteState);
+            assert!(!format!("{err}").is_empty());
+        }
+    };
+}
+
+exercise!(double_integrator, "fixtures/double_integrator.toml");
+exercise!(double_integrator_f32, "fixtures/double_integrator_f32.toml");
+exercise!(oscillator, "fixtures/oscillator.toml");
+exercise!(relaxed_fixed_rho, "fixtures/relaxed_fixed_rho.toml");
+exercise!(dare_terminal, "fixtures/dare_terminal.toml");
+exercise!(references, "fixtures/references.toml");
+exercise!(quadcopter, "../generated-example/quad.toml");
+
+/// The fixture list above is complete.
+#[test]
+fn every_fixture_is_exercised() {
+    let listed = include_str!("compile.rs");
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures");
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let name = format!(
+                "\"fixtures/{}\"",
+                path.file_name().unwrap().to_str().unwrap()
+            );
+            assert!(
+                listed.contains(&name),
+                "{name} is not exercised in compile.rs"
+            );
+        }
+    }
+}

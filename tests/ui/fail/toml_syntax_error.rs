@@ -1,0 +1,7 @@
+mod m {
+    mpcgen_macros::mpc_solver!(inline = r#"
+horizon = = 3
+"#);
+}
+
+fn main() {}
