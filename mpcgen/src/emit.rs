@@ -148,10 +148,16 @@ fn matvec_fn(
         sum(sparse_terms(lits, coefs.into_iter(), &v))
     });
     let doc = format!(" {doc}");
+    // An all-zero matrix (say, Q = 0) does not read its argument.
+    let param = if m.iter().all(|&x| x == 0.0) {
+        quote!(_v)
+    } else {
+        quote!(v)
+    };
     quote! {
         #[doc = #doc]
         #[inline(always)]
-        fn #name(v: &[Real; #cols_lit]) -> [Real; #rows_lit] {
+        fn #name(#param: &[Real; #cols_lit]) -> [Real; #rows_lit] {
             [#(#exprs),*]
         }
     }
@@ -542,7 +548,7 @@ pub fn emit(p: &Prepared) -> TokenStream {
     let solver_bytes = int(costs.solver_bytes);
     let macs = int(costs.iteration_macs);
 
-    quote! {
+    let items = quote! {
         #[doc = #real_doc]
         pub type Real = #real_ty;
         /// Number of states.
@@ -778,6 +784,14 @@ pub fn emit(p: &Prepared) -> TokenStream {
                 &self.out
             }
 
+            /// The multipliers `y` of the last solution, one per constraint row: the `NV` input
+            /// rows (stage by stage), then the kept state rows (`NS` per stage). Positive at an
+            /// upper bound, negative at a lower one, zero in between; together with the
+            /// inputs they satisfy `2 H U + q + C' y = 0` up to the dual residual.
+            pub fn constraint_duals(&self) -> &[Real; NC] {
+                &self.y
+            }
+
             /// Changes the state reference for the following solves.
             pub fn set_state_reference(&mut self, x_ref: &[Real; NX]) {
                 self.x_ref = *x_ref;
@@ -947,5 +961,22 @@ pub fn emit(p: &Prepared) -> TokenStream {
         #r2_fn
         #q2_fn
         #p2_fn
+    };
+    // The items live in a private module whose attribute can silence, for the whole generated
+    // code, lints that are noise there (unused helpers when a user calls only part of the
+    // API; clippy reading a computed constant such as pi/6 or sqrt(2) as a hand-typed
+    // approximation); an `include!`d file could not carry an inner `#![allow]`.
+    quote! {
+        #[allow(
+            dead_code,
+            clippy::approx_constant,
+            clippy::excessive_precision,
+            clippy::unreadable_literal,
+            clippy::too_many_lines
+        )]
+        mod solver {
+            #items
+        }
+        pub use self::solver::*;
     }
 }

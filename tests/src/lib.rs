@@ -9,24 +9,8 @@ use clarabel::solver::{
 use mpcgen::Prepared;
 use nalgebra::{DMatrix, DVector};
 
-/// A small linear congruential generator: reproducible across platforms, no dependency.
-pub struct Lcg(pub u64);
-
-impl Lcg {
-    /// Uniform in [0, 1).
-    pub fn next_f64(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// Uniform in [lo, hi).
-    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next_f64()
-    }
-}
+pub mod random;
+pub use random::Lcg;
 
 /// The random quadcopter states of PERFORMANCE.md: roll, pitch and yaw in ±0.2 rad, x and y
 /// in ±1 m, z in ±0.5 m, all rates zero. All are feasible (the angles are inside ±pi/6 and

@@ -10,10 +10,6 @@ use mpcgen_tests::Lcg;
 mod via_macro {
     mpcgen_macros::mpc_solver!("fixtures/double_integrator.toml");
 }
-#[allow(
-    dead_code,
-    reason = "the test exercises only part of the generated API"
-)]
 mod via_cli {
     include!("../generated/double_integrator.rs");
 }

@@ -1,0 +1,149 @@
+//! Seeded random MPC problems, as TOML text. Shared by the build script (which compiles the
+//! generated solvers of many of them into the property tests) and the tests themselves.
+
+/// A small linear congruential generator: reproducible across platforms, no dependency.
+pub struct Lcg(pub u64);
+
+impl Lcg {
+    /// Uniform in [0, 1).
+    pub fn next_f64(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Uniform in [lo, hi).
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next_f64()
+    }
+
+    /// Uniform in lo..=hi.
+    pub fn int(&mut self, lo: usize, hi: usize) -> usize {
+        lo + ((self.next_f64() * (hi - lo + 1) as f64) as usize).min(hi - lo)
+    }
+}
+
+fn list(xs: &[f64]) -> String {
+    let items: Vec<String> = xs
+        .iter()
+        .map(|x| {
+            if x.is_infinite() {
+                (if *x > 0.0 { "inf" } else { "-inf" }).to_owned()
+            } else {
+                format!("{x:?}")
+            }
+        })
+        .collect();
+    format!("[{}]", items.join(", "))
+}
+
+fn rows(m: &[Vec<f64>]) -> String {
+    let rows: Vec<String> = m.iter().map(|r| list(r)).collect();
+    format!("[{}]", rows.join(", "))
+}
+
+/// `M M' + shift I` for a random `M`: symmetric positive semidefinite (definite if shift > 0).
+fn gram(rng: &mut Lcg, n: usize, shift: f64) -> Vec<Vec<f64>> {
+    let m: Vec<Vec<f64>> = (0..n)
+        .map(|_| (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect())
+        .collect();
+    (0..n)
+        .map(|i| {
+            (0..n)
+                .map(|j| {
+                    (0..n).map(|k| m[i][k] * m[j][k]).sum::<f64>()
+                        + if i == j { shift } else { 0.0 }
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// A random problem: nx in 1..=8, nu in 1..=4, N in 1..=15 (at most 60 variables); A with
+/// diagonal entries in [0.5, 1.15] plus small couplings, so that about half are open-loop
+/// unstable; B in [-1, 1]; Q diagonal (some zeros) or full PSD; R diagonal or full PD; P = Q or
+/// the Riccati solution; each state and input bounded (on a random side or both) or not, with
+/// every bound keeping 0 strictly inside so that x0 = 0 with U = 0 is feasible; random
+/// references.
+pub fn problem(rng: &mut Lcg) -> String {
+    let nx = rng.int(1, 8);
+    let nu = rng.int(1, 4);
+    let horizon = rng.int(1, 15.min(60 / nu));
+    let a: Vec<Vec<f64>> = (0..nx)
+        .map(|i| {
+            (0..nx)
+                .map(|j| {
+                    if i == j {
+                        rng.uniform(0.5, 1.15)
+                    } else {
+                        rng.uniform(-0.15, 0.15)
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    let b: Vec<Vec<f64>> = (0..nx)
+        .map(|_| (0..nu).map(|_| rng.uniform(-1.0, 1.0)).collect())
+        .collect();
+    let q = if rng.next_f64() < 0.5 {
+        list(
+            &(0..nx)
+                .map(|_| {
+                    if rng.next_f64() < 0.2 {
+                        0.0
+                    } else {
+                        rng.uniform(0.1, 5.0)
+                    }
+                })
+                .collect::<Vec<_>>(),
+        )
+    } else {
+        rows(&gram(rng, nx, 0.0))
+    };
+    let r = if rng.next_f64() < 0.5 {
+        list(&(0..nu).map(|_| rng.uniform(0.05, 2.0)).collect::<Vec<_>>())
+    } else {
+        rows(&gram(rng, nu, 0.1))
+    };
+    let p = if rng.next_f64() < 0.25 {
+        "P = \"dare\"\n"
+    } else {
+        ""
+    };
+    let mut bound = |n: usize, p_finite: f64, scale: f64| {
+        let (mut lo, mut hi) = (Vec::new(), Vec::new());
+        for _ in 0..n {
+            let finite = rng.next_f64() < p_finite;
+            let side = rng.next_f64();
+            lo.push(if finite && side < 0.7 {
+                -rng.uniform(0.2, 1.0) * scale
+            } else {
+                f64::NEG_INFINITY
+            });
+            hi.push(if finite && side > 0.3 {
+                rng.uniform(0.2, 1.0) * scale
+            } else {
+                f64::INFINITY
+            });
+        }
+        (lo, hi)
+    };
+    let (x_min, x_max) = bound(nx, 0.5, 2.0);
+    let (u_min, u_max) = bound(nu, 0.7, 1.0);
+    let x_ref: Vec<f64> = (0..nx).map(|_| rng.uniform(-1.0, 1.0)).collect();
+    let u_ref: Vec<f64> = (0..nu).map(|_| rng.uniform(-0.3, 0.3)).collect();
+    format!(
+        "horizon = {horizon}\n[model]\nA = {}\nB = {}\n[cost]\nQ = {q}\nR = {r}\n{p}x_ref = {}\nu_ref = {}\n\
+         [constraints]\nx_min = {}\nx_max = {}\nu_min = {}\nu_max = {}\n",
+        rows(&a),
+        rows(&b),
+        list(&x_ref),
+        list(&u_ref),
+        list(&x_min),
+        list(&x_max),
+        list(&u_min),
+        list(&u_max),
+    )
+}
