@@ -858,8 +858,7 @@ pub fn emit(p: &Prepared) -> TokenStream {
                 self.z.copy_within(NV + NS.., NV);
                 self.y.copy_within(NV + NS.., NV);
                 c_mul(&self.u, &mut self.cu);
-                ct_mul(&self.z, &mut self.ctz);
-                ct_mul(&self.y, &mut self.cty);
+                ct_mul2(&self.z, &self.y, &mut self.ctz, &mut self.cty);
             }
 
             /// One ADMM iteration; returns `||r||^2`, `||s||^2`, `max(||CU||^2, ||z||^2)` and
@@ -892,8 +891,7 @@ pub fn emit(p: &Prepared) -> TokenStream {
                 }
                 // s = rho C'(z+ - z): C'z+ is needed for the next right-hand side anyway.
                 let old = self.ctz;
-                ct_mul(&self.z, &mut self.ctz);
-                ct_mul(&self.y, &mut self.cty);
+                ct_mul2(&self.z, &self.y, &mut self.ctz, &mut self.cty);
                 let (mut ss, mut yy) = (0.0, 0.0);
                 for k in 0..HORIZON {
                     for j in 0..NU {
@@ -920,16 +918,27 @@ pub fn emit(p: &Prepared) -> TokenStream {
             }
         }
 
-        /// `C' v`: the input rows of `v` plus the adjoint recursion over its state rows.
-        fn ct_mul(v: &[Real; NC], out: &mut [[Real; NU]; HORIZON]) {
-            let mut lam = [0.0; NX];
+        /// `C' v` and `C' w` in one pass: the input rows plus the adjoint recursion over the
+        /// state rows. Two independent recursions side by side keep the FPU busier than two
+        /// passes one after the other.
+        fn ct_mul2(
+            v: &[Real; NC],
+            w: &[Real; NC],
+            out_v: &mut [[Real; NU]; HORIZON],
+            out_w: &mut [[Real; NU]; HORIZON],
+        ) {
+            let mut lv = [0.0; NX];
+            let mut lw = [0.0; NX];
             for k in (0..HORIZON).rev() {
-                lam = at_mul(&lam);
+                lv = at_mul(&lv);
+                lw = at_mul(&lw);
                 #base
-                #( lam[#kept_idx] += v[#kept_pos]; )*
-                let g = bt_mul(&lam);
+                #( lv[#kept_idx] += v[#kept_pos]; lw[#kept_idx] += w[#kept_pos]; )*
+                let gv = bt_mul(&lv);
+                let gw = bt_mul(&lw);
                 for j in 0..NU {
-                    out[k][j] = g[j] + v[k * NU + j];
+                    out_v[k][j] = gv[j] + v[k * NU + j];
+                    out_w[k][j] = gw[j] + w[k * NU + j];
                 }
             }
         }

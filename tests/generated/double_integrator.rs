@@ -359,8 +359,7 @@ mod solver {
             self.z.copy_within(NV + NS.., NV);
             self.y.copy_within(NV + NS.., NV);
             c_mul(&self.u, &mut self.cu);
-            ct_mul(&self.z, &mut self.ctz);
-            ct_mul(&self.y, &mut self.cty);
+            ct_mul2(&self.z, &self.y, &mut self.ctz, &mut self.cty);
         }
         /// One ADMM iteration; returns `||r||^2`, `||s||^2`, `max(||CU||^2, ||z||^2)` and
         /// `||C'y||^2`.
@@ -397,8 +396,7 @@ mod solver {
                 zz += znew * znew;
             }
             let old = self.ctz;
-            ct_mul(&self.z, &mut self.ctz);
-            ct_mul(&self.y, &mut self.cty);
+            ct_mul2(&self.z, &self.y, &mut self.ctz, &mut self.cty);
             let (mut ss, mut yy) = (0.0, 0.0);
             for k in 0..HORIZON {
                 for j in 0..NU {
@@ -423,16 +421,28 @@ mod solver {
             out[base] = x[1];
         }
     }
-    /// `C' v`: the input rows of `v` plus the adjoint recursion over its state rows.
-    fn ct_mul(v: &[Real; NC], out: &mut [[Real; NU]; HORIZON]) {
-        let mut lam = [0.0; NX];
+    /// `C' v` and `C' w` in one pass: the input rows plus the adjoint recursion over the
+    /// state rows. Two independent recursions side by side keep the FPU busier than two
+    /// passes one after the other.
+    fn ct_mul2(
+        v: &[Real; NC],
+        w: &[Real; NC],
+        out_v: &mut [[Real; NU]; HORIZON],
+        out_w: &mut [[Real; NU]; HORIZON],
+    ) {
+        let mut lv = [0.0; NX];
+        let mut lw = [0.0; NX];
         for k in (0..HORIZON).rev() {
-            lam = at_mul(&lam);
+            lv = at_mul(&lv);
+            lw = at_mul(&lw);
             let base = NV + k * NS;
-            lam[1] += v[base];
-            let g = bt_mul(&lam);
+            lv[1] += v[base];
+            lw[1] += w[base];
+            let gv = bt_mul(&lv);
+            let gw = bt_mul(&lw);
             for j in 0..NU {
-                out[k][j] = g[j] + v[k * NU + j];
+                out_v[k][j] = gv[j] + v[k * NU + j];
+                out_w[k][j] = gw[j] + w[k * NU + j];
             }
         }
     }
