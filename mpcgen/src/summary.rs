@@ -27,6 +27,8 @@ pub struct Summary {
     pub rho_range: (f64, f64),
     /// The rung the solver starts on.
     pub initial_rho: f64,
+    /// The rho the file asked for.
+    pub requested_rho: f64,
     /// What one raise and one lowering of rho really do.
     pub effective_tau: (f64, f64),
     /// Bytes of the factor tables in f64.
@@ -37,6 +39,8 @@ pub struct Summary {
     pub h_condition: f64,
     /// Largest relative factorisation residual over the rungs.
     pub worst_factor_residual: f64,
+    /// What the emitted solver costs, in its configured scalar type.
+    pub costs: crate::emit::Costs,
 }
 
 impl Summary {
@@ -54,11 +58,13 @@ impl Summary {
             rungs: l.len(),
             rho_range: (l.rhos[0], l.rhos[l.len() - 1]),
             initial_rho: l.rhos[l.initial],
+            requested_rho: pr.settings.rho,
             effective_tau: (l.effective_tau_incr(), l.effective_tau_decr()),
             factor_bytes_f64: l.table_bytes(8),
             factor_bytes_f32: l.table_bytes(4),
             h_condition: c.h_condition,
             worst_factor_residual: l.residuals.iter().copied().fold(0.0, f64::max),
+            costs: crate::emit::costs(p),
         }
     }
 }
@@ -79,8 +85,8 @@ impl fmt::Display for Summary {
         )?;
         writeln!(
             f,
-            "ladder            {} rungs, rho {:e} .. {:e}, starts at {:.6}",
-            self.rungs, self.rho_range.0, self.rho_range.1, self.initial_rho
+            "ladder            {} rungs, rho {:e} .. {:e}, starts at {} (the rung nearest rho = {})",
+            self.rungs, self.rho_range.0, self.rho_range.1, self.initial_rho, self.requested_rho
         )?;
         writeln!(
             f,
@@ -91,6 +97,11 @@ impl fmt::Display for Summary {
             f,
             "factor tables     {} bytes as f64, {} bytes as f32",
             self.factor_bytes_f64, self.factor_bytes_f32
+        )?;
+        writeln!(
+            f,
+            "generated solver  {} bytes of tables, {} bytes per Solver, ~{} multiply-adds per iteration",
+            self.costs.table_bytes, self.costs.solver_bytes, self.costs.iteration_macs
         )?;
         writeln!(f, "cond(H)           {:.3e}", self.h_condition)?;
         write!(f, "worst factor res. {:.1e}", self.worst_factor_residual)
