@@ -55,10 +55,10 @@ pub fn costs(p: &Prepared) -> Costs {
         };
     let table_bytes = (l.len() * l.packed_len() + 2 * l.len() + 2 * m) * w;
     // Fields of `Solver`: six n-vectors, six m-vectors, x_ref, u_ref and 2 R u_ref, the
-    // settings (two reals, a u32 and a bool, padded to their alignment), the rung (usize) and
+    // settings (three reals, a u32 and a bool, padded to their alignment), the rung (usize) and
     // the warm flag (bool); rustc orders fields so that only the tail is padded.
     let reals = 6 * n + 6 * m + nx + 2 * nu;
-    let settings = (2 * w + 4 + 1).next_multiple_of(w.max(4));
+    let settings = (3 * w + 4 + 1).next_multiple_of(w.max(4));
     let solver_bytes = (reals * w + settings + 8 + 1).next_multiple_of(8);
     Costs {
         sweep_macs,
@@ -467,6 +467,7 @@ pub fn emit(p: &Prepared) -> TokenStream {
 
     let eps_abs = lits.real(s.eps_abs);
     let eps_rel = lits.real(s.eps_rel);
+    let eps_prim_inf = lits.real(s.eps_prim_inf);
     let max_iter = Literal::u32_unsuffixed(s.max_iter);
     let warm_start = s.warm_start;
     let sqrt_nc = lits.real((c.m() as f64).sqrt());
@@ -578,6 +579,8 @@ pub fn emit(p: &Prepared) -> TokenStream {
         const STEPS_UP: usize = #steps_up;
         const STEPS_DOWN: usize = #steps_down;
         const MU2: Real = #mu2;
+        /// Iterations between two checks of the infeasibility certificate.
+        const INFEASIBILITY_CHECK_EVERY: u32 = 10;
         const SIGMA: Real = #sigma;
         const SQRT_NC: Real = #sqrt_nc;
         const SQRT_NV: Real = #sqrt_nv;
@@ -593,6 +596,8 @@ pub fn emit(p: &Prepared) -> TokenStream {
             pub eps_abs: Real,
             /// Relative tolerance on the primal and dual residuals.
             pub eps_rel: Real,
+            /// Tolerance of the primal infeasibility certificate (see [`Status::PrimalInfeasible`]).
+            pub eps_prim_inf: Real,
             /// Iteration limit per solve.
             pub max_iter: u32,
             /// Start each solve from the previous solution shifted by one stage.
@@ -604,6 +609,7 @@ pub fn emit(p: &Prepared) -> TokenStream {
             pub const DEFAULT: Settings = Settings {
                 eps_abs: #eps_abs,
                 eps_rel: #eps_rel,
+                eps_prim_inf: #eps_prim_inf,
                 max_iter: #max_iter,
                 warm_start: #warm_start,
             };
@@ -623,6 +629,11 @@ pub fn emit(p: &Prepared) -> TokenStream {
             Solved,
             /// `max_iter` iterations ran first; the last iterate is still available.
             MaxIterations,
+            /// No input sequence meets the bounds from this state: the change `dy` of the dual
+            /// iterate over the last few iterations is a certificate (Banjac et al. 2019),
+            /// `||C' dy|| <= eps ||dy||` and `u' max(dy, 0) + l' min(dy, 0) < -eps ||dy||`
+            /// (infinity norms), checked every few iterations. The last iterate is still available; the next solve starts cold.
+            PrimalInfeasible,
         }
 
         /// What a solve did.
@@ -733,13 +744,15 @@ pub fn emit(p: &Prepared) -> TokenStream {
                 } else {
                     self.cold_start();
                 }
-                self.warm = true;
 
                 let eps_abs = self.settings.eps_abs;
                 let eps_rel = self.settings.eps_rel;
                 let mut status = Status::MaxIterations;
                 let mut iterations = 0;
                 let (mut rr, mut ss) = (0.0, 0.0);
+                // y and C'y at the last infeasibility check: the certificate is tried on the
+                // dual step since then, which averages out the oscillation of single steps.
+                let mut checkpoint = (self.y, self.cty);
                 while iterations < self.settings.max_iter {
                     iterations += 1;
                     let (r2, s2, cuz, yy) = self.iterate();
@@ -752,8 +765,18 @@ pub fn emit(p: &Prepared) -> TokenStream {
                         status = Status::Solved;
                         break;
                     }
+                    if iterations % INFEASIBILITY_CHECK_EVERY == 0 {
+                        if self.primal_infeasible(&checkpoint.0, &checkpoint.1) {
+                            status = Status::PrimalInfeasible;
+                            break;
+                        }
+                        checkpoint = (self.y, self.cty);
+                    }
                     #adapt
                 }
+                // An unfinished solve is no start for the next one: its iterates may be far
+                // off (or, when infeasible, growing).
+                self.warm = status == Status::Solved;
                 // The iterate meets the input bounds only up to the primal residual; actuators
                     // get its projection on them, which moves it by no more than that residual.
                 for k in 0..HORIZON {
@@ -839,6 +862,48 @@ pub fn emit(p: &Prepared) -> TokenStream {
                 }
             }
 
+            /// Banjac et al.'s primal infeasibility certificate on the dual step `dy = y - y_old`
+            /// (by Farkas' lemma any such `dy` proves infeasibility, however it was found),
+            /// first projected on the cone the bounds allow (no positive part where the upper
+            /// bound is infinite, no negative part where the lower one is).
+            fn primal_infeasible(&self, y_old: &[Real; NC], cty_old: &[[Real; NU]; HORIZON]) -> bool {
+                let mut dy = [0.0; NC];
+                let mut projected = false;
+                let (mut dy_max, mut support) = (0.0, 0.0);
+                for i in 0..NC {
+                    let mut d = self.y[i] - y_old[i];
+                    if (d > 0.0 && self.hi[i] == Real::INFINITY) || (d < 0.0 && self.lo[i] == Real::NEG_INFINITY) {
+                        d = 0.0;
+                        projected = true;
+                    }
+                    dy[i] = d;
+                    let a = if d < 0.0 { -d } else { d };
+                    if a > dy_max {
+                        dy_max = a;
+                    }
+                    support += if d > 0.0 { self.hi[i] * d } else if d < 0.0 { self.lo[i] * d } else { 0.0 };
+                }
+                if !(dy_max > 0.0) {
+                    return false;
+                }
+                let eps = self.settings.eps_prim_inf * dy_max;
+                if !(support < -eps) {
+                    return false;
+                }
+                // C' dy: from the C'y already computed unless the projection changed dy.
+                let mut ct_dy = [[0.0; NU]; HORIZON];
+                if projected {
+                    ct_mul(&dy, &mut ct_dy);
+                } else {
+                    for k in 0..HORIZON {
+                        for j in 0..NU {
+                            ct_dy[k][j] = self.cty[k][j] - cty_old[k][j];
+                        }
+                    }
+                }
+                ct_dy.as_flattened().iter().all(|v| (if *v < 0.0 { -*v } else { *v }) <= eps)
+            }
+
             fn cold_start(&mut self) {
                 self.u = [[0.0; NU]; HORIZON];
                 self.z = [0.0; NC];
@@ -858,7 +923,8 @@ pub fn emit(p: &Prepared) -> TokenStream {
                 self.z.copy_within(NV + NS.., NV);
                 self.y.copy_within(NV + NS.., NV);
                 c_mul(&self.u, &mut self.cu);
-                ct_mul2(&self.z, &self.y, &mut self.ctz, &mut self.cty);
+                ct_mul(&self.z, &mut self.ctz);
+                ct_mul(&self.y, &mut self.cty);
             }
 
             /// One ADMM iteration; returns `||r||^2`, `||s||^2`, `max(||CU||^2, ||z||^2)` and
@@ -891,7 +957,8 @@ pub fn emit(p: &Prepared) -> TokenStream {
                 }
                 // s = rho C'(z+ - z): C'z+ is needed for the next right-hand side anyway.
                 let old = self.ctz;
-                ct_mul2(&self.z, &self.y, &mut self.ctz, &mut self.cty);
+                ct_mul(&self.z, &mut self.ctz);
+                ct_mul(&self.y, &mut self.cty);
                 let (mut ss, mut yy) = (0.0, 0.0);
                 for k in 0..HORIZON {
                     for j in 0..NU {
@@ -918,27 +985,16 @@ pub fn emit(p: &Prepared) -> TokenStream {
             }
         }
 
-        /// `C' v` and `C' w` in one pass: the input rows plus the adjoint recursion over the
-        /// state rows. Two independent recursions side by side keep the FPU busier than two
-        /// passes one after the other.
-        fn ct_mul2(
-            v: &[Real; NC],
-            w: &[Real; NC],
-            out_v: &mut [[Real; NU]; HORIZON],
-            out_w: &mut [[Real; NU]; HORIZON],
-        ) {
-            let mut lv = [0.0; NX];
-            let mut lw = [0.0; NX];
+        /// `C' v`: the input rows of `v` plus the adjoint recursion over its state rows.
+        fn ct_mul(v: &[Real; NC], out: &mut [[Real; NU]; HORIZON]) {
+            let mut lam = [0.0; NX];
             for k in (0..HORIZON).rev() {
-                lv = at_mul(&lv);
-                lw = at_mul(&lw);
+                lam = at_mul(&lam);
                 #base
-                #( lv[#kept_idx] += v[#kept_pos]; lw[#kept_idx] += w[#kept_pos]; )*
-                let gv = bt_mul(&lv);
-                let gw = bt_mul(&lw);
+                #( lam[#kept_idx] += v[#kept_pos]; )*
+                let g = bt_mul(&lam);
                 for j in 0..NU {
-                    out_v[k][j] = gv[j] + v[k * NU + j];
-                    out_w[k][j] = gw[j] + w[k * NU + j];
+                    out[k][j] = g[j] + v[k * NU + j];
                 }
             }
         }

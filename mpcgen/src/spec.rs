@@ -95,6 +95,8 @@ pub struct SolverSpec {
     pub eps_abs: Option<Spanned<f64>>,
     /// Relative tolerance.
     pub eps_rel: Option<Spanned<f64>>,
+    /// Tolerance of the primal infeasibility certificate.
+    pub eps_prim_inf: Option<Spanned<f64>>,
     /// Iteration limit.
     pub max_iter: Option<Spanned<i64>>,
     /// Default warm-start setting.

@@ -99,6 +99,8 @@ pub struct Settings {
     pub eps_abs: f64,
     /// Relative tolerance, > 0.
     pub eps_rel: f64,
+    /// Tolerance of the primal infeasibility certificate, > 0.
+    pub eps_prim_inf: f64,
     /// Iteration limit, >= 1.
     pub max_iter: u32,
     /// Default warm start.
@@ -129,6 +131,7 @@ impl Default for Settings {
             sigma: 1e-6,
             eps_abs: 1e-4,
             eps_rel: 1e-4,
+            eps_prim_inf: 1e-4,
             max_iter: 1000,
             warm_start: false,
             mu: 10.0,
@@ -741,6 +744,14 @@ fn settings(cx: &mut Ctx, s: &spec::SolverSpec) -> Option<Settings> {
         |x| x > 0.0 && x.is_finite(),
         "it must be positive and finite",
     );
+    let eps_prim_inf = real(
+        cx,
+        &s.eps_prim_inf,
+        d.eps_prim_inf,
+        "eps_prim_inf",
+        |x| x > 0.0 && x.is_finite(),
+        "it must be positive and finite",
+    );
     let mu = real(
         cx,
         &s.mu,
@@ -868,6 +879,7 @@ fn settings(cx: &mut Ctx, s: &spec::SolverSpec) -> Option<Settings> {
         sigma,
         eps_abs,
         eps_rel,
+        eps_prim_inf,
         max_iter,
         warm_start: s.warm_start.as_ref().map_or(d.warm_start, |w| *w.get_ref()),
         mu,

@@ -27,7 +27,7 @@ mod solver {
     /// Bytes of this module's constant tables.
     pub const TABLE_BYTES: usize = 1312;
     /// Bytes of a [`Solver`] (checked against `core::mem::size_of` by mpcgen's tests).
-    pub const SOLVER_BYTES: usize = 504;
+    pub const SOLVER_BYTES: usize = 512;
     /// Multiply-adds per ADMM iteration (approximate for the vector work).
     pub const MACS_PER_ITERATION: usize = 105;
     /// The penalties the solver can use, increasing.
@@ -77,6 +77,8 @@ mod solver {
     const STEPS_UP: usize = 1;
     const STEPS_DOWN: usize = 3;
     const MU2: Real = 100.0;
+    /// Iterations between two checks of the infeasibility certificate.
+    const INFEASIBILITY_CHECK_EVERY: u32 = 10;
     const SIGMA: Real = 1e-6;
     const SQRT_NC: Real = 2.449489742783178;
     const SQRT_NV: Real = 1.7320508075688772;
@@ -91,6 +93,8 @@ mod solver {
         pub eps_abs: Real,
         /// Relative tolerance on the primal and dual residuals.
         pub eps_rel: Real,
+        /// Tolerance of the primal infeasibility certificate (see [`Status::PrimalInfeasible`]).
+        pub eps_prim_inf: Real,
         /// Iteration limit per solve.
         pub max_iter: u32,
         /// Start each solve from the previous solution shifted by one stage.
@@ -101,6 +105,7 @@ mod solver {
         pub const DEFAULT: Settings = Settings {
             eps_abs: 0.0001,
             eps_rel: 0.0001,
+            eps_prim_inf: 0.0001,
             max_iter: 1000,
             warm_start: false,
         };
@@ -118,6 +123,11 @@ mod solver {
         Solved,
         /// `max_iter` iterations ran first; the last iterate is still available.
         MaxIterations,
+        /// No input sequence meets the bounds from this state: the change `dy` of the dual
+        /// iterate over the last few iterations is a certificate (Banjac et al. 2019),
+        /// `||C' dy|| <= eps ||dy||` and `u' max(dy, 0) + l' min(dy, 0) < -eps ||dy||`
+        /// (infinity norms), checked every few iterations. The last iterate is still available; the next solve starts cold.
+        PrimalInfeasible,
     }
     /// What a solve did.
     #[derive(Clone, Copy, Debug, PartialEq)]
@@ -162,7 +172,7 @@ mod solver {
     /// a raise moves 1 rung(s) (x2.1544, asked tau_incr = 2), a lowering 3 rung(s) (/10.0000, asked
     /// tau_decr = 10); starts on rung 9 (rho = 1, asked 0.7); alpha = 1, sigma = 1e-6, f64.
     ///
-    /// Memory: 1312 bytes of constant tables (19 packed factors of 6 entries), 504 bytes for a
+    /// Memory: 1312 bytes of constant tables (19 packed factors of 6 entries), 512 bytes for a
     /// `Solver`.
     ///
     /// Work per iteration: about 105 multiply-adds (9 in the two triangular sweeps, 3 x 15 in the
@@ -237,12 +247,12 @@ mod solver {
             } else {
                 self.cold_start();
             }
-            self.warm = true;
             let eps_abs = self.settings.eps_abs;
             let eps_rel = self.settings.eps_rel;
             let mut status = Status::MaxIterations;
             let mut iterations = 0;
             let (mut rr, mut ss) = (0.0, 0.0);
+            let mut checkpoint = (self.y, self.cty);
             while iterations < self.settings.max_iter {
                 iterations += 1;
                 let (r2, s2, cuz, yy) = self.iterate();
@@ -254,6 +264,13 @@ mod solver {
                     status = Status::Solved;
                     break;
                 }
+                if iterations % INFEASIBILITY_CHECK_EVERY == 0 {
+                    if self.primal_infeasible(&checkpoint.0, &checkpoint.1) {
+                        status = Status::PrimalInfeasible;
+                        break;
+                    }
+                    checkpoint = (self.y, self.cty);
+                }
                 if rr > MU2 * ss {
                     self.rung = if self.rung + STEPS_UP < RUNGS {
                         self.rung + STEPS_UP
@@ -264,6 +281,7 @@ mod solver {
                     self.rung = self.rung.saturating_sub(STEPS_DOWN);
                 }
             }
+            self.warm = status == Status::Solved;
             for k in 0..HORIZON {
                 for j in 0..NU {
                     let (v, lo, hi) = (
@@ -341,6 +359,59 @@ mod solver {
                 }
             }
         }
+        /// Banjac et al.'s primal infeasibility certificate on the dual step `dy = y - y_old`
+        /// (by Farkas' lemma any such `dy` proves infeasibility, however it was found),
+        /// first projected on the cone the bounds allow (no positive part where the upper
+        /// bound is infinite, no negative part where the lower one is).
+        fn primal_infeasible(
+            &self,
+            y_old: &[Real; NC],
+            cty_old: &[[Real; NU]; HORIZON],
+        ) -> bool {
+            let mut dy = [0.0; NC];
+            let mut projected = false;
+            let (mut dy_max, mut support) = (0.0, 0.0);
+            for i in 0..NC {
+                let mut d = self.y[i] - y_old[i];
+                if (d > 0.0 && self.hi[i] == Real::INFINITY)
+                    || (d < 0.0 && self.lo[i] == Real::NEG_INFINITY)
+                {
+                    d = 0.0;
+                    projected = true;
+                }
+                dy[i] = d;
+                let a = if d < 0.0 { -d } else { d };
+                if a > dy_max {
+                    dy_max = a;
+                }
+                support
+                    += if d > 0.0 {
+                        self.hi[i] * d
+                    } else if d < 0.0 {
+                        self.lo[i] * d
+                    } else {
+                        0.0
+                    };
+            }
+            if !(dy_max > 0.0) {
+                return false;
+            }
+            let eps = self.settings.eps_prim_inf * dy_max;
+            if !(support < -eps) {
+                return false;
+            }
+            let mut ct_dy = [[0.0; NU]; HORIZON];
+            if projected {
+                ct_mul(&dy, &mut ct_dy);
+            } else {
+                for k in 0..HORIZON {
+                    for j in 0..NU {
+                        ct_dy[k][j] = self.cty[k][j] - cty_old[k][j];
+                    }
+                }
+            }
+            ct_dy.as_flattened().iter().all(|v| (if *v < 0.0 { -*v } else { *v }) <= eps)
+        }
         fn cold_start(&mut self) {
             self.u = [[0.0; NU]; HORIZON];
             self.z = [0.0; NC];
@@ -359,7 +430,8 @@ mod solver {
             self.z.copy_within(NV + NS.., NV);
             self.y.copy_within(NV + NS.., NV);
             c_mul(&self.u, &mut self.cu);
-            ct_mul2(&self.z, &self.y, &mut self.ctz, &mut self.cty);
+            ct_mul(&self.z, &mut self.ctz);
+            ct_mul(&self.y, &mut self.cty);
         }
         /// One ADMM iteration; returns `||r||^2`, `||s||^2`, `max(||CU||^2, ||z||^2)` and
         /// `||C'y||^2`.
@@ -396,7 +468,8 @@ mod solver {
                 zz += znew * znew;
             }
             let old = self.ctz;
-            ct_mul2(&self.z, &self.y, &mut self.ctz, &mut self.cty);
+            ct_mul(&self.z, &mut self.ctz);
+            ct_mul(&self.y, &mut self.cty);
             let (mut ss, mut yy) = (0.0, 0.0);
             for k in 0..HORIZON {
                 for j in 0..NU {
@@ -421,28 +494,16 @@ mod solver {
             out[base] = x[1];
         }
     }
-    /// `C' v` and `C' w` in one pass: the input rows plus the adjoint recursion over the
-    /// state rows. Two independent recursions side by side keep the FPU busier than two
-    /// passes one after the other.
-    fn ct_mul2(
-        v: &[Real; NC],
-        w: &[Real; NC],
-        out_v: &mut [[Real; NU]; HORIZON],
-        out_w: &mut [[Real; NU]; HORIZON],
-    ) {
-        let mut lv = [0.0; NX];
-        let mut lw = [0.0; NX];
+    /// `C' v`: the input rows of `v` plus the adjoint recursion over its state rows.
+    fn ct_mul(v: &[Real; NC], out: &mut [[Real; NU]; HORIZON]) {
+        let mut lam = [0.0; NX];
         for k in (0..HORIZON).rev() {
-            lv = at_mul(&lv);
-            lw = at_mul(&lw);
+            lam = at_mul(&lam);
             let base = NV + k * NS;
-            lv[1] += v[base];
-            lw[1] += w[base];
-            let gv = bt_mul(&lv);
-            let gw = bt_mul(&lw);
+            lam[1] += v[base];
+            let g = bt_mul(&lam);
             for j in 0..NU {
-                out_v[k][j] = gv[j] + v[k * NU + j];
-                out_w[k][j] = gw[j] + w[k * NU + j];
+                out[k][j] = g[j] + v[k * NU + j];
             }
         }
     }
