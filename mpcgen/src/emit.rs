@@ -405,8 +405,9 @@ fn overview(p: &Prepared, costs: &Costs) -> String {
     )
 }
 
-/// Emits the solver items (to be placed inside a module) for a prepared problem.
-pub fn emit(p: &Prepared) -> TokenStream {
+/// Emits the solver items (to be placed inside a module) for a prepared problem. Fails only
+/// for an f32 solver whose computed constants (factors, scaled weights) leave f32's range.
+pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
     let (pr, c, l) = (&p.problem, &p.condensed, &p.ladder);
     let s = &pr.settings;
     let lits = Literals::new(s.scalar);
@@ -1027,11 +1028,22 @@ pub fn emit(p: &Prepared) -> TokenStream {
         #q2_fn
         #p2_fn
     };
+    if let Some(x) = lits.overflow() {
+        return Err(p
+            .problem
+            .locations
+            .r
+            .error(format!(
+                "a computed constant of the f32 solver ({x:e}) is beyond f32's range; \
+                 rescale the problem or use scalar = \"f64\""
+            ))
+            .into());
+    }
     // The items live in a private module whose attribute can silence, for the whole generated
     // code, lints that are noise there (unused helpers when a user calls only part of the
     // API; clippy reading a computed constant such as pi/6 or sqrt(2) as a hand-typed
     // approximation); an `include!`d file could not carry an inner `#![allow]`.
-    quote! {
+    Ok(quote! {
         #[allow(
             dead_code,
             clippy::approx_constant,
@@ -1043,5 +1055,5 @@ pub fn emit(p: &Prepared) -> TokenStream {
             #items
         }
         pub use self::solver::*;
-    }
+    })
 }

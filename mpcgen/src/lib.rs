@@ -63,7 +63,7 @@ pub use validate::Problem;
 /// The solver items for the TOML text `source` (to be placed inside a module): what
 /// `mpc_solver!` expands to, and what `mpcgen emit` formats.
 pub fn generate(source: &str, file: &str) -> Result<proc_macro2::TokenStream, Error> {
-    Ok(emit::emit(&prepare(source, file)?))
+    emit::emit(&prepare(source, file)?)
 }
 
 /// Formats generated items as a Rust source file with a short `@generated` header naming

@@ -152,7 +152,7 @@ pub struct Locations {
     pub file: Location,
     /// `cost.R` (the Hessian's definiteness rests on it).
     pub r: Location,
-    /// `solver.sigma`, or the `[solver]` table, or the file.
+    /// `solver.sigma`, else `solver.rho`, else `cost.R`.
     pub sigma: Location,
 }
 
@@ -260,17 +260,22 @@ pub fn validate(spec: &Spec, source: &str, file: &str) -> Result<Problem, Error>
     let (x_min, x_max) = bounds(&mut cx, "constraints.x", &c.x_min, &c.x_max, nx, "state");
     let (u_min, u_max) = bounds(&mut cx, "constraints.u", &c.u_min, &c.u_max, nu, "input");
     let settings = settings(&mut cx, &spec.solver);
+    if settings.as_ref().is_some_and(|s| s.scalar == Scalar::F32) {
+        check_f32_range(&mut cx, spec);
+    }
 
     let sigma_span = spec
         .solver
         .sigma
         .as_ref()
         .map(|s| s.span())
-        .or_else(|| spec.solver.rho.as_ref().map(|s| s.span()));
+        .or_else(|| spec.solver.rho.as_ref().map(|s| s.span()))
+        // Without either key, the weights are what scale the KKT matrices.
+        .unwrap_or_else(|| cost.r.span());
     let locations = Locations {
         file: Location::whole_file(file),
         r: cx.loc(cost.r.span()),
-        sigma: sigma_span.map_or_else(|| Location::whole_file(file), |s| cx.loc(s)),
+        sigma: cx.loc(sigma_span),
     };
 
     if !cx.diags.is_empty() {
@@ -333,6 +338,99 @@ pub(crate) fn num(x: f64) -> String {
         format!("{x}")
     } else {
         format!("{x:e}")
+    }
+}
+
+/// An f32 solver must be able to hold every number of the file: a finite value beyond f32's
+/// range would become infinite in the generated code.
+fn check_f32_range(cx: &mut Ctx, spec: &Spec) {
+    fn matrix<'a>(m: &'a MatrixSpec, out: &mut Vec<&'a Spanned<f64>>) {
+        for e in &m.0 {
+            if let Entry::Row(row) = e.get_ref() {
+                out.extend(row.iter());
+            }
+        }
+    }
+    let mut values: Vec<&Spanned<f64>> = Vec::new();
+    let (model, cost) = (spec.model.get_ref(), spec.cost.get_ref());
+    let mut diagonal = Vec::new();
+    for m in [&model.a, &model.b, &cost.q, &cost.r] {
+        matrix(m.get_ref(), &mut values);
+        diagonal.extend(
+            m.get_ref()
+                .0
+                .iter()
+                .filter(|e| matches!(e.get_ref(), Entry::Number(_))),
+        );
+    }
+    if let Some(p) = &cost.p
+        && let TerminalSpec::Matrix(m) = p.get_ref()
+    {
+        matrix(m, &mut values);
+        diagonal.extend(
+            m.0.iter()
+                .filter(|e| matches!(e.get_ref(), Entry::Number(_))),
+        );
+    }
+    let c = &spec.constraints;
+    for v in [
+        &cost.x_ref,
+        &cost.u_ref,
+        &c.x_min,
+        &c.x_max,
+        &c.u_min,
+        &c.u_max,
+    ]
+    .into_iter()
+    .flatten()
+    {
+        values.extend(v.get_ref().iter());
+    }
+    let s = &spec.solver;
+    let ladder = s.ladder.as_ref().map(|l| l.get_ref());
+    values.extend(
+        [
+            &s.rho,
+            &s.alpha,
+            &s.sigma,
+            &s.eps_abs,
+            &s.eps_rel,
+            &s.eps_prim_inf,
+            &s.mu,
+            &s.tau_incr,
+            &s.tau_decr,
+        ]
+        .into_iter()
+        .flatten(),
+    );
+    if let Some(l) = ladder {
+        values.extend([&l.rho_min, &l.rho_max].into_iter().flatten());
+    }
+    let too_big = |x: f64| x.is_finite() && x.abs() > f32::MAX as f64;
+    for v in values {
+        let x = *v.get_ref();
+        if too_big(x) {
+            cx.err(
+                v.span(),
+                format!(
+                    "{x:e} does not fit in an f32 solver (largest f32 is {:e})",
+                    f32::MAX
+                ),
+            );
+        }
+    }
+    for e in diagonal {
+        if let Entry::Number(x) = *e.get_ref()
+            && too_big(x)
+        {
+            cx.err(
+                e.span(),
+                format!(
+                    "{x:e} does not fit in an f32 solver (largest f32 is {:e})",
+                    f32::MAX
+                ),
+            );
+        }
     }
 }
 

@@ -9,16 +9,26 @@ use quote::quote;
 
 use crate::validate::Scalar;
 
-/// Formats numbers for one scalar type.
-#[derive(Debug, Clone, Copy)]
+/// Formats numbers for one scalar type, and remembers the largest finite number that did not
+/// fit it (an f32 table entry beyond f32's range), so the emitter can refuse the problem.
+#[derive(Debug, Clone)]
 pub struct Literals {
     scalar: Scalar,
+    overflow: std::cell::Cell<Option<f64>>,
 }
 
 impl Literals {
     /// Literals for `scalar`.
     pub fn new(scalar: Scalar) -> Self {
-        Self { scalar }
+        Self {
+            scalar,
+            overflow: std::cell::Cell::new(None),
+        }
+    }
+
+    /// A finite number that became infinite in this scalar type, if any was formatted.
+    pub fn overflow(&self) -> Option<f64> {
+        self.overflow.get()
     }
 
     /// The shortest round-tripping decimal for `x` in this scalar type (no sign, no suffix),
@@ -35,6 +45,11 @@ impl Literals {
             }
             Scalar::F32 => {
                 let a = a as f32;
+                if a.is_infinite() {
+                    self.overflow.set(Some(x));
+                    // A placeholder that keeps the tokens valid; `emit` refuses the problem.
+                    return "0.0".to_owned();
+                }
                 if a != 0.0 && !(1e-5..1e16).contains(&a) {
                     format!("{a:e}")
                 } else {
