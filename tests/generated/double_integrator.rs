@@ -207,6 +207,7 @@ mod solver {
     }
     impl Solver {
         /// A solver with the problem file's settings and references and a cold start.
+        #[inline]
         pub const fn new() -> Self {
             Self {
                 settings: Settings::DEFAULT,
@@ -234,6 +235,7 @@ mod solver {
         /// A non-finite `x0` (or reference) is refused and leaves the solver untouched,
         /// warm-start state included. `Ok` does not mean converged: check
         /// [`Info::status`]. The input sequence is then in [`Solver::inputs`].
+        #[inline]
         pub fn solve(&mut self, x0: &[Real; NX]) -> Result<Info, SolveError> {
             if !x0.iter().all(|v| v.is_finite()) {
                 return Err(SolveError::NonFiniteState);
@@ -295,19 +297,21 @@ mod solver {
             Ok(Info {
                 status,
                 iterations,
-                rho: RHO_LADDER[self.rung],
+                rho: RHO_LADDER[self.rung()],
                 primal_residual: sqrt(rr),
                 dual_residual: sqrt(ss),
             })
         }
         /// The first input of the last solution: the one to apply now. Like
         /// [`Solver::inputs`], it lies within the input bounds.
+        #[inline]
         pub fn first_input(&self) -> [Real; NU] {
             self.out[0]
         }
         /// The whole input sequence of the last solution, projected on the input bounds
         /// (the ADMM iterate meets them up to the primal residual; the projection moves
         /// it by no more than that).
+        #[inline]
         pub fn inputs(&self) -> &[[Real; NU]; HORIZON] {
             &self.out
         }
@@ -315,19 +319,23 @@ mod solver {
         /// rows (stage by stage), then the kept state rows (`NS` per stage). Positive at an
         /// upper bound, negative at a lower one, zero in between; together with the
         /// inputs they satisfy `2 H U + q + C' y = 0` up to the dual residual.
+        #[inline]
         pub fn constraint_duals(&self) -> &[Real; NC] {
             &self.y
         }
         /// Changes the state reference for the following solves.
+        #[inline]
         pub fn set_state_reference(&mut self, x_ref: &[Real; NX]) {
             self.x_ref = *x_ref;
         }
         /// Changes the input reference for the following solves.
+        #[inline]
         pub fn set_input_reference(&mut self, u_ref: &[Real; NU]) {
             self.u_ref = *u_ref;
             self.r2u = r2_mul(u_ref);
         }
         /// The run-time settings.
+        #[inline]
         pub fn settings_mut(&mut self) -> &mut Settings {
             &mut self.settings
         }
@@ -412,6 +420,10 @@ mod solver {
             }
             ct_dy.as_flattened().iter().all(|v| (if *v < 0.0 { -*v } else { *v }) <= eps)
         }
+        /// The current rung, provably on the ladder (so indexing with it cannot fail).
+        fn rung(&self) -> usize {
+            if self.rung < RUNGS { self.rung } else { RUNGS - 1 }
+        }
         fn cold_start(&mut self) {
             self.u = [[0.0; NU]; HORIZON];
             self.z = [0.0; NC];
@@ -436,7 +448,7 @@ mod solver {
         /// One ADMM iteration; returns `||r||^2`, `||s||^2`, `max(||CU||^2, ||z||^2)` and
         /// `||C'y||^2`.
         fn iterate(&mut self) -> (Real, Real, Real, Real) {
-            let rung = if self.rung < RUNGS { self.rung } else { RUNGS - 1 };
+            let rung = self.rung();
             let rho = RHO_LADDER[rung];
             let inv_rho = INV_RHO[rung];
             for k in 0..HORIZON {

@@ -1,0 +1,111 @@
+//! Every public method of the generated solver provably cannot panic: each is wrapped in a
+//! function checked by dtolnay's `no-panic`, which fails the link if the optimiser leaves any
+//! panic path (a failing index, an unwrap, an overflow check). That proof needs optimised
+//! code, so this file only builds in release: `cargo test --release -p mpcgen-tests --test
+//! no_panic` (run by `.ci/run`).
+#![cfg(not(debug_assertions))]
+
+mod f64_solver {
+    mpcgen_macros::mpc_solver!("../generated-example/quad.toml");
+}
+mod f32_solver {
+    mpcgen_macros::mpc_solver!("../generated-example/quad_f32.toml");
+}
+mod small {
+    // Straight-line triangular solves (few variables) instead of table loops.
+    mpcgen_macros::mpc_solver!("fixtures/oscillator.toml");
+}
+
+macro_rules! proven {
+    ($name:ident, $m:ident) => {
+        mod $name {
+            use super::$m::*;
+            use no_panic::no_panic;
+
+            #[no_panic]
+            pub fn new() -> Solver {
+                Solver::new()
+            }
+            #[no_panic]
+            pub fn solve(s: &mut Solver, x0: &[Real; NX]) -> Result<Info, SolveError> {
+                s.solve(x0)
+            }
+            #[no_panic]
+            pub fn first_input(s: &Solver) -> [Real; NU] {
+                s.first_input()
+            }
+            #[no_panic]
+            pub fn inputs(s: &Solver) -> [[Real; NU]; HORIZON] {
+                *s.inputs()
+            }
+            #[no_panic]
+            pub fn duals(s: &Solver) -> [Real; NC] {
+                *s.constraint_duals()
+            }
+            #[no_panic]
+            pub fn references(s: &mut Solver, x: &[Real; NX], u: &[Real; NU]) {
+                s.set_state_reference(x);
+                s.set_input_reference(u);
+            }
+            #[no_panic]
+            pub fn settings(s: &mut Solver, warm: bool, max_iter: u32) {
+                let st = s.settings_mut();
+                st.warm_start = warm;
+                st.max_iter = max_iter;
+            }
+            #[no_panic]
+            pub fn step(x: &[Real; NX], u: &[Real; NU]) -> [Real; NX] {
+                predict(x, u)
+            }
+        }
+    };
+}
+
+proven!(f64_checked, f64_solver);
+proven!(f32_checked, f32_solver);
+proven!(small_checked, small);
+
+#[test]
+fn checked_wrappers_run() {
+    // The proofs are at link time; running them shows the wrappers are the real thing.
+    let mut s = f64_checked::new();
+    f64_checked::settings(&mut s, true, 1000);
+    f64_checked::references(&mut s, &[0.0; 12], &[0.0; 4]);
+    let x = [0.1, -0.1, 0.0, 0.5, 0.5, 0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    assert_eq!(
+        f64_checked::solve(&mut s, &x).unwrap().status,
+        f64_solver::Status::Solved
+    );
+    assert_eq!(f64_checked::first_input(&s), f64_checked::inputs(&s)[0]);
+    let _ = (f64_checked::duals(&s), f64_checked::step(&x, &[0.0; 4]));
+    assert!(f64_checked::solve(&mut s, &[f64::NAN; 12]).is_err());
+
+    let mut s = f32_checked::new();
+    f32_checked::settings(&mut s, false, 1000);
+    let x32 = x.map(|v| v as f32);
+    assert_eq!(
+        f32_checked::solve(&mut s, &x32).unwrap().status,
+        f32_solver::Status::Solved
+    );
+    let _ = (
+        f32_checked::first_input(&s),
+        f32_checked::inputs(&s),
+        f32_checked::duals(&s),
+    );
+    f32_checked::references(&mut s, &[0.0; 12], &[0.0; 4]);
+    let _ = f32_checked::step(&x32, &[0.0; 4]);
+
+    let mut s = small_checked::new();
+    small_checked::settings(&mut s, true, 1000);
+    small_checked::references(&mut s, &[0.0; 2], &[0.0]);
+    assert_eq!(
+        small_checked::solve(&mut s, &[0.2, -0.3]).unwrap().status,
+        small::Status::Solved
+    );
+    let _ = (
+        small_checked::first_input(&s),
+        small_checked::inputs(&s),
+        small_checked::duals(&s),
+    );
+    let _ = small_checked::step(&[0.2, -0.3], &[0.0]);
+}
