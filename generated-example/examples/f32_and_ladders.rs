@@ -1,0 +1,154 @@
+//! Two reports for embedded users, on the closed loops of `examples/timing.rs` (x0 = 0 and
+//! 20 seeded random states, 50 steps each, driven by an f64 solver at eps 1e-7 so every
+//! solver sees the same states):
+//!
+//! 1. the f32 solver (eps 1e-3) against the f64 solver (eps 1e-3) at N = 10 and 40:
+//!    iterations, and the first-input error of both against the tight f64 answer;
+//! 2. iterations of the f64 solver at N = 10 with ladders of 7, 13 and 19 rungs, and the bytes
+//!    each costs.
+//!
+//! `cargo run --release -p generated-example --example f32_and_ladders`
+
+mod n10 {
+    mpcgen_macros::mpc_solver!("quad.toml");
+}
+mod n40 {
+    mpcgen_macros::mpc_solver!("quad_n40.toml");
+}
+mod n10_f32 {
+    mpcgen_macros::mpc_solver!("quad_f32.toml");
+}
+mod n40_f32 {
+    mpcgen_macros::mpc_solver!("quad_n40_f32.toml");
+}
+mod rungs7 {
+    mpcgen_macros::mpc_solver!("ladder/quad_rungs7.toml");
+}
+mod rungs13 {
+    mpcgen_macros::mpc_solver!("ladder/quad_rungs13.toml");
+}
+
+struct Lcg(u64);
+
+impl Lcg {
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        lo + (hi - lo) * ((self.0 >> 11) as f64 / (1u64 << 53) as f64)
+    }
+}
+
+fn starts() -> Vec<[f64; 12]> {
+    let mut rng = Lcg(2024);
+    let mut all = vec![[0.0; 12]];
+    for _ in 0..20 {
+        let mut x = [0.0; 12];
+        for xi in x.iter_mut().take(3) {
+            *xi = rng.uniform(-0.2, 0.2);
+        }
+        x[3] = rng.uniform(-1.0, 1.0);
+        x[4] = rng.uniform(-1.0, 1.0);
+        x[5] = rng.uniform(-0.5, 0.5);
+        all.push(x);
+    }
+    all
+}
+
+/// Median, p95, max and sum of a list of iteration counts.
+fn stats(mut v: Vec<u32>) -> String {
+    v.sort_unstable();
+    let at = |p: f64| v[((v.len() - 1) as f64 * p).round() as usize];
+    format!(
+        "{:4} {:4} {:5} {:7}",
+        at(0.5),
+        at(0.95),
+        v[v.len() - 1],
+        v.iter().map(|&i| u64::from(i)).sum::<u64>()
+    )
+}
+
+/// Runs the closed loops with `reference` (tight f64) driving, and `$m` (f64 or f32 at its
+/// file's or the given tolerance) solving the same states; returns iterations, worst
+/// first-input error and unsolved count.
+macro_rules! compare {
+    ($reference:ident, $m:ident, $eps:expr) => {{
+        let mut iterations = Vec::new();
+        let (mut worst, mut unsolved) = (0.0f64, 0);
+        for x0 in starts() {
+            let mut exact = $reference::Solver::new();
+            let s = exact.settings_mut();
+            s.eps_abs = 1e-7;
+            s.eps_rel = 1e-7;
+            s.max_iter = 100_000;
+            let mut solver = $m::Solver::new();
+            if let Some(eps) = $eps {
+                solver.settings_mut().eps_abs = eps;
+                solver.settings_mut().eps_rel = eps;
+            }
+            let mut x = x0;
+            for _ in 0..50 {
+                exact.solve(&x).unwrap();
+                let xm: [$m::Real; 12] = x.map(|v| v as $m::Real);
+                let info = solver.solve(&xm).unwrap();
+                iterations.push(info.iterations);
+                if info.status != $m::Status::Solved {
+                    unsolved += 1;
+                }
+                let (u, ue) = (solver.first_input(), exact.first_input());
+                for j in 0..4 {
+                    worst = worst.max((u[j] as f64 - ue[j]).abs());
+                }
+                x = $reference::predict(&x, &ue);
+            }
+        }
+        (stats(iterations), worst, unsolved)
+    }};
+}
+
+fn main() {
+    println!("f32 against f64 (1050 QPs each; iterations median, p95, max, total)");
+    println!(
+        "| N | solver | eps | iterations (med p95 max total) | worst first-input error | unsolved |"
+    );
+    println!("|---|---|---|---|---|---|");
+    let rows = [
+        (10, "f64", compare!(n10, n10, Some(1e-3))),
+        (10, "f32", compare!(n10, n10_f32, None::<f32>)),
+        (40, "f64", compare!(n40, n40, Some(1e-3))),
+        (40, "f32", compare!(n40, n40_f32, None::<f32>)),
+    ];
+    for (n, name, (it, err, unsolved)) in rows {
+        println!("| {n} | {name} | 1e-3 | {it} | {err:.2e} | {unsolved} |");
+    }
+    println!();
+    println!("Ladder size at N = 10, f64, default eps 1e-4");
+    println!(
+        "| rungs | iterations (med p95 max total) | worst first-input error | unsolved | TABLE_BYTES | SOLVER_BYTES |"
+    );
+    println!("|---|---|---|---|---|---|");
+    let rows = [
+        (
+            rungs7::RUNGS,
+            compare!(n10, rungs7, None::<f64>),
+            rungs7::TABLE_BYTES,
+            rungs7::SOLVER_BYTES,
+        ),
+        (
+            rungs13::RUNGS,
+            compare!(n10, rungs13, None::<f64>),
+            rungs13::TABLE_BYTES,
+            rungs13::SOLVER_BYTES,
+        ),
+        (
+            n10::RUNGS,
+            compare!(n10, n10, None::<f64>),
+            n10::TABLE_BYTES,
+            n10::SOLVER_BYTES,
+        ),
+    ];
+    for (rungs, (it, err, unsolved), tb, sb) in rows {
+        println!("| {rungs} | {it} | {err:.2e} | {unsolved} | {tb} | {sb} |");
+    }
+}
