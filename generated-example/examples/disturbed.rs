@@ -8,23 +8,15 @@
 //!
 //! `cargo run --release -p generated-example --example disturbed`
 
+mod common;
+
+use common::Lcg;
+
 use generated_example::quad::{self, NX, Solver, Status};
 
 const ANGLE_MAX: f64 = core::f64::consts::PI / 6.0;
 const Z_MIN: f64 = -1.0;
 const STEPS: usize = 100;
-
-struct Lcg(u64);
-
-impl Lcg {
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        lo + (hi - lo) * ((self.0 >> 11) as f64 / (1u64 << 53) as f64)
-    }
-}
 
 fn main() {
     let mut rng = Lcg(7);

@@ -9,6 +9,10 @@
 //!
 //! `cargo run --release -p generated-example --example f32_and_ladders`
 
+mod common;
+
+use common::starts;
+
 mod n10 {
     mpcgen_macros::mpc_solver!("quad.toml");
 }
@@ -26,34 +30,6 @@ mod rungs7 {
 }
 mod rungs13 {
     mpcgen_macros::mpc_solver!("ladder/quad_rungs13.toml");
-}
-
-struct Lcg(u64);
-
-impl Lcg {
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        lo + (hi - lo) * ((self.0 >> 11) as f64 / (1u64 << 53) as f64)
-    }
-}
-
-fn starts() -> Vec<[f64; 12]> {
-    let mut rng = Lcg(2024);
-    let mut all = vec![[0.0; 12]];
-    for _ in 0..20 {
-        let mut x = [0.0; 12];
-        for xi in x.iter_mut().take(3) {
-            *xi = rng.uniform(-0.2, 0.2);
-        }
-        x[3] = rng.uniform(-1.0, 1.0);
-        x[4] = rng.uniform(-1.0, 1.0);
-        x[5] = rng.uniform(-0.5, 0.5);
-        all.push(x);
-    }
-    all
 }
 
 /// Median, p95, max and sum of a list of iteration counts.

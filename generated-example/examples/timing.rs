@@ -7,6 +7,10 @@
 
 use std::time::Instant;
 
+mod common;
+
+use common::starts;
+
 mod n10 {
     mpcgen_macros::mpc_solver!("quad.toml");
 }
@@ -21,36 +25,6 @@ mod n40 {
 }
 
 const STEPS: usize = 50;
-const STARTS: usize = 20;
-
-/// Reproducible uniform numbers (the same generator as the tests').
-struct Lcg(u64);
-
-impl Lcg {
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        lo + (hi - lo) * ((self.0 >> 11) as f64 / (1u64 << 53) as f64)
-    }
-}
-
-fn starts() -> Vec<[f64; 12]> {
-    let mut rng = Lcg(2024);
-    let mut all = vec![[0.0; 12]];
-    for _ in 0..STARTS {
-        let mut x = [0.0; 12];
-        for xi in x.iter_mut().take(3) {
-            *xi = rng.uniform(-0.2, 0.2);
-        }
-        x[3] = rng.uniform(-1.0, 1.0);
-        x[4] = rng.uniform(-1.0, 1.0);
-        x[5] = rng.uniform(-0.5, 0.5);
-        all.push(x);
-    }
-    all
-}
 
 fn percentile(sorted: &[f64], p: f64) -> f64 {
     sorted[((sorted.len() - 1) as f64 * p).round() as usize]
