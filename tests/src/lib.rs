@@ -41,55 +41,232 @@ fn csc(m: &DMatrix<f64>) -> CscMatrix<f64> {
     CscMatrix::new(m.nrows(), m.ncols(), colptr, rowval, nzval)
 }
 
+/// How hard Clarabel works: `Exact` (the reference every test and the benchmark compare
+/// against) or Clarabel's own defaults (1e-8), as a user would run it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Accuracy {
+    /// Tolerances 1e-10, then the answer polished on its active set (see [`polish`]).
+    Exact,
+    /// Clarabel's defaults.
+    Default,
+}
+
+/// The condensed QP `min U'HU + q'U s.t. l <= CU <= u` of one problem, set up in Clarabel once,
+/// so that each solve only updates `q` and the bounds for the new state (what a controller
+/// would do; the KKT structure stays).
+pub struct ClarabelQp {
+    condensed: mpcgen::Condensed,
+    x_ref: DVector<f64>,
+    u_ref: DVector<f64>,
+    /// For each Clarabel row: the row of `C` it comes from and whether it is an upper bound.
+    rows: Vec<(usize, bool)>,
+    b: Vec<f64>,
+    q: Vec<f64>,
+    nu: usize,
+    accuracy: Accuracy,
+    polished: Vec<f64>,
+    solver: DefaultSolver<f64>,
+}
+
+impl ClarabelQp {
+    /// Sets up the QP of `p` with these references; `None` if Clarabel refuses it.
+    pub fn new(p: &Prepared, x_ref: &[f64], u_ref: &[f64], accuracy: Accuracy) -> Option<Self> {
+        let c = &p.condensed;
+        let (lo, hi) = c.bounds(&DVector::zeros(c.phi.ncols()));
+        // Clarabel minimises x'Px/2 + q'x subject to Ax + s = b, s >= 0: every finite bound is
+        // a row. Which bounds are finite does not depend on x0, so the rows stay fixed.
+        let mut rows = Vec::new();
+        for i in 0..c.m() {
+            if hi[i].is_finite() {
+                rows.push((i, true));
+            }
+            if lo[i].is_finite() {
+                rows.push((i, false));
+            }
+        }
+        let a = DMatrix::from_fn(rows.len(), c.n, |k, j| {
+            let (i, upper) = rows[k];
+            if upper { c.c[(i, j)] } else { -c.c[(i, j)] }
+        });
+        let p_mat = csc(&(&c.h * 2.0).upper_triangle());
+        let mut settings = DefaultSettingsBuilder::default();
+        settings.verbose(false).presolve_enable(false);
+        if accuracy == Accuracy::Exact {
+            settings
+                .tol_gap_abs(1e-10)
+                .tol_gap_rel(1e-10)
+                .tol_feas(1e-10);
+        }
+        let b = vec![0.0; rows.len()];
+        let cones = [NonnegativeConeT(b.len())];
+        let q = vec![0.0; c.n];
+        let solver =
+            DefaultSolver::new(&p_mat, &q, &csc(&a), &b, &cones, settings.build().ok()?).ok()?;
+        Some(Self {
+            condensed: c.clone(),
+            x_ref: DVector::from_column_slice(x_ref),
+            u_ref: DVector::from_column_slice(u_ref),
+            rows,
+            b,
+            q,
+            nu: p.problem.nu(),
+            accuracy,
+            polished: Vec::new(),
+            solver,
+        })
+    }
+
+    /// Solves the QP for the state `x0`; `None` if Clarabel does not report success.
+    pub fn solve(&mut self, x0: &[f64]) -> Option<&[f64]> {
+        let c = &self.condensed;
+        let x0 = DVector::from_column_slice(x0);
+        let (lo, hi) = c.bounds(&x0);
+        self.q
+            .copy_from_slice(c.linear_term(&x0, &self.x_ref, &self.u_ref).as_slice());
+        for (b, &(i, upper)) in self.b.iter_mut().zip(&self.rows) {
+            *b = if upper { hi[i] } else { -lo[i] };
+        }
+        self.solver.update_q(&self.q).ok()?;
+        self.solver.update_b(&self.b).ok()?;
+        self.solver.solve();
+        if !matches!(
+            self.solver.solution.status,
+            SolverStatus::Solved | SolverStatus::AlmostSolved
+        ) {
+            return None;
+        }
+        self.polished.clear();
+        if self.accuracy == Accuracy::Exact {
+            let u = DVector::from_column_slice(&self.solver.solution.x);
+            let q = DVector::from_column_slice(&self.q);
+            // A reference that cannot be certified is no reference.
+            let exact = polish(c, &q, &lo, &hi, &u)?;
+            self.polished.extend_from_slice(exact.as_slice());
+        }
+        Some(self.solution())
+    }
+
+    /// The stacked inputs of the last solve (whatever its status).
+    pub fn solution(&self) -> &[f64] {
+        if self.polished.is_empty() {
+            &self.solver.solution.x
+        } else {
+            &self.polished
+        }
+    }
+
+    /// Interior-point iterations of the last solve.
+    pub fn iterations(&self) -> u32 {
+        self.solver.info.iterations
+    }
+
+    /// Inputs per stage: the first input is `solution()[..inputs_per_stage()]`.
+    pub fn inputs_per_stage(&self) -> usize {
+        self.nu
+    }
+}
+
+/// Refines `u`, a near-solution of `min U'HU + q'U s.t. lo <= CU <= hi`, to the exact solution:
+/// starting from the bounds `u` (nearly) touches, solves the KKT system of a working set of
+/// active bounds, adds the most violated bound or drops the multiplier of the most wrong sign,
+/// and stops when the point holds every bound and every multiplier has the right sign (to
+/// 1e-9): then it satisfies the KKT conditions of the convex QP and is its solution. `None` if
+/// that takes more than 200 changes of the working set.
+///
+/// Why: the QPs of long horizons are badly conditioned (cond(H) 1.7e8 at N = 40), and an
+/// interior-point answer at tolerance 1e-10 was seen 3e-3 away from the solution in an input,
+/// short of a bound it should touch, with an objective only 3e-7 (relative) too high. That
+/// would make it a poor yardstick for first-input errors of 1e-3.
+pub fn polish(
+    c: &mpcgen::Condensed,
+    q: &DVector<f64>,
+    lo: &DVector<f64>,
+    hi: &DVector<f64>,
+    u: &DVector<f64>,
+) -> Option<DVector<f64>> {
+    const TOL: f64 = 1e-9;
+    let n = c.n;
+    let tol = |b: f64| TOL * (1.0 + b.abs());
+    let cu = &c.c * u;
+    // (row, upper?) of each bound in the working set.
+    let mut working: Vec<(usize, bool)> = (0..c.m())
+        .filter_map(|i| {
+            let near = |b: f64| b.is_finite() && (cu[i] - b).abs() <= 1e-6 * (1.0 + b.abs());
+            if near(hi[i]) {
+                Some((i, true))
+            } else if near(lo[i]) {
+                Some((i, false))
+            } else {
+                None
+            }
+        })
+        .collect();
+    for _ in 0..200 {
+        let k = working.len();
+        let mut kkt = DMatrix::zeros(n + k, n + k);
+        kkt.view_mut((0, 0), (n, n)).copy_from(&(&c.h * 2.0));
+        let mut rhs = DVector::zeros(n + k);
+        rhs.rows_mut(0, n).copy_from(&(-q));
+        for (j, &(i, upper)) in working.iter().enumerate() {
+            for col in 0..n {
+                kkt[(n + j, col)] = c.c[(i, col)];
+                kkt[(col, n + j)] = c.c[(i, col)];
+            }
+            rhs[n + j] = if upper { hi[i] } else { lo[i] };
+        }
+        let sol = kkt.lu().solve(&rhs)?;
+        let candidate = sol.rows(0, n).into_owned();
+        let cc = &c.c * &candidate;
+        // The most violated bound, if any.
+        let violated = (0..c.m())
+            .flat_map(|i| {
+                [
+                    (i, true, cc[i] - hi[i] - tol(hi[i])),
+                    (i, false, lo[i] - cc[i] - tol(lo[i])),
+                ]
+            })
+            .filter(|&(_, _, v)| v > 0.0)
+            .max_by(|a, b| a.2.total_cmp(&b.2));
+        if let Some((i, upper, _)) = violated {
+            working.push((i, upper));
+            continue;
+        }
+        // Upper bounds need multipliers >= 0, lower bounds <= 0.
+        let scale = 1.0 + sol.rows(n, k).amax();
+        let wrong = (0..k)
+            .map(|j| {
+                (
+                    j,
+                    if working[j].1 {
+                        -sol[n + j]
+                    } else {
+                        sol[n + j]
+                    },
+                )
+            })
+            .filter(|&(_, w)| w > TOL * scale)
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        match wrong {
+            Some((j, _)) => {
+                working.swap_remove(j);
+            }
+            None => return Some(candidate),
+        }
+    }
+    None
+}
+
 /// Solves the condensed QP `min U'HU + q'U s.t. l <= CU <= u` for this state and these
-/// references with Clarabel at high accuracy; `None` if Clarabel does not report success.
+/// references with Clarabel at high accuracy, polished on its active set; `None` if Clarabel
+/// does not report success or the polished point is not certified optimal.
 pub fn reference_solution(
     p: &Prepared,
     x0: &[f64],
     x_ref: &[f64],
     u_ref: &[f64],
 ) -> Option<DVector<f64>> {
-    let c = &p.condensed;
-    let x0 = DVector::from_column_slice(x0);
-    let q = c.linear_term(
-        &x0,
-        &DVector::from_column_slice(x_ref),
-        &DVector::from_column_slice(u_ref),
-    );
-    let (lo, hi) = c.bounds(&x0);
-    // Clarabel minimises x'Px/2 + q'x subject to Ax + s = b, s >= 0: every finite bound is a row.
-    let mut rows: Vec<Vec<f64>> = Vec::new();
-    let mut b = Vec::new();
-    for i in 0..c.m() {
-        let row: Vec<f64> = c.c.row(i).iter().copied().collect();
-        if hi[i].is_finite() {
-            rows.push(row.clone());
-            b.push(hi[i]);
-        }
-        if lo[i].is_finite() {
-            rows.push(row.iter().map(|v| -v).collect());
-            b.push(-lo[i]);
-        }
-    }
-    let a = DMatrix::from_fn(rows.len(), c.n, |i, j| rows[i][j]);
-    let p_mat = csc(&(&c.h * 2.0).upper_triangle());
-    let settings = DefaultSettingsBuilder::default()
-        .verbose(false)
-        .tol_gap_abs(1e-10)
-        .tol_gap_rel(1e-10)
-        .tol_feas(1e-10)
-        .build()
-        .ok()?;
-    let cones = [NonnegativeConeT(b.len())];
-    let mut solver =
-        DefaultSolver::new(&p_mat, q.as_slice(), &csc(&a), &b, &cones, settings).ok()?;
-    solver.solve();
-    match solver.solution.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => {
-            Some(DVector::from_vec(solver.solution.x.clone()))
-        }
-        _ => None,
-    }
+    let mut qp = ClarabelQp::new(p, x_ref, u_ref, Accuracy::Exact)?;
+    qp.solve(x0).map(DVector::from_column_slice)
 }
 
 /// The MPC cost of DESIGN.md §1 for the stacked inputs `u` (by simulation).
