@@ -1,0 +1,60 @@
+//! One `solve` of the generated a-ADMM quadcopter solver at N = 10 and N = 40 (`cargo bench
+//! -p mpcgen-bench`) at eps 1e-4, on a state six steps into a closed loop from a random start
+//! of the benchmark's box: cold, and warm from the solution one step before, shifted.
+
+use mpcgen_bench::generated::{aadmm_n10, aadmm_n40};
+use mpcgen_bench::{Generated, quad_starts};
+
+fn main() {
+    divan::main();
+}
+
+/// The states five and six steps into a closed loop from a random start of the benchmark's
+/// box (typical QPs, not the hard first one).
+fn states<G: Generated>() -> (Vec<f64>, Vec<f64>) {
+    let mut x = quad_starts(1).pop().expect("one random start");
+    let mut solver = G::configured(Some((1e-4, 1e-4)), true);
+    let mut previous = x.clone();
+    for _ in 0..6 {
+        solver.solve(&x);
+        let next = G::predict(&x, &solver.first_input());
+        previous = std::mem::replace(&mut x, next);
+    }
+    (previous, x)
+}
+
+fn cold<G: Generated>(bencher: divan::Bencher) {
+    let (_, x) = states::<G>();
+    let mut solver = G::configured(Some((1e-4, 1e-4)), false);
+    bencher.bench_local(|| solver.solve(divan::black_box(&x)));
+}
+
+fn warm<G: Generated + Clone>(bencher: divan::Bencher) {
+    let (x0, x1) = states::<G>();
+    let mut solver = G::configured(Some((1e-4, 1e-4)), true);
+    solver.solve(&x0);
+    // Each measured solve starts from the same warm start: the solution at x0, shifted.
+    bencher
+        .with_inputs(|| solver.clone())
+        .bench_local_values(|mut s| s.solve(divan::black_box(&x1)));
+}
+
+#[divan::bench]
+fn cold_n10(bencher: divan::Bencher) {
+    cold::<aadmm_n10::Solver>(bencher);
+}
+
+#[divan::bench]
+fn cold_n40(bencher: divan::Bencher) {
+    cold::<aadmm_n40::Solver>(bencher);
+}
+
+#[divan::bench]
+fn warm_n10(bencher: divan::Bencher) {
+    warm::<aadmm_n10::Solver>(bencher);
+}
+
+#[divan::bench]
+fn warm_n40(bencher: divan::Bencher) {
+    warm::<aadmm_n40::Solver>(bencher);
+}

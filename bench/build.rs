@@ -1,0 +1,118 @@
+//! Generates, with mpcgen, every solver the benchmark runs: the paper's three ADMM variants on
+//! the quadcopter at each horizon, and the larger problems of the scaling table. Each variant is
+//! `generated-example/quad.toml` with its horizon and `[solver]` table replaced, so the model is
+//! written once; the variant TOML files are written next to the code in `OUT_DIR` and their text
+//! is compiled in (`TOML`), so the benchmark condenses the same problem for Clarabel and OSQP.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+const QUAD: &str = "../generated-example/quad.toml";
+
+/// The paper's Table 1, shared by the three methods: eps_abs 1e-2, eps_rel 1e-4, 1000
+/// iterations, zero start (warm start is switched on at run time where a row asks for it).
+const TABLE_1: &str = "eps_abs = 1e-2\neps_rel = 1e-4\nmax_iter = 1000\n";
+
+/// (module prefix, `[solver]` keys beyond Table 1).
+const METHODS: [(&str, &str); 3] = [
+    ("admm", "method = \"fixed\"\nrho = 0.7\n"),
+    ("relaxed", "method = \"fixed\"\nrho = 0.7\nalpha = 1.5\n"),
+    (
+        "aadmm",
+        "method = \"adaptive\"\nrho = 0.7\nmu = 10.0\ntau_incr = 2.0\ntau_decr = 10.0\n",
+    ),
+];
+
+const HORIZONS: [usize; 4] = [10, 20, 30, 40];
+
+/// The quadcopter text with this horizon and these `[solver]` (and ladder) keys.
+fn quad_variant(base: &toml::Table, horizon: usize, solver: &str) -> String {
+    let mut t = base.clone();
+    t.insert("horizon".into(), toml::Value::Integer(horizon as i64));
+    t.insert("solver".into(), toml::Value::Table(solver.parse().unwrap()));
+    toml::to_string(&t).unwrap()
+}
+
+/// A seeded random system with `nx` states and `nu` inputs: A = I + small coupling (some modes
+/// slightly unstable), dense B, every state and input bounded, Q = I, R = 0.1 I.
+fn random_system(nx: usize, nu: usize, horizon: usize) -> String {
+    let mut seed = 0x5ca1_ab1e_u64;
+    let mut uniform = |lo: f64, hi: f64| {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
+    };
+    let rows = |n: usize, m: usize, f: &mut dyn FnMut(usize, usize) -> f64| {
+        let rows: Vec<String> = (0..n)
+            .map(|i| {
+                let row: Vec<String> = (0..m).map(|j| format!("{:?}", f(i, j))).collect();
+                format!("  [{}],", row.join(", "))
+            })
+            .collect();
+        format!("[\n{}\n]", rows.join("\n"))
+    };
+    let a = rows(nx, nx, &mut |i, j| {
+        (if i == j { 1.0 } else { 0.0 }) + uniform(-0.03, 0.03)
+    });
+    let b = rows(nx, nu, &mut |_, _| uniform(-0.1, 0.1));
+    let list = |n: usize, v: f64| format!("[{}]", vec![format!("{v:?}"); n].join(", "));
+    format!(
+        "name = \"random {nx}x{nu}\"\nhorizon = {horizon}\n\n[model]\nA = {a}\nB = {b}\n\n\
+         [cost]\nQ = {q}\nR = {r}\nP = \"Q\"\n\n[constraints]\nx_min = {xmin}\nx_max = {xmax}\n\
+         u_min = {umin}\nu_max = {umax}\n\n[solver]\nmethod = \"adaptive\"\nrho = 0.7\n",
+        q = list(nx, 1.0),
+        r = list(nu, 0.1),
+        xmin = list(nx, -2.0),
+        xmax = list(nx, 2.0),
+        umin = list(nu, -1.0),
+        umax = list(nu, 1.0),
+    )
+}
+
+fn main() {
+    println!("cargo::rerun-if-changed={QUAD}");
+    println!("cargo::rerun-if-changed=build.rs");
+    let out_dir = std::env::var("OUT_DIR").unwrap();
+    let base: toml::Table = std::fs::read_to_string(QUAD).unwrap().parse().unwrap();
+
+    let mut variants = Vec::new();
+    for n in HORIZONS {
+        for (name, keys) in METHODS {
+            variants.push((
+                format!("{name}_n{n}"),
+                quad_variant(&base, n, &format!("{keys}{TABLE_1}")),
+            ));
+        }
+    }
+    // Scaling only: one rung per decade keeps the N = 80 tables at 7 rungs (2.9 MB as f64);
+    // time per iteration does not depend on the number of rungs.
+    let aadmm = METHODS[2].1;
+    variants.push((
+        "aadmm_n80".into(),
+        quad_variant(
+            &base,
+            80,
+            &format!("{aadmm}[ladder]\nsteps_per_decade = 1\n"),
+        ),
+    ));
+    variants.push(("random_30x10_n10".into(), random_system(30, 10, 10)));
+
+    let mut code = String::new();
+    for (module, toml) in &variants {
+        let file = format!("{module}.toml");
+        std::fs::write(Path::new(&out_dir).join(&file), toml).unwrap();
+        let source = mpcgen::emit_source(toml, &file).unwrap_or_else(|e| panic!("{e}"));
+        let body = source
+            .split_once("\n\n")
+            .map_or(source.as_str(), |(_, rest)| rest);
+        writeln!(
+            code,
+            "/// Generated from `{file}` (in this build's `OUT_DIR`).\npub mod {module} {{\n\
+             /// The TOML this solver was generated from.\npub const TOML: &str = {toml:?};\n{body}\n}}\n\
+             crate::generated_solver!({module});\n"
+        )
+        .unwrap();
+    }
+    std::fs::write(Path::new(&out_dir).join("solvers.rs"), code).unwrap();
+}
