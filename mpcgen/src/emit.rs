@@ -271,15 +271,30 @@ fn kkt_solver(p: &Prepared, lits: &Literals) -> (TokenStream, TokenStream) {
             if let (Some(bj), Some(d)) = (b.get_mut(j), rest.first()) {
                 *bj *= *d;
             }
-            // Backward, L' x = y: a dot product with each column, last column first.
+            // Backward, L' x = y, last column first, two columns per pass: both dot products
+            // run over the same entries of x below the pair, so each is loaded once per two
+            // columns and the two sums are independent.
             let mut rest: &[Real] = l;
-            for j in (0..NV).rev() {
-                let Some(at) = rest.len().checked_sub(NV - j) else { return };
-                let Some((head, col)) = rest.split_at_checked(at) else { return };
+            let mut j = NV;
+            while j >= 2 {
+                j -= 2;
+                // Columns j and j + 1 are the last 2 (NV - j) - 1 entries of `rest`.
+                let Some(at) = rest.len().checked_sub(2 * (NV - j) - 1) else { return };
+                let Some((head, pair)) = rest.split_at_checked(at) else { return };
                 rest = head;
-                let Some((inv_d, below)) = col.split_first() else { return };
-                let Some((bj, after)) = b[j..].split_first_mut() else { return };
-                *bj = (*bj - dot(below, after)) * *inv_d;
+                let Some((c0, c1)) = pair.split_at_checked(NV - j) else { return };
+                let (Some((d0, below0)), Some((d1, below1))) = (c0.split_first(), c1.split_first()) else { return };
+                let Some((l10, below0)) = below0.split_first() else { return };
+                let Some([b0, b1, after @ ..]) = b.get_mut(j..) else { return };
+                let (s0, s1) = dot2(below0, below1, after);
+                let x1 = (*b1 - s1) * *d1;
+                *b0 = (*b0 - s0 - *l10 * x1) * *d0;
+                *b1 = x1;
+            }
+            if j == 1 {
+                // Column 0, the first entry of the factor, with the rest of x below it.
+                let (Some((d0, below0)), Some((b0, after))) = (l.get(..NV).and_then(<[Real]>::split_first), b.split_first_mut()) else { return };
+                *b0 = (*b0 - dot(below0, after)) * *d0;
             }
         }
 
@@ -300,6 +315,31 @@ fn kkt_solver(p: &Prepared, lits: &Literals) -> (TokenStream, TokenStream) {
                 tail += x * y;
             }
             (acc[0] + acc[2]) + (acc[1] + acc[3]) + tail
+        }
+
+        /// `(dot(a, v), dot(c, v))` in one pass over `v`, accumulated as [`dot`] does.
+        #[inline(always)]
+        fn dot2(a: &[Real], c: &[Real], v: &[Real]) -> (Real, Real) {
+            let (ac, ar) = a.as_chunks::<4>();
+            let (cc, cr) = c.as_chunks::<4>();
+            let (vc, vr) = v.as_chunks::<4>();
+            let mut sa = [0.0; 4];
+            let mut sc = [0.0; 4];
+            for ((x, z), y) in ac.iter().zip(cc).zip(vc) {
+                for t in 0..4 {
+                    sa[t] += x[t] * y[t];
+                    sc[t] += z[t] * y[t];
+                }
+            }
+            let (mut ta, mut tc) = (0.0, 0.0);
+            for ((x, z), y) in ar.iter().zip(cr).zip(vr) {
+                ta += x * y;
+                tc += z * y;
+            }
+            (
+                (sa[0] + sa[2]) + (sa[1] + sa[3]) + ta,
+                (sc[0] + sc[2]) + (sc[1] + sc[3]) + tc,
+            )
         }
     };
     (items, quote!(solve_kkt(&FACTORS[rung], &mut self.ut);))
