@@ -148,8 +148,6 @@ impl Default for Settings {
 /// Places later stages point at when a numerical step fails.
 #[derive(Debug, Clone)]
 pub struct Locations {
-    /// The file as a whole.
-    pub file: Location,
     /// `cost.R` (the Hessian's definiteness rests on it).
     pub r: Location,
     /// `solver.sigma`, else `solver.rho`, else `cost.R`.
@@ -273,7 +271,6 @@ pub fn validate(spec: &Spec, source: &str, file: &str) -> Result<Problem, Error>
         // Without either key, the weights are what scale the KKT matrices.
         .unwrap_or_else(|| cost.r.span());
     let locations = Locations {
-        file: Location::whole_file(file),
         r: cx.loc(cost.r.span()),
         sigma: cx.loc(sigma_span),
     };
@@ -333,7 +330,7 @@ pub(crate) fn count(n: usize, noun: &str) -> String {
 }
 
 /// A number for a message: plain where that reads well, scientific otherwise.
-pub(crate) fn num(x: f64) -> String {
+fn num(x: f64) -> String {
     if x == 0.0 || (1e-3..1e6).contains(&x.abs()) {
         format!("{x}")
     } else {
