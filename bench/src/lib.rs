@@ -3,8 +3,8 @@
 //!
 //! Every solver sits behind [`QpSolver`]: `solve` takes the current state and does all the
 //! work of one control step (forming the QP's state-dependent data and solving it), so timing
-//! that call alone times the same work for every solver. The closed loop itself is driven by
-//! Clarabel's high-accuracy answer ([`Trajectory`]), so at each step every solver is handed the
+//! that call alone times the same work for every solver. The closed loop itself is driven by the
+//! exact answer ([`Trajectory`]), so at each step every solver is handed the
 //! same state and therefore the same QP, and its first input is compared with that answer.
 
 use std::time::Instant;
@@ -113,11 +113,6 @@ pub fn prepared<G: Generated>() -> mpcgen::Prepared {
     mpcgen::prepare(G::TOML, "benchmark variant").expect("the build script emitted it")
 }
 
-/// The quadcopter's state reference (yaw 1 rad) of `generated-example/quad.toml`.
-pub fn quad_x_ref(p: &mpcgen::Prepared) -> Vec<f64> {
-    p.problem.x_ref.as_slice().to_vec()
-}
-
 /// Clarabel, set up once per closed loop; each solve updates q and the bounds.
 pub struct Clarabel(ClarabelQp);
 
@@ -149,7 +144,8 @@ impl QpSolver for Clarabel {
 }
 
 /// The closed loops every solver is run on: from each start, the states the plant (the model)
-/// passes through under Clarabel's high-accuracy MPC, and that answer's first input at each
+/// passes through under the exact MPC (Clarabel at tolerance 1e-10, polished and certified by
+/// [`mpcgen_tests::polish`]), and that answer's first input at each
 /// state.
 pub struct Trajectory {
     /// `states[run][step]`.

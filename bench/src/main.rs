@@ -5,7 +5,7 @@
 //!
 //! Protocol: the quadcopter at N = 10, 20, 30, 40, closed loop on the model for 50 steps from
 //! x0 = 0 and from 20 seeded random states (`mpcgen_bench::quad_starts`), 1050 QPs per
-//! horizon. The loop is driven by Clarabel's high-accuracy answer, so every solver gets the
+//! horizon. The loop is driven by the certified exact answer, so every solver gets the
 //! same state, hence the same QP, at every step, and its first input is compared with that
 //! answer. Each solver flies the first loop once untimed before it is timed on all 1050 QPs,
 //! so no solver pays for first-touch page faults on its tables. Only the solver call is timed; for
@@ -276,8 +276,9 @@ fn main() {
          1050 QPs per horizon (50 steps from x0 = 0 and from 20 seeded random states), the same \
          QP for every solver at every step. Times are of the solver call only, in µs; \
          *failed* counts solves that did not meet their tolerances (for tinympc-rs: stopped at its \
-         iteration limit); the error is the largest |u0 - u0\\*| against Clarabel at \
-         tolerance 1e-10; *x0 = 0* columns are the cumulative time and iterations of the loop \
+         iteration limit); the error is the largest |u0 - u0\\*| against the exact \
+         answer (Clarabel at tolerance 1e-10, polished on its active set and certified by the KKT \
+         conditions); *x0 = 0* columns are the cumulative time and iterations of the loop \
          from x0 = 0 over 50 steps (the paper's Figures 4 and 5). mpcgen's rows without an eps \
          use the paper's Table 1 (eps_abs 1e-2, eps_rel 1e-4).\n",
         machine(),
