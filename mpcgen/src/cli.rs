@@ -6,7 +6,9 @@ use clap::{Parser, Subcommand};
 
 /// Generates embedded MPC solvers (adaptive ADMM, no_std) from a TOML problem file.
 #[derive(Debug, Parser)]
-#[command(name = "mpcgen", version, about)]
+// Help is printed as written, never wrapped to the terminal: the same text everywhere, whether
+// or not another crate in the build turns on clap's `wrap_help` (divan, in this workspace).
+#[command(name = "mpcgen", version, about, term_width = 0)]
 pub struct Args {
     /// What to do.
     #[command(subcommand)]
