@@ -7,6 +7,10 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+#[path = "../tests/src/random.rs"]
+#[allow(dead_code, reason = "only the generator is used here")]
+mod random;
+
 const QUAD: &str = "../generated-example/quad.toml";
 
 /// The paper's Table 1, shared by the three methods: eps_abs 1e-2, eps_rel 1e-4, 1000
@@ -36,13 +40,8 @@ fn quad_variant(base: &toml::Table, horizon: usize, solver: &str) -> String {
 /// A seeded random system with `nx` states and `nu` inputs: A = I + small coupling (some modes
 /// slightly unstable), dense B, every state and input bounded, Q = I, R = 0.1 I.
 fn random_system(nx: usize, nu: usize, horizon: usize) -> String {
-    let mut seed = 0x5ca1_ab1e_u64;
-    let mut uniform = |lo: f64, hi: f64| {
-        seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
-    };
+    let mut rng = random::Lcg(0x5ca1_ab1e);
+    let mut uniform = |lo: f64, hi: f64| rng.uniform(lo, hi);
     let rows = |n: usize, m: usize, f: &mut dyn FnMut(usize, usize) -> f64| {
         let rows: Vec<String> = (0..n)
             .map(|i| {
@@ -72,6 +71,7 @@ fn random_system(nx: usize, nu: usize, horizon: usize) -> String {
 
 fn main() {
     println!("cargo::rerun-if-changed={QUAD}");
+    println!("cargo::rerun-if-changed=../tests/src/random.rs");
     println!("cargo::rerun-if-changed=build.rs");
     let out_dir = std::env::var("OUT_DIR").unwrap();
     let base: toml::Table = std::fs::read_to_string(QUAD).unwrap().parse().unwrap();

@@ -312,6 +312,22 @@ mod tests {
         );
     }
 
+    /// OSQP is given the same QP: at tight tolerances it finds the exact first input too
+    /// (`cargo test -p mpcgen-bench --features osqp`; CI has no cmake).
+    #[cfg(feature = "osqp")]
+    #[test]
+    fn osqp_solves_the_same_qp() {
+        let p = prepared::<aadmm_n10::Solver>();
+        let t = Trajectory::fly(&p, &quad_starts(2), 10, aadmm_n10::Solver::predict);
+        let how = osqp::OsqpSettings {
+            adaptive_rho: true,
+            warm_start: false,
+        };
+        let r = run(&t, || Box::new(osqp::Osqp::new(&p, 1e-8, 1e-8, how)));
+        assert_eq!(r.failed, 0);
+        assert!(r.max_input_error < 1e-4, "{}", r.max_input_error);
+    }
+
     /// The flown trajectory is the exact MPC's: a closed loop of the generated solver at tight
     /// tolerances from the same start stays on it.
     #[test]
