@@ -379,6 +379,24 @@ fn doc_lines(text: &str) -> Vec<String> {
     out
 }
 
+/// A warning when the solver's scalar type cannot resolve the condensed QP, else `None`.
+///
+/// In f32 a Hessian whose condition number exceeds 1/eps (8.4e6) leaves rounding in the KKT
+/// solves as large as the steps along its stiffest directions. On the quadcopter this is the
+/// difference between N = 10 (cond(H) 2.3e4, f32 as good as f64) and N = 40 (1.7e8, 32 of 1050
+/// closed-loop QPs stopped at max_iter with inputs up to 0.8 off). The cure is in the
+/// formulation, not in equilibration: diagonal scaling of this H raises its condition number.
+pub fn precision_warning(p: &Prepared) -> Option<String> {
+    let cond = p.condensed.h_condition;
+    let limit = 1.0 / f64::from(f32::EPSILON);
+    (p.problem.settings.scalar == Scalar::F32 && cond > limit).then(|| {
+        format!(
+            "cond(H) = {cond:.3e} is beyond what f32 resolves (1/eps = {limit:.1e}): some solves \
+             may stop at max_iter with inaccurate inputs; prefer scalar = \"f64\" or a shorter horizon"
+        )
+    })
+}
+
 /// The human-readable summary at the top of the `Solver` docs.
 fn overview(p: &Prepared, costs: &Costs) -> String {
     let (pr, c, l) = (&p.problem, &p.condensed, &p.ladder);
@@ -442,7 +460,7 @@ fn overview(p: &Prepared, costs: &Costs) -> String {
         it = costs.iteration_macs,
         sw = costs.sweep_macs,
         pm = costs.product_macs,
-    )
+    ) + &precision_warning(p).map_or_else(String::new, |w| format!("\n\nPrecision: {w}."))
 }
 
 /// Emits the solver items (to be placed inside a module) for a prepared problem. Fails only

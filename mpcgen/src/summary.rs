@@ -41,6 +41,8 @@ pub struct Summary {
     pub worst_factor_residual: f64,
     /// What the emitted solver costs, in its configured scalar type.
     pub costs: crate::emit::Costs,
+    /// Why the configured scalar type may not be enough, if it may not.
+    pub precision_warning: Option<String>,
 }
 
 impl Summary {
@@ -65,6 +67,7 @@ impl Summary {
             h_condition: c.h_condition,
             worst_factor_residual: l.residuals.iter().copied().fold(0.0, f64::max),
             costs: crate::emit::costs(p),
+            precision_warning: crate::emit::precision_warning(p),
         }
     }
 }
@@ -104,6 +107,10 @@ impl fmt::Display for Summary {
             self.costs.table_bytes, self.costs.solver_bytes, self.costs.iteration_macs
         )?;
         writeln!(f, "cond(H)           {:.3e}", self.h_condition)?;
-        write!(f, "worst factor res. {:.1e}", self.worst_factor_residual)
+        write!(f, "worst factor res. {:.1e}", self.worst_factor_residual)?;
+        if let Some(w) = &self.precision_warning {
+            write!(f, "\nwarning           {w}")?;
+        }
+        Ok(())
     }
 }

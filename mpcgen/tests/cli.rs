@@ -37,6 +37,26 @@ fn check_summarises_the_quadcopter() {
 }
 
 #[test]
+fn check_warns_when_f32_cannot_resolve_the_qp() {
+    let long = stdout(&mpcgen(&["check", "generated-example/quad_n40_f32.toml"]));
+    assert!(
+        long.contains("warning           cond(H) = 1.686e8 is beyond what f32 resolves"),
+        "{long}"
+    );
+    // The same horizon in f64, and f32 at N = 10 (cond(H) 2.3e4), are fine.
+    for file in [
+        "generated-example/quad_n40.toml",
+        "generated-example/quad_f32.toml",
+    ] {
+        let text = stdout(&mpcgen(&["check", file]));
+        assert!(
+            text.contains("cond(H)") && !text.contains("warning"),
+            "{text}"
+        );
+    }
+}
+
+#[test]
 fn errors_are_located_and_exit_non_zero() {
     let out = mpcgen(&["check", "tests/fixtures/invalid/b_rows.toml"]);
     assert_eq!(out.status.code(), Some(1));
