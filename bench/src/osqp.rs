@@ -5,6 +5,8 @@
 use nalgebra::DVector;
 use osqp::{CscMatrix, Problem, Settings, Status};
 
+use mpcgen_tests::StateQp;
+
 use crate::{Outcome, QpSolver};
 
 /// OSQP's stand-in for an infinite bound.
@@ -21,9 +23,7 @@ pub struct OsqpSettings {
 
 /// OSQP on the condensed QP `min U'HU + q'U s.t. l <= CU <= u`.
 pub struct Osqp {
-    condensed: mpcgen::Condensed,
-    x_ref: DVector<f64>,
-    u_ref: DVector<f64>,
+    qp: StateQp,
     nu: usize,
     problem: Problem,
     u0: Vec<f64>,
@@ -41,7 +41,6 @@ impl Osqp {
         };
         // OSQP minimises x'Px/2 + q'x.
         let p_mat = dense(&(&c.h * 2.0)).into_upper_tri();
-        let (lo, hi) = c.bounds(&DVector::zeros(c.phi.ncols()));
         let settings = Settings::default()
             .verbose(false)
             .eps_abs(eps_abs)
@@ -54,15 +53,13 @@ impl Osqp {
             p_mat,
             &vec![0.0; c.n],
             dense(&c.c),
-            &clip(&lo),
-            &clip(&hi),
+            &clip(&c.lower),
+            &clip(&c.upper),
             &settings,
         )
         .expect("OSQP accepts the condensed QP");
         Self {
-            condensed: c.clone(),
-            x_ref: p.problem.x_ref.clone(),
-            u_ref: p.problem.u_ref.clone(),
+            qp: StateQp::new(p, p.problem.x_ref.as_slice(), p.problem.u_ref.as_slice()),
             nu: p.problem.nu(),
             problem,
             u0: vec![0.0; p.problem.nu()],
@@ -76,10 +73,7 @@ fn clip(v: &DVector<f64>) -> Vec<f64> {
 
 impl QpSolver for Osqp {
     fn solve(&mut self, x0: &[f64]) -> Outcome {
-        let c = &self.condensed;
-        let x0 = DVector::from_column_slice(x0);
-        let q = c.linear_term(&x0, &self.x_ref, &self.u_ref);
-        let (lo, hi) = c.bounds(&x0);
+        let (q, lo, hi) = self.qp.at(x0);
         self.problem.update_lin_cost(q.as_slice());
         self.problem.update_bounds(&clip(&lo), &clip(&hi));
         let status = self.problem.solve();

@@ -51,13 +51,40 @@ pub enum Accuracy {
     Default,
 }
 
+/// One problem's condensed QP with its references fixed: what every solver handed the QP needs
+/// to form `q` and the bounds for a state (Clarabel here, OSQP in the benchmark).
+#[derive(Debug, Clone)]
+pub struct StateQp {
+    /// The condensed QP.
+    pub condensed: mpcgen::Condensed,
+    x_ref: DVector<f64>,
+    u_ref: DVector<f64>,
+}
+
+impl StateQp {
+    /// The QP of `p` with these references.
+    pub fn new(p: &Prepared, x_ref: &[f64], u_ref: &[f64]) -> Self {
+        Self {
+            condensed: p.condensed.clone(),
+            x_ref: DVector::from_column_slice(x_ref),
+            u_ref: DVector::from_column_slice(u_ref),
+        }
+    }
+
+    /// `(q, l, u)` at the state `x0`.
+    pub fn at(&self, x0: &[f64]) -> (DVector<f64>, DVector<f64>, DVector<f64>) {
+        let c = &self.condensed;
+        let x0 = DVector::from_column_slice(x0);
+        let (lo, hi) = c.bounds(&x0);
+        (c.linear_term(&x0, &self.x_ref, &self.u_ref), lo, hi)
+    }
+}
+
 /// The condensed QP `min U'HU + q'U s.t. l <= CU <= u` of one problem, set up in Clarabel once,
 /// so that each solve only updates `q` and the bounds for the new state (what a controller
 /// would do; the KKT structure stays).
 pub struct ClarabelQp {
-    condensed: mpcgen::Condensed,
-    x_ref: DVector<f64>,
-    u_ref: DVector<f64>,
+    qp: StateQp,
     /// For each Clarabel row: the row of `C` it comes from and whether it is an upper bound.
     rows: Vec<(usize, bool)>,
     b: Vec<f64>,
@@ -72,15 +99,14 @@ impl ClarabelQp {
     /// Sets up the QP of `p` with these references; `None` if Clarabel refuses it.
     pub fn new(p: &Prepared, x_ref: &[f64], u_ref: &[f64], accuracy: Accuracy) -> Option<Self> {
         let c = &p.condensed;
-        let (lo, hi) = c.bounds(&DVector::zeros(c.phi.ncols()));
         // Clarabel minimises x'Px/2 + q'x subject to Ax + s = b, s >= 0: every finite bound is
         // a row. Which bounds are finite does not depend on x0, so the rows stay fixed.
         let mut rows = Vec::new();
         for i in 0..c.m() {
-            if hi[i].is_finite() {
+            if c.upper[i].is_finite() {
                 rows.push((i, true));
             }
-            if lo[i].is_finite() {
+            if c.lower[i].is_finite() {
                 rows.push((i, false));
             }
         }
@@ -103,9 +129,7 @@ impl ClarabelQp {
         let solver =
             DefaultSolver::new(&p_mat, &q, &csc(&a), &b, &cones, settings.build().ok()?).ok()?;
         Some(Self {
-            condensed: c.clone(),
-            x_ref: DVector::from_column_slice(x_ref),
-            u_ref: DVector::from_column_slice(u_ref),
+            qp: StateQp::new(p, x_ref, u_ref),
             rows,
             b,
             q,
@@ -118,11 +142,8 @@ impl ClarabelQp {
 
     /// Solves the QP for the state `x0`; `None` if Clarabel does not report success.
     pub fn solve(&mut self, x0: &[f64]) -> Option<&[f64]> {
-        let c = &self.condensed;
-        let x0 = DVector::from_column_slice(x0);
-        let (lo, hi) = c.bounds(&x0);
-        self.q
-            .copy_from_slice(c.linear_term(&x0, &self.x_ref, &self.u_ref).as_slice());
+        let (q, lo, hi) = self.qp.at(x0);
+        self.q.copy_from_slice(q.as_slice());
         for (b, &(i, upper)) in self.b.iter_mut().zip(&self.rows) {
             *b = if upper { hi[i] } else { -lo[i] };
         }
@@ -138,9 +159,8 @@ impl ClarabelQp {
         self.polished.clear();
         if self.accuracy == Accuracy::Exact {
             let u = DVector::from_column_slice(&self.solver.solution.x);
-            let q = DVector::from_column_slice(&self.q);
             // A reference that cannot be certified is no reference.
-            let exact = polish(c, &q, &lo, &hi, &u)?;
+            let exact = polish(&self.qp.condensed, &q, &lo, &hi, &u)?;
             self.polished.extend_from_slice(exact.as_slice());
         }
         Some(self.solution())
