@@ -77,32 +77,24 @@ where
         true,
         measure(&t, || Box::new(R::configured(None, false))),
     );
-    push(
-        "a-ADMM".into(),
-        true,
-        measure(&t, || Box::new(G::configured(None, false))),
-    );
-    push(
-        "a-ADMM, warm".into(),
-        true,
-        measure(&t, || Box::new(G::configured(None, true))),
-    );
-    push(
-        format!("a-ADMM, eps {EPS:e}"),
-        false,
-        measure(&t, || Box::new(G::configured(Some((EPS, EPS)), false))),
-    );
-    push(
-        format!("a-ADMM, eps {EPS:e}, warm"),
-        false,
-        measure(&t, || Box::new(G::configured(Some((EPS, EPS)), true))),
-    );
-    // Tighter, for the accuracy the peers are held to.
-    push(
-        "a-ADMM, eps 1e-5, warm".into(),
-        false,
-        measure(&t, || Box::new(G::configured(Some((1e-5, 1e-5)), true))),
-    );
+    // Table 1's tolerances (the paper's figures), mpcgen's defaults, and 1e-5 for the accuracy
+    // the peers are held to.
+    for (tolerance, warm) in [
+        (None, false),
+        (None, true),
+        (Some(EPS), false),
+        (Some(EPS), true),
+        (Some(1e-5), true),
+    ] {
+        let eps = tolerance.map_or(String::new(), |e: f64| format!(", eps {e:e}"));
+        let label = format!("a-ADMM{eps}{}", if warm { ", warm" } else { "" });
+        let tolerances = tolerance.map(|e| (e, e));
+        push(
+            label,
+            tolerance.is_none(),
+            measure(&t, || Box::new(G::configured(tolerances, warm))),
+        );
+    }
     push(
         "Clarabel".into(),
         true,
@@ -289,10 +281,8 @@ fn main() {
         },
     );
     let mut steps = String::from("horizon,solver,step,micros,iterations\n");
+    let mut last = 0;
     for r in &rows {
-        if r.record.micros.is_empty() {
-            continue;
-        }
         let (time, its) = summaries(&r.record);
         let x0_time: f64 = r.record.micros[0].iter().sum();
         let x0_its: u32 = r.record.iterations[0].iter().sum();
@@ -323,9 +313,6 @@ fn main() {
         {
             writeln!(steps, "{},\"{}\",{k},{t:.3},{i}", r.horizon, r.solver).unwrap();
         }
-    }
-    let mut last = 0;
-    for r in &rows {
         if r.horizon != last {
             last = r.horizon;
             write!(
@@ -336,10 +323,9 @@ fn main() {
             )
             .unwrap();
         }
-        let (time, its) = summaries(&r.record);
         writeln!(
             md,
-            "| {} | {:.2} | {:.2} | {:.1} | {} | {} | {} | {} | {:.0} | {} | {:.1e} |",
+            "| {} | {:.2} | {:.2} | {:.1} | {} | {} | {} | {} | {x0_time:.0} | {x0_its} | {:.1e} |",
             r.solver,
             time.median,
             time.p95,
@@ -348,8 +334,6 @@ fn main() {
             its.p95,
             its.max,
             r.record.failed,
-            r.record.micros[0].iter().sum::<f64>(),
-            r.record.iterations[0].iter().sum::<u32>(),
             r.record.max_input_error,
         )
         .unwrap();
