@@ -78,8 +78,9 @@ impl QpSolver for Osqp {
         self.problem.update_bounds(&clip(&lo), &clip(&hi));
         let status = self.problem.solve();
         // Whatever the status, the iterate it ended on is the input a controller would apply.
-        if let Some(x) = status.x() {
-            self.u0.copy_from_slice(&x[..self.nu]);
+        if let Some(v) = status.x() {
+            self.u0
+                .copy_from_slice(&self.qp.inputs(v, x0).as_slice()[..self.nu]);
         }
         Outcome {
             solved: matches!(status, Status::Solved(_)),

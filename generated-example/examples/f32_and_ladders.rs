@@ -25,6 +25,18 @@ mod n10_f32 {
 mod n40_f32 {
     mpcgen_macros::mpc_solver!("quad_n40_f32.toml");
 }
+mod n10_lqr {
+    mpcgen_macros::mpc_solver!("feedback/quad_lqr.toml");
+}
+mod n40_lqr {
+    mpcgen_macros::mpc_solver!("feedback/quad_n40_lqr.toml");
+}
+mod n10_f32_lqr {
+    mpcgen_macros::mpc_solver!("feedback/quad_f32_lqr.toml");
+}
+mod n40_f32_lqr {
+    mpcgen_macros::mpc_solver!("feedback/quad_n40_f32_lqr.toml");
+}
 mod rungs7 {
     mpcgen_macros::mpc_solver!("ladder/quad_rungs7.toml");
 }
@@ -86,17 +98,21 @@ macro_rules! compare {
 fn main() {
     println!("f32 against f64 (1050 QPs each; iterations median, p95, max, total)");
     println!(
-        "| N | solver | eps | iterations (med p95 max total) | worst first-input error | unsolved |"
+        "| N | solver | feedback | eps | iterations (med p95 max total) | worst first-input error | unsolved |"
     );
-    println!("|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|");
     let rows = [
-        (10, "f64", compare!(n10, n10, Some(1e-3))),
-        (10, "f32", compare!(n10, n10_f32, None::<f32>)),
-        (40, "f64", compare!(n40, n40, Some(1e-3))),
-        (40, "f32", compare!(n40, n40_f32, None::<f32>)),
+        (10, "f64", "none", compare!(n10, n10, Some(1e-3))),
+        (10, "f32", "none", compare!(n10, n10_f32, None::<f32>)),
+        (40, "f64", "none", compare!(n40, n40, Some(1e-3))),
+        (40, "f32", "none", compare!(n40, n40_f32, None::<f32>)),
+        (10, "f64", "lqr", compare!(n10, n10_lqr, Some(1e-3))),
+        (10, "f32", "lqr", compare!(n10, n10_f32_lqr, None::<f32>)),
+        (40, "f64", "lqr", compare!(n40, n40_lqr, Some(1e-3))),
+        (40, "f32", "lqr", compare!(n40, n40_f32_lqr, None::<f32>)),
     ];
-    for (n, name, (it, err, unsolved)) in rows {
-        println!("| {n} | {name} | 1e-3 | {it} | {err:.2e} | {unsolved} |");
+    for (n, name, feedback, (it, err, unsolved)) in rows {
+        println!("| {n} | {name} | {feedback} | 1e-3 | {it} | {err:.2e} | {unsolved} |");
     }
     println!();
     println!("Ladder size at N = 10, f64, default eps 1e-4");

@@ -1,18 +1,29 @@
-//! Stage 3: eliminate the states and write the MPC problem as a dense QP in the inputs.
+//! Stage 3: eliminate the states and write the MPC problem as a dense QP.
 //!
-//! With `X = [x_1; ...; x_N]`, `U = [u_0; ...; u_{N-1}]` the dynamics give `X = Phi x0 + Gamma U`,
-//! `Phi = [A; A^2; ...; A^N]`, `Gamma` block lower triangular with block (i, j) = `A^(i-j) B`.
-//! With `Qbar = blkdiag(Q, ..., Q, P)`, `Rbar = blkdiag(R, ..., R)` (DESIGN.md §2):
+//! The decision variable is `V = [v_0; ...; v_{N-1}]` with `u_k = -K x_k + v_k`: with no
+//! feedback (`K = 0`, DESIGN.md §2) `V` is the input sequence `U` itself; with
+//! `feedback = "lqr"` the prediction runs in closed loop with the LQR gain, whose condensed
+//! Hessian stays well conditioned at long horizons (the open-loop one of an unstable model
+//! grows like the powers of `A`). With `A_K = A - B K`, `X = [x_1; ...; x_N]`:
 //!
 //! ```text
-//! cost(U) = U' H U + q' U + const,   H = Gamma' Qbar Gamma + Rbar
-//! q       = 2 Gamma' Qbar (Phi x0 - X_ref) - 2 Rbar U_ref
+//! X = Phi x0 + Gamma V,   Phi = [A_K; ...; A_K^N],  Gamma block (i, j) = A_K^(i-j) B
+//! U = S x0 + T V,         S block k = -K A_K^k,      T = I - K (Gamma shifted down a stage)
+//! ```
+//!
+//! With `Qbar = blkdiag(Q, ..., Q, P)`, `Rbar = blkdiag(R, ..., R)`:
+//!
+//! ```text
+//! cost(V) = V' H V + q' V + const,   H = Gamma' Qbar Gamma + T' Rbar T
+//! q       = 2 Gamma' Qbar (Phi x0 - X_ref) + 2 T' Rbar (S x0 - U_ref)
 //!         = F x0 + G_x x_ref + G_u u_ref
-//! l <= C U <= u,   C = [I; Gamma_f],   l = [U_min; X_min_f - Phi_f x0]
+//! l <= C V <= u,   C = [T; Gamma_f],   l = [U_min; X_min_f] - [S; Phi_f] x0
 //! ```
 //!
 //! `Gamma_f` keeps the rows of `Gamma` whose state has a finite bound on at least one side; the
-//! same states are kept at every stage because the bounds do not depend on the stage.
+//! same states are kept at every stage because the bounds do not depend on the stage. The
+//! constraint rows are the inputs and the kept states whatever `K` is, so the bounds, the
+//! multipliers and the residuals mean the same in both forms.
 
 use nalgebra::{DMatrix, DVector};
 
@@ -26,25 +37,26 @@ pub struct Condensed {
     pub n: usize,
     /// States (indices into x) whose bounds are kept, in order; the same at every stage.
     pub kept_states: Vec<usize>,
-    /// Hessian `H` (n x n), symmetric positive definite; the cost is `U'HU + q'U + const`.
+    /// Hessian `H` (n x n), symmetric positive definite; the cost is `V'HV + q'V + const`.
     pub h: DMatrix<f64>,
     /// `Phi` (nx N x nx): free response of the stacked states.
     pub phi: DMatrix<f64>,
     /// `Gamma` (nx N x n): forced response of the stacked states.
     pub gamma: DMatrix<f64>,
-    /// Constraint matrix `C = [I; Gamma_f]` (m x n); rows `0..n` are the inputs.
+    /// Constraint matrix `C = [T; Gamma_f]` (m x n); rows `0..n` are the inputs.
     pub c: DMatrix<f64>,
-    /// `Phi_f` (m_x x nx): the kept rows of `Phi`, which shift the state bounds with x0.
-    pub phi_f: DMatrix<f64>,
+    /// `[S; Phi_f]` (m x nx): the constrained quantities for `V = 0`, which shift the bounds
+    /// with x0 (the input rows are zero without feedback).
+    pub free: DMatrix<f64>,
     /// `F` (n x nx) in `q = F x0 + G_x x_ref + G_u u_ref`.
     pub q_from_x0: DMatrix<f64>,
     /// `G_x` (n x nx).
     pub q_from_x_ref: DMatrix<f64>,
     /// `G_u` (n x nu).
     pub q_from_u_ref: DMatrix<f64>,
-    /// Lower bounds of `C U` for x0 = 0 (m).
+    /// Lower bounds of `C V` for x0 = 0 (m).
     pub lower: DVector<f64>,
-    /// Upper bounds of `C U` for x0 = 0 (m).
+    /// Upper bounds of `C V` for x0 = 0 (m).
     pub upper: DVector<f64>,
     /// Condition number of `H` (ratio of its extreme eigenvalues).
     pub h_condition: f64,
@@ -71,13 +83,15 @@ impl Condensed {
         &self.q_from_x0 * x0 + &self.q_from_x_ref * x_ref + &self.q_from_u_ref * u_ref
     }
 
-    /// The bounds `(l, u)` on `C U` for this state.
+    /// The bounds `(l, u)` on `C V` for this state.
     pub fn bounds(&self, x0: &DVector<f64>) -> (DVector<f64>, DVector<f64>) {
-        let mut shift = DVector::zeros(self.m());
-        shift
-            .rows_mut(self.n, self.state_rows())
-            .copy_from(&(&self.phi_f * x0));
+        let shift = &self.free * x0;
         (&self.lower - &shift, &self.upper - &shift)
+    }
+
+    /// The input sequence `U = S x0 + T V` of the decision variable `v` from the state `x0`.
+    pub fn inputs(&self, v: &DVector<f64>, x0: &DVector<f64>) -> DVector<f64> {
+        self.c.rows(0, self.n) * v + self.free.rows(0, self.n) * x0
     }
 }
 
@@ -85,12 +99,14 @@ impl Condensed {
 pub fn condense(p: &Problem) -> Result<Condensed, Error> {
     let (nx, nu, big_n) = (p.nx(), p.nu(), p.horizon);
     let n = nu * big_n;
+    let gain = p.gain.clone().unwrap_or_else(|| DMatrix::zeros(nu, nx));
+    let a_k = &p.a - &p.b * &gain;
 
-    // Powers A^0..A^N, computed once.
+    // Powers A_K^0..A_K^N, computed once.
     let mut powers = Vec::with_capacity(big_n + 1);
     powers.push(DMatrix::<f64>::identity(nx, nx));
     for k in 0..big_n {
-        powers.push(&p.a * &powers[k]);
+        powers.push(&a_k * &powers[k]);
     }
     let mut phi = DMatrix::zeros(nx * big_n, nx);
     let mut gamma = DMatrix::zeros(nx * big_n, n);
@@ -101,6 +117,17 @@ pub fn condense(p: &Problem) -> Result<Condensed, Error> {
             gamma
                 .view_mut((i * nx, j * nu), (nx, nu))
                 .copy_from(&(&powers[i - j] * &p.b));
+        }
+    }
+    // u_k = v_k - K x_k, where x_k is row block k - 1 of X (and x0 for k = 0).
+    let mut t = DMatrix::<f64>::identity(n, n);
+    let mut s = DMatrix::zeros(n, nx);
+    for k in 0..big_n {
+        s.view_mut((k * nu, 0), (nu, nx))
+            .copy_from(&(-&gain * &powers[k]));
+        if k > 0 {
+            let mut rows = t.view_mut((k * nu, 0), (nu, n));
+            rows -= &gain * gamma.view(((k - 1) * nx, 0), (nx, n));
         }
     }
 
@@ -115,16 +142,17 @@ pub fn condense(p: &Problem) -> Result<Condensed, Error> {
     }
 
     let gt_qbar = gamma.transpose() * &qbar;
-    let mut h = &gt_qbar * &gamma + &rbar;
+    let tt_rbar = t.transpose() * &rbar;
+    let mut h = &gt_qbar * &gamma + &tt_rbar * &t;
     // Symmetrise away the rounding of the product so the factorisations see an exact
     // symmetric matrix.
     h = (&h + h.transpose()) * 0.5;
 
-    let q_from_x0 = &gt_qbar * &phi * 2.0;
+    let q_from_x0 = (&gt_qbar * &phi + &tt_rbar * &s) * 2.0;
     let stack_x = DMatrix::from_fn(nx * big_n, nx, |r, c| if r % nx == c { 1.0 } else { 0.0 });
     let stack_u = DMatrix::from_fn(n, nu, |r, c| if r % nu == c { 1.0 } else { 0.0 });
     let q_from_x_ref = &gt_qbar * &stack_x * -2.0;
-    let q_from_u_ref = &rbar * &stack_u * -2.0;
+    let q_from_u_ref = &tt_rbar * &stack_u * -2.0;
 
     let kept_states: Vec<usize> = (0..nx)
         .filter(|&i| p.x_min[i].is_finite() || p.x_max[i].is_finite())
@@ -132,8 +160,9 @@ pub fn condense(p: &Problem) -> Result<Condensed, Error> {
     let m_x = big_n * kept_states.len();
     let m = n + m_x;
     let mut c = DMatrix::zeros(m, n);
-    c.view_mut((0, 0), (n, n)).fill_with_identity();
-    let mut phi_f = DMatrix::zeros(m_x, nx);
+    c.view_mut((0, 0), (n, n)).copy_from(&t);
+    let mut free = DMatrix::zeros(m, nx);
+    free.view_mut((0, 0), (n, nx)).copy_from(&s);
     let mut lower = DVector::zeros(m);
     let mut upper = DVector::zeros(m);
     for k in 0..big_n {
@@ -142,11 +171,11 @@ pub fn condense(p: &Problem) -> Result<Condensed, Error> {
             upper[k * nu + j] = p.u_max[j];
         }
         for (s, &i) in kept_states.iter().enumerate() {
-            let row = k * kept_states.len() + s;
-            c.row_mut(n + row).copy_from(&gamma.row(k * nx + i));
-            phi_f.row_mut(row).copy_from(&phi.row(k * nx + i));
-            lower[n + row] = p.x_min[i];
-            upper[n + row] = p.x_max[i];
+            let row = n + k * kept_states.len() + s;
+            c.row_mut(row).copy_from(&gamma.row(k * nx + i));
+            free.row_mut(row).copy_from(&phi.row(k * nx + i));
+            lower[row] = p.x_min[i];
+            upper[row] = p.x_max[i];
         }
     }
 
@@ -170,7 +199,7 @@ pub fn condense(p: &Problem) -> Result<Condensed, Error> {
         phi,
         gamma,
         c,
-        phi_f,
+        free,
         q_from_x0,
         q_from_x_ref,
         q_from_u_ref,
@@ -208,25 +237,54 @@ mod tests {
     use super::*;
     use crate::testing::{Lcg, random_problem};
 
+    /// The inputs and stacked states `(U, X)` the decision variable `v` gives from `x0`, by
+    /// simulating `u_k = v_k - K x_k`, `x_{k+1} = A x_k + B u_k` directly.
+    fn simulate(p: &Problem, x0: &DVector<f64>, v: &DVector<f64>) -> (DVector<f64>, DVector<f64>) {
+        let (nx, nu) = (p.nx(), p.nu());
+        let mut u = DVector::zeros(nu * p.horizon);
+        let mut xs = DVector::zeros(nx * p.horizon);
+        let mut x = x0.clone();
+        for k in 0..p.horizon {
+            let mut uk = v.rows(k * nu, nu).clone_owned();
+            if let Some(gain) = &p.gain {
+                uk -= gain * &x;
+            }
+            x = &p.a * &x + &p.b * &uk;
+            u.rows_mut(k * nu, nu).copy_from(&uk);
+            xs.rows_mut(k * nx, nx).copy_from(&x);
+        }
+        (u, xs)
+    }
+
     #[test]
-    fn stacked_states_match_a_direct_simulation() {
+    fn random_problems_cover_both_decision_variables() {
+        let mut rng = Lcg(7);
+        let gains: Vec<bool> = (0..4)
+            .map(|t| random_problem(&mut rng, t).gain.is_some())
+            .collect();
+        assert!(gains.contains(&true) && gains.contains(&false));
+    }
+
+    #[test]
+    fn stacked_states_and_inputs_match_a_direct_simulation() {
         let mut rng = Lcg(7);
         for trial in 0..20 {
             let p = random_problem(&mut rng, trial);
             let c = condense(&p).unwrap();
-            let (nx, nu) = (p.nx(), p.nu());
-            let x0 = DVector::from_fn(nx, |_, _| rng.uniform(-1.0, 1.0));
-            let u = DVector::from_fn(c.n, |_, _| rng.uniform(-1.0, 1.0));
-            let stacked = &c.phi * &x0 + &c.gamma * &u;
-            let mut x = x0.clone();
-            for k in 0..p.horizon {
-                x = &p.a * &x + &p.b * u.rows(k * nu, nu);
-                let err = (&x - stacked.rows(k * nx, nx)).amax();
-                assert!(
-                    err <= 1e-9 * x.amax().max(1.0),
-                    "trial {trial} stage {k}: {err}"
-                );
-            }
+            let x0 = DVector::from_fn(p.nx(), |_, _| rng.uniform(-1.0, 1.0));
+            let v = DVector::from_fn(c.n, |_, _| rng.uniform(-1.0, 1.0));
+            let (u, xs) = simulate(&p, &x0, &v);
+            let stacked = &c.phi * &x0 + &c.gamma * &v;
+            let err = (&xs - &stacked).amax();
+            assert!(
+                err <= 1e-9 * xs.amax().max(1.0),
+                "trial {trial}: states {err}"
+            );
+            let err = (&u - c.inputs(&v, &x0)).amax();
+            assert!(
+                err <= 1e-9 * u.amax().max(1.0),
+                "trial {trial}: inputs {err}"
+            );
         }
     }
 
@@ -241,14 +299,15 @@ mod tests {
             let x_ref = DVector::from_fn(nx, |_, _| rng.uniform(-1.0, 1.0));
             let u_ref = DVector::from_fn(nu, |_, _| rng.uniform(-1.0, 1.0));
             let q = c.linear_term(&x0, &x_ref, &u_ref);
-            let at = |u: &DVector<f64>| simulated_cost(&p, &x0, u, &x_ref, &u_ref);
-            // The constant is the cost at U = 0; then the quadratic model must agree everywhere.
+            let at =
+                |v: &DVector<f64>| simulated_cost(&p, &x0, &simulate(&p, &x0, v).0, &x_ref, &u_ref);
+            // The constant is the cost at V = 0; then the quadratic model must agree everywhere.
             let zero = DVector::zeros(c.n);
             let constant = at(&zero);
             for _ in 0..5 {
-                let u = DVector::from_fn(c.n, |_, _| rng.uniform(-2.0, 2.0));
-                let model = u.dot(&(&c.h * &u)) + q.dot(&u) + constant;
-                let truth = at(&u);
+                let v = DVector::from_fn(c.n, |_, _| rng.uniform(-2.0, 2.0));
+                let model = v.dot(&(&c.h * &v)) + q.dot(&v) + constant;
+                let truth = at(&v);
                 assert!(
                     (model - truth).abs() <= 1e-9 * truth.abs().max(1.0),
                     "trial {trial}: {model} vs {truth}"
@@ -260,26 +319,31 @@ mod tests {
     #[test]
     fn bounds_shift_with_the_free_response() {
         let mut rng = Lcg(5);
-        let p = random_problem(&mut rng, 3);
-        let c = condense(&p).unwrap();
-        let x0 = DVector::from_fn(p.nx(), |_, _| rng.uniform(-1.0, 1.0));
-        let u = DVector::from_fn(c.n, |_, _| rng.uniform(-1.0, 1.0));
-        let (l, up) = c.bounds(&x0);
-        // C U is within [l, u] exactly when the simulated states are within the state bounds.
-        let cu = &c.c * &u;
-        let stacked = &c.phi * &x0 + &c.gamma * &u;
-        for k in 0..p.horizon {
-            for (s, &i) in c.kept_states.iter().enumerate() {
-                let row = c.n + k * c.kept_states.len() + s;
-                let x = stacked[k * p.nx() + i];
-                assert!(
-                    ((cu[row] - l[row]) - (x - p.x_min[i])).abs() < 1e-9
-                        || p.x_min[i].is_infinite()
-                );
-                assert!(
-                    ((up[row] - cu[row]) - (p.x_max[i] - x)).abs() < 1e-9
-                        || p.x_max[i].is_infinite()
-                );
+        for trial in 0..8 {
+            let p = random_problem(&mut rng, trial);
+            let c = condense(&p).unwrap();
+            let x0 = DVector::from_fn(p.nx(), |_, _| rng.uniform(-1.0, 1.0));
+            let v = DVector::from_fn(c.n, |_, _| rng.uniform(-1.0, 1.0));
+            let (l, up) = c.bounds(&x0);
+            // Each row's slack to its bounds is the simulated input's or state's slack.
+            let cv = &c.c * &v;
+            let (u, xs) = simulate(&p, &x0, &v);
+            let mut rows = Vec::new();
+            for k in 0..p.horizon {
+                for j in 0..p.nu() {
+                    rows.push((k * p.nu() + j, u[k * p.nu() + j], p.u_min[j], p.u_max[j]));
+                }
+            }
+            for k in 0..p.horizon {
+                for (s, &i) in c.kept_states.iter().enumerate() {
+                    let row = c.n + k * c.kept_states.len() + s;
+                    rows.push((row, xs[k * p.nx() + i], p.x_min[i], p.x_max[i]));
+                }
+            }
+            assert_eq!(rows.len(), c.m());
+            for (row, value, min, max) in rows {
+                assert!(min.is_infinite() || ((cv[row] - l[row]) - (value - min)).abs() < 1e-9);
+                assert!(max.is_infinite() || ((up[row] - cv[row]) - (max - value)).abs() < 1e-9);
             }
         }
     }

@@ -7,7 +7,7 @@
 //! |---|---|---|
 //! | parse | [`spec`] | the file as written, with byte spans |
 //! | check | [`validate`] | a [`Problem`] whose sizes and definiteness are guaranteed |
-//! | condense | [`condense`] | the dense QP in the inputs ([`Condensed`]) |
+//! | condense | [`condense`] | the dense QP in the inputs, or in `v` of `u = -Kx + v` ([`Condensed`]) |
 //! | precompute | [`ladder`] | the rho ladder and one Cholesky factor per rung ([`Ladder`]) |
 //!
 //! [`prepare`] runs them all; every error points into the TOML file:

@@ -1,4 +1,4 @@
-//! The discrete algebraic Riccati equation, for `P = "dare"`.
+//! The discrete algebraic Riccati equation, for `P = "dare"` and `feedback = "lqr"`.
 //!
 //! ```text
 //! P = Q + A'PA - A'PB (R + B'PB)^{-1} B'PA
@@ -103,18 +103,28 @@ pub fn riccati_residual(
     (rhs - p).norm()
 }
 
-/// Spectral radius of `A - B K` with the LQR gain `K = (R + B'PB)^{-1} B'PA`.
+/// The LQR gain `K = (R + B'PB)^{-1} B'PA` for the Riccati solution `P`; `None` if
+/// `R + B'PB` is singular.
+pub fn lqr_gain(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    p: &DMatrix<f64>,
+) -> Option<DMatrix<f64>> {
+    let s = r + b.transpose() * p * b;
+    Some(s.try_inverse()? * b.transpose() * p * a)
+}
+
+/// Spectral radius of `A - B K` with the LQR gain `K`.
 fn closed_loop_radius(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,
     r: &DMatrix<f64>,
     p: &DMatrix<f64>,
 ) -> f64 {
-    let s = r + b.transpose() * p * b;
-    let Some(s_inv) = s.try_inverse() else {
+    let Some(k) = lqr_gain(a, b, r, p) else {
         return f64::INFINITY;
     };
-    let k = s_inv * b.transpose() * p * a;
     let acl = a - b * k;
     acl.complex_eigenvalues()
         .iter()

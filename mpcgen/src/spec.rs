@@ -109,6 +109,8 @@ pub struct SolverSpec {
     pub tau_decr: Option<Spanned<f64>>,
     /// `"f64"` or `"f32"`.
     pub scalar: Option<Spanned<Scalar>>,
+    /// `"none"` or `"lqr"`: what the condensed QP's decision variable is.
+    pub feedback: Option<Spanned<Feedback>>,
     /// `[solver.ladder]`.
     pub ladder: Option<Spanned<LadderSpec>>,
 }
@@ -143,6 +145,18 @@ pub enum Scalar {
     F64,
     /// `f32`; factors are computed in f64 and rounded once.
     F32,
+}
+
+/// The decision variable of the condensed QP.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Feedback {
+    /// The inputs themselves, `U`.
+    None,
+    /// `v` in `u_k = -K x_k + v_k`, with `K` the LQR gain of `(A, B, Q, R)`: the prediction
+    /// runs in closed loop, which keeps the condensed Hessian well conditioned at long
+    /// horizons.
+    Lqr,
 }
 
 /// A weight or model matrix as written: a list of numbers (a diagonal) or a list of rows.

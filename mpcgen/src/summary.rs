@@ -21,6 +21,8 @@ pub struct Summary {
     pub constraint_rows: usize,
     /// Of those, state rows.
     pub state_rows: usize,
+    /// The decision variable of the condensed QP.
+    pub feedback: crate::validate::Feedback,
     /// Rungs on the ladder.
     pub rungs: usize,
     /// Smallest and largest rung.
@@ -57,6 +59,7 @@ impl Summary {
             variables: c.n,
             constraint_rows: c.m(),
             state_rows: c.state_rows(),
+            feedback: pr.settings.feedback,
             rungs: l.len(),
             rho_range: (l.rhos[0], l.rhos[l.len() - 1]),
             initial_rho: l.rhos[l.initial],
@@ -85,6 +88,15 @@ impl fmt::Display for Summary {
             f,
             "constraint rows   {} ({} input rows + {} state rows)",
             self.constraint_rows, self.variables, self.state_rows
+        )?;
+        writeln!(
+            f,
+            "decision variable {}",
+            match self.feedback {
+                crate::validate::Feedback::None => "the inputs u_k",
+                crate::validate::Feedback::Lqr =>
+                    "v_k in u_k = -K x_k + v_k, K the LQR gain (feedback = \"lqr\")",
+            }
         )?;
         writeln!(
             f,

@@ -34,7 +34,8 @@ fn rows(rng: &mut Lcg, r: usize, c: usize, scale: f64) -> String {
 }
 
 /// A random problem with 1..=5 states, 1..=3 inputs, horizon 1..=8, a full PSD Q, a diagonal
-/// R, some finite state bounds, and (for odd trials) a DARE terminal weight.
+/// R, some finite state bounds, (for odd trials) a DARE terminal weight and (for trials 2 and 3
+/// mod 4) the LQR prestabilisation.
 pub fn random_problem(rng: &mut Lcg, trial: usize) -> Problem {
     let nx = 1 + rng.below(5);
     let nu = 1 + rng.below(3);
@@ -66,9 +67,10 @@ pub fn random_problem(rng: &mut Lcg, trial: usize) -> Problem {
         })
         .collect();
     let p = if trial % 2 == 1 { "P = \"dare\"\n" } else { "" };
+    let feedback = if trial % 4 >= 2 { "lqr" } else { "none" };
     let toml = format!(
         "horizon = {horizon}\n[model]\nA = {a}\nB = {b}\n[cost]\nQ = [{}]\nR = [{}]\n{p}\
-         [constraints]\nx_max = [{}]\nu_min = [{}]\nu_max = [{}]\n",
+         [constraints]\nx_max = [{}]\nu_min = [{}]\nu_max = [{}]\n[solver]\nfeedback = \"{feedback}\"\n",
         q.join(", "),
         r.join(", "),
         x_max.join(", "),

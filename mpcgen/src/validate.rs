@@ -14,7 +14,7 @@ use crate::error::{Diagnostic, Error, Location};
 use crate::riccati;
 use crate::spec::{self, Entry, MatrixSpec, Spec, TerminalSpec};
 
-pub use crate::spec::{Method, Scalar};
+pub use crate::spec::{Feedback, Method, Scalar};
 
 /// Longest horizon accepted; beyond it the dense condensed matrices and the factor tables grow
 /// past what an embedded target can hold (and what rustc compiles in reasonable time).
@@ -44,6 +44,8 @@ pub struct Problem {
     pub p: DMatrix<f64>,
     /// Where `p` came from.
     pub terminal: Terminal,
+    /// The prestabilising gain `K` (nu x nx) of `u_k = -K x_k + v_k`, for `feedback = "lqr"`.
+    pub gain: Option<DMatrix<f64>>,
     /// Default state reference.
     pub x_ref: DVector<f64>,
     /// Default input reference.
@@ -113,6 +115,8 @@ pub struct Settings {
     pub tau_decr: f64,
     /// Scalar type of the generated code.
     pub scalar: Scalar,
+    /// Decision variable of the condensed QP.
+    pub feedback: Feedback,
     /// Smallest rung, > 0.
     pub rho_min: f64,
     /// Largest rung, > rho_min.
@@ -138,6 +142,7 @@ impl Default for Settings {
             tau_incr: 2.0,
             tau_decr: 10.0,
             scalar: Scalar::F64,
+            feedback: Feedback::None,
             rho_min: 1e-3,
             rho_max: 1e3,
             steps_per_decade: 3,
@@ -262,6 +267,29 @@ pub fn validate(spec: &Spec, source: &str, file: &str) -> Result<Problem, Error>
         check_f32_range(&mut cx, spec);
     }
 
+    let gain = match (&settings, &a, &b, &q, &r) {
+        (Some(s), Some(a), Some(b), Some(q), Some(r))
+            if s.feedback == Feedback::Lqr && nx.is_some() && nu.is_some() =>
+        {
+            // With P = "dare" the Riccati solution is already at hand.
+            let riccati = match (&p, terminal) {
+                (Some(p), Terminal::Riccati) => Ok(p.clone()),
+                _ => riccati::solve_dare(a, b, q, r),
+            };
+            let span = spec.solver.feedback.as_ref().map_or(0..0, |f| f.span());
+            match riccati.and_then(|p| {
+                riccati::lqr_gain(a, b, r, &p).ok_or_else(|| "R + B'PB is singular".to_string())
+            }) {
+                Ok(k) => Some(k),
+                Err(why) => {
+                    cx.err(span, format!("solver.feedback = \"lqr\": {why}"));
+                    None
+                }
+            }
+        }
+        _ => None,
+    };
+
     let sigma_span = spec
         .solver
         .sigma
@@ -305,6 +333,7 @@ pub fn validate(spec: &Spec, source: &str, file: &str) -> Result<Problem, Error>
             r,
             p,
             terminal,
+            gain,
             x_ref,
             u_ref,
             x_min,
@@ -981,6 +1010,7 @@ fn settings(cx: &mut Ctx, s: &spec::SolverSpec) -> Option<Settings> {
         tau_incr,
         tau_decr,
         scalar: s.scalar.as_ref().map_or(d.scalar, |x| *x.get_ref()),
+        feedback: s.feedback.as_ref().map_or(d.feedback, |x| *x.get_ref()),
         rho_min,
         rho_max,
         steps_per_decade,

@@ -78,6 +78,15 @@ impl StateQp {
         let (lo, hi) = c.bounds(&x0);
         (c.linear_term(&x0, &self.x_ref, &self.u_ref), lo, hi)
     }
+
+    /// The stacked inputs the QP's decision variable `v` stands for at the state `x0` (`v`
+    /// itself without feedback).
+    pub fn inputs(&self, v: &[f64], x0: &[f64]) -> DVector<f64> {
+        self.condensed.inputs(
+            &DVector::from_column_slice(v),
+            &DVector::from_column_slice(x0),
+        )
+    }
 }
 
 /// The condensed QP `min U'HU + q'U s.t. l <= CU <= u` of one problem, set up in Clarabel once,
@@ -91,7 +100,8 @@ pub struct ClarabelQp {
     q: Vec<f64>,
     nu: usize,
     accuracy: Accuracy,
-    polished: Vec<f64>,
+    /// The input sequence of the last solve.
+    inputs: Vec<f64>,
     solver: DefaultSolver<f64>,
 }
 
@@ -135,7 +145,7 @@ impl ClarabelQp {
             q,
             nu: p.problem.nu(),
             accuracy,
-            polished: Vec::new(),
+            inputs: Vec::new(),
             solver,
         })
     }
@@ -156,23 +166,21 @@ impl ClarabelQp {
         ) {
             return None;
         }
-        self.polished.clear();
+        let mut v = DVector::from_column_slice(&self.solver.solution.x);
         if self.accuracy == Accuracy::Exact {
-            let u = DVector::from_column_slice(&self.solver.solution.x);
             // A reference that cannot be certified is no reference.
-            let exact = polish(&self.qp.condensed, &q, &lo, &hi, &u)?;
-            self.polished.extend_from_slice(exact.as_slice());
+            v = polish(&self.qp.condensed, &q, &lo, &hi, &v)?;
         }
+        let u = self.qp.inputs(v.as_slice(), x0);
+        self.inputs.clear();
+        self.inputs.extend_from_slice(u.as_slice());
         Some(self.solution())
     }
 
-    /// The stacked inputs of the last solve (whatever its status).
+    /// The stacked inputs of the last successful solve (the QP's decision variable mapped to
+    /// the inputs it stands for).
     pub fn solution(&self) -> &[f64] {
-        if self.polished.is_empty() {
-            &self.solver.solution.x
-        } else {
-            &self.polished
-        }
+        &self.inputs
     }
 
     /// Interior-point iterations of the last solve.
@@ -186,7 +194,8 @@ impl ClarabelQp {
     }
 }
 
-/// Refines `u`, a near-solution of `min U'HU + q'U s.t. lo <= CU <= hi`, to the exact solution:
+/// Refines `u`, a near-solution of `min U'HU + q'U s.t. lo <= CU <= hi` (`U` being the decision
+/// variable of the condensed QP, whatever its feedback), to the exact solution:
 /// starting from the bounds `u` (nearly) touches, solves the KKT system of a working set of
 /// active bounds, adds the most violated bound or drops the multiplier of the most wrong sign,
 /// and stops when the point holds every bound and every multiplier has the right sign (to
@@ -300,12 +309,22 @@ pub fn objective(p: &Prepared, x0: &[f64], u: &DVector<f64>, x_ref: &[f64], u_re
     )
 }
 
-/// The largest amount by which `u` violates a bound of the condensed QP at this state.
+/// The largest amount by which the stacked inputs `u`, or the states they lead to from `x0`
+/// (by simulation), violate a bound of the problem.
 pub fn bound_violation(p: &Prepared, x0: &[f64], u: &DVector<f64>) -> f64 {
-    let c = &p.condensed;
-    let (lo, hi) = c.bounds(&DVector::from_column_slice(x0));
-    let cu = &c.c * u;
-    (0..c.m())
-        .map(|i| (lo[i] - cu[i]).max(cu[i] - hi[i]).max(0.0))
-        .fold(0.0, f64::max)
+    let pr = &p.problem;
+    let outside = |v: f64, lo: f64, hi: f64| (lo - v).max(v - hi).max(0.0);
+    let mut x = DVector::from_column_slice(x0);
+    let mut worst = 0.0f64;
+    for k in 0..pr.horizon {
+        let uk = u.rows(k * pr.nu(), pr.nu());
+        for j in 0..pr.nu() {
+            worst = worst.max(outside(uk[j], pr.u_min[j], pr.u_max[j]));
+        }
+        x = &pr.a * &x + &pr.b * uk;
+        for i in 0..pr.nx() {
+            worst = worst.max(outside(x[i], pr.x_min[i], pr.x_max[i]));
+        }
+    }
+    worst
 }

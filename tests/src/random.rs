@@ -66,7 +66,7 @@ fn gram(rng: &mut Lcg, n: usize, shift: f64) -> Vec<Vec<f64>> {
 /// unstable; B in [-1, 1]; Q diagonal (some zeros) or full PSD; R diagonal or full PD; P = Q or
 /// the Riccati solution; each state and input bounded (on a random side or both) or not, with
 /// every bound keeping 0 strictly inside so that x0 = 0 with U = 0 is feasible; random
-/// references.
+/// references; for about 30% the LQR prestabilisation (`feedback = "lqr"`).
 pub fn problem(rng: &mut Lcg) -> String {
     let nx = rng.int(1, 8);
     let nu = rng.int(1, 4);
@@ -134,9 +134,11 @@ pub fn problem(rng: &mut Lcg) -> String {
     let (u_min, u_max) = bound(nu, 0.7, 1.0);
     let x_ref: Vec<f64> = (0..nx).map(|_| rng.uniform(-1.0, 1.0)).collect();
     let u_ref: Vec<f64> = (0..nu).map(|_| rng.uniform(-0.3, 0.3)).collect();
+    // Drawn last, so that adding it did not change the problems drawn before.
+    let feedback = if rng.next_f64() < 0.3 { "lqr" } else { "none" };
     format!(
         "horizon = {horizon}\n[model]\nA = {}\nB = {}\n[cost]\nQ = {q}\nR = {r}\n{p}x_ref = {}\nu_ref = {}\n\
-         [constraints]\nx_min = {}\nx_max = {}\nu_min = {}\nu_max = {}\n",
+         [constraints]\nx_min = {}\nx_max = {}\nu_min = {}\nu_max = {}\n[solver]\nfeedback = \"{feedback}\"\n",
         rows(&a),
         rows(&b),
         list(&x_ref),

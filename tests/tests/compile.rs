@@ -53,6 +53,7 @@ exercise!(oscillator, "fixtures/oscillator.toml");
 exercise!(relaxed_fixed_rho, "fixtures/relaxed_fixed_rho.toml");
 exercise!(dare_terminal, "fixtures/dare_terminal.toml");
 exercise!(references, "fixtures/references.toml");
+exercise!(double_integrator_lqr, "fixtures/double_integrator_lqr.toml");
 exercise!(quadcopter, "../generated-example/quad.toml");
 
 /// The fixture list above is complete.

@@ -11,6 +11,10 @@ mod f64_solver {
 mod f32_solver {
     mpcgen_macros::mpc_solver!("../generated-example/quad_f32.toml");
 }
+mod f32_lqr_solver {
+    // The closed-loop recursions of feedback = "lqr".
+    mpcgen_macros::mpc_solver!("../generated-example/feedback/quad_f32_lqr.toml");
+}
 mod small {
     // Straight-line triangular solves (few variables) instead of table loops.
     mpcgen_macros::mpc_solver!("fixtures/oscillator.toml");
@@ -63,6 +67,7 @@ macro_rules! proven {
 
 proven!(f64_checked, f64_solver);
 proven!(f32_checked, f32_solver);
+proven!(f32_lqr_checked, f32_lqr_solver);
 proven!(small_checked, small);
 
 #[test]
@@ -94,6 +99,22 @@ fn checked_wrappers_run() {
     );
     f32_checked::references(&mut s, &[0.0; 12], &[0.0; 4]);
     let _ = f32_checked::step(&x32, &[0.0; 4]);
+
+    let mut s = f32_lqr_checked::new();
+    f32_lqr_checked::settings(&mut s, true, 1000);
+    f32_lqr_checked::references(&mut s, &[0.0; 12], &[0.0; 4]);
+    assert_eq!(
+        f32_lqr_checked::solve(&mut s, &x32).unwrap().status,
+        f32_lqr_solver::Status::Solved
+    );
+    assert_eq!(
+        f32_lqr_checked::first_input(&s),
+        f32_lqr_checked::inputs(&s)[0]
+    );
+    let _ = (
+        f32_lqr_checked::duals(&s),
+        f32_lqr_checked::step(&x32, &[0.0; 4]),
+    );
 
     let mut s = small_checked::new();
     small_checked::settings(&mut s, true, 1000);

@@ -37,7 +37,12 @@ fn random_problems_match_clarabel_and_satisfy_kkt() {
     for (k, case) in CASES.iter().enumerate() {
         let ctx = format!("case {k}:\n{}", case.toml);
         let p = mpcgen::prepare(case.toml, "random.toml").unwrap();
-        let c = &p.condensed;
+        // The KKT conditions are checked in the open-loop form of DESIGN.md §2 whatever the
+        // solver's decision variable: with feedback, U = S x0 + T V (T invertible) is a change
+        // of variables that leaves the constraint rows and their multipliers as they are.
+        let mut open = p.problem.clone();
+        open.gain = None;
+        let c = &mpcgen::condense::condense(&open).unwrap();
         let x_ref: Vec<f64> = p.problem.x_ref.iter().copied().collect();
         let u_ref: Vec<f64> = p.problem.u_ref.iter().copied().collect();
         let x0 = vec![0.0; p.problem.nx()];

@@ -10,6 +10,9 @@ mod quad10 {
 mod quad40 {
     mpcgen_macros::mpc_solver!("../generated-example/quad_n40.toml");
 }
+mod quad40_lqr {
+    mpcgen_macros::mpc_solver!("../generated-example/feedback/quad_n40_lqr.toml");
+}
 
 const X_REF: [f64; 12] = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
 const U_REF: [f64; 4] = [0.0; 4];
@@ -57,4 +60,9 @@ compare_with_clarabel!(
     quadcopter_n40_matches_clarabel,
     quad40,
     "../generated-example/quad_n40.toml"
+);
+compare_with_clarabel!(
+    prestabilised_quadcopter_n40_matches_clarabel,
+    quad40_lqr,
+    "../generated-example/feedback/quad_n40_lqr.toml"
 );
