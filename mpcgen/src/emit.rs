@@ -708,6 +708,55 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
         Method::Fixed => quote! {},
     };
 
+    // With every input bounded, the state rows' multipliers alone give a certificate that
+    // needs no tolerance on C' dy (see the emitted docs).
+    let boxed = c.state_rows() > 0
+        && pr
+            .u_min
+            .iter()
+            .chain(pr.u_max.iter())
+            .all(|b| b.is_finite());
+    let (box_x0, box_call, box_fn) = if boxed {
+        (
+            quote!(x0),
+            quote!(self.infeasible_in_box(x0, &dy, eps)),
+            quote! {
+                /// The certificate for bounded inputs: a feasible plan keeps the states within
+                /// their bounds, so `dy_x' X <= x_max' max(dy_x, 0) + x_min' min(dy_x, 0)` for
+                /// the state rows `dy_x` of `dy`. With `X = Phi x0 + Gamma U` (open loop, the
+                /// same states whatever the decision variable), the left side is at least
+                /// `(Phi' dy_x)' x0 + min over the input box of (Gamma' dy_x)' U`; if even that
+                /// exceeds the right side (by `eps`), no plan in the box is feasible. Unlike
+                /// Banjac's test it asks nothing of `C' dy`, so it holds as soon as `dy` points
+                /// at the bounds that conflict.
+                fn infeasible_in_box(&self, x0: &[Real; NX], dy: &[Real; NC], eps: Real) -> bool {
+                    let mut lam = [0.0; NX];
+                    let (mut least, mut support) = (0.0, 0.0);
+                    for k in (0..HORIZON).rev() {
+                        lam = at_mul(&lam);
+                        #base
+                        #(
+                            let d = dy[#kept_pos];
+                            lam[#kept_idx] += d;
+                            support += if d > 0.0 { X_HI[#kept_at] * d } else if d < 0.0 { X_LO[#kept_at] * d } else { 0.0 };
+                        )*
+                        let g = bt_mul(&lam);
+                        for j in 0..NU {
+                            least += if g[j] > 0.0 { g[j] * LO_INIT[k * NU + j] } else { g[j] * HI_INIT[k * NU + j] };
+                        }
+                    }
+                    let free = at_mul(&lam);
+                    for i in 0..NX {
+                        least += free[i] * x0[i];
+                    }
+                    least > support + eps
+                }
+            },
+        )
+    } else {
+        (quote!(_x0), quote!(false), TokenStream::new())
+    };
+
     let doc = doc_lines(&overview(p, &costs));
     let real_doc = format!(" The scalar type of this solver ({}).", real_ty);
     let table_bytes = int(costs.table_bytes);
@@ -795,9 +844,11 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
             /// `max_iter` iterations ran first; the last iterate is still available.
             MaxIterations,
             /// No input sequence meets the bounds from this state: the change `dy` of the dual
-            /// iterate over the last few iterations is a certificate (Banjac et al. 2019),
-            /// `||C' dy|| <= eps ||dy||` and `u' max(dy, 0) + l' min(dy, 0) < -eps ||dy||`
-            /// (infinity norms), checked every few iterations. The last iterate is still available; the next solve starts cold.
+            /// iterate over the last few iterations is a certificate, checked every few
+            /// iterations: Banjac et al. 2019, `||C' dy|| <= eps ||dy||` and
+            /// `u' max(dy, 0) + l' min(dy, 0) < -eps ||dy||` (infinity norms), or, when every
+            /// input is bounded, the state rows of `dy` alone conflict with the input box. The
+            /// last iterate is still available; the next solve starts cold.
             PrimalInfeasible,
         }
 
@@ -933,7 +984,7 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
                         break;
                     }
                     if iterations % INFEASIBILITY_CHECK_EVERY == 0 {
-                        if self.primal_infeasible(&checkpoint.0, &checkpoint.1) {
+                        if self.primal_infeasible(x0, &checkpoint.0, &checkpoint.1) {
                             status = Status::PrimalInfeasible;
                             break;
                         }
@@ -1041,11 +1092,12 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
                 }
             }
 
-            /// Banjac et al.'s primal infeasibility certificate on the dual step `dy = y - y_old`
-            /// (by Farkas' lemma any such `dy` proves infeasibility, however it was found),
-            /// first projected on the cone the bounds allow (no positive part where the upper
-            /// bound is infinite, no negative part where the lower one is).
-            fn primal_infeasible(&self, y_old: &[Real; NC], cty_old: &[[Real; NU]; HORIZON]) -> bool {
+            /// Primal infeasibility certificates on the dual step `dy = y - y_old` (by Farkas'
+            /// lemma any such `dy` proves infeasibility, however it was found), first projected
+            /// on the cone the bounds allow (no positive part where the upper bound is
+            /// infinite, no negative part where the lower one is): Banjac et al.'s test, then,
+            /// when every input is bounded, the sharper one of [`Solver::infeasible_in_box`].
+            fn primal_infeasible(&self, #box_x0: &[Real; NX], y_old: &[Real; NC], cty_old: &[[Real; NU]; HORIZON]) -> bool {
                 let mut dy = [0.0; NC];
                 let mut projected = false;
                 let (mut dy_max, mut support) = (0.0, 0.0);
@@ -1066,22 +1118,26 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
                     return false;
                 }
                 let eps = self.settings.eps_prim_inf * dy_max;
-                if !(support < -eps) {
-                    return false;
-                }
-                // C' dy: from the C'y already computed unless the projection changed dy.
-                let mut ct_dy = [[0.0; NU]; HORIZON];
-                if projected {
-                    ct_mul(&dy, &mut ct_dy);
-                } else {
-                    for k in 0..HORIZON {
-                        for j in 0..NU {
-                            ct_dy[k][j] = self.cty[k][j] - cty_old[k][j];
+                if support < -eps {
+                    // C' dy: from the C'y already computed unless the projection changed dy.
+                    let mut ct_dy = [[0.0; NU]; HORIZON];
+                    if projected {
+                        ct_mul(&dy, &mut ct_dy);
+                    } else {
+                        for k in 0..HORIZON {
+                            for j in 0..NU {
+                                ct_dy[k][j] = self.cty[k][j] - cty_old[k][j];
+                            }
                         }
                     }
+                    if ct_dy.as_flattened().iter().all(|v| (if *v < 0.0 { -*v } else { *v }) <= eps) {
+                        return true;
+                    }
                 }
-                ct_dy.as_flattened().iter().all(|v| (if *v < 0.0 { -*v } else { *v }) <= eps)
+                #box_call
             }
+
+            #box_fn
 
             /// The current rung, provably on the ladder (so indexing with it cannot fail).
             fn rung(&self) -> usize {

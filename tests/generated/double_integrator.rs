@@ -124,9 +124,11 @@ mod solver {
         /// `max_iter` iterations ran first; the last iterate is still available.
         MaxIterations,
         /// No input sequence meets the bounds from this state: the change `dy` of the dual
-        /// iterate over the last few iterations is a certificate (Banjac et al. 2019),
-        /// `||C' dy|| <= eps ||dy||` and `u' max(dy, 0) + l' min(dy, 0) < -eps ||dy||`
-        /// (infinity norms), checked every few iterations. The last iterate is still available; the next solve starts cold.
+        /// iterate over the last few iterations is a certificate, checked every few
+        /// iterations: Banjac et al. 2019, `||C' dy|| <= eps ||dy||` and
+        /// `u' max(dy, 0) + l' min(dy, 0) < -eps ||dy||` (infinity norms), or, when every
+        /// input is bounded, the state rows of `dy` alone conflict with the input box. The
+        /// last iterate is still available; the next solve starts cold.
         PrimalInfeasible,
     }
     /// What a solve did.
@@ -267,7 +269,7 @@ mod solver {
                     break;
                 }
                 if iterations % INFEASIBILITY_CHECK_EVERY == 0 {
-                    if self.primal_infeasible(&checkpoint.0, &checkpoint.1) {
+                    if self.primal_infeasible(x0, &checkpoint.0, &checkpoint.1) {
                         status = Status::PrimalInfeasible;
                         break;
                     }
@@ -371,12 +373,14 @@ mod solver {
                 self.q[k] = g;
             }
         }
-        /// Banjac et al.'s primal infeasibility certificate on the dual step `dy = y - y_old`
-        /// (by Farkas' lemma any such `dy` proves infeasibility, however it was found),
-        /// first projected on the cone the bounds allow (no positive part where the upper
-        /// bound is infinite, no negative part where the lower one is).
+        /// Primal infeasibility certificates on the dual step `dy = y - y_old` (by Farkas'
+        /// lemma any such `dy` proves infeasibility, however it was found), first projected
+        /// on the cone the bounds allow (no positive part where the upper bound is
+        /// infinite, no negative part where the lower one is): Banjac et al.'s test, then,
+        /// when every input is bounded, the sharper one of [`Solver::infeasible_in_box`].
         fn primal_infeasible(
             &self,
+            x0: &[Real; NX],
             y_old: &[Real; NC],
             cty_old: &[[Real; NU]; HORIZON],
         ) -> bool {
@@ -409,20 +413,71 @@ mod solver {
                 return false;
             }
             let eps = self.settings.eps_prim_inf * dy_max;
-            if !(support < -eps) {
-                return false;
-            }
-            let mut ct_dy = [[0.0; NU]; HORIZON];
-            if projected {
-                ct_mul(&dy, &mut ct_dy);
-            } else {
-                for k in 0..HORIZON {
-                    for j in 0..NU {
-                        ct_dy[k][j] = self.cty[k][j] - cty_old[k][j];
+            if support < -eps {
+                let mut ct_dy = [[0.0; NU]; HORIZON];
+                if projected {
+                    ct_mul(&dy, &mut ct_dy);
+                } else {
+                    for k in 0..HORIZON {
+                        for j in 0..NU {
+                            ct_dy[k][j] = self.cty[k][j] - cty_old[k][j];
+                        }
                     }
                 }
+                if ct_dy
+                    .as_flattened()
+                    .iter()
+                    .all(|v| (if *v < 0.0 { -*v } else { *v }) <= eps)
+                {
+                    return true;
+                }
             }
-            ct_dy.as_flattened().iter().all(|v| (if *v < 0.0 { -*v } else { *v }) <= eps)
+            self.infeasible_in_box(x0, &dy, eps)
+        }
+        /// The certificate for bounded inputs: a feasible plan keeps the states within
+        /// their bounds, so `dy_x' X <= x_max' max(dy_x, 0) + x_min' min(dy_x, 0)` for
+        /// the state rows `dy_x` of `dy`. With `X = Phi x0 + Gamma U` (open loop, the
+        /// same states whatever the decision variable), the left side is at least
+        /// `(Phi' dy_x)' x0 + min over the input box of (Gamma' dy_x)' U`; if even that
+        /// exceeds the right side (by `eps`), no plan in the box is feasible. Unlike
+        /// Banjac's test it asks nothing of `C' dy`, so it holds as soon as `dy` points
+        /// at the bounds that conflict.
+        fn infeasible_in_box(
+            &self,
+            x0: &[Real; NX],
+            dy: &[Real; NC],
+            eps: Real,
+        ) -> bool {
+            let mut lam = [0.0; NX];
+            let (mut least, mut support) = (0.0, 0.0);
+            for k in (0..HORIZON).rev() {
+                lam = at_mul(&lam);
+                let base = NV + k * NS;
+                let d = dy[base];
+                lam[1] += d;
+                support
+                    += if d > 0.0 {
+                        X_HI[0] * d
+                    } else if d < 0.0 {
+                        X_LO[0] * d
+                    } else {
+                        0.0
+                    };
+                let g = bt_mul(&lam);
+                for j in 0..NU {
+                    least
+                        += if g[j] > 0.0 {
+                            g[j] * LO_INIT[k * NU + j]
+                        } else {
+                            g[j] * HI_INIT[k * NU + j]
+                        };
+                }
+            }
+            let free = at_mul(&lam);
+            for i in 0..NX {
+                least += free[i] * x0[i];
+            }
+            least > support + eps
         }
         /// The current rung, provably on the ladder (so indexing with it cannot fail).
         fn rung(&self) -> usize {

@@ -177,6 +177,19 @@ impl ClarabelQp {
         Some(self.solution())
     }
 
+    /// Whether the QP at the state `x0` has a solution, by Clarabel's verdict: `Some(false)`
+    /// when Clarabel reports (almost) primal infeasibility, `None` when it reports neither.
+    pub fn feasible(&mut self, x0: &[f64]) -> Option<bool> {
+        if self.solve(x0).is_some() {
+            return Some(true);
+        }
+        matches!(
+            self.solver.solution.status,
+            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible
+        )
+        .then_some(false)
+    }
+
     /// The stacked inputs of the last successful solve (the QP's decision variable mapped to
     /// the inputs it stands for).
     pub fn solution(&self) -> &[f64] {
