@@ -2,8 +2,9 @@
 //! 20 seeded random states, 50 steps each, driven by an f64 solver at eps 1e-7 so every
 //! solver sees the same states):
 //!
-//! 1. the f32 solver (eps 1e-3) against the f64 solver (eps 1e-3) at N = 10 and 40:
-//!    iterations, and the first-input error of both against the tight f64 answer;
+//! 1. the f32 solver (eps 1e-3) against the f64 solver (eps 1e-3) at N = 10 and 40, condensed
+//!    in the inputs and with `feedback = "lqr"`: iterations, and the first-input error of each
+//!    against the tight f64 answer;
 //! 2. iterations of the f64 solver at N = 10 with ladders of 7, 13 and 19 rungs, and the bytes
 //!    each costs.
 //!

@@ -1,4 +1,5 @@
-//! Time per solve and per iteration of the generated quadcopter solver at N = 10, 20, 30, 40.
+//! Time per solve and per iteration of the generated quadcopter solver at N = 10, 20, 30, 40,
+//! and with `feedback = "lqr"` at N = 10 and 40 (f64 at the same eps 1e-4, and f32 at 1e-3).
 //!
 //! The protocol of PERFORMANCE.md: closed loop on the linear model, 50 steps from x0 = 0 and
 //! from 20 seeded random states (roll, pitch, yaw in ±0.2, x and y in ±1, z in ±0.5, rates 0),
@@ -23,6 +24,15 @@ mod n30 {
 mod n40 {
     mpcgen_macros::mpc_solver!("quad_n40.toml");
 }
+mod n10_lqr {
+    mpcgen_macros::mpc_solver!("feedback/quad_lqr.toml");
+}
+mod n40_lqr {
+    mpcgen_macros::mpc_solver!("feedback/quad_n40_lqr.toml");
+}
+mod n40_f32_lqr {
+    mpcgen_macros::mpc_solver!("feedback/quad_n40_f32_lqr.toml");
+}
 
 const STEPS: usize = 50;
 
@@ -31,7 +41,10 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
 }
 
 macro_rules! run {
-    ($m:ident, $warm:expr) => {{
+    ($m:ident, $warm:expr) => {
+        run!($m, $warm, "f64", "none")
+    };
+    ($m:ident, $warm:expr, $scalar:expr, $feedback:expr) => {{
         let mut times = Vec::new();
         let mut iterations = Vec::new();
         let mut unsolved = 0;
@@ -40,22 +53,28 @@ macro_rules! run {
             solver.settings_mut().warm_start = $warm;
             let mut x = x0;
             for _ in 0..STEPS {
+                let xm = x.map(|v| v as $m::Real);
                 let t = Instant::now();
-                let info = solver.solve(&x).expect("finite state");
+                let info = solver.solve(&xm).expect("finite state");
                 times.push(t.elapsed().as_secs_f64() * 1e6);
                 iterations.push(info.iterations as f64);
                 if info.status != $m::Status::Solved {
                     unsolved += 1;
                 }
-                x = $m::predict(&x, &solver.first_input());
+                // Every file has the same model; the plant runs in f64 whatever the solver's
+                // scalar type.
+                let u = solver.first_input().map(f64::from);
+                x = n40::predict(&x, &u);
             }
         }
         let per_iter: f64 = times.iter().sum::<f64>() / iterations.iter().sum::<f64>();
         times.sort_by(f64::total_cmp);
         iterations.sort_by(f64::total_cmp);
         println!(
-            "| {:3} | {:5} | {:8.2} | {:8.2} | {:8.2} | {:5.0} | {:5.0} | {:4.0} | {:8.3} | {:6} | {} |",
+            "| {:3} | {} | {} | {:5} | {:8.2} | {:8.2} | {:8.2} | {:5.0} | {:5.0} | {:4.0} | {:8.3} | {:6} | {} |",
             $m::HORIZON,
+            $scalar,
+            $feedback,
             if $warm { "warm" } else { "cold" },
             percentile(&times, 0.5),
             percentile(&times, 0.95),
@@ -72,9 +91,9 @@ macro_rules! run {
 
 fn main() {
     println!(
-        "| N | start | median µs | p95 µs | max µs | median it | p95 it | max it | µs/iter | MACs/iter | unsolved |"
+        "| N | scalar | feedback | start | median µs | p95 µs | max µs | median it | p95 it | max it | µs/iter | MACs/iter | unsolved |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     // One untimed pass first, so page faults on the tables are not counted.
     run!(n10, false);
     run!(n10, false);
@@ -85,4 +104,10 @@ fn main() {
     run!(n30, true);
     run!(n40, false);
     run!(n40, true);
+    run!(n10_lqr, false, "f64", "lqr");
+    run!(n10_lqr, true, "f64", "lqr");
+    run!(n40_lqr, false, "f64", "lqr");
+    run!(n40_lqr, true, "f64", "lqr");
+    run!(n40_f32_lqr, false, "f32", "lqr");
+    run!(n40_f32_lqr, true, "f32", "lqr");
 }

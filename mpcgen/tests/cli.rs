@@ -43,10 +43,13 @@ fn check_warns_when_f32_cannot_resolve_the_qp() {
         long.contains("warning           cond(H) = 1.686e8 is beyond what f32 resolves"),
         "{long}"
     );
-    // The same horizon in f64, and f32 at N = 10 (cond(H) 2.3e4), are fine.
+    assert!(long.contains("set solver.feedback = \"lqr\""), "{long}");
+    // The same horizon in f64, f32 at N = 10 (cond(H) 2.3e4), and f32 at N = 40 condensed in v
+    // of u = -Kx + v, are fine.
     for file in [
         "generated-example/quad_n40.toml",
         "generated-example/quad_f32.toml",
+        "generated-example/feedback/quad_n40_f32_lqr.toml",
     ] {
         let text = stdout(&mpcgen(&["check", file]));
         assert!(

@@ -15,6 +15,7 @@ const SEEDS: &[&str] = &[
     include_str!("../fixtures/dare_terminal.toml"),
     include_str!("../fixtures/relaxed_fixed_rho.toml"),
     include_str!("../fixtures/double_integrator_f32.toml"),
+    include_str!("../fixtures/double_integrator_lqr.toml"),
     include_str!("../../generated-example/quad.toml"),
 ];
 
@@ -38,6 +39,8 @@ const VALUES: &[&str] = &[
     "\"dare\"",
     "\"fixed\"",
     "\"f32\"",
+    "\"lqr\"",
+    "\"none\"",
     "\"x\"",
     "true",
     "[]",
@@ -80,6 +83,7 @@ const KEYS: &[&str] = &[
     "tau_incr",
     "tau_decr",
     "scalar",
+    "feedback",
     "rho_min",
     "rho_max",
     "steps_per_decade",
