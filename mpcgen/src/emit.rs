@@ -2,10 +2,12 @@
 //!
 //! The emitted code implements the iteration of DESIGN.md §3 for one problem and nothing
 //! else: sizes are constants, the ladder's factors are `static` tables, and the products with
-//! `C = [T; Gamma_f]` and `C'` run through the dynamics recursion (in closed loop with
-//! `u_k = v_k - K x_k` when there is a prestabilising gain) with the model's zero entries left
-//! out, so they cost `N (nnz(A) + nnz(B) + nnz(K))` instead of a dense `m n`. It uses `core`
-//! only and never allocates.
+//! `C` and `C'` run through the dynamics recursion with the model's zero entries left out, so
+//! they cost `N (nnz(A) + nnz(B))` instead of a dense `m n`. With a prestabilising gain `K`
+//! (`u_k = v_k - K x_k`) the product with `C` runs in closed loop, `C'z` and `C'y` stay those of
+//! the open-loop QP (so residuals and certificates measure the same in both forms), and one
+//! closed-loop adjoint, `T'`, takes the right-hand side to `v`. It uses `core` only and never
+//! allocates.
 //!
 //! Layout of the factor tables: each rung's `L` is stored column by column, lower triangle
 //! only, with the diagonal entry replaced by its reciprocal. Both triangular sweeps then walk
@@ -27,8 +29,11 @@ pub use literal::Literals;
 pub struct Costs {
     /// Multiply-adds of the two triangular sweeps.
     pub sweep_macs: usize,
-    /// Multiply-adds of one product with `C` or `C'` (structural nonzeros only).
+    /// Multiply-adds of one product with `C` or `C'` of the open-loop QP (structural nonzeros
+    /// only).
     pub product_macs: usize,
+    /// Multiply-adds of the feedback `-K x` along one closed-loop recursion (0 without gain).
+    pub feedback_macs: usize,
     /// Multiply-adds of one whole iteration (sweeps, three products, vector work).
     pub iteration_macs: usize,
     /// Bytes of all constant tables (factors, ladder, initial bounds).
@@ -44,7 +49,15 @@ pub fn costs(p: &Prepared) -> Costs {
     let (n, m, nx, nu, big_n) = (c.n, c.m(), pr.nx(), pr.nu(), pr.horizon);
     let nnz = |a: &DMatrix<f64>| a.iter().filter(|&&x| x != 0.0).count();
     let sweep_macs = n * n;
-    let product_macs = big_n * (nnz(&pr.a) + nnz(&pr.b) + pr.gain.as_ref().map_or(0, nnz));
+    let product_macs = big_n * (nnz(&pr.a) + nnz(&pr.b));
+    let feedback_macs = big_n * pr.gain.as_ref().map_or(0, nnz);
+    // C V, C'z and C'y; with feedback C V runs in closed loop and the right-hand side takes one
+    // more closed-loop recursion, T'.
+    let products = if pr.gain.is_some() {
+        4 * product_macs + 2 * feedback_macs
+    } else {
+        3 * product_macs
+    };
     // rhs (3 per variable), relaxation (2 per variable and 4 per row when alpha != 1),
     // projection, dual update and norms (about 6 per row), dual-residual norms (2 per variable).
     let vector_macs = 5 * n
@@ -58,13 +71,17 @@ pub fn costs(p: &Prepared) -> Costs {
     // Fields of `Solver`: six n-vectors, six m-vectors, x_ref, u_ref and 2 R u_ref, the
     // settings (three reals, a u32 and a bool, padded to their alignment), the rung (usize) and
     // the warm flag (bool); rustc orders fields so that only the tail is padded.
-    let reals = 6 * n + 6 * m + nx + 2 * nu;
+    // With feedback, one more m-vector (the offset of the rows between the two forms) and the
+    // feedforward input.
+    let offsets = if pr.gain.is_some() { m + nu } else { 0 };
+    let reals = 6 * n + 6 * m + offsets + nx + 2 * nu;
     let settings = (3 * w + 4 + 1).next_multiple_of(w.max(4));
     let solver_bytes = (reals * w + settings + 8 + 1).next_multiple_of(8);
     Costs {
         sweep_macs,
         product_macs,
-        iteration_macs: sweep_macs + 3 * product_macs + vector_macs,
+        feedback_macs,
+        iteration_macs: sweep_macs + products + vector_macs,
         table_bytes,
         solver_bytes,
     }
@@ -457,7 +474,7 @@ fn overview(p: &Prepared, costs: &Costs) -> String {
          Memory: {tb} bytes of constant tables ({rungs} packed factors of {pl} entries), \
          {sb} bytes for a `Solver`.\n\n\
          Work per iteration: about {it} multiply-adds ({sw} in the two triangular sweeps, \
-         3 x {pm} in the products with C and C' through the dynamics recursion).",
+         {products} through the dynamics recursion).",
         nx = count(pr.nx(), "state"),
         nu = count(pr.nu(), "input"),
         n_h = pr.horizon,
@@ -474,7 +491,14 @@ fn overview(p: &Prepared, costs: &Costs) -> String {
         sb = costs.solver_bytes,
         it = costs.iteration_macs,
         sw = costs.sweep_macs,
-        pm = costs.product_macs,
+        products = if costs.feedback_macs > 0 {
+            format!(
+                "4 x {} in the products with C, C' and T' and 2 x {} in the feedback",
+                costs.product_macs, costs.feedback_macs
+            )
+        } else {
+            format!("3 x {} in the products with C and C'", costs.product_macs)
+        },
     ) + &precision_warning(p).map_or_else(String::new, |w| format!("\n\nPrecision: {w}."))
 }
 
@@ -549,12 +573,7 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
     let sigma = lits.real(s.sigma);
     let mu2 = lits.real(s.mu * s.mu);
 
-    // With feedback the free response runs through `predict` instead.
-    let a_fn = if pr.gain.is_none() {
-        matvec_fn(&lits, "a_mul", "`A v` (free response).", &pr.a, false)
-    } else {
-        TokenStream::new()
-    };
+    let a_fn = matvec_fn(&lits, "a_mul", "`A v` (free response).", &pr.a, false);
     let at_fn = matvec_fn(&lits, "at_mul", "`A' v` (adjoint recursion).", &pr.a, true);
     let bt_fn = matvec_fn(&lits, "bt_mul", "`B' v` (adjoint recursion).", &pr.b, true);
     let r2_fn = matvec_fn(
@@ -601,6 +620,45 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
             ),
         )
     });
+    // The tolerances scale with ||C U|| and ||z|| of the open-loop QP (DESIGN.md §3). In v the
+    // rows are shifted by C S x0 (the open-loop rows of the free input -K x_k), kept per solve
+    // in `offset`, so that the stopping test is the same whatever the decision variable.
+    let (setup_open_init, setup_offset_state, row_sizes, offset_field, offset_init) =
+        if pr.gain.is_some() {
+            (
+                quote! {
+                    // The feedback acts on the distance to the reference:
+                    // u_k = u_ref - K (x_k - x_ref) + v_k.
+                    let kr = nk_mul(&self.x_ref);
+                    for j in 0..NU {
+                        self.feedforward[j] = self.u_ref[j] - kr[j];
+                    }
+                    let mut xo = *x0;
+                },
+                kept_pos
+                    .iter()
+                    .zip(&kept_idx)
+                    .map(|(pos, idx)| quote!(self.offset[#pos] = xf[#idx] - xo[#idx];))
+                    .collect::<Vec<_>>(),
+                quote!(let (cv, zv) = (self.cu[i] + self.offset[i], znew + self.offset[i]);),
+                quote! {
+                    /// `C U_free`: the open-loop rows of the free input, by which this form's
+                    /// rows differ from those of the QP in the inputs.
+                    offset: [Real; NC],
+                    /// `u_ref + K x_ref`, the input the feedback adds to `v_k - K x_k`.
+                    feedforward: [Real; NU],
+                },
+                quote!(offset: [0.0; NC], feedforward: [0.0; NU],),
+            )
+        } else {
+            (
+                quote!(),
+                vec![TokenStream::new(); kept_pos.len()],
+                quote!(let (cv, zv) = (self.cu[i], znew);),
+                quote!(),
+                quote!(),
+            )
+        };
     let feedback_fns = feedback
         .as_ref()
         .map(|(f, ft)| quote!(#f #ft))
@@ -610,14 +668,19 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
     let (setup_free_input, setup_q) = if has_gain {
         (
             quote! {
-                let uf = nk_mul(&xf);
+                let mut uf = nk_mul(&xf);
+                for j in 0..NU {
+                    uf[j] += self.feedforward[j];
+                }
                 let r = r2_mul(&uf);
                 for j in 0..NU {
                     self.lo[k * NU + j] = LO_INIT[k * NU + j] - uf[j];
                     self.hi[k * NU + j] = HI_INIT[k * NU + j] - uf[j];
                     self.q[k][j] = r[j] - self.r2u[j];
+                    self.offset[k * NU + j] = uf[j];
                 }
                 xf = predict(&xf, &uf);
+                xo = a_mul(&xo);
             },
             quote!(g[j] += self.q[k][j];),
         )
@@ -626,7 +689,7 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
     };
     // c_mul, ct_mul and the inputs of a solution: the same feedback in the recursions.
     // The adjoint recursions carry the last stage's input adjoint g into lam through -K'.
-    let (c_mul_input, adjoint_feedback, g_init, g_let, plan) = if has_gain {
+    let (c_mul_input, adjoint_feedback, g_init, g_let, plan, rhs, tt_fn) = if has_gain {
         (
             quote! {
                 let fb = nk_mul(&x);
@@ -650,9 +713,46 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
                 for stage in plan.iter_mut() {
                     let fb = nk_mul(&x);
                     for j in 0..NU {
-                        stage[j] += fb[j];
+                        stage[j] += fb[j] + self.feedforward[j];
                     }
                     x = predict(&x, stage);
+                }
+            },
+            // In v the right-hand side is T'(rho C'z - C'y) with T = dU/dV, the C' products
+            // being the open-loop ones.
+            quote! {
+                let mut w = [[0.0; NU]; HORIZON];
+                for k in 0..HORIZON {
+                    for j in 0..NU {
+                        w[k][j] = rho * self.ctz[k][j] - self.cty[k][j];
+                    }
+                }
+                tt_mul(&mut w);
+                for k in 0..HORIZON {
+                    for j in 0..NU {
+                        self.ut[k][j] = SIGMA * self.u[k][j] - self.q[k][j] + w[k][j];
+                    }
+                }
+            },
+            quote! {
+                /// `T' w` in place: a gradient with respect to the inputs `U` turned into one
+                /// with respect to `V`, by the adjoint of `u_k = v_k - K x_k` along the
+                /// closed-loop prediction from x0 = 0.
+                fn tt_mul(w: &mut [[Real; NU]; HORIZON]) {
+                    let mut lam = [0.0; NX];
+                    let mut g = [0.0; NU];
+                    for k in (0..HORIZON).rev() {
+                        lam = at_mul(&lam);
+                        let fb = nkt_mul(&g);
+                        for i in 0..NX {
+                            lam[i] += fb[i];
+                        }
+                        g = bt_mul(&lam);
+                        for j in 0..NU {
+                            g[j] += w[k][j];
+                        }
+                        w[k] = g;
+                    }
                 }
             },
         )
@@ -663,6 +763,15 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
             quote!(),
             quote!(let mut g = bt_mul(&lam);),
             quote!(let plan = &self.u;),
+            quote! {
+                for k in 0..HORIZON {
+                    for j in 0..NU {
+                        self.ut[k][j] = SIGMA * self.u[k][j] - self.q[k][j]
+                            + rho * self.ctz[k][j] - self.cty[k][j];
+                    }
+                }
+            },
+            TokenStream::new(),
         )
     };
 
@@ -907,6 +1016,7 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
             zt: [Real; NC],
             lo: [Real; NC],
             hi: [Real; NC],
+            #offset_field
             rung: usize,
             warm: bool,
         }
@@ -938,6 +1048,7 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
                     zt: [0.0; NC],
                     lo: LO_INIT,
                     hi: HI_INIT,
+                    #offset_init
                     rung: INITIAL_RUNG,
                     warm: false,
                 }
@@ -1062,6 +1173,7 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
             /// of the free response and one adjoint pass.
             fn setup(&mut self, x0: &[Real; NX]) {
                 let mut xf = *x0;
+                #setup_open_init
                 let mut w = [[0.0; NX]; HORIZON];
                 for k in 0..HORIZON {
                     #setup_free_input
@@ -1074,6 +1186,7 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
                     #(
                         self.lo[#kept_pos] = X_LO[#kept_at] - xf[#kept_idx];
                         self.hi[#kept_pos] = X_HI[#kept_at] - xf[#kept_idx];
+                        #setup_offset_state
                     )*
                 }
                 let mut lam = [0.0; NX];
@@ -1174,12 +1287,7 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
                 let rho = RHO_LADDER[rung];
                 let inv_rho = INV_RHO[rung];
                 // U~ = K^{-1} (sigma U - q + C'(rho z - y))
-                for k in 0..HORIZON {
-                    for j in 0..NU {
-                        self.ut[k][j] = SIGMA * self.u[k][j] - self.q[k][j]
-                            + rho * self.ctz[k][j] - self.cty[k][j];
-                    }
-                }
+                #rhs
                 #kkt_call
                 c_mul(&self.ut, &mut self.zt);
                 #relax_u
@@ -1192,8 +1300,9 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
                     self.z[i] = znew;
                     let r = self.cu[i] - znew;
                     rr += r * r;
-                    cc += self.cu[i] * self.cu[i];
-                    zz += znew * znew;
+                    #row_sizes
+                    cc += cv * cv;
+                    zz += zv * zv;
                 }
                 // s = rho C'(z+ - z): C'z+ is needed for the next right-hand side anyway.
                 let old = self.ctz;
@@ -1225,23 +1334,25 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
             }
         }
 
-        /// `C' v`: the adjoint recursion over the state rows of `v`, with its input rows
-        /// entering where the inputs do.
+        /// `C' v` with `C = [I; Gamma_f]` of the open-loop QP (DESIGN.md §2): the adjoint
+        /// recursion over the state rows of `v`, its input rows added where the inputs enter.
+        /// Whatever the decision variable, `C'z` and `C'y` are kept in these coordinates, so
+        /// that the dual residual and the certificates measure the same as without feedback.
         fn ct_mul(v: &[Real; NC], out: &mut [[Real; NU]; HORIZON]) {
             let mut lam = [0.0; NX];
-            #g_init
             for k in (0..HORIZON).rev() {
                 lam = at_mul(&lam);
-                #adjoint_feedback
                 #base
                 #( lam[#kept_idx] += v[#kept_pos]; )*
-                #g_let
+                let mut g = bt_mul(&lam);
                 for j in 0..NU {
                     g[j] += v[k * NU + j];
                 }
                 out[k] = g;
             }
         }
+
+        #tt_fn
 
         #kkt_items
 

@@ -535,8 +535,9 @@ mod solver {
                 self.z[i] = znew;
                 let r = self.cu[i] - znew;
                 rr += r * r;
-                cc += self.cu[i] * self.cu[i];
-                zz += znew * znew;
+                let (cv, zv) = (self.cu[i], znew);
+                cc += cv * cv;
+                zz += zv * zv;
             }
             let old = self.ctz;
             ct_mul(&self.z, &mut self.ctz);
@@ -565,8 +566,10 @@ mod solver {
             out[base] = x[1];
         }
     }
-    /// `C' v`: the adjoint recursion over the state rows of `v`, with its input rows
-    /// entering where the inputs do.
+    /// `C' v` with `C = [I; Gamma_f]` of the open-loop QP (DESIGN.md §2): the adjoint
+    /// recursion over the state rows of `v`, its input rows added where the inputs enter.
+    /// Whatever the decision variable, `C'z` and `C'y` are kept in these coordinates, so
+    /// that the dual residual and the certificates measure the same as without feedback.
     fn ct_mul(v: &[Real; NC], out: &mut [[Real; NU]; HORIZON]) {
         let mut lam = [0.0; NX];
         for k in (0..HORIZON).rev() {
