@@ -1267,15 +1267,20 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
                 self.rung = INITIAL_RUNG;
             }
 
-            /// Warm start: every stage takes the next one's values, the last is repeated;
-            /// the rung is kept.
+            /// Warm start: every stage of `u` and `y` takes the next one's values, the last is
+            /// repeated; the rung is kept. `z` is not shifted but set to the shifted inputs' rows
+            /// clamped to the new bounds: the rows are measured from the free response of x0,
+            /// which moved, so a shifted `z` would be off by the response to the applied input
+            /// (on the quadcopter at N = 40 this halved the warm p95 time).
             fn shift(&mut self) {
                 self.u.copy_within(1.., 0);
-                self.z.copy_within(NU..NV, 0);
                 self.y.copy_within(NU..NV, 0);
-                self.z.copy_within(NV + NS.., NV);
                 self.y.copy_within(NV + NS.., NV);
                 c_mul(&self.u, &mut self.cu);
+                for i in 0..NC {
+                    let v = self.cu[i];
+                    self.z[i] = if v < self.lo[i] { self.lo[i] } else if v > self.hi[i] { self.hi[i] } else { v };
+                }
                 ct_mul(&self.z, &mut self.ctz);
                 ct_mul(&self.y, &mut self.cty);
             }
