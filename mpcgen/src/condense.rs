@@ -23,7 +23,9 @@
 //! `Gamma_f` keeps the rows of `Gamma` whose state has a finite bound on at least one side; the
 //! same states are kept at every stage because the bounds do not depend on the stage. The
 //! constraint rows are the inputs and the kept states whatever `K` is, so the bounds, the
-//! multipliers and the residuals mean the same in both forms.
+//! multipliers and the residuals mean the same in both forms. (The generated solver's `v` is
+//! this one less the feedforward `u_ref + K x_ref`, so that `v = 0` is the LQR law around the
+//! reference: a translation, which changes no minimiser.)
 
 use nalgebra::{DMatrix, DVector};
 

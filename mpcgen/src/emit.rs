@@ -459,7 +459,7 @@ fn overview(p: &Prepared, costs: &Costs) -> String {
     let variable = match s.feedback {
         Feedback::None => "the inputs U themselves",
         Feedback::Lqr => {
-            "V in u_k = -K x_k + v_k, K the LQR gain of (A, B, Q, R), so that the prediction \
+            "V in u_k = u_ref - K (x_k - x_ref) + v_k, K the LQR gain of (A, B, Q, R), so that the prediction \
              runs in closed loop and H stays well conditioned; `inputs` returns the u_k"
         }
     };

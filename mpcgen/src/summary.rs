@@ -95,7 +95,7 @@ impl fmt::Display for Summary {
             match self.feedback {
                 crate::validate::Feedback::None => "the inputs u_k",
                 crate::validate::Feedback::Lqr =>
-                    "v_k in u_k = -K x_k + v_k, K the LQR gain (feedback = \"lqr\")",
+                    "v_k in u_k = u_ref - K (x_k - x_ref) + v_k, K the LQR gain (feedback = \"lqr\")",
             }
         )?;
         writeln!(

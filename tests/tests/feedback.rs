@@ -1,6 +1,7 @@
 //! Prestabilised condensing (`feedback = "lqr"`) is what makes f32 usable at long horizons:
 //! on the quadcopter at N = 40 the f32 solver solves every closed-loop QP and lands where the
-//! f64 solver does, and the f64 solver in V matches the open-loop QP's exact answer.
+//! f64 solver does, the f64 solver in V matches the open-loop QP's exact answer, and references
+//! set at run time move both forms to the same inputs.
 
 use mpcgen_tests::{Lcg, quadcopter_state, reference_solution};
 
@@ -84,5 +85,49 @@ fn prestabilised_solution_is_the_open_loop_qps() {
             .map(|(a, b)| (a - b).abs())
             .fold(0.0, f64::max);
         assert!(err <= 1e-3, "state {k}: inputs {err:e} from the exact ones");
+    }
+}
+
+mod plain10 {
+    mpcgen_macros::mpc_solver!("../generated-example/quad.toml");
+}
+mod lqr10 {
+    mpcgen_macros::mpc_solver!("../generated-example/feedback/quad_lqr.toml");
+}
+
+#[test]
+fn references_set_at_run_time_move_both_forms_alike() {
+    let (mut plain, mut lqr) = (plain10::Solver::new(), lqr10::Solver::new());
+    let tight = |eps: &mut f64, rel: &mut f64, max_iter: &mut u32| {
+        (*eps, *rel, *max_iter) = (1e-8, 1e-8, 100_000);
+    };
+    let s = plain.settings_mut();
+    tight(&mut s.eps_abs, &mut s.eps_rel, &mut s.max_iter);
+    let s = lqr.settings_mut();
+    tight(&mut s.eps_abs, &mut s.eps_rel, &mut s.max_iter);
+    let mut rng = Lcg(31);
+    for trial in 0..5 {
+        let x0 = quadcopter_state(&mut rng);
+        let mut x_ref = [0.0; 12];
+        x_ref[3] = rng.uniform(-1.0, 1.0);
+        x_ref[5] = rng.uniform(0.0, 1.0);
+        let u_ref = [rng.uniform(-0.1, 0.1); 4];
+        plain.set_state_reference(&x_ref);
+        plain.set_input_reference(&u_ref);
+        lqr.set_state_reference(&x_ref);
+        lqr.set_input_reference(&u_ref);
+        assert_eq!(plain.solve(&x0).unwrap().status, plain10::Status::Solved);
+        assert_eq!(lqr.solve(&x0).unwrap().status, lqr10::Status::Solved);
+        let gap = plain
+            .inputs()
+            .as_flattened()
+            .iter()
+            .zip(lqr.inputs().as_flattened())
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            gap <= 1e-5,
+            "trial {trial}: the two forms differ by {gap:e}"
+        );
     }
 }

@@ -55,7 +55,7 @@ infeasible_then_feasible!(
     [0.1, -0.1, 0.0, 0.5, 0.5, 0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
 );
 
-// The same state for the solver condensed in v (u_k = -K x_k + v_k): the certificate is about
+// The same state for the solver condensed in v (u_k = u_ref - K (x_k - x_ref) + v_k): the certificate is about
 // the constraint rows, which do not change with the decision variable.
 infeasible_then_feasible!(
     prestabilised_quadcopter_falling_through_the_floor,
