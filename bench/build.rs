@@ -1,5 +1,5 @@
 //! Generates, with mpcgen, every solver the benchmark runs: the paper's three ADMM variants on
-//! the quadcopter at each horizon, and the larger problems of the scaling table. Each variant is
+//! the quadcopter at each horizon (and a-ADMM with `feedback = "lqr"`), and the larger problems of the scaling table. Each variant is
 //! `generated-example/quad.toml` with its horizon and `[solver]` table replaced, so the model is
 //! written once; the variant TOML files are written next to the code in `OUT_DIR` and their text
 //! is compiled in (`TOML`), so the benchmark condenses the same problem for Clarabel and OSQP.
@@ -18,12 +18,18 @@ const QUAD: &str = "../generated-example/quad.toml";
 const TABLE_1: &str = "eps_abs = 1e-2\neps_rel = 1e-4\nmax_iter = 1000\n";
 
 /// (module prefix, `[solver]` keys beyond Table 1).
-const METHODS: [(&str, &str); 3] = [
+const METHODS: [(&str, &str); 4] = [
     ("admm", "method = \"fixed\"\nrho = 0.7\n"),
     ("relaxed", "method = \"fixed\"\nrho = 0.7\nalpha = 1.5\n"),
     (
         "aadmm",
         "method = \"adaptive\"\nrho = 0.7\nmu = 10.0\ntau_incr = 2.0\ntau_decr = 10.0\n",
+    ),
+    // a-ADMM condensed in v of u = u_ref - K (x - x_ref) + v (not in the paper).
+    (
+        "lqr",
+        "method = \"adaptive\"\nrho = 0.7\nmu = 10.0\ntau_incr = 2.0\ntau_decr = 10.0\n\
+         feedback = \"lqr\"\n",
     ),
 ];
 

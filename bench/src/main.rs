@@ -18,7 +18,8 @@ use std::time::Instant;
 
 use mpcgen_bench::generated::{
     aadmm_n10, aadmm_n20, aadmm_n30, aadmm_n40, aadmm_n80, admm_n10, admm_n20, admm_n30, admm_n40,
-    random_30x10_n10, relaxed_n10, relaxed_n20, relaxed_n30, relaxed_n40,
+    lqr_n10, lqr_n20, lqr_n30, lqr_n40, random_30x10_n10, relaxed_n10, relaxed_n20, relaxed_n30,
+    relaxed_n40,
 };
 use mpcgen_bench::plot::{self, Panel};
 use mpcgen_bench::tiny::{Tiny, TinySettings};
@@ -49,11 +50,12 @@ fn measure(t: &Trajectory, mut make: impl FnMut() -> Box<dyn QpSolver>) -> Recor
     run(t, make)
 }
 
-fn horizon<A, R, G, const HX: usize, const HU: usize>(rows: &mut Vec<Row>)
+fn horizon<A, R, G, L, const HX: usize, const HU: usize>(rows: &mut Vec<Row>)
 where
     A: Generated + 'static,
     R: Generated + 'static,
     G: Generated + 'static,
+    L: Generated + 'static,
 {
     let n = G::HORIZON;
     let started = Instant::now();
@@ -93,6 +95,14 @@ where
             label,
             tolerance.is_none(),
             measure(&t, || Box::new(G::configured(tolerances, warm))),
+        );
+    }
+    // The same a-ADMM condensed in v of u = u_ref - K (x - x_ref) + v.
+    for eps in [EPS, 1e-5] {
+        push(
+            format!("a-ADMM, feedback lqr, eps {eps:e}, warm"),
+            false,
+            measure(&t, || Box::new(L::configured(Some((eps, eps)), true))),
         );
     }
     push(
@@ -239,10 +249,18 @@ fn main() {
     let started = Instant::now();
 
     let mut rows = Vec::new();
-    horizon::<admm_n10::Solver, relaxed_n10::Solver, aadmm_n10::Solver, 11, 10>(&mut rows);
-    horizon::<admm_n20::Solver, relaxed_n20::Solver, aadmm_n20::Solver, 21, 20>(&mut rows);
-    horizon::<admm_n30::Solver, relaxed_n30::Solver, aadmm_n30::Solver, 31, 30>(&mut rows);
-    horizon::<admm_n40::Solver, relaxed_n40::Solver, aadmm_n40::Solver, 41, 40>(&mut rows);
+    horizon::<admm_n10::Solver, relaxed_n10::Solver, aadmm_n10::Solver, lqr_n10::Solver, 11, 10>(
+        &mut rows,
+    );
+    horizon::<admm_n20::Solver, relaxed_n20::Solver, aadmm_n20::Solver, lqr_n20::Solver, 21, 20>(
+        &mut rows,
+    );
+    horizon::<admm_n30::Solver, relaxed_n30::Solver, aadmm_n30::Solver, lqr_n30::Solver, 31, 30>(
+        &mut rows,
+    );
+    horizon::<admm_n40::Solver, relaxed_n40::Solver, aadmm_n40::Solver, lqr_n40::Solver, 41, 40>(
+        &mut rows,
+    );
 
     let quad = quad_starts(RANDOM_STARTS);
     let mut rng = mpcgen_tests::Lcg(30);
