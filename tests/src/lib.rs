@@ -12,6 +12,10 @@ use nalgebra::{DMatrix, DVector};
 pub mod random;
 pub use random::Lcg;
 
+/// The state reference of `generated-example/quad.toml`: yaw 1 rad, everything else 0.
+pub const QUADCOPTER_X_REF: [f64; 12] =
+    [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+
 /// The random quadcopter states of PERFORMANCE.md: roll, pitch and yaw in ±0.2 rad, x and y
 /// in ±1 m, z in ±0.5 m, all rates zero. All are feasible (the angles are inside ±pi/6 and
 /// z above -1).

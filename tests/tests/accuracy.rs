@@ -11,7 +11,7 @@ mod quad40 {
     mpcgen_macros::mpc_solver!("../generated-example/quad_n40.toml");
 }
 
-const X_REF: [f64; 12] = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+const X_REF: [f64; 12] = mpcgen_tests::QUADCOPTER_X_REF;
 /// What a user gets at the default tolerances on this problem (DESIGN.md: "a few 1e-3").
 const FIRST_INPUT_TOLERANCE: f64 = 5e-3;
 

@@ -12,7 +12,7 @@ mod lqr40_f32 {
     mpcgen_macros::mpc_solver!("../generated-example/feedback/quad_n40_f32_lqr.toml");
 }
 
-const X_REF: [f64; 12] = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+const X_REF: [f64; 12] = mpcgen_tests::QUADCOPTER_X_REF;
 /// f32 against f64 at the same tolerance: rounding, not the tolerance, must set the gap.
 const F32_GAP: f64 = 1e-3;
 

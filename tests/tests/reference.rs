@@ -14,7 +14,7 @@ mod quad40_lqr {
     mpcgen_macros::mpc_solver!("../generated-example/feedback/quad_n40_lqr.toml");
 }
 
-const X_REF: [f64; 12] = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+const X_REF: [f64; 12] = mpcgen_tests::QUADCOPTER_X_REF;
 const U_REF: [f64; 4] = [0.0; 4];
 const STATES: usize = 20;
 
