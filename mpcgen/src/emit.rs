@@ -665,7 +665,7 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
         .unwrap_or_default();
     let has_gain = feedback.is_some();
     // setup: the free input -K x_k shifts the input rows' bounds and enters q through R.
-    let (setup_free_input, setup_q) = if has_gain {
+    let (setup_free_input, q_to_v) = if has_gain {
         (
             quote! {
                 let mut uf = nk_mul(&xf);
@@ -682,14 +682,21 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
                 xf = predict(&xf, &uf);
                 xo = a_mul(&xo);
             },
-            quote!(g[j] += self.q[k][j];),
+            quote!(tt_mul(&mut self.q);),
         )
     } else {
-        (quote!(xf = a_mul(&xf);), quote!(g[j] -= self.r2u[j];))
+        (
+            quote! {
+                for j in 0..NU {
+                    self.q[k][j] = -self.r2u[j];
+                }
+                xf = a_mul(&xf);
+            },
+            quote!(),
+        )
     };
-    // c_mul, ct_mul and the inputs of a solution: the same feedback in the recursions.
-    // The adjoint recursions carry the last stage's input adjoint g into lam through -K'.
-    let (c_mul_input, adjoint_feedback, g_init, g_let, plan, rhs, tt_fn) = if has_gain {
+    // c_mul, the right-hand side (through T') and the inputs of a solution.
+    let (c_mul_input, plan, rhs, tt_fn) = if has_gain {
         (
             quote! {
                 let fb = nk_mul(&x);
@@ -698,14 +705,6 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
                     uk[j] += fb[j];
                 }
             },
-            quote! {
-                let fb = nkt_mul(&g);
-                for i in 0..NX {
-                    lam[i] += fb[i];
-                }
-            },
-            quote!(let mut g = [0.0; NU];),
-            quote!(g = bt_mul(&lam);),
             quote! {
                 // u_k = v_k - K x_k along the predicted trajectory from x0.
                 let mut plan = self.u;
@@ -759,9 +758,6 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
     } else {
         (
             quote!(let uk = u[k];),
-            quote!(),
-            quote!(),
-            quote!(let mut g = bt_mul(&lam);),
             quote!(let plan = &self.u;),
             quote! {
                 for k in 0..HORIZON {
@@ -1168,9 +1164,10 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
                 &mut self.settings
             }
 
-            /// `q = 2 Gamma' Qbar (Phi x0 - X_ref) + 2 T' Rbar (S x0 - U_ref)` and the bounds
-            /// shifted by the free response (`S = 0` without feedback), from one forward pass
-            /// of the free response and one adjoint pass.
+            /// `q` and the bounds shifted by the free response, from one forward pass of the free
+            /// response and one adjoint pass: `q = 2 Gamma' Qbar (Phi x0 - X_ref) - 2 Rbar U_ref`
+            /// in the inputs, and with feedback `T'` times the same gradient taken along the
+            /// closed-loop free response.
             fn setup(&mut self, x0: &[Real; NX]) {
                 let mut xf = *x0;
                 #setup_open_init
@@ -1189,20 +1186,20 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
                         #setup_offset_state
                     )*
                 }
+                // The gradient with respect to the inputs along the free response: its input
+                // terms are in q already, the adjoint of the states adds the rest.
                 let mut lam = [0.0; NX];
-                #g_init
                 for k in (0..HORIZON).rev() {
                     lam = at_mul(&lam);
-                    #adjoint_feedback
                     for i in 0..NX {
                         lam[i] += w[k][i];
                     }
-                    #g_let
+                    let g = bt_mul(&lam);
                     for j in 0..NU {
-                        #setup_q
+                        self.q[k][j] += g[j];
                     }
-                    self.q[k] = g;
                 }
+                #q_to_v
             }
 
             /// Primal infeasibility certificates on the dual step `dy = y - y_old` (by Farkas'

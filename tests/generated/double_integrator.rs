@@ -343,13 +343,17 @@ mod solver {
         pub fn settings_mut(&mut self) -> &mut Settings {
             &mut self.settings
         }
-        /// `q = 2 Gamma' Qbar (Phi x0 - X_ref) + 2 T' Rbar (S x0 - U_ref)` and the bounds
-        /// shifted by the free response (`S = 0` without feedback), from one forward pass
-        /// of the free response and one adjoint pass.
+        /// `q` and the bounds shifted by the free response, from one forward pass of the free
+        /// response and one adjoint pass: `q = 2 Gamma' Qbar (Phi x0 - X_ref) - 2 Rbar U_ref`
+        /// in the inputs, and with feedback `T'` times the same gradient taken along the
+        /// closed-loop free response.
         fn setup(&mut self, x0: &[Real; NX]) {
             let mut xf = *x0;
             let mut w = [[0.0; NX]; HORIZON];
             for k in 0..HORIZON {
+                for j in 0..NU {
+                    self.q[k][j] = -self.r2u[j];
+                }
                 xf = a_mul(&xf);
                 let mut d = [0.0; NX];
                 for i in 0..NX {
@@ -366,11 +370,10 @@ mod solver {
                 for i in 0..NX {
                     lam[i] += w[k][i];
                 }
-                let mut g = bt_mul(&lam);
+                let g = bt_mul(&lam);
                 for j in 0..NU {
-                    g[j] -= self.r2u[j];
+                    self.q[k][j] += g[j];
                 }
-                self.q[k] = g;
             }
         }
         /// Primal infeasibility certificates on the dual step `dy = y - y_old` (by Farkas'
