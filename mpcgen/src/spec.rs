@@ -153,9 +153,9 @@ pub enum Scalar {
 pub enum Feedback {
     /// The inputs themselves, `U`.
     None,
-    /// `v` in `u_k = u_ref - K (x_k - x_ref) + v_k`, with `K` the LQR gain of `(A, B, Q, R)`: the prediction
-    /// runs in closed loop, which keeps the condensed Hessian well conditioned at long
-    /// horizons.
+    /// `v` in `u_k = u_ref - K (x_k - x_ref) + v_k`, with `K` the LQR gain of `(A, B, Q, R)`:
+    /// the prediction runs in closed loop, which keeps the condensed Hessian well conditioned
+    /// at long horizons.
     Lqr,
 }
 

@@ -271,20 +271,25 @@ pub fn validate(spec: &Spec, source: &str, file: &str) -> Result<Problem, Error>
         (Some(s), Some(a), Some(b), Some(q), Some(r))
             if s.feedback == Feedback::Lqr && nx.is_some() && nu.is_some() =>
         {
-            // With P = "dare" the Riccati solution is already at hand.
+            // With P = "dare" the Riccati solution is already at hand (or its failure already
+            // reported at cost.P).
             let riccati = match (&p, terminal) {
-                (Some(p), Terminal::Riccati) => Ok(p.clone()),
-                _ => riccati::solve_dare(a, b, q, r),
+                (Some(p), Terminal::Riccati) => Some(Ok(p.clone())),
+                (None, Terminal::Riccati) => None,
+                _ => Some(riccati::solve_dare(a, b, q, r)),
             };
             let span = spec.solver.feedback.as_ref().map_or(0..0, |f| f.span());
-            match riccati.and_then(|p| {
-                riccati::lqr_gain(a, b, r, &p).ok_or_else(|| "R + B'PB is singular".to_string())
+            match riccati.map(|p| {
+                p.and_then(|p| {
+                    riccati::lqr_gain(a, b, r, &p).ok_or_else(|| "R + B'PB is singular".into())
+                })
             }) {
-                Ok(k) => Some(k),
-                Err(why) => {
+                Some(Ok(k)) => Some(k),
+                Some(Err(why)) => {
                     cx.err(span, format!("solver.feedback = \"lqr\": {why}"));
                     None
                 }
+                None => None,
             }
         }
         _ => None,
