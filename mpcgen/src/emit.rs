@@ -601,69 +601,68 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
 
     // With a prestabilising gain the products with C run the closed loop u_k = v_k - K x_k:
     // the pieces below add the feedback to the recursions and are empty without one.
-    let feedback = pr.gain.as_ref().map(|k| {
-        let neg = -k;
-        (
-            matvec_fn(
+    let has_gain = pr.gain.is_some();
+    let feedback_fns = pr
+        .gain
+        .as_ref()
+        .map(|k| {
+            let neg = -k;
+            let nk = matvec_fn(
                 &lits,
                 "nk_mul",
                 "`-K v` (the prestabilising feedback).",
                 &neg,
                 false,
-            ),
-            matvec_fn(
+            );
+            let nkt = matvec_fn(
                 &lits,
                 "nkt_mul",
                 "`-K' v` (adjoint of the feedback).",
                 &neg,
                 true,
-            ),
-        )
-    });
-    // The tolerances scale with ||C U|| and ||z|| of the open-loop QP (DESIGN.md §3). In v the
-    // rows are shifted by C S x0 (the open-loop rows of the free input -K x_k), kept per solve
-    // in `offset`, so that the stopping test is the same whatever the decision variable.
-    let (setup_open_init, setup_offset_state, row_sizes, offset_field, offset_init) =
-        if pr.gain.is_some() {
-            (
-                quote! {
-                    // The feedback acts on the distance to the reference:
-                    // u_k = u_ref - K (x_k - x_ref) + v_k.
-                    let kr = nk_mul(&self.x_ref);
-                    for j in 0..NU {
-                        self.feedforward[j] = self.u_ref[j] - kr[j];
-                    }
-                    let mut xo = *x0;
-                },
-                kept_pos
-                    .iter()
-                    .zip(&kept_idx)
-                    .map(|(pos, idx)| quote!(self.offset[#pos] = xf[#idx] - xo[#idx];))
-                    .collect::<Vec<_>>(),
-                quote!(let (cv, zv) = (self.cu[i] + self.offset[i], znew + self.offset[i]);),
-                quote! {
-                    /// `C U_free`: the open-loop rows of the free input, by which this form's
-                    /// rows differ from those of the QP in the inputs.
-                    offset: [Real; NC],
-                    /// `u_ref + K x_ref`, the input the feedback adds to `v_k - K x_k`.
-                    feedforward: [Real; NU],
-                },
-                quote!(offset: [0.0; NC], feedforward: [0.0; NU],),
-            )
-        } else {
-            (
-                quote!(),
-                vec![TokenStream::new(); kept_pos.len()],
-                quote!(let (cv, zv) = (self.cu[i], znew);),
-                quote!(),
-                quote!(),
-            )
-        };
-    let feedback_fns = feedback
-        .as_ref()
-        .map(|(f, ft)| quote!(#f #ft))
+            );
+            quote!(#nk #nkt)
+        })
         .unwrap_or_default();
-    let has_gain = feedback.is_some();
+    // The tolerances scale with ||C U|| and ||z|| of the open-loop QP (DESIGN.md §3). In v the
+    // rows are shifted by the open-loop rows of the free input u_ref - K (x_k - x_ref), kept
+    // per solve in `offset`, so that the stopping test is the same whatever the decision
+    // variable.
+    let (setup_open_init, setup_offset_state, row_sizes, offset_field, offset_init) = if has_gain {
+        (
+            quote! {
+                // The feedback acts on the distance to the reference:
+                // u_k = u_ref - K (x_k - x_ref) + v_k.
+                let kr = nk_mul(&self.x_ref);
+                for j in 0..NU {
+                    self.feedforward[j] = self.u_ref[j] - kr[j];
+                }
+                let mut xo = *x0;
+            },
+            kept_pos
+                .iter()
+                .zip(&kept_idx)
+                .map(|(pos, idx)| quote!(self.offset[#pos] = xf[#idx] - xo[#idx];))
+                .collect::<Vec<_>>(),
+            quote!(let (cv, zv) = (self.cu[i] + self.offset[i], znew + self.offset[i]);),
+            quote! {
+                /// `C U_free`: the open-loop rows of the free input, by which this form's
+                /// rows differ from those of the QP in the inputs.
+                offset: [Real; NC],
+                /// `u_ref + K x_ref`, the input the feedback adds to `v_k - K x_k`.
+                feedforward: [Real; NU],
+            },
+            quote!(offset: [0.0; NC], feedforward: [0.0; NU],),
+        )
+    } else {
+        (
+            quote!(),
+            vec![TokenStream::new(); kept_pos.len()],
+            quote!(let (cv, zv) = (self.cu[i], znew);),
+            quote!(),
+            quote!(),
+        )
+    };
     // setup: the free input -K x_k shifts the input rows' bounds and enters q through R.
     let (setup_free_input, q_to_v) = if has_gain {
         (
@@ -1346,11 +1345,10 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
                 lam = at_mul(&lam);
                 #base
                 #( lam[#kept_idx] += v[#kept_pos]; )*
-                let mut g = bt_mul(&lam);
+                let g = bt_mul(&lam);
                 for j in 0..NU {
-                    g[j] += v[k * NU + j];
+                    out[k][j] = g[j] + v[k * NU + j];
                 }
-                out[k] = g;
             }
         }
 

@@ -590,11 +590,10 @@ mod solver {
             lam = at_mul(&lam);
             let base = NV + k * NS;
             lam[1] += v[base];
-            let mut g = bt_mul(&lam);
+            let g = bt_mul(&lam);
             for j in 0..NU {
-                g[j] += v[k * NU + j];
+                out[k][j] = g[j] + v[k * NU + j];
             }
-            out[k] = g;
         }
     }
     /// Solves `L L' x = b` in place for the factor of `rung`, with the factors of all
