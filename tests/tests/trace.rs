@@ -1,0 +1,140 @@
+//! Closed-loop traces of every fixture and of the quadcopter at N = 10 and 40 (f64, f32,
+//! `feedback = "lqr"`), pinned as snapshots: the iterations, the status and a digest of the
+//! bits of every planned input at every step, cold and warm started.
+//!
+//! A change to the emitter that is meant to keep the generated solvers' arithmetic (a
+//! refactor, new docs, a new layout) must leave these snapshots untouched; one that changes
+//! the arithmetic shows here which solvers and steps it changed.
+
+use mpcgen_tests::{Lcg, quadcopter_state};
+
+/// Closed-loop steps per start.
+const STEPS: usize = 50;
+
+/// FNV-1a, over 64-bit words: enough to tell any two input sequences apart in a snapshot.
+fn fnv(hash: &mut u64, word: u64) {
+    for byte in word.to_le_bytes() {
+        *hash ^= u64::from(byte);
+        *hash = hash.wrapping_mul(0x100_0000_01b3);
+    }
+}
+
+/// The trace of module `$m` flown from each of `$starts` (f64 states), cold then warm: the
+/// plant is the module's own `predict`, in its own scalar type.
+macro_rules! trace {
+    ($m:ident, $starts:expr) => {{
+        use $m::{Real, Solver, Status};
+        let mut out = String::new();
+        for warm in [false, true] {
+            for (s, x0) in $starts.iter().enumerate() {
+                let mut solver = Solver::new();
+                solver.settings_mut().warm_start = warm;
+                let mut x: [Real; $m::NX] = core::array::from_fn(|i| x0[i] as Real);
+                let mut hash = 0xcbf2_9ce4_8422_2325_u64;
+                let mut iterations = Vec::new();
+                let mut unsolved = 0;
+                for _ in 0..STEPS {
+                    let info = solver.solve(&x).unwrap();
+                    iterations.push(info.iterations.to_string());
+                    if info.status != Status::Solved {
+                        unsolved += 1;
+                    }
+                    fnv(&mut hash, u64::from(info.iterations));
+                    for v in solver.inputs().as_flattened() {
+                        fnv(&mut hash, f64::from(*v).to_bits());
+                    }
+                    x = $m::predict(&x, &solver.first_input());
+                }
+                out += &format!(
+                    "{} start {s}: {unsolved} unsolved, inputs {hash:016x}, iterations {}\n",
+                    if warm { "warm" } else { "cold" },
+                    iterations.join(" ")
+                );
+            }
+        }
+        out
+    }};
+}
+
+/// Seeded states in [-0.8, 0.8) for the small fixtures.
+fn small_starts<const NX: usize>(seed: u64) -> Vec<[f64; NX]> {
+    let mut rng = Lcg(seed);
+    (0..3)
+        .map(|_| core::array::from_fn(|_| rng.uniform(-0.8, 0.8)))
+        .collect()
+}
+
+/// x0 = 0 and three seeded states of the quadcopter benchmark.
+fn quad_starts() -> Vec<[f64; 12]> {
+    let mut rng = Lcg(2024);
+    let mut all = vec![[0.0; 12]];
+    all.extend((0..3).map(|_| quadcopter_state(&mut rng)));
+    all
+}
+
+macro_rules! fixture {
+    ($test:ident, $file:literal) => {
+        #[test]
+        fn $test() {
+            mod m {
+                mpcgen_macros::mpc_solver!($file);
+            }
+            insta::assert_snapshot!(trace!(m, small_starts::<{ m::NX }>(7)));
+        }
+    };
+}
+
+macro_rules! quadcopter {
+    ($test:ident, $file:literal) => {
+        #[test]
+        fn $test() {
+            mod m {
+                mpcgen_macros::mpc_solver!($file);
+            }
+            insta::assert_snapshot!(trace!(m, quad_starts()));
+        }
+    };
+}
+
+fixture!(dare_terminal, "fixtures/dare_terminal.toml");
+fixture!(double_integrator, "fixtures/double_integrator.toml");
+fixture!(double_integrator_f32, "fixtures/double_integrator_f32.toml");
+fixture!(double_integrator_lqr, "fixtures/double_integrator_lqr.toml");
+fixture!(oscillator, "fixtures/oscillator.toml");
+fixture!(references, "fixtures/references.toml");
+fixture!(relaxed_fixed_rho, "fixtures/relaxed_fixed_rho.toml");
+
+quadcopter!(quad_n10, "../generated-example/quad.toml");
+quadcopter!(quad_n10_f32, "../generated-example/quad_f32.toml");
+quadcopter!(quad_n10_lqr, "../generated-example/feedback/quad_lqr.toml");
+quadcopter!(
+    quad_n10_f32_lqr,
+    "../generated-example/feedback/quad_f32_lqr.toml"
+);
+quadcopter!(quad_n40, "../generated-example/quad_n40.toml");
+quadcopter!(quad_n40_f32, "../generated-example/quad_n40_f32.toml");
+quadcopter!(
+    quad_n40_lqr,
+    "../generated-example/feedback/quad_n40_lqr.toml"
+);
+quadcopter!(
+    quad_n40_f32_lqr,
+    "../generated-example/feedback/quad_n40_f32_lqr.toml"
+);
+
+/// The fixture list above is complete.
+#[test]
+fn every_fixture_is_traced() {
+    let listed = include_str!("trace.rs");
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures");
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let name = format!(
+                "\"fixtures/{}\"",
+                path.file_name().unwrap().to_str().unwrap()
+            );
+            assert!(listed.contains(&name), "{name} is not traced in trace.rs");
+        }
+    }
+}
