@@ -208,7 +208,7 @@ fn scaling<G: Generated>(problem: &str, starts: &[Vec<f64>]) -> Scaling {
     }
     Scaling {
         problem: problem.into(),
-        variables: p.condensed.n,
+        variables: p.condensed.n_vars,
         micros_per_iteration: best,
         macs_per_iteration: G::MACS_PER_ITERATION,
         iterations,

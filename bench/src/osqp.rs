@@ -51,7 +51,7 @@ impl Osqp {
             .warm_start(how.warm_start);
         let problem = Problem::new(
             p_mat,
-            &vec![0.0; c.n],
+            &vec![0.0; c.n_vars],
             dense(&c.c),
             &clip(&c.lower),
             &clip(&c.upper),

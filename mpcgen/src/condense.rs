@@ -36,7 +36,7 @@ use crate::validate::Problem;
 #[derive(Debug, Clone)]
 pub struct Condensed {
     /// Number of decision variables `nu * N`.
-    pub n: usize,
+    pub n_vars: usize,
     /// States (indices into x) whose bounds are kept, in order; the same at every stage.
     pub kept_states: Vec<usize>,
     /// Hessian `H` (n x n), symmetric positive definite; the cost is `V'HV + q'V + const`.
@@ -66,13 +66,13 @@ pub struct Condensed {
 
 impl Condensed {
     /// Number of constraint rows `m = n + m_x`.
-    pub fn m(&self) -> usize {
+    pub fn n_rows(&self) -> usize {
         self.c.nrows()
     }
 
     /// Number of state rows kept, `m_x = N * kept_states.len()`.
     pub fn state_rows(&self) -> usize {
-        self.c.nrows() - self.n
+        self.c.nrows() - self.n_vars
     }
 
     /// The linear cost term `q` for this state and these references.
@@ -93,26 +93,26 @@ impl Condensed {
 
     /// The input sequence `U = S x0 + T V` of the decision variable `v` from the state `x0`.
     pub fn inputs(&self, v: &DVector<f64>, x0: &DVector<f64>) -> DVector<f64> {
-        self.c.rows(0, self.n) * v + self.free.rows(0, self.n) * x0
+        self.c.rows(0, self.n_vars) * v + self.free.rows(0, self.n_vars) * x0
     }
 }
 
 /// Condenses a validated problem. Fails only if `H` is numerically not positive definite.
 pub fn condense(p: &Problem) -> Result<Condensed, Error> {
-    let (nx, nu, big_n) = (p.nx(), p.nu(), p.horizon);
-    let n = nu * big_n;
+    let (nx, nu, horizon) = (p.nx(), p.nu(), p.horizon);
+    let n_vars = nu * horizon;
     let gain = p.gain.clone().unwrap_or_else(|| DMatrix::zeros(nu, nx));
     let a_k = &p.a - &p.b * &gain;
 
     // Powers A_K^0..A_K^N, computed once.
-    let mut powers = Vec::with_capacity(big_n + 1);
+    let mut powers = Vec::with_capacity(horizon + 1);
     powers.push(DMatrix::<f64>::identity(nx, nx));
-    for k in 0..big_n {
+    for k in 0..horizon {
         powers.push(&a_k * &powers[k]);
     }
-    let mut phi = DMatrix::zeros(nx * big_n, nx);
-    let mut gamma = DMatrix::zeros(nx * big_n, n);
-    for i in 0..big_n {
+    let mut phi = DMatrix::zeros(nx * horizon, nx);
+    let mut gamma = DMatrix::zeros(nx * horizon, n_vars);
+    for i in 0..horizon {
         phi.view_mut((i * nx, 0), (nx, nx))
             .copy_from(&powers[i + 1]);
         for j in 0..=i {
@@ -122,24 +122,24 @@ pub fn condense(p: &Problem) -> Result<Condensed, Error> {
         }
     }
     // u_k = v_k - K x_k, where x_k is row block k - 1 of X (and x0 for k = 0).
-    let mut t = DMatrix::<f64>::identity(n, n);
-    let mut s = DMatrix::zeros(n, nx);
-    for k in 0..big_n {
+    let mut t = DMatrix::<f64>::identity(n_vars, n_vars);
+    let mut s = DMatrix::zeros(n_vars, nx);
+    for k in 0..horizon {
         s.view_mut((k * nu, 0), (nu, nx))
             .copy_from(&(-&gain * &powers[k]));
         if k > 0 {
-            let mut rows = t.view_mut((k * nu, 0), (nu, n));
-            rows -= &gain * gamma.view(((k - 1) * nx, 0), (nx, n));
+            let mut rows = t.view_mut((k * nu, 0), (nu, n_vars));
+            rows -= &gain * gamma.view(((k - 1) * nx, 0), (nx, n_vars));
         }
     }
 
-    let mut qbar = DMatrix::zeros(nx * big_n, nx * big_n);
-    for i in 0..big_n {
-        let w = if i + 1 == big_n { &p.p } else { &p.q };
+    let mut qbar = DMatrix::zeros(nx * horizon, nx * horizon);
+    for i in 0..horizon {
+        let w = if i + 1 == horizon { &p.p } else { &p.q };
         qbar.view_mut((i * nx, i * nx), (nx, nx)).copy_from(w);
     }
-    let mut rbar = DMatrix::zeros(n, n);
-    for i in 0..big_n {
+    let mut rbar = DMatrix::zeros(n_vars, n_vars);
+    for i in 0..horizon {
         rbar.view_mut((i * nu, i * nu), (nu, nu)).copy_from(&p.r);
     }
 
@@ -151,29 +151,29 @@ pub fn condense(p: &Problem) -> Result<Condensed, Error> {
     h = (&h + h.transpose()) * 0.5;
 
     let q_from_x0 = (&gt_qbar * &phi + &tt_rbar * &s) * 2.0;
-    let stack_x = DMatrix::from_fn(nx * big_n, nx, |r, c| if r % nx == c { 1.0 } else { 0.0 });
-    let stack_u = DMatrix::from_fn(n, nu, |r, c| if r % nu == c { 1.0 } else { 0.0 });
+    let stack_x = DMatrix::from_fn(nx * horizon, nx, |r, c| if r % nx == c { 1.0 } else { 0.0 });
+    let stack_u = DMatrix::from_fn(n_vars, nu, |r, c| if r % nu == c { 1.0 } else { 0.0 });
     let q_from_x_ref = &gt_qbar * &stack_x * -2.0;
     let q_from_u_ref = &tt_rbar * &stack_u * -2.0;
 
     let kept_states: Vec<usize> = (0..nx)
         .filter(|&i| p.x_min[i].is_finite() || p.x_max[i].is_finite())
         .collect();
-    let m_x = big_n * kept_states.len();
-    let m = n + m_x;
-    let mut c = DMatrix::zeros(m, n);
-    c.view_mut((0, 0), (n, n)).copy_from(&t);
-    let mut free = DMatrix::zeros(m, nx);
-    free.view_mut((0, 0), (n, nx)).copy_from(&s);
-    let mut lower = DVector::zeros(m);
-    let mut upper = DVector::zeros(m);
-    for k in 0..big_n {
+    let m_x = horizon * kept_states.len();
+    let n_rows = n_vars + m_x;
+    let mut c = DMatrix::zeros(n_rows, n_vars);
+    c.view_mut((0, 0), (n_vars, n_vars)).copy_from(&t);
+    let mut free = DMatrix::zeros(n_rows, nx);
+    free.view_mut((0, 0), (n_vars, nx)).copy_from(&s);
+    let mut lower = DVector::zeros(n_rows);
+    let mut upper = DVector::zeros(n_rows);
+    for k in 0..horizon {
         for j in 0..nu {
             lower[k * nu + j] = p.u_min[j];
             upper[k * nu + j] = p.u_max[j];
         }
         for (s, &i) in kept_states.iter().enumerate() {
-            let row = n + k * kept_states.len() + s;
+            let row = n_vars + k * kept_states.len() + s;
             c.row_mut(row).copy_from(&gamma.row(k * nx + i));
             free.row_mut(row).copy_from(&phi.row(k * nx + i));
             lower[row] = p.x_min[i];
@@ -195,7 +195,7 @@ pub fn condense(p: &Problem) -> Result<Condensed, Error> {
     }
 
     Ok(Condensed {
-        n,
+        n_vars,
         kept_states,
         h,
         phi,
@@ -220,10 +220,10 @@ pub fn simulated_cost(
     x_ref: &DVector<f64>,
     u_ref: &DVector<f64>,
 ) -> f64 {
-    let (nu, big_n) = (p.nu(), p.horizon);
+    let (nu, horizon) = (p.nu(), p.horizon);
     let mut x = x0.clone();
     let mut cost = 0.0;
-    for k in 0..big_n {
+    for k in 0..horizon {
         let uk = u.rows(k * nu, nu).clone_owned();
         let dx = &x - x_ref;
         let du = &uk - u_ref;
@@ -274,7 +274,7 @@ mod tests {
             let p = random_problem(&mut rng, trial);
             let c = condense(&p).unwrap();
             let x0 = DVector::from_fn(p.nx(), |_, _| rng.uniform(-1.0, 1.0));
-            let v = DVector::from_fn(c.n, |_, _| rng.uniform(-1.0, 1.0));
+            let v = DVector::from_fn(c.n_vars, |_, _| rng.uniform(-1.0, 1.0));
             let (u, xs) = simulate(&p, &x0, &v);
             let stacked = &c.phi * &x0 + &c.gamma * &v;
             let err = (&xs - &stacked).amax();
@@ -304,10 +304,10 @@ mod tests {
             let at =
                 |v: &DVector<f64>| simulated_cost(&p, &x0, &simulate(&p, &x0, v).0, &x_ref, &u_ref);
             // The constant is the cost at V = 0; then the quadratic model must agree everywhere.
-            let zero = DVector::zeros(c.n);
+            let zero = DVector::zeros(c.n_vars);
             let constant = at(&zero);
             for _ in 0..5 {
-                let v = DVector::from_fn(c.n, |_, _| rng.uniform(-2.0, 2.0));
+                let v = DVector::from_fn(c.n_vars, |_, _| rng.uniform(-2.0, 2.0));
                 let model = v.dot(&(&c.h * &v)) + q.dot(&v) + constant;
                 let truth = at(&v);
                 assert!(
@@ -325,7 +325,7 @@ mod tests {
             let p = random_problem(&mut rng, trial);
             let c = condense(&p).unwrap();
             let x0 = DVector::from_fn(p.nx(), |_, _| rng.uniform(-1.0, 1.0));
-            let v = DVector::from_fn(c.n, |_, _| rng.uniform(-1.0, 1.0));
+            let v = DVector::from_fn(c.n_vars, |_, _| rng.uniform(-1.0, 1.0));
             let (l, up) = c.bounds(&x0);
             // Each row's slack to its bounds is the simulated input's or state's slack.
             let cv = &c.c * &v;
@@ -338,11 +338,11 @@ mod tests {
             }
             for k in 0..p.horizon {
                 for (s, &i) in c.kept_states.iter().enumerate() {
-                    let row = c.n + k * c.kept_states.len() + s;
+                    let row = c.n_vars + k * c.kept_states.len() + s;
                     rows.push((row, xs[k * p.nx() + i], p.x_min[i], p.x_max[i]));
                 }
             }
-            assert_eq!(rows.len(), c.m());
+            assert_eq!(rows.len(), c.n_rows());
             for (row, value, min, max) in rows {
                 assert!(min.is_infinite() || ((cv[row] - l[row]) - (value - min)).abs() < 1e-9);
                 assert!(max.is_infinite() || ((up[row] - cv[row]) - (max - value)).abs() < 1e-9);

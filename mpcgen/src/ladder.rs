@@ -94,7 +94,7 @@ pub fn rung_values(p: &Problem) -> (Vec<f64>, f64) {
 pub fn build(p: &Problem, c: &Condensed) -> Result<Ladder, Error> {
     let s = &p.settings;
     let (rhos, ratio) = rung_values(p);
-    let n = c.n;
+    let n = c.n_vars;
     let base = &c.h * 2.0 + DMatrix::<f64>::identity(n, n) * s.sigma;
     let ctc = c.c.transpose() * &c.c;
     let mut factors = Vec::with_capacity(rhos.len());
@@ -183,7 +183,7 @@ mod tests {
             let l = build(&p, &c).unwrap();
             for (i, f) in l.factors.iter().enumerate() {
                 let k = &c.h * 2.0
-                    + DMatrix::identity(c.n, c.n) * p.settings.sigma
+                    + DMatrix::identity(c.n_vars, c.n_vars) * p.settings.sigma
                     + c.c.transpose() * &c.c * l.rhos[i];
                 let err = (&k - f * f.transpose()).norm() / k.norm();
                 assert!(err < 1e-13, "trial {trial} rung {i}: {err}");
@@ -191,7 +191,7 @@ mod tests {
                     f.upper_triangle()
                         .iter()
                         .enumerate()
-                        .all(|(j, &x)| x == 0.0 || j % (c.n + 1) == 0)
+                        .all(|(j, &x)| x == 0.0 || j % (c.n_vars + 1) == 0)
                 );
             }
         }

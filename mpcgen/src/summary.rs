@@ -15,8 +15,8 @@ pub struct Summary {
     pub nu: usize,
     /// Horizon.
     pub horizon: usize,
-    /// Decision variables `nu * N`.
-    pub variables: usize,
+    /// Decision variables `nu * N` (`NV`).
+    pub n_vars: usize,
     /// Constraint rows kept: inputs plus the finite state rows.
     pub constraint_rows: usize,
     /// Of those, state rows.
@@ -56,8 +56,8 @@ impl Summary {
             nx: pr.nx(),
             nu: pr.nu(),
             horizon: pr.horizon,
-            variables: c.n,
-            constraint_rows: c.m(),
+            n_vars: c.n_vars,
+            constraint_rows: c.n_rows(),
             state_rows: c.state_rows(),
             feedback: pr.settings.feedback,
             rungs: l.len(),
@@ -83,11 +83,11 @@ impl fmt::Display for Summary {
         writeln!(f, "states (nx)       {}", self.nx)?;
         writeln!(f, "inputs (nu)       {}", self.nu)?;
         writeln!(f, "horizon (N)       {}", self.horizon)?;
-        writeln!(f, "variables         {}", self.variables)?;
+        writeln!(f, "variables         {}", self.n_vars)?;
         writeln!(
             f,
             "constraint rows   {} ({} input rows + {} state rows)",
-            self.constraint_rows, self.variables, self.state_rows
+            self.constraint_rows, self.n_vars, self.state_rows
         )?;
         writeln!(
             f,

@@ -5,87 +5,57 @@
     clippy::approx_constant,
     clippy::excessive_precision,
     clippy::unreadable_literal,
-    clippy::too_many_lines
+    clippy::too_many_lines,
+    clippy::needless_range_loop
 )]
 mod solver {
     /// The scalar type of this solver (f64).
     pub type Real = f64;
+
     /// Number of states.
     pub const NX: usize = 2;
+
     /// Number of inputs.
     pub const NU: usize = 1;
+
     /// Prediction horizon.
     pub const HORIZON: usize = 3;
+
     /// Decision variables of the condensed QP, `NU * HORIZON`.
     pub const NV: usize = 3;
+
     /// Constraint rows of the condensed QP: `NV` input rows, then the kept state rows.
     pub const NC: usize = 6;
+
     /// State rows kept per stage (states with a finite bound).
     pub const NS: usize = 1;
+
     /// Rungs on the rho ladder.
     pub const RUNGS: usize = 19;
-    /// Bytes of this module's constant tables.
-    pub const TABLE_BYTES: usize = 1312;
-    /// Bytes of a [`Solver`] (checked against `core::mem::size_of` by mpcgen's tests).
+
+    /// Bytes of this module's constant tables (the factors counted whether they are a
+    /// table or inline in the code).
+    pub const TABLE_BYTES: usize = 1328;
+
+    /// Bytes of a [`Solver`] on a 64-bit target (checked against `core::mem::size_of` by
+    /// mpcgen's tests).
     pub const SOLVER_BYTES: usize = 512;
+
     /// Multiply-adds per ADMM iteration (approximate for the vector work).
     pub const MACS_PER_ITERATION: usize = 105;
-    /// The penalties the solver can use, increasing.
-    pub const RHO_LADDER: [Real; RUNGS] = [
-        0.001,
-        0.002154434690031884,
-        0.004641588833612778,
-        0.01,
-        0.021544346900318832,
-        0.0464158883361278,
-        0.1,
-        0.21544346900318845,
-        0.46415888336127775,
-        1.0,
-        2.1544346900318847,
-        4.6415888336127775,
-        10.0,
-        21.54434690031882,
-        46.41588833612782,
-        100.0,
-        215.44346900318823,
-        464.15888336127824,
-        1000.0,
-    ];
-    const INV_RHO: [Real; RUNGS] = [
-        1000.0,
-        464.15888336127784,
-        215.4434690031884,
-        100.0,
-        46.4158883361278,
-        21.544346900318832,
-        10.0,
-        4.6415888336127775,
-        2.1544346900318843,
-        1.0,
-        0.4641588833612777,
-        0.21544346900318845,
-        0.1,
-        0.04641588833612782,
-        0.021544346900318822,
-        0.01,
-        0.004641588833612782,
-        0.002154434690031882,
-        0.001,
-    ];
+
+    /// The rung a cold start uses: the one nearest the problem file's rho.
     const INITIAL_RUNG: usize = 9;
-    const STEPS_UP: usize = 1;
-    const STEPS_DOWN: usize = 3;
-    const MU2: Real = 100.0;
-    /// Iterations between two checks of the infeasibility certificate.
-    const INFEASIBILITY_CHECK_EVERY: u32 = 10;
+
+    /// The proximal weight `sigma` of the KKT matrix `2H + sigma I + rho C'C`.
     const SIGMA: Real = 1e-6;
+
+    /// `sqrt(NC)`: the absolute part of the primal tolerance scales with it.
     const SQRT_NC: Real = 2.449489742783178;
+
+    /// `sqrt(NV)`: the absolute part of the dual tolerance scales with it.
     const SQRT_NV: Real = 1.7320508075688772;
-    const LO_INIT: [Real; NC] = [-2.0, -2.0, -2.0, -1.0, -1.0, -1.0];
-    const HI_INIT: [Real; NC] = [2.0, 2.0, 2.0, 1.0, 1.0, 1.0];
-    const X_LO: [Real; NS] = [-1.0];
-    const X_HI: [Real; NS] = [1.0];
+
     /// Run-time settings; [`Settings::DEFAULT`] holds the values from the problem file.
     #[derive(Clone, Copy, Debug, PartialEq)]
     pub struct Settings {
@@ -100,6 +70,7 @@ mod solver {
         /// Start each solve from the previous solution shifted by one stage.
         pub warm_start: bool,
     }
+
     impl Settings {
         /// The settings written in the problem file.
         pub const DEFAULT: Settings = Settings {
@@ -110,11 +81,13 @@ mod solver {
             warm_start: false,
         };
     }
+
     impl Default for Settings {
         fn default() -> Self {
             Self::DEFAULT
         }
     }
+
     /// How a solve ended.
     #[derive(Clone, Copy, Debug, PartialEq, Eq)]
     #[non_exhaustive]
@@ -131,6 +104,7 @@ mod solver {
         /// last iterate is still available; the next solve starts cold.
         PrimalInfeasible,
     }
+
     /// What a solve did.
     #[derive(Clone, Copy, Debug, PartialEq)]
     pub struct Info {
@@ -145,6 +119,7 @@ mod solver {
         /// Final `||rho C'(z - z_prev)||`.
         pub dual_residual: Real,
     }
+
     /// Why a solve was refused. The solver's state is left as it was.
     #[derive(Clone, Copy, Debug, PartialEq, Eq)]
     #[non_exhaustive]
@@ -154,6 +129,7 @@ mod solver {
         /// A reference set at run time has a NaN or infinite entry.
         NonFiniteReference,
     }
+
     impl ::core::fmt::Display for SolveError {
         fn fmt(&self, f: &mut ::core::fmt::Formatter<'_>) -> ::core::fmt::Result {
             f.write_str(
@@ -164,49 +140,83 @@ mod solver {
             )
         }
     }
+
     /// Solver for double integrator, generated by mpcgen.
     ///
-    /// Problem: 2 states, 1 input, horizon 3; P = Q. The condensed QP has 3 variables (the inputs U
-    /// themselves; cond(H) = 1.562e0) and 6 constraint rows: 3 input rows and 3 state rows (states [1]
-    /// at each of the 3 stages; states unbounded on both sides are dropped).
+    /// Problem: 2 states, 1 input, horizon 3; P = Q. The condensed QP has 3 variables (the
+    /// inputs U themselves; cond(H) = 1.562e0) and 6 constraint rows: 3 input rows and 3 state
+    /// rows (states [1] at each of the 3 stages; states unbounded on both sides are dropped).
     ///
-    /// Method: adaptive ADMM (residual balancing, mu = 10): 19 rungs rho = 1e-3 .. 1e3, ratio 2.1544;
-    /// a raise moves 1 rung(s) (x2.1544, asked tau_incr = 2), a lowering 3 rung(s) (/10.0000, asked
-    /// tau_decr = 10); starts on rung 9 (rho = 1, asked 0.7); alpha = 1, sigma = 1e-6, f64.
+    /// Formulation: with `U = [u_0; ...; u_(N-1)]` and the stacked states `X = Phi x0 + Gamma
+    /// U`, the MPC cost is `U' H U + q' U + const` with `H = Gamma' Qbar Gamma + Rbar` and `q
+    /// = 2 Gamma' Qbar (Phi x0 - X_ref) - 2 Rbar U_ref` (`Qbar = blkdiag(Q, ..., Q, P)`, `Rbar
+    /// = blkdiag(R, ..., R)`, no factor 1/2), subject to `lo <= C U <= hi` with `C = [I;
+    /// Gamma_f]`: the input rows, then the rows of `Gamma` of the kept states, whose bounds
+    /// are shifted by `Phi x0`.
     ///
-    /// Memory: 1312 bytes of constant tables (19 packed factors of 6 entries), 512 bytes for a
-    /// `Solver`.
+    /// Iteration (ADMM on `z = C U` in the box `[lo, hi]`, unscaled dual `y`): `U~ = (2H +
+    /// sigma I + rho C'C)^-1 (sigma U - q + C'(rho z - y))`; `U = alpha U~ + (1 - alpha) U`
+    /// and likewise the rows; `z = clamp(C U + y / rho, lo, hi)`; `y += rho (C U - z)`. It
+    /// stops when `||C U - z|| <= sqrt(NC) eps_abs + eps_rel max(||C U||, ||z||)` and `||rho
+    /// C'(z - z_prev)|| <= sqrt(NV) eps_abs + eps_rel ||C' y||`.
     ///
-    /// Work per iteration: about 105 multiply-adds (9 in the two triangular sweeps, 3 x 15 in the
-    /// products with C and C' through the dynamics recursion).
+    /// Method: adaptive ADMM (residual balancing, mu = 10): 19 rungs rho = 1e-3 .. 1e3, ratio
+    /// 2.1544; a raise moves 1 rung(s) (x2.1544, asked tau_incr = 2), a lowering 3 rung(s)
+    /// (/10.0000, asked tau_decr = 10); starts on rung 9 (rho = 1, asked 0.7); alpha = 1,
+    /// sigma = 1e-6, f64. A warm start shifts the previous solution by one stage and keeps the
+    /// rung; after anything but `Solved` the next solve starts cold.
+    ///
+    /// Memory: 1328 bytes of constant tables (19 factors of 6 entries inline in the code), 512
+    /// bytes for a `Solver`.
+    ///
+    /// Work per iteration: about 105 multiply-adds (9 in the two triangular sweeps, 3 x 15 in
+    /// the products with C and C' through the dynamics recursion).
     #[derive(Clone, Debug)]
     pub struct Solver {
+        /// The run-time settings.
         settings: Settings,
+        /// The state reference.
         x_ref: [Real; NX],
+        /// The input reference.
         u_ref: [Real; NU],
         /// `2 R u_ref`, kept up to date by `set_input_reference`.
         r2u: [Real; NU],
+        /// The decision variable `U` (or `V` with feedback) of the iteration.
         u: [[Real; NU]; HORIZON],
-        /// `u` projected on the input bounds: what `inputs` returns.
+        /// The inputs of the last solve projected on their bounds: what `inputs` returns.
         out: [[Real; NU]; HORIZON],
+        /// `U~`, the KKT solution of the current iteration (the right-hand side before the solve).
         ut: [[Real; NU]; HORIZON],
+        /// The linear cost term `q` of this solve's QP.
         q: [[Real; NU]; HORIZON],
+        /// `C' z`, kept for the next right-hand side and the dual residual.
         ctz: [[Real; NU]; HORIZON],
+        /// `C' y`, kept for the next right-hand side and the dual tolerance.
         cty: [[Real; NU]; HORIZON],
+        /// The split variable `z`, in the box `[lo, hi]`.
         z: [Real; NC],
+        /// The unscaled dual `y`.
         y: [Real; NC],
+        /// `C U` of the (relaxed) iterate.
         cu: [Real; NC],
+        /// `z~ = C U~`.
         zt: [Real; NC],
+        /// Lower bounds of the rows for this solve's x0.
         lo: [Real; NC],
+        /// Upper bounds of the rows for this solve's x0.
         hi: [Real; NC],
+        /// The current rung of the rho ladder.
         rung: usize,
+        /// Whether the last solve ended `Solved`, so that a warm start may use it.
         warm: bool,
     }
+
     impl Default for Solver {
         fn default() -> Self {
             Self::new()
         }
     }
+
     impl Solver {
         /// A solver with the problem file's settings and references and a cold start.
         #[inline]
@@ -232,11 +242,14 @@ mod solver {
                 warm: false,
             }
         }
+
         /// Solves the MPC problem for the current state `x0`.
         ///
         /// A non-finite `x0` (or reference) is refused and leaves the solver untouched,
         /// warm-start state included. `Ok` does not mean converged: check
-        /// [`Info::status`]. The input sequence is then in [`Solver::inputs`].
+        /// [`Info::status`]. The input sequence is then in [`Solver::inputs`]. After
+        /// anything but [`Status::Solved`] the next solve starts cold: the iterates of an
+        /// unfinished solve may be far off (or, when infeasible, growing).
         #[inline]
         pub fn solve(&mut self, x0: &[Real; NX]) -> Result<Info, SolveError> {
             if !x0.iter().all(|v| v.is_finite()) {
@@ -251,20 +264,14 @@ mod solver {
             } else {
                 self.cold_start();
             }
-            let eps_abs = self.settings.eps_abs;
-            let eps_rel = self.settings.eps_rel;
             let mut status = Status::MaxIterations;
             let mut iterations = 0;
-            let (mut rr, mut ss) = (0.0, 0.0);
+            let mut last = Residuals::NONE;
             let mut checkpoint = (self.y, self.cty);
             while iterations < self.settings.max_iter {
                 iterations += 1;
-                let (r2, s2, cuz, yy) = self.iterate();
-                rr = r2;
-                ss = s2;
-                let tp = SQRT_NC * eps_abs + eps_rel * sqrt(cuz);
-                let td = SQRT_NV * eps_abs + eps_rel * sqrt(yy);
-                if rr <= tp * tp && ss <= td * td {
+                last = self.iterate();
+                if self.converged(&last) {
                     status = Status::Solved;
                     break;
                 }
@@ -275,42 +282,26 @@ mod solver {
                     }
                     checkpoint = (self.y, self.cty);
                 }
-                if rr > MU2 * ss {
-                    self.rung = if self.rung + STEPS_UP < RUNGS {
-                        self.rung + STEPS_UP
-                    } else {
-                        RUNGS - 1
-                    };
-                } else if ss > MU2 * rr {
-                    self.rung = self.rung.saturating_sub(STEPS_DOWN);
-                }
+                self.adapt(&last);
             }
             self.warm = status == Status::Solved;
-            let plan = &self.u;
-            for k in 0..HORIZON {
-                for j in 0..NU {
-                    let (v, lo, hi) = (
-                        plan[k][j],
-                        LO_INIT[k * NU + j],
-                        HI_INIT[k * NU + j],
-                    );
-                    self.out[k][j] = if v < lo { lo } else if v > hi { hi } else { v };
-                }
-            }
+            self.publish(x0);
             Ok(Info {
                 status,
                 iterations,
                 rho: RHO_LADDER[self.rung()],
-                primal_residual: sqrt(rr),
-                dual_residual: sqrt(ss),
+                primal_residual: sqrt(last.primal),
+                dual_residual: sqrt(last.dual),
             })
         }
+
         /// The first input of the last solution: the one to apply now. Like
         /// [`Solver::inputs`], it lies within the input bounds.
         #[inline]
         pub fn first_input(&self) -> [Real; NU] {
             self.out[0]
         }
+
         /// The whole input sequence of the last solution, projected on the input bounds
         /// (the ADMM iterate meets them up to the primal residual; the projection moves
         /// it by no more than that).
@@ -318,35 +309,61 @@ mod solver {
         pub fn inputs(&self) -> &[[Real; NU]; HORIZON] {
             &self.out
         }
+
         /// The multipliers `y` of the last solution, one per constraint row: the `NV` input
         /// rows (stage by stage), then the kept state rows (`NS` per stage). Positive at an
         /// upper bound, negative at a lower one, zero in between; together with the
-        /// inputs they satisfy `2 H U + q + C' y = 0` of the open-loop QP (DESIGN.md §2) up
-        /// to the dual residual, whatever the decision variable.
+        /// inputs they satisfy `2 H U + q + C' y = 0` of the QP in the inputs (see the
+        /// [`Solver`] docs) up to the dual residual, whatever the decision variable.
         #[inline]
         pub fn constraint_duals(&self) -> &[Real; NC] {
             &self.y
         }
+
         /// Changes the state reference for the following solves.
         #[inline]
         pub fn set_state_reference(&mut self, x_ref: &[Real; NX]) {
             self.x_ref = *x_ref;
         }
+
         /// Changes the input reference for the following solves.
         #[inline]
         pub fn set_input_reference(&mut self, u_ref: &[Real; NU]) {
             self.u_ref = *u_ref;
             self.r2u = r2_mul(u_ref);
         }
+
         /// The run-time settings.
         #[inline]
         pub fn settings_mut(&mut self) -> &mut Settings {
             &mut self.settings
         }
-        /// `q` and the bounds shifted by the free response, from one forward pass of the free
-        /// response and one adjoint pass: `q = 2 Gamma' Qbar (Phi x0 - X_ref) - 2 Rbar U_ref`
-        /// in the inputs, and with feedback `T'` times the same gradient taken along the
-        /// closed-loop free response.
+
+        /// The current rung, provably on the ladder (so indexing with it cannot fail).
+        fn rung(&self) -> usize {
+            if self.rung < RUNGS { self.rung } else { RUNGS - 1 }
+        }
+
+        /// Stores the inputs of the solution, projected on the input bounds: the iterate
+        /// meets them only up to the primal residual, and an actuator command should never
+        /// exceed its limit (the projection moves it by no more than that residual).
+        fn publish(&mut self, x0: &[Real; NX]) {
+            let plan = self.planned_inputs(x0);
+            for k in 0..HORIZON {
+                for j in 0..NU {
+                    self.out[k][j] = clamp(
+                        plan[k][j],
+                        LO_INIT[k * NU + j],
+                        HI_INIT[k * NU + j],
+                    );
+                }
+            }
+        }
+    }
+
+    impl Solver {
+        /// `q` and the bounds of this solve's QP, from one forward pass of the free response of x0
+        /// and one adjoint pass: `q = 2 Gamma' Qbar (Phi x0 - X_ref) - 2 Rbar U_ref`.
         fn setup(&mut self, x0: &[Real; NX]) {
             let mut xf = *x0;
             let mut w = [[0.0; NX]; HORIZON];
@@ -359,7 +376,7 @@ mod solver {
                 for i in 0..NX {
                     d[i] = xf[i] - self.x_ref[i];
                 }
-                w[k] = if k + 1 < HORIZON { q2_mul(&d) } else { p2_mul(&d) };
+                w[k] = q2_mul(&d);
                 let base = NV + k * NS;
                 self.lo[base] = X_LO[0] - xf[1];
                 self.hi[base] = X_HI[0] - xf[1];
@@ -376,151 +393,36 @@ mod solver {
                 }
             }
         }
-        /// Primal infeasibility certificates on the dual step `dy = y - y_old` (by Farkas'
-        /// lemma any such `dy` proves infeasibility, however it was found), first projected
-        /// on the cone the bounds allow (no positive part where the upper bound is
-        /// infinite, no negative part where the lower one is): Banjac et al.'s test, then,
-        /// when every input is bounded, the sharper one of [`Solver::infeasible_in_box`].
-        fn primal_infeasible(
-            &self,
-            x0: &[Real; NX],
-            y_old: &[Real; NC],
-            cty_old: &[[Real; NU]; HORIZON],
-        ) -> bool {
-            let mut dy = [0.0; NC];
-            let mut projected = false;
-            let (mut dy_max, mut support) = (0.0, 0.0);
-            for i in 0..NC {
-                let mut d = self.y[i] - y_old[i];
-                if (d > 0.0 && self.hi[i] == Real::INFINITY)
-                    || (d < 0.0 && self.lo[i] == Real::NEG_INFINITY)
-                {
-                    d = 0.0;
-                    projected = true;
-                }
-                dy[i] = d;
-                let a = if d < 0.0 { -d } else { d };
-                if a > dy_max {
-                    dy_max = a;
-                }
-                support
-                    += if d > 0.0 {
-                        self.hi[i] * d
-                    } else if d < 0.0 {
-                        self.lo[i] * d
-                    } else {
-                        0.0
-                    };
-            }
-            if !(dy_max > 0.0) {
-                return false;
-            }
-            let eps = self.settings.eps_prim_inf * dy_max;
-            if support < -eps {
-                let mut ct_dy = [[0.0; NU]; HORIZON];
-                if projected {
-                    ct_mul(&dy, &mut ct_dy);
-                } else {
-                    for k in 0..HORIZON {
-                        for j in 0..NU {
-                            ct_dy[k][j] = self.cty[k][j] - cty_old[k][j];
-                        }
-                    }
-                }
-                if ct_dy
-                    .as_flattened()
-                    .iter()
-                    .all(|v| (if *v < 0.0 { -*v } else { *v }) <= eps)
-                {
-                    return true;
-                }
-            }
-            self.infeasible_in_box(x0, &dy, eps)
-        }
-        /// The certificate for bounded inputs: a feasible plan keeps the states within
-        /// their bounds, so `dy_x' X <= x_max' max(dy_x, 0) + x_min' min(dy_x, 0)` for
-        /// the state rows `dy_x` of `dy`. With `X = Phi x0 + Gamma U` (open loop, the
-        /// same states whatever the decision variable), the left side is at least
-        /// `(Phi' dy_x)' x0 + min over the input box of (Gamma' dy_x)' U`; if even that
-        /// exceeds the right side (by `eps`), no plan in the box is feasible. Unlike
-        /// Banjac's test it asks nothing of `C' dy`, so it holds as soon as `dy` points
-        /// at the bounds that conflict.
-        fn infeasible_in_box(
-            &self,
-            x0: &[Real; NX],
-            dy: &[Real; NC],
-            eps: Real,
-        ) -> bool {
-            let mut lam = [0.0; NX];
-            let (mut least, mut support) = (0.0, 0.0);
-            for k in (0..HORIZON).rev() {
-                lam = at_mul(&lam);
-                let base = NV + k * NS;
-                let d = dy[base];
-                lam[1] += d;
-                support
-                    += if d > 0.0 {
-                        X_HI[0] * d
-                    } else if d < 0.0 {
-                        X_LO[0] * d
-                    } else {
-                        0.0
-                    };
-                let g = bt_mul(&lam);
-                for j in 0..NU {
-                    least
-                        += if g[j] > 0.0 {
-                            g[j] * LO_INIT[k * NU + j]
-                        } else {
-                            g[j] * HI_INIT[k * NU + j]
-                        };
-                }
-            }
-            let free = at_mul(&lam);
-            for i in 0..NX {
-                least += free[i] * x0[i];
-            }
-            least > support + eps
-        }
-        /// The current rung, provably on the ladder (so indexing with it cannot fail).
-        fn rung(&self) -> usize {
-            if self.rung < RUNGS { self.rung } else { RUNGS - 1 }
-        }
-        fn cold_start(&mut self) {
-            self.u = [[0.0; NU]; HORIZON];
-            self.z = [0.0; NC];
-            self.y = [0.0; NC];
-            self.cu = [0.0; NC];
-            self.ctz = [[0.0; NU]; HORIZON];
-            self.cty = [[0.0; NU]; HORIZON];
-            self.rung = INITIAL_RUNG;
-        }
-        /// Warm start: every stage of `u` and `y` takes the next one's values, the last is
-        /// repeated; the rung is kept. `z` is not shifted but set to the shifted inputs' rows
-        /// clamped to the new bounds: the rows are measured from the free response of x0,
-        /// which moved, so a shifted `z` would be off by the response to the applied input
-        /// (on the quadcopter at N = 40 this halved the warm p95 time).
-        fn shift(&mut self) {
-            self.u.copy_within(1.., 0);
-            self.y.copy_within(NU..NV, 0);
-            self.y.copy_within(NV + NS.., NV);
-            c_mul(&self.u, &mut self.cu);
-            for i in 0..NC {
-                let v = self.cu[i];
-                self.z[i] = if v < self.lo[i] {
-                    self.lo[i]
-                } else if v > self.hi[i] {
-                    self.hi[i]
-                } else {
-                    v
-                };
-            }
-            ct_mul(&self.z, &mut self.ctz);
-            ct_mul(&self.y, &mut self.cty);
-        }
-        /// One ADMM iteration; returns `||r||^2`, `||s||^2`, `max(||CU||^2, ||z||^2)` and
-        /// `||C'y||^2`.
-        fn iterate(&mut self) -> (Real, Real, Real, Real) {
+    }
+
+    /// Squared norms of one iteration, for the stopping test.
+    #[derive(Clone, Copy, Debug)]
+    struct Residuals {
+        /// `||r||^2 = ||C U - z+||^2`.
+        primal: Real,
+        /// `||s||^2 = ||rho C'(z+ - z)||^2`.
+        dual: Real,
+        /// `max(||C U||^2, ||z+||^2)`, the scale of the primal tolerance.
+        rows: Real,
+        /// `||C' y||^2`, the scale of the dual tolerance.
+        duals: Real,
+    }
+
+    impl Residuals {
+        /// Before the first iteration.
+        const NONE: Residuals = Residuals {
+            primal: 0.0,
+            dual: 0.0,
+            rows: 0.0,
+            duals: 0.0,
+        };
+    }
+
+    impl Solver {
+        /// One ADMM iteration on the current rung (the module docs of [`Solver`] give the
+        /// formulas). `C'z+` is needed for the next right-hand side anyway, so the dual
+        /// residual `rho C'(z+ - z)` costs one subtraction per variable.
+        fn iterate(&mut self) -> Residuals {
             let rung = self.rung();
             let rho = RHO_LADDER[rung];
             let inv_rho = INV_RHO[rung];
@@ -538,13 +440,7 @@ mod solver {
                 let zr = self.zt[i];
                 self.cu[i] = zr;
                 let v = zr + inv_rho * self.y[i];
-                let znew = if v < self.lo[i] {
-                    self.lo[i]
-                } else if v > self.hi[i] {
-                    self.hi[i]
-                } else {
-                    v
-                };
+                let znew = clamp(v, self.lo[i], self.hi[i]);
                 self.y[i] += rho * (zr - znew);
                 self.z[i] = znew;
                 let r = self.cu[i] - znew;
@@ -564,10 +460,172 @@ mod solver {
                     yy += self.cty[k][j] * self.cty[k][j];
                 }
             }
-            (rr, rho * rho * ss, if cc > zz { cc } else { zz }, yy)
+            Residuals {
+                primal: rr,
+                dual: rho * rho * ss,
+                rows: if cc > zz { cc } else { zz },
+                duals: yy,
+            }
         }
     }
-    /// `C V`: the inputs, then the kept states of the simulated trajectory from x0 = 0.
+
+    impl Solver {
+        /// Whether both residuals of `last` meet their tolerances.
+        fn converged(&self, last: &Residuals) -> bool {
+            let (eps_abs, eps_rel) = (self.settings.eps_abs, self.settings.eps_rel);
+            let tp = SQRT_NC * eps_abs + eps_rel * sqrt(last.rows);
+            let td = SQRT_NV * eps_abs + eps_rel * sqrt(last.duals);
+            last.primal <= tp * tp && last.dual <= td * td
+        }
+    }
+
+    /// Rungs one raise moves up: rho times 2.1544 (asked: tau_incr = 2).
+    const STEPS_UP: usize = 1;
+
+    /// Rungs one lowering moves down: rho divided by 10.0000 (asked: tau_decr = 10).
+    const STEPS_DOWN: usize = 3;
+
+    /// `mu^2`: residual balancing compares squared norms.
+    const MU2: Real = 100.0;
+
+    impl Solver {
+        /// Residual balancing: a primal residual more than `mu` times the dual one
+        /// raises rho, the opposite lowers it; the ends of the ladder clamp.
+        fn adapt(&mut self, last: &Residuals) {
+            if last.primal > MU2 * last.dual {
+                self.rung = if self.rung + STEPS_UP < RUNGS {
+                    self.rung + STEPS_UP
+                } else {
+                    RUNGS - 1
+                };
+            } else if last.dual > MU2 * last.primal {
+                self.rung = self.rung.saturating_sub(STEPS_DOWN);
+            }
+        }
+    }
+
+    /// Iterations between two checks of the infeasibility certificate.
+    const INFEASIBILITY_CHECK_EVERY: u32 = 10;
+
+    impl Solver {
+        /// Whether the dual step `dy = y - y_old` proves the QP infeasible. `dy` is first
+        /// projected on the cone the bounds allow (no positive part where the upper bound is
+        /// infinite, no negative part where the lower one is); then Banjac et al.'s test,
+        /// `||C' dy|| <= eps ||dy||` and `hi' max(dy, 0) + lo' min(dy, 0) < -eps ||dy||`
+        /// (infinity norms), and, when every input is bounded, the box test.
+        fn primal_infeasible(
+            &self,
+            x0: &[Real; NX],
+            y_old: &[Real; NC],
+            cty_old: &[[Real; NU]; HORIZON],
+        ) -> bool {
+            let mut dy = [0.0; NC];
+            let mut projected = false;
+            let (mut dy_max, mut support) = (0.0, 0.0);
+            for i in 0..NC {
+                let mut d = self.y[i] - y_old[i];
+                if (d > 0.0 && self.hi[i] == Real::INFINITY)
+                    || (d < 0.0 && self.lo[i] == Real::NEG_INFINITY)
+                {
+                    d = 0.0;
+                    projected = true;
+                }
+                dy[i] = d;
+                dy_max = if abs(d) > dy_max { abs(d) } else { dy_max };
+                support += support_of(d, self.lo[i], self.hi[i]);
+            }
+            if !(dy_max > 0.0) {
+                return false;
+            }
+            let eps = self.settings.eps_prim_inf * dy_max;
+            if support < -eps {
+                let mut ct_dy = [[0.0; NU]; HORIZON];
+                if projected {
+                    ct_mul(&dy, &mut ct_dy);
+                } else {
+                    for k in 0..HORIZON {
+                        for j in 0..NU {
+                            ct_dy[k][j] = self.cty[k][j] - cty_old[k][j];
+                        }
+                    }
+                }
+                if ct_dy.as_flattened().iter().all(|v| abs(*v) <= eps) {
+                    return true;
+                }
+            }
+            self.infeasible_in_box(x0, &dy, eps)
+        }
+
+        /// The certificate for bounded inputs: a feasible plan keeps the states within their
+        /// bounds, so `dy_x' X <= x_max' max(dy_x, 0) + x_min' min(dy_x, 0)` for the state rows
+        /// `dy_x` of `dy`. With `X = Phi x0 + Gamma U` (open loop, the same states whatever
+        /// the decision variable), the left side is at least `(Phi' dy_x)' x0 + min over the
+        /// input box of (Gamma' dy_x)' U`; if even that exceeds the right side (by `eps`), no
+        /// plan in the box is feasible. Unlike Banjac's test it asks nothing of `C' dy`, so it
+        /// holds as soon as `dy` points at the bounds that conflict.
+        fn infeasible_in_box(
+            &self,
+            x0: &[Real; NX],
+            dy: &[Real; NC],
+            eps: Real,
+        ) -> bool {
+            let mut lam = [0.0; NX];
+            let (mut least, mut support) = (0.0, 0.0);
+            for k in (0..HORIZON).rev() {
+                lam = at_mul(&lam);
+                let base = NV + k * NS;
+                let d = dy[base];
+                lam[1] += d;
+                support += support_of(d, X_LO[0], X_HI[0]);
+                let g = bt_mul(&lam);
+                for j in 0..NU {
+                    least
+                        += if g[j] > 0.0 {
+                            g[j] * LO_INIT[k * NU + j]
+                        } else {
+                            g[j] * HI_INIT[k * NU + j]
+                        };
+                }
+            }
+            let free = at_mul(&lam);
+            for i in 0..NX {
+                least += free[i] * x0[i];
+            }
+            least > support + eps
+        }
+    }
+
+    impl Solver {
+        /// The iterate and the rung back to their values in [`Solver::new`].
+        fn cold_start(&mut self) {
+            self.u = [[0.0; NU]; HORIZON];
+            self.ctz = [[0.0; NU]; HORIZON];
+            self.cty = [[0.0; NU]; HORIZON];
+            self.z = [0.0; NC];
+            self.y = [0.0; NC];
+            self.cu = [0.0; NC];
+            self.rung = INITIAL_RUNG;
+        }
+
+        /// Warm start: every stage of `u` and `y` takes the next one's values, the last is
+        /// repeated; the rung is kept. `z` is not shifted but set to the shifted inputs'
+        /// rows clamped to the new bounds: the rows are measured from the free response of
+        /// x0, which moved, so a shifted `z` would be off by the response to the applied
+        /// input.
+        fn shift(&mut self) {
+            self.u.copy_within(1.., 0);
+            self.y.copy_within(NU..NV, 0);
+            self.y.copy_within(NV + NS.., NV);
+            c_mul(&self.u, &mut self.cu);
+            for i in 0..NC {
+                self.z[i] = clamp(self.cu[i], self.lo[i], self.hi[i]);
+            }
+            ct_mul(&self.z, &mut self.ctz);
+            ct_mul(&self.y, &mut self.cty);
+        }
+    }
+
+    /// `C U`: the inputs, then the kept states of the simulated trajectory from x0 = 0.
     fn c_mul(u: &[[Real; NU]; HORIZON], out: &mut [Real; NC]) {
         let mut x = [0.0; NX];
         for k in 0..HORIZON {
@@ -580,10 +638,11 @@ mod solver {
             out[base] = x[1];
         }
     }
-    /// `C' v` with `C = [I; Gamma_f]` of the open-loop QP (DESIGN.md §2): the adjoint
-    /// recursion over the state rows of `v`, its input rows added where the inputs enter.
-    /// Whatever the decision variable, `C'z` and `C'y` are kept in these coordinates, so
-    /// that the dual residual and the certificates measure the same as without feedback.
+
+    /// `C' v` with `C = [I; Gamma_f]` of the QP in the inputs: the adjoint recursion over
+    /// the state rows of `v`, its input rows added where the inputs enter. Whatever the
+    /// decision variable, `C'z` and `C'y` are kept in these coordinates, so that the dual
+    /// residual and the certificates measure the same as without feedback.
     fn ct_mul(v: &[Real; NC], out: &mut [[Real; NU]; HORIZON]) {
         let mut lam = [0.0; NX];
         for k in (0..HORIZON).rev() {
@@ -596,8 +655,17 @@ mod solver {
             }
         }
     }
-    /// Solves `L L' x = b` in place for the factor of `rung`, with the factors of all
-    /// rungs written out as straight-line code (small problems only).
+
+    impl Solver {
+        /// The input sequence of the current iterate: `U` itself.
+        fn planned_inputs(&self, _x0: &[Real; NX]) -> [[Real; NU]; HORIZON] {
+            self.u
+        }
+    }
+
+    /// Solves `L L' x = b` in place for the factor of `rung`: the forward sweep `L y = b`
+    /// column by column, then the backward sweep `L' x = y`, with the factors of all rungs
+    /// written out as straight-line code (small problems only).
     fn solve_kkt(rung: usize, b: &mut [[Real; NU]; HORIZON]) {
         match rung {
             0 => {
@@ -869,8 +937,10 @@ mod solver {
             _ => {}
         }
     }
-    /// Square root for `core`-only code (no `std`): an exponent-halving first guess and
-    /// Newton steps, to full precision for the stopping thresholds.
+
+    /// Square root for `core`-only code (no `std`): an exponent-halving first guess and five
+    /// Newton steps, to full precision for the stopping thresholds. Zero for zero, negative and
+    /// NaN arguments.
     fn sqrt(x: Real) -> Real {
         if !(x > 0.0) {
             return 0.0;
@@ -886,41 +956,91 @@ mod solver {
         }
         y
     }
+
+    /// `v` clamped to `[lo, hi]` (NaN passes through: it fails both comparisons).
+    #[inline(always)]
+    fn clamp(v: Real, lo: Real, hi: Real) -> Real {
+        if v < lo { lo } else if v > hi { hi } else { v }
+    }
+
+    /// `|x|` for `core`-only code.
+    #[inline(always)]
+    fn abs(x: Real) -> Real {
+        if x < 0.0 { -x } else { x }
+    }
+
+    /// `max over v in [lo, hi] of d v`: `hi d` for a positive `d`, `lo d` for a negative one, and
+    /// 0 for 0 (so that an infinite bound with no weight adds nothing).
+    #[inline(always)]
+    fn support_of(d: Real, lo: Real, hi: Real) -> Real {
+        if d > 0.0 { hi * d } else if d < 0.0 { lo * d } else { 0.0 }
+    }
+
     /// One step of the model, `A x + B u` (for simulation, observers, or checking a
     /// plan); the model's zero entries are left out.
     #[inline(always)]
     pub fn predict(x: &[Real; NX], u: &[Real; NU]) -> [Real; NX] {
         [x[0] + 0.1 * x[1] + 0.005 * u[0], x[1] + 0.1 * u[0]]
     }
+
     /// `A v` (free response).
     #[inline(always)]
     fn a_mul(v: &[Real; 2]) -> [Real; 2] {
         [v[0] + 0.1 * v[1], v[1]]
     }
+
     /// `A' v` (adjoint recursion).
     #[inline(always)]
     fn at_mul(v: &[Real; 2]) -> [Real; 2] {
         [v[0], 0.1 * v[0] + v[1]]
     }
+
     /// `B' v` (adjoint recursion).
     #[inline(always)]
     fn bt_mul(v: &[Real; 2]) -> [Real; 1] {
         [0.005 * v[0] + 0.1 * v[1]]
     }
+
     /// `2 R v` (input-reference term of q).
     #[inline(always)]
     fn r2_mul(v: &[Real; 1]) -> [Real; 1] {
         [0.02 * v[0]]
     }
-    /// `2 Q v` (stage weight).
+
+    /// `2 Q v` (stage and terminal weight: P = Q).
     #[inline(always)]
     fn q2_mul(v: &[Real; 2]) -> [Real; 2] {
         [2.0 * v[0], 0.2 * v[1]]
     }
-    /// `2 P v` (terminal weight).
-    #[inline(always)]
-    fn p2_mul(v: &[Real; 2]) -> [Real; 2] {
-        [2.0 * v[0], 0.2 * v[1]]
-    }
+
+    /// The penalties the solver can use, increasing.
+    pub const RHO_LADDER: [Real; RUNGS] = [
+        0.001, 0.002154434690031884, 0.004641588833612778, 0.01, 0.021544346900318832,
+        0.0464158883361278, 0.1, 0.21544346900318845, 0.46415888336127775, 1.0, 2.1544346900318847,
+        4.6415888336127775, 10.0, 21.54434690031882, 46.41588833612782, 100.0, 215.44346900318823,
+        464.15888336127824, 1000.0,
+    ];
+
+    /// `1 / RHO_LADDER[i]`, so the iteration multiplies instead of dividing.
+    const INV_RHO: [Real; RUNGS] = [
+        1000.0, 464.15888336127784, 215.4434690031884, 100.0, 46.4158883361278, 21.544346900318832,
+        10.0, 4.6415888336127775, 2.1544346900318843, 1.0, 0.4641588833612777, 0.21544346900318845,
+        0.1, 0.04641588833612782, 0.021544346900318822, 0.01, 0.004641588833612782,
+        0.002154434690031882, 0.001,
+    ];
+
+    /// Lower bounds of the rows for x0 = 0: the input rows are final, the state rows are
+    /// shifted by the free response in `setup`.
+    const LO_INIT: [Real; NC] = [-2.0, -2.0, -2.0, -1.0, -1.0, -1.0];
+
+    /// Upper bounds of the rows for x0 = 0 (see [`LO_INIT`]).
+    const HI_INIT: [Real; NC] = [2.0, 2.0, 2.0, 1.0, 1.0, 1.0];
+
+    /// Lower bounds of the kept states, one per state row of a stage.
+    const X_LO: [Real; NS] = [-1.0];
+
+    /// Upper bounds of the kept states, one per state row of a stage.
+    const X_HI: [Real; NS] = [1.0];
 }
+
 pub use self::solver::*;

@@ -116,7 +116,7 @@ impl ClarabelQp {
         // Clarabel minimises x'Px/2 + q'x subject to Ax + s = b, s >= 0: every finite bound is
         // a row. Which bounds are finite does not depend on x0, so the rows stay fixed.
         let mut rows = Vec::new();
-        for i in 0..c.m() {
+        for i in 0..c.n_rows() {
             if c.upper[i].is_finite() {
                 rows.push((i, true));
             }
@@ -124,7 +124,7 @@ impl ClarabelQp {
                 rows.push((i, false));
             }
         }
-        let a = DMatrix::from_fn(rows.len(), c.n, |k, j| {
+        let a = DMatrix::from_fn(rows.len(), c.n_vars, |k, j| {
             let (i, upper) = rows[k];
             if upper { c.c[(i, j)] } else { -c.c[(i, j)] }
         });
@@ -139,7 +139,7 @@ impl ClarabelQp {
         }
         let b = vec![0.0; rows.len()];
         let cones = [NonnegativeConeT(b.len())];
-        let q = vec![0.0; c.n];
+        let q = vec![0.0; c.n_vars];
         let solver =
             DefaultSolver::new(&p_mat, &q, &csc(&a), &b, &cones, settings.build().ok()?).ok()?;
         Some(Self {
@@ -231,11 +231,11 @@ pub fn polish(
     u: &DVector<f64>,
 ) -> Option<DVector<f64>> {
     const TOL: f64 = 1e-9;
-    let n = c.n;
+    let n = c.n_vars;
     let tol = |b: f64| TOL * (1.0 + b.abs());
     let cu = &c.c * u;
     // (row, upper?) of each bound in the working set.
-    let mut working: Vec<(usize, bool)> = (0..c.m())
+    let mut working: Vec<(usize, bool)> = (0..c.n_rows())
         .filter_map(|i| {
             let near = |b: f64| b.is_finite() && (cu[i] - b).abs() <= 1e-6 * (1.0 + b.abs());
             if near(hi[i]) {
@@ -264,7 +264,7 @@ pub fn polish(
         let candidate = sol.rows(0, n).into_owned();
         let cc = &c.c * &candidate;
         // The most violated bound, if any.
-        let violated = (0..c.m())
+        let violated = (0..c.n_rows())
             .flat_map(|i| {
                 [
                     (i, true, cc[i] - hi[i] - tol(hi[i])),

@@ -84,7 +84,7 @@ fn random_problems_match_clarabel_and_satisfy_kkt() {
         let (lo, hi) = c.bounds(&DVector::from_vec(x0.clone()));
         let cu = &c.c * &u;
         let mut comp = 0.0f64;
-        for i in 0..c.m() {
+        for i in 0..c.n_rows() {
             let (l, h, v, yi) = (lo[i], hi[i], cu[i], y[i]);
             let row_scale = 1.0 + v.abs();
             assert!(

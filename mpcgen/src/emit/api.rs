@@ -1,0 +1,278 @@
+//! The public items: `Settings`, `Status`, `Info`, `SolveError`, `Solver` with `new`, `solve`
+//! and the getters and setters. `solve` is the table of contents of one solve; the steps it
+//! calls are the other sections.
+
+use proc_macro2::TokenStream;
+use quote::{format_ident, quote};
+
+use super::plan::Plan;
+use super::state::{self, Field};
+
+/// `(name, type, doc, value in the problem file)` of each run-time setting.
+fn settings_table(plan: &Plan) -> Vec<(&'static str, TokenStream, &'static str, TokenStream)> {
+    let (s, lits) = (&plan.problem.settings, &plan.lits);
+    let max_iter = proc_macro2::Literal::u32_unsuffixed(s.max_iter);
+    let warm_start = s.warm_start;
+    vec![
+        (
+            "eps_abs",
+            quote!(Real),
+            "Absolute tolerance on the primal and dual residuals.",
+            lits.real(s.eps_abs),
+        ),
+        (
+            "eps_rel",
+            quote!(Real),
+            "Relative tolerance on the primal and dual residuals.",
+            lits.real(s.eps_rel),
+        ),
+        (
+            "eps_prim_inf",
+            quote!(Real),
+            "Tolerance of the primal infeasibility certificate (see [`Status::PrimalInfeasible`]).",
+            lits.real(s.eps_prim_inf),
+        ),
+        (
+            "max_iter",
+            quote!(u32),
+            "Iteration limit per solve.",
+            quote!(#max_iter),
+        ),
+        (
+            "warm_start",
+            quote!(bool),
+            "Start each solve from the previous solution shifted by one stage.",
+            quote!(#warm_start),
+        ),
+    ]
+}
+
+/// `(size, alignment)` of `Settings` with `real` bytes per scalar: three reals, a `u32` and a
+/// `bool`, padded to the largest alignment.
+pub(super) fn settings_layout(real: usize) -> (usize, usize) {
+    let align = real.max(4);
+    ((3 * real + 4 + 1).next_multiple_of(align), align)
+}
+
+/// `Settings`, `Status`, `Info` and `SolveError`.
+pub(super) fn types(plan: &Plan) -> TokenStream {
+    let table = settings_table(plan);
+    let fields = table.iter().map(|(name, ty, doc, _)| {
+        let (name, doc) = (format_ident!("{name}"), super::docs::attrs(doc));
+        quote!(#doc pub #name: #ty,)
+    });
+    let defaults = table.iter().map(|(name, _, _, value)| {
+        let name = format_ident!("{name}");
+        quote!(#name: #value,)
+    });
+    quote! {
+        /// Run-time settings; [`Settings::DEFAULT`] holds the values from the problem file.
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub struct Settings {
+            #(#fields)*
+        }
+
+        impl Settings {
+            /// The settings written in the problem file.
+            pub const DEFAULT: Settings = Settings { #(#defaults)* };
+        }
+
+        impl Default for Settings {
+            fn default() -> Self {
+                Self::DEFAULT
+            }
+        }
+
+        /// How a solve ended.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        #[non_exhaustive]
+        pub enum Status {
+            /// Both residuals met their tolerances.
+            Solved,
+            /// `max_iter` iterations ran first; the last iterate is still available.
+            MaxIterations,
+            /// No input sequence meets the bounds from this state: the change `dy` of the dual
+            /// iterate over the last few iterations is a certificate, checked every few
+            /// iterations: Banjac et al. 2019, `||C' dy|| <= eps ||dy||` and
+            /// `u' max(dy, 0) + l' min(dy, 0) < -eps ||dy||` (infinity norms), or, when every
+            /// input is bounded, the state rows of `dy` alone conflict with the input box. The
+            /// last iterate is still available; the next solve starts cold.
+            PrimalInfeasible,
+        }
+
+        /// What a solve did.
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub struct Info {
+            /// How it ended.
+            pub status: Status,
+            /// Iterations run.
+            pub iterations: u32,
+            /// The penalty in use at the end.
+            pub rho: Real,
+            /// Final `||C U - z||`.
+            pub primal_residual: Real,
+            /// Final `||rho C'(z - z_prev)||`.
+            pub dual_residual: Real,
+        }
+
+        /// Why a solve was refused. The solver's state is left as it was.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        #[non_exhaustive]
+        pub enum SolveError {
+            /// The initial state has a NaN or infinite entry.
+            NonFiniteState,
+            /// A reference set at run time has a NaN or infinite entry.
+            NonFiniteReference,
+        }
+
+        impl ::core::fmt::Display for SolveError {
+            fn fmt(&self, f: &mut ::core::fmt::Formatter<'_>) -> ::core::fmt::Result {
+                f.write_str(match self {
+                    SolveError::NonFiniteState => "the initial state is not finite",
+                    SolveError::NonFiniteReference => "a reference is not finite",
+                })
+            }
+        }
+    }
+}
+
+/// `Solver`: its documentation, fields, `new` and the public methods.
+pub(super) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) -> TokenStream {
+    let declarations = state::declarations(fields);
+    let initial = state::initial_values(fields);
+    let adapt = super::stopping::adapt_call(plan);
+    quote! {
+        #doc
+        #[derive(Clone, Debug)]
+        pub struct Solver {
+            #declarations
+        }
+
+        impl Default for Solver {
+            fn default() -> Self {
+                Self::new()
+            }
+        }
+
+        impl Solver {
+            /// A solver with the problem file's settings and references and a cold start.
+            #[inline]
+            pub const fn new() -> Self {
+                #initial
+            }
+
+            /// Solves the MPC problem for the current state `x0`.
+            ///
+            /// A non-finite `x0` (or reference) is refused and leaves the solver untouched,
+            /// warm-start state included. `Ok` does not mean converged: check
+            /// [`Info::status`]. The input sequence is then in [`Solver::inputs`]. After
+            /// anything but [`Status::Solved`] the next solve starts cold: the iterates of an
+            /// unfinished solve may be far off (or, when infeasible, growing).
+            #[inline]
+            pub fn solve(&mut self, x0: &[Real; NX]) -> Result<Info, SolveError> {
+                if !x0.iter().all(|v| v.is_finite()) {
+                    return Err(SolveError::NonFiniteState);
+                }
+                if !self.x_ref.iter().chain(self.u_ref.iter()).all(|v| v.is_finite()) {
+                    return Err(SolveError::NonFiniteReference);
+                }
+                self.setup(x0);
+                if self.settings.warm_start && self.warm {
+                    self.shift();
+                } else {
+                    self.cold_start();
+                }
+                let mut status = Status::MaxIterations;
+                let mut iterations = 0;
+                let mut last = Residuals::NONE;
+                let mut checkpoint = (self.y, self.cty);
+                while iterations < self.settings.max_iter {
+                    iterations += 1;
+                    last = self.iterate();
+                    if self.converged(&last) {
+                        status = Status::Solved;
+                        break;
+                    }
+                    if iterations % INFEASIBILITY_CHECK_EVERY == 0 {
+                        if self.primal_infeasible(x0, &checkpoint.0, &checkpoint.1) {
+                            status = Status::PrimalInfeasible;
+                            break;
+                        }
+                        checkpoint = (self.y, self.cty);
+                    }
+                    #adapt
+                }
+                self.warm = status == Status::Solved;
+                self.publish(x0);
+                Ok(Info {
+                    status,
+                    iterations,
+                    rho: RHO_LADDER[self.rung()],
+                    primal_residual: sqrt(last.primal),
+                    dual_residual: sqrt(last.dual),
+                })
+            }
+
+            /// The first input of the last solution: the one to apply now. Like
+            /// [`Solver::inputs`], it lies within the input bounds.
+            #[inline]
+            pub fn first_input(&self) -> [Real; NU] {
+                self.out[0]
+            }
+
+            /// The whole input sequence of the last solution, projected on the input bounds
+            /// (the ADMM iterate meets them up to the primal residual; the projection moves
+            /// it by no more than that).
+            #[inline]
+            pub fn inputs(&self) -> &[[Real; NU]; HORIZON] {
+                &self.out
+            }
+
+            /// The multipliers `y` of the last solution, one per constraint row: the `NV` input
+            /// rows (stage by stage), then the kept state rows (`NS` per stage). Positive at an
+            /// upper bound, negative at a lower one, zero in between; together with the
+            /// inputs they satisfy `2 H U + q + C' y = 0` of the QP in the inputs (see the
+            /// [`Solver`] docs) up to the dual residual, whatever the decision variable.
+            #[inline]
+            pub fn constraint_duals(&self) -> &[Real; NC] {
+                &self.y
+            }
+
+            /// Changes the state reference for the following solves.
+            #[inline]
+            pub fn set_state_reference(&mut self, x_ref: &[Real; NX]) {
+                self.x_ref = *x_ref;
+            }
+
+            /// Changes the input reference for the following solves.
+            #[inline]
+            pub fn set_input_reference(&mut self, u_ref: &[Real; NU]) {
+                self.u_ref = *u_ref;
+                self.r2u = r2_mul(u_ref);
+            }
+
+            /// The run-time settings.
+            #[inline]
+            pub fn settings_mut(&mut self) -> &mut Settings {
+                &mut self.settings
+            }
+
+            /// The current rung, provably on the ladder (so indexing with it cannot fail).
+            fn rung(&self) -> usize {
+                if self.rung < RUNGS { self.rung } else { RUNGS - 1 }
+            }
+
+            /// Stores the inputs of the solution, projected on the input bounds: the iterate
+            /// meets them only up to the primal residual, and an actuator command should never
+            /// exceed its limit (the projection moves it by no more than that residual).
+            fn publish(&mut self, x0: &[Real; NX]) {
+                let plan = self.planned_inputs(x0);
+                for k in 0..HORIZON {
+                    for j in 0..NU {
+                        self.out[k][j] = clamp(plan[k][j], LO_INIT[k * NU + j], HI_INIT[k * NU + j]);
+                    }
+                }
+            }
+        }
+    }
+}

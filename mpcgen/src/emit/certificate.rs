@@ -1,0 +1,115 @@
+//! Primal infeasibility certificates, tried every few iterations on the dual step `dy` since
+//! the previous check (which averages out the oscillation of single steps). By Farkas' lemma any
+//! such `dy` proves infeasibility, however it was found.
+//!
+//! Two tests: Banjac et al.'s (the one OSQP uses), and, when every input is bounded, a sharper
+//! one that asks nothing of `C'dy`: the state rows of `dy` weigh the state bounds against the
+//! least the input box can do from x0.
+
+use proc_macro2::TokenStream;
+use quote::quote;
+
+use super::plan::Plan;
+
+/// `INFEASIBILITY_CHECK_EVERY`, `Solver::primal_infeasible` and, for bounded inputs,
+/// `Solver::infeasible_in_box`.
+pub(super) fn items(plan: &Plan) -> TokenStream {
+    let (x0, in_box, box_fn) = if plan.boxed {
+        (
+            quote!(x0),
+            quote!(self.infeasible_in_box(x0, &dy, eps)),
+            box_certificate(plan),
+        )
+    } else {
+        (quote!(_x0), quote!(false), quote!())
+    };
+    quote! {
+        /// Iterations between two checks of the infeasibility certificate.
+        const INFEASIBILITY_CHECK_EVERY: u32 = 10;
+
+        impl Solver {
+            /// Whether the dual step `dy = y - y_old` proves the QP infeasible. `dy` is first
+            /// projected on the cone the bounds allow (no positive part where the upper bound is
+            /// infinite, no negative part where the lower one is); then Banjac et al.'s test,
+            /// `||C' dy|| <= eps ||dy||` and `hi' max(dy, 0) + lo' min(dy, 0) < -eps ||dy||`
+            /// (infinity norms), and, when every input is bounded, the box test.
+            fn primal_infeasible(&self, #x0: &[Real; NX], y_old: &[Real; NC], cty_old: &[[Real; NU]; HORIZON]) -> bool {
+                let mut dy = [0.0; NC];
+                let mut projected = false;
+                let (mut dy_max, mut support) = (0.0, 0.0);
+                for i in 0..NC {
+                    let mut d = self.y[i] - y_old[i];
+                    if (d > 0.0 && self.hi[i] == Real::INFINITY) || (d < 0.0 && self.lo[i] == Real::NEG_INFINITY) {
+                        d = 0.0;
+                        projected = true;
+                    }
+                    dy[i] = d;
+                    dy_max = if abs(d) > dy_max { abs(d) } else { dy_max };
+                    support += support_of(d, self.lo[i], self.hi[i]);
+                }
+                if !(dy_max > 0.0) {
+                    return false;
+                }
+                let eps = self.settings.eps_prim_inf * dy_max;
+                if support < -eps {
+                    // C' dy from the C'y already computed, unless the projection changed dy.
+                    let mut ct_dy = [[0.0; NU]; HORIZON];
+                    if projected {
+                        ct_mul(&dy, &mut ct_dy);
+                    } else {
+                        for k in 0..HORIZON {
+                            for j in 0..NU {
+                                ct_dy[k][j] = self.cty[k][j] - cty_old[k][j];
+                            }
+                        }
+                    }
+                    if ct_dy.as_flattened().iter().all(|v| abs(*v) <= eps) {
+                        return true;
+                    }
+                }
+                #in_box
+            }
+
+            #box_fn
+        }
+    }
+}
+
+/// The certificate for bounded inputs.
+fn box_certificate(plan: &Plan) -> TokenStream {
+    let base = plan.kept.base();
+    let rows = plan.kept.each(|row, state, s| {
+        quote! {
+            let d = dy[#row];
+            lam[#state] += d;
+            support += support_of(d, X_LO[#s], X_HI[#s]);
+        }
+    });
+    quote! {
+        /// The certificate for bounded inputs: a feasible plan keeps the states within their
+        /// bounds, so `dy_x' X <= x_max' max(dy_x, 0) + x_min' min(dy_x, 0)` for the state rows
+        /// `dy_x` of `dy`. With `X = Phi x0 + Gamma U` (open loop, the same states whatever
+        /// the decision variable), the left side is at least `(Phi' dy_x)' x0 + min over the
+        /// input box of (Gamma' dy_x)' U`; if even that exceeds the right side (by `eps`), no
+        /// plan in the box is feasible. Unlike Banjac's test it asks nothing of `C' dy`, so it
+        /// holds as soon as `dy` points at the bounds that conflict.
+        fn infeasible_in_box(&self, x0: &[Real; NX], dy: &[Real; NC], eps: Real) -> bool {
+            let mut lam = [0.0; NX];
+            let (mut least, mut support) = (0.0, 0.0);
+            for k in (0..HORIZON).rev() {
+                lam = at_mul(&lam);
+                #base
+                #rows
+                let g = bt_mul(&lam);
+                for j in 0..NU {
+                    least += if g[j] > 0.0 { g[j] * LO_INIT[k * NU + j] } else { g[j] * HI_INIT[k * NU + j] };
+                }
+            }
+            let free = at_mul(&lam);
+            for i in 0..NX {
+                least += free[i] * x0[i];
+            }
+            least > support + eps
+        }
+    }
+}

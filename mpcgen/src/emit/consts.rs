@@ -1,0 +1,179 @@
+//! Documented constants: the sizes first, the scalar settings the iteration reads, and the
+//! tables of numbers, which the emitter puts last in the module so that the code reads first.
+
+use proc_macro2::TokenStream;
+use quote::{format_ident, quote};
+
+use super::costs::Costs;
+use super::plan::Plan;
+
+/// A constant table of the generated module.
+pub(super) struct Table {
+    pub name: &'static str,
+    pub doc: &'static str,
+    /// Part of the public API.
+    pub public: bool,
+    /// Its Rust type.
+    pub ty: TokenStream,
+    /// Its numbers.
+    pub values: Values,
+}
+
+/// The numbers of a table.
+pub(super) enum Values {
+    /// A vector.
+    Vector(Vec<f64>),
+    /// An array of arrays, emitted as a `static` (large: one copy, not one per use).
+    Rows(Vec<Vec<f64>>),
+}
+
+impl Table {
+    fn vector(name: &'static str, doc: &'static str, ty: TokenStream, v: Vec<f64>) -> Self {
+        Self {
+            name,
+            doc,
+            public: false,
+            ty,
+            values: Values::Vector(v),
+        }
+    }
+
+    /// How many numbers it holds.
+    pub fn len(&self) -> usize {
+        match &self.values {
+            Values::Vector(v) => v.len(),
+            Values::Rows(rows) => rows.iter().map(Vec::len).sum(),
+        }
+    }
+
+    /// `const NAME: TY = [...];`, or `static` for an array of arrays.
+    fn item(&self, plan: &Plan) -> TokenStream {
+        let (name, doc) = (format_ident!("{}", self.name), super::docs::attrs(self.doc));
+        let ty = &self.ty;
+        let vis = if self.public { quote!(pub) } else { quote!() };
+        match &self.values {
+            Values::Vector(v) => {
+                let values = plan.lits.list(v.iter().copied());
+                quote!(#doc #vis const #name: #ty = [#values];)
+            }
+            Values::Rows(rows) => {
+                let rows = rows.iter().map(|r| {
+                    let values = plan.lits.list(r.iter().copied());
+                    quote!([#values])
+                });
+                quote!(#doc #vis static #name: #ty = [#(#rows),*];)
+            }
+        }
+    }
+}
+
+/// The ladder's and the bounds' tables.
+pub(super) fn tables(plan: &Plan) -> Vec<Table> {
+    let (pr, c, l) = (plan.problem, plan.condensed, plan.ladder);
+    let kept = |b: &nalgebra::DVector<f64>| c.kept_states.iter().map(|&i| b[i]).collect();
+    let mut tables = vec![
+        Table {
+            public: true,
+            ..Table::vector(
+                "RHO_LADDER",
+                "The penalties the solver can use, increasing.",
+                quote!([Real; RUNGS]),
+                l.rhos.clone(),
+            )
+        },
+        Table::vector(
+            "INV_RHO",
+            "`1 / RHO_LADDER[i]`, so the iteration multiplies instead of dividing.",
+            quote!([Real; RUNGS]),
+            l.rhos.iter().map(|r| 1.0 / r).collect(),
+        ),
+        Table::vector(
+            "LO_INIT",
+            "Lower bounds of the rows for x0 = 0: the input rows are final, the state rows are \
+             shifted by the free response in `setup`.",
+            quote!([Real; NC]),
+            c.lower.iter().copied().collect(),
+        ),
+        Table::vector(
+            "HI_INIT",
+            "Upper bounds of the rows for x0 = 0 (see [`LO_INIT`]).",
+            quote!([Real; NC]),
+            c.upper.iter().copied().collect(),
+        ),
+    ];
+    // Only the kept state rows read the per-state bounds.
+    if c.kept_states.is_empty() {
+        return tables;
+    }
+    tables.extend([
+        Table::vector(
+            "X_LO",
+            "Lower bounds of the kept states, one per state row of a stage.",
+            quote!([Real; NS]),
+            kept(&pr.x_min),
+        ),
+        Table::vector(
+            "X_HI",
+            "Upper bounds of the kept states, one per state row of a stage.",
+            quote!([Real; NS]),
+            kept(&pr.x_max),
+        ),
+    ]);
+    tables
+}
+
+/// The tables as items, in order.
+pub(super) fn table_items(plan: &Plan, tables: &[Table]) -> TokenStream {
+    tables.iter().map(|t| t.item(plan)).collect()
+}
+
+/// The public sizes and the private scalars of the iteration.
+pub(super) fn sizes(plan: &Plan, costs: &Costs) -> TokenStream {
+    let (pr, c, lits) = (plan.problem, plan.condensed, &plan.lits);
+    let int = Plan::int;
+    let (nx, nu, horizon) = (int(pr.nx()), int(pr.nu()), int(pr.horizon));
+    let (nv, nc, ns) = (int(c.n_vars), int(c.n_rows()), int(c.kept_states.len()));
+    let rungs = int(plan.ladder.len());
+    let (table_bytes, solver_bytes) = (int(costs.table_bytes), int(costs.solver_bytes));
+    let macs = int(costs.iteration_macs);
+    let initial_rung = int(plan.ladder.initial);
+    let sigma = lits.real(pr.settings.sigma);
+    let sqrt_nc = lits.real((c.n_rows() as f64).sqrt());
+    let sqrt_nv = lits.real((c.n_vars as f64).sqrt());
+    let real_doc = format!(" The scalar type of this solver ({}).", plan.real);
+    let real = &plan.real;
+    quote! {
+        #[doc = #real_doc]
+        pub type Real = #real;
+        /// Number of states.
+        pub const NX: usize = #nx;
+        /// Number of inputs.
+        pub const NU: usize = #nu;
+        /// Prediction horizon.
+        pub const HORIZON: usize = #horizon;
+        /// Decision variables of the condensed QP, `NU * HORIZON`.
+        pub const NV: usize = #nv;
+        /// Constraint rows of the condensed QP: `NV` input rows, then the kept state rows.
+        pub const NC: usize = #nc;
+        /// State rows kept per stage (states with a finite bound).
+        pub const NS: usize = #ns;
+        /// Rungs on the rho ladder.
+        pub const RUNGS: usize = #rungs;
+        /// Bytes of this module's constant tables (the factors counted whether they are a
+        /// table or inline in the code).
+        pub const TABLE_BYTES: usize = #table_bytes;
+        /// Bytes of a [`Solver`] on a 64-bit target (checked against `core::mem::size_of` by
+        /// mpcgen's tests).
+        pub const SOLVER_BYTES: usize = #solver_bytes;
+        /// Multiply-adds per ADMM iteration (approximate for the vector work).
+        pub const MACS_PER_ITERATION: usize = #macs;
+        /// The rung a cold start uses: the one nearest the problem file's rho.
+        const INITIAL_RUNG: usize = #initial_rung;
+        /// The proximal weight `sigma` of the KKT matrix `2H + sigma I + rho C'C`.
+        const SIGMA: Real = #sigma;
+        /// `sqrt(NC)`: the absolute part of the primal tolerance scales with it.
+        const SQRT_NC: Real = #sqrt_nc;
+        /// `sqrt(NV)`: the absolute part of the dual tolerance scales with it.
+        const SQRT_NV: Real = #sqrt_nv;
+    }
+}

@@ -1,0 +1,54 @@
+//! What a solver costs: multiply-adds per iteration and bytes, counted from the same plan,
+//! field table and tables the code is emitted from.
+
+use super::plan::Plan;
+use super::{consts, iteration, kkt, products, state};
+
+/// Counts the emitter reports in the generated docs (and `mpcgen check` prints).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Costs {
+    /// Multiply-adds of the two triangular sweeps.
+    pub sweep_macs: usize,
+    /// Multiply-adds of one product with `C` or `C'` of the QP in the inputs (structural
+    /// nonzeros only).
+    pub product_macs: usize,
+    /// Multiply-adds of the feedback `-K x` along one closed-loop recursion (0 without gain).
+    pub feedback_macs: usize,
+    /// Products with `C`, `C'` (and `T'` with feedback) per iteration.
+    pub products: usize,
+    /// Multiply-adds of one whole iteration (sweeps, products, vector work).
+    pub iteration_macs: usize,
+    /// Bytes of all constant tables (the factors counted whether a table or inline code).
+    pub table_bytes: usize,
+    /// Bytes of the `Solver` struct, as `core::mem::size_of` reports it on a 64-bit target.
+    pub solver_bytes: usize,
+}
+
+impl Costs {
+    /// Counts for `plan`.
+    pub(super) fn of(plan: &Plan) -> Self {
+        let real = plan.lits.bytes();
+        let sweep_macs = kkt::macs(plan);
+        let (product_macs, feedback_macs) = products::macs(plan);
+        // C U, C'z and C'y; with feedback C V runs in closed loop and the right-hand side takes
+        // one more closed-loop recursion, T'.
+        let (products, feedbacks) = if plan.gain.is_some() { (4, 2) } else { (3, 0) };
+        let numbers: usize = consts::tables(plan)
+            .iter()
+            .map(consts::Table::len)
+            .sum::<usize>()
+            + kkt::factor_numbers(plan);
+        Self {
+            sweep_macs,
+            product_macs,
+            feedback_macs,
+            products,
+            iteration_macs: sweep_macs
+                + products * product_macs
+                + feedbacks * feedback_macs
+                + iteration::vector_macs(plan),
+            table_bytes: numbers * real,
+            solver_bytes: state::bytes(plan, &state::fields(plan), real),
+        }
+    }
+}

@@ -1,0 +1,159 @@
+//! The model's matrices as code: `predict` and the products with `A`, `A'`, `B'`, `2Q`, `2P`,
+//! `2R` and the gain, each a list of row expressions with the zero entries left out and the
+//! unit ones not multiplied.
+
+use nalgebra::DMatrix;
+use proc_macro2::TokenStream;
+use quote::{format_ident, quote};
+
+use super::literal::Literals;
+use super::plan::Plan;
+
+/// The signed terms of `sum coef * operand` over the nonzero coefficients: `(negative, term)`.
+pub(super) fn sparse_terms(
+    lits: &Literals,
+    pairs: impl Iterator<Item = (f64, TokenStream)>,
+) -> Vec<(bool, TokenStream)> {
+    pairs
+        .filter(|(a, _)| *a != 0.0)
+        .map(|(a, operand)| {
+            let magnitude = a.abs();
+            let term = if magnitude == 1.0 {
+                operand
+            } else {
+                let lit = lits.real(magnitude);
+                quote!(#lit * #operand)
+            };
+            (a < 0.0, term)
+        })
+        .collect()
+}
+
+/// The terms of row-times-vector `sum_j coef[j] * v[j]`.
+fn row_terms(
+    lits: &Literals,
+    coefs: impl Iterator<Item = f64>,
+    v: &TokenStream,
+) -> Vec<(bool, TokenStream)> {
+    sparse_terms(
+        lits,
+        coefs.enumerate().map(|(j, a)| {
+            let idx = Plan::int(j);
+            (a, quote!(#v[#idx]))
+        }),
+    )
+}
+
+/// Joins signed terms into `a - 0.1 * b + ...` (IEEE negation is exact, so subtracting is the
+/// same number as adding the negated product); no terms is `0.0`.
+pub(super) fn sum(terms: Vec<(bool, TokenStream)>) -> TokenStream {
+    let mut out = TokenStream::new();
+    for (negative, term) in terms {
+        out.extend(match (out.is_empty(), negative) {
+            (true, false) => term,
+            (true, true) => quote!(-#term),
+            (false, false) => quote!(+ #term),
+            (false, true) => quote!(- #term),
+        });
+    }
+    if out.is_empty() { quote!(0.0) } else { out }
+}
+
+/// `fn name(v: &[Real; COLS]) -> [Real; ROWS]` computing `M v` (or `M' v`).
+fn matvec_fn(
+    lits: &Literals,
+    name: &str,
+    doc: &str,
+    m: &DMatrix<f64>,
+    transpose: bool,
+) -> TokenStream {
+    let name = format_ident!("{name}");
+    let mt;
+    let m = if transpose {
+        mt = m.transpose();
+        &mt
+    } else {
+        m
+    };
+    let (rows, cols) = (Plan::int(m.nrows()), Plan::int(m.ncols()));
+    let v = quote!(v);
+    let exprs = m
+        .row_iter()
+        .map(|row| sum(row_terms(lits, row.iter().copied(), &v)));
+    let doc = super::docs::attrs(doc);
+    // An all-zero matrix (say, Q = 0) does not read its argument.
+    let param = if m.iter().all(|&x| x == 0.0) {
+        quote!(_v)
+    } else {
+        quote!(v)
+    };
+    quote! {
+        #doc
+        #[inline(always)]
+        fn #name(#param: &[Real; #cols]) -> [Real; #rows] {
+            [#(#exprs),*]
+        }
+    }
+}
+
+/// `predict` (public) and the private products the other sections call.
+pub(super) fn items(plan: &Plan) -> TokenStream {
+    let (pr, lits) = (plan.problem, &plan.lits);
+    let (x, u) = (quote!(x), quote!(u));
+    let steps = (0..pr.nx()).map(|i| {
+        let mut terms = row_terms(lits, pr.a.row(i).iter().copied(), &x);
+        terms.extend(row_terms(lits, pr.b.row(i).iter().copied(), &u));
+        sum(terms)
+    });
+    let product = |name, doc, m: &DMatrix<f64>, transpose| matvec_fn(lits, name, doc, m, transpose);
+    let feedback = plan.gain.map(|k| {
+        let neg = -k;
+        let nk = product(
+            "nk_mul",
+            "`-K v` (the prestabilising feedback).",
+            &neg,
+            false,
+        );
+        let nkt = product("nkt_mul", "`-K' v` (adjoint of the feedback).", &neg, true);
+        quote!(#nk #nkt)
+    });
+    let a = product("a_mul", "`A v` (free response).", &pr.a, false);
+    let at = product("at_mul", "`A' v` (adjoint recursion).", &pr.a, true);
+    let bt = product("bt_mul", "`B' v` (adjoint recursion).", &pr.b, true);
+    let r2 = product(
+        "r2_mul",
+        "`2 R v` (input-reference term of q).",
+        &(&pr.r * 2.0),
+        false,
+    );
+    let q2_doc = if plan.terminal_is_stage {
+        "`2 Q v` (stage and terminal weight: P = Q)."
+    } else {
+        "`2 Q v` (stage weight)."
+    };
+    let q2 = product("q2_mul", q2_doc, &(&pr.q * 2.0), false);
+    let p2 = (!plan.terminal_is_stage).then(|| {
+        product(
+            "p2_mul",
+            "`2 P v` (terminal weight).",
+            &(&pr.p * 2.0),
+            false,
+        )
+    });
+    quote! {
+        /// One step of the model, `A x + B u` (for simulation, observers, or checking a
+        /// plan); the model's zero entries are left out.
+        #[inline(always)]
+        pub fn predict(x: &[Real; NX], u: &[Real; NU]) -> [Real; NX] {
+            [#(#steps),*]
+        }
+
+        #feedback
+        #a
+        #at
+        #bt
+        #r2
+        #q2
+        #p2
+    }
+}

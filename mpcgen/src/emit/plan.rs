@@ -1,0 +1,137 @@
+//! Every choice the emitter makes about a problem, made once.
+//!
+//! The sections read the variant they need from here and keep the code of each variant next
+//! to the other, so no section matches on the settings itself.
+
+use nalgebra::DMatrix;
+use proc_macro2::{Literal, TokenStream};
+use quote::quote;
+
+use super::literal::Literals;
+use crate::validate::{Method, Problem, Scalar};
+use crate::{Condensed, Ladder, Prepared};
+
+/// Largest number of decision variables for which the triangular solves are emitted as
+/// straight-line code with the factors inline (one block per rung); above it they are loops
+/// over packed tables (measured: see BENCHMARKS.md, "Unrolled or packed").
+pub const UNROLL_MAX_VARIABLES: usize = 24;
+
+/// How the KKT system is solved.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Kkt {
+    /// Straight-line code per rung, the factors as literals.
+    Unrolled,
+    /// Loops over one packed factor table per rung.
+    Packed,
+}
+
+/// The problem being emitted and the decisions taken about it.
+pub(super) struct Plan<'a> {
+    pub problem: &'a Problem,
+    pub condensed: &'a Condensed,
+    pub ladder: &'a Ladder,
+    /// Literals in the solver's scalar type.
+    pub lits: Literals,
+    /// `f64` or `f32`.
+    pub real: TokenStream,
+    pub kkt: Kkt,
+    /// The prestabilising gain `K` of `feedback = "lqr"`.
+    pub gain: Option<&'a DMatrix<f64>>,
+    /// The relaxation `alpha`, when it is not 1.
+    pub relaxation: Option<f64>,
+    /// Whether rho adapts (moves along the ladder).
+    pub adaptive: bool,
+    /// Whether every input is bounded and some state is: then the box certificate applies.
+    pub boxed: bool,
+    /// Whether the terminal weight is the stage weight, so one product serves both.
+    pub terminal_is_stage: bool,
+    /// The kept state rows of one stage.
+    pub kept: Kept,
+}
+
+impl<'a> Plan<'a> {
+    /// Decides everything for `p`.
+    pub fn new(p: &'a Prepared) -> Self {
+        let (problem, condensed) = (&p.problem, &p.condensed);
+        let s = &problem.settings;
+        let inputs_bounded = problem
+            .u_min
+            .iter()
+            .chain(problem.u_max.iter())
+            .all(|b| b.is_finite());
+        Self {
+            problem,
+            condensed,
+            ladder: &p.ladder,
+            lits: Literals::new(s.scalar),
+            real: match s.scalar {
+                Scalar::F64 => quote!(f64),
+                Scalar::F32 => quote!(f32),
+            },
+            kkt: if condensed.n_vars <= UNROLL_MAX_VARIABLES {
+                Kkt::Unrolled
+            } else {
+                Kkt::Packed
+            },
+            gain: problem.gain.as_ref(),
+            relaxation: (s.alpha != 1.0).then_some(s.alpha),
+            adaptive: s.method == Method::Adaptive,
+            boxed: condensed.state_rows() > 0 && inputs_bounded,
+            terminal_is_stage: problem.p == problem.q,
+            kept: Kept {
+                states: condensed.kept_states.clone(),
+            },
+        }
+    }
+
+    /// An unsuffixed integer literal.
+    pub fn int(n: usize) -> Literal {
+        Literal::usize_unsuffixed(n)
+    }
+
+    /// The name of the product with `2 P`: that of `2 Q` when `P = Q`.
+    pub fn terminal_weight_fn(&self) -> TokenStream {
+        if self.terminal_is_stage {
+            quote!(q2_mul)
+        } else {
+            quote!(p2_mul)
+        }
+    }
+}
+
+/// The states with a finite bound, whose rows stage `k` keeps at `NV + k * NS + s`.
+pub(super) struct Kept {
+    states: Vec<usize>,
+}
+
+impl Kept {
+    /// `let base = NV + k * NS;` where there are kept rows (nothing otherwise, so that no
+    /// unused variable is emitted).
+    pub fn base(&self) -> TokenStream {
+        if self.states.is_empty() {
+            quote!()
+        } else {
+            quote!(let base = NV + k * NS;)
+        }
+    }
+
+    /// One statement per kept state of stage `k`, from `(row, state, s)`: the row index in the
+    /// constraint vectors (`base`, `base + 1`, ...), the index into `x`, and the index into the
+    /// per-stage tables `X_LO`, `X_HI`.
+    pub fn each(&self, f: impl Fn(&TokenStream, &Literal, &Literal) -> TokenStream) -> TokenStream {
+        self.states
+            .iter()
+            .enumerate()
+            .map(|(s, &i)| {
+                // No `base + 0`, which clippy flags in the code users include.
+                let row = if s == 0 {
+                    quote!(base)
+                } else {
+                    let s = Plan::int(s);
+                    quote!(base + #s)
+                };
+                f(&row, &Plan::int(i), &Plan::int(s))
+            })
+            .collect()
+    }
+}

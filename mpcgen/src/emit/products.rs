@@ -1,0 +1,141 @@
+//! The products with `C` and `C'` through the dynamics recursion, with the model's zeros left
+//! out: `N (nnz(A) + nnz(B))` multiply-adds each instead of a dense `m n`.
+//!
+//! With a prestabilising gain the product with `C` runs the closed loop `u_k = v_k - K x_k`,
+//! `C'z` and `C'y` stay those of the QP in the inputs (so residuals and certificates measure the
+//! same in both forms), and one closed-loop adjoint, `T'`, takes the right-hand side to `v`.
+
+use proc_macro2::TokenStream;
+use quote::quote;
+
+use super::plan::Plan;
+
+/// `c_mul`, `ct_mul`, with feedback `tt_mul`, and `Solver::planned_inputs`.
+pub(super) fn items(plan: &Plan) -> TokenStream {
+    let base = plan.kept.base();
+    let c_rows = plan
+        .kept
+        .each(|row, state, _| quote!(out[#row] = x[#state];));
+    let ct_rows = plan
+        .kept
+        .each(|row, state, _| quote!(lam[#state] += v[#row];));
+    let (input, closed_loop) = match plan.gain {
+        None => (quote!(let uk = u[k];), quote!()),
+        Some(_) => (
+            quote! {
+                let fb = nk_mul(&x);
+                let mut uk = u[k];
+                for j in 0..NU {
+                    uk[j] += fb[j];
+                }
+            },
+            closed_loop(),
+        ),
+    };
+    let (c_doc, planned) = match plan.gain {
+        None => (
+            "`C U`: the inputs, then the kept states of the simulated trajectory from x0 = 0.",
+            quote! {
+                /// The input sequence of the current iterate: `U` itself.
+                fn planned_inputs(&self, _x0: &[Real; NX]) -> [[Real; NU]; HORIZON] {
+                    self.u
+                }
+            },
+        ),
+        Some(_) => (
+            "`C V`: the inputs `u_k = v_k - K x_k`, then the kept states, of the closed-loop \
+             trajectory from x0 = 0.",
+            quote! {
+                /// The input sequence of the current iterate: `u_k = v_k - K x_k` plus the
+                /// feedforward, along the closed-loop prediction from `x0`.
+                fn planned_inputs(&self, x0: &[Real; NX]) -> [[Real; NU]; HORIZON] {
+                    let mut plan = self.u;
+                    let mut x = *x0;
+                    for stage in plan.iter_mut() {
+                        let fb = nk_mul(&x);
+                        for j in 0..NU {
+                            stage[j] += fb[j] + self.feedforward[j];
+                        }
+                        x = predict(&x, stage);
+                    }
+                    plan
+                }
+            },
+        ),
+    };
+    let c_doc = super::docs::attrs(c_doc);
+    quote! {
+        #c_doc
+        fn c_mul(u: &[[Real; NU]; HORIZON], out: &mut [Real; NC]) {
+            let mut x = [0.0; NX];
+            for k in 0..HORIZON {
+                #input
+                x = predict(&x, &uk);
+                for j in 0..NU {
+                    out[k * NU + j] = uk[j];
+                }
+                #base
+                #c_rows
+            }
+        }
+
+        /// `C' v` with `C = [I; Gamma_f]` of the QP in the inputs: the adjoint recursion over
+        /// the state rows of `v`, its input rows added where the inputs enter. Whatever the
+        /// decision variable, `C'z` and `C'y` are kept in these coordinates, so that the dual
+        /// residual and the certificates measure the same as without feedback.
+        fn ct_mul(v: &[Real; NC], out: &mut [[Real; NU]; HORIZON]) {
+            let mut lam = [0.0; NX];
+            for k in (0..HORIZON).rev() {
+                lam = at_mul(&lam);
+                #base
+                #ct_rows
+                let g = bt_mul(&lam);
+                for j in 0..NU {
+                    out[k][j] = g[j] + v[k * NU + j];
+                }
+            }
+        }
+
+        #closed_loop
+
+        impl Solver {
+            #planned
+        }
+    }
+}
+
+/// `tt_mul`, the closed-loop adjoint.
+fn closed_loop() -> TokenStream {
+    quote! {
+        /// `T' w` in place: a gradient with respect to the inputs `U` turned into one with
+        /// respect to `V`, by the adjoint of `u_k = v_k - K x_k` along the closed-loop
+        /// prediction from x0 = 0.
+        fn tt_mul(w: &mut [[Real; NU]; HORIZON]) {
+            let mut lam = [0.0; NX];
+            let mut g = [0.0; NU];
+            for k in (0..HORIZON).rev() {
+                lam = at_mul(&lam);
+                let fb = nkt_mul(&g);
+                for i in 0..NX {
+                    lam[i] += fb[i];
+                }
+                g = bt_mul(&lam);
+                for j in 0..NU {
+                    g[j] += w[k][j];
+                }
+                w[k] = g;
+            }
+        }
+    }
+}
+
+/// Multiply-adds of one product with `C` or `C'` of the QP in the inputs, and of the feedback
+/// `-K x` along one closed-loop recursion.
+pub(super) fn macs(plan: &Plan) -> (usize, usize) {
+    let nnz = |a: &nalgebra::DMatrix<f64>| a.iter().filter(|&&x| x != 0.0).count();
+    let pr = plan.problem;
+    (
+        pr.horizon * (nnz(&pr.a) + nnz(&pr.b)),
+        pr.horizon * plan.gain.map_or(0, nnz),
+    )
+}

@@ -1,0 +1,117 @@
+//! Per-solve setup: the linear term `q` and the bounds shifted by the free response of `x0`.
+//!
+//! One forward pass of the free response and one adjoint pass give
+//! `q = 2 Gamma' Qbar (Phi x0 - X_ref) - 2 Rbar U_ref` in the inputs. With feedback the free
+//! response is the closed loop's (`u_k = u_ref - K (x_k - x_ref)`), which also shifts the input
+//! rows and enters `q` through `R`, and `T'` takes the gradient to `v`.
+
+use proc_macro2::TokenStream;
+use quote::quote;
+
+use super::plan::Plan;
+
+/// `fn setup` in its own `impl Solver`.
+pub(super) fn items(plan: &Plan) -> TokenStream {
+    let base = plan.kept.base();
+    let terminal = plan.terminal_weight_fn();
+    let stage_weight = if plan.terminal_is_stage {
+        quote!(w[k] = q2_mul(&d);)
+    } else {
+        quote!(w[k] = if k + 1 < HORIZON { q2_mul(&d) } else { #terminal(&d) };)
+    };
+    // Open loop and feedback side by side: what starts the pass, what each stage adds, the
+    // kept rows' offsets, and the last step to v.
+    let (start, stage, offset, to_v) = match plan.gain {
+        None => (
+            quote!(),
+            quote! {
+                for j in 0..NU {
+                    self.q[k][j] = -self.r2u[j];
+                }
+                xf = a_mul(&xf);
+            },
+            None,
+            quote!(),
+        ),
+        Some(_) => (
+            quote! {
+                let kr = nk_mul(&self.x_ref);
+                for j in 0..NU {
+                    self.feedforward[j] = self.u_ref[j] - kr[j];
+                }
+                let mut xo = *x0;
+            },
+            quote! {
+                let mut uf = nk_mul(&xf);
+                for j in 0..NU {
+                    uf[j] += self.feedforward[j];
+                }
+                let r = r2_mul(&uf);
+                for j in 0..NU {
+                    self.lo[k * NU + j] = LO_INIT[k * NU + j] - uf[j];
+                    self.hi[k * NU + j] = HI_INIT[k * NU + j] - uf[j];
+                    self.q[k][j] = r[j] - self.r2u[j];
+                    self.offset[k * NU + j] = uf[j];
+                }
+                xf = predict(&xf, &uf);
+                xo = a_mul(&xo);
+            },
+            Some(()),
+            quote!(tt_mul(&mut self.q);),
+        ),
+    };
+    let rows = plan.kept.each(|row, state, s| {
+        let offset = offset.map(|()| quote!(self.offset[#row] = xf[#state] - xo[#state];));
+        quote! {
+            self.lo[#row] = X_LO[#s] - xf[#state];
+            self.hi[#row] = X_HI[#s] - xf[#state];
+            #offset
+        }
+    });
+    let doc = match plan.gain {
+        None => {
+            "`q` and the bounds of this solve's QP, from one forward pass of the free response \
+             of x0 and one adjoint pass: `q = 2 Gamma' Qbar (Phi x0 - X_ref) - 2 Rbar U_ref`."
+        }
+        Some(_) => {
+            "`q` and the bounds of this solve's QP in `v`: the free input \
+             `u_ref - K (x_k - x_ref)` along the closed-loop free response of x0 shifts the \
+             input rows and enters `q` through `R`; the gradient along that response, taken to \
+             `v` by `T'`, is `q`. `offset` keeps the open-loop rows of the free input, by which \
+             the rows in `v` differ from those in the inputs."
+        }
+    };
+    let doc = super::docs::attrs(doc);
+    quote! {
+        impl Solver {
+            #doc
+            fn setup(&mut self, x0: &[Real; NX]) {
+                let mut xf = *x0;
+                #start
+                let mut w = [[0.0; NX]; HORIZON];
+                for k in 0..HORIZON {
+                    #stage
+                    let mut d = [0.0; NX];
+                    for i in 0..NX {
+                        d[i] = xf[i] - self.x_ref[i];
+                    }
+                    #stage_weight
+                    #base
+                    #rows
+                }
+                let mut lam = [0.0; NX];
+                for k in (0..HORIZON).rev() {
+                    lam = at_mul(&lam);
+                    for i in 0..NX {
+                        lam[i] += w[k][i];
+                    }
+                    let g = bt_mul(&lam);
+                    for j in 0..NU {
+                        self.q[k][j] += g[j];
+                    }
+                }
+                #to_v
+            }
+        }
+    }
+}

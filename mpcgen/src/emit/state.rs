@@ -1,0 +1,276 @@
+//! The `Solver`'s fields as one table: the struct, `new()`, the cold start and the byte count
+//! all come from it, so a field cannot be added to one and forgotten in another.
+
+use proc_macro2::TokenStream;
+use quote::{format_ident, quote};
+
+use super::plan::Plan;
+
+/// The type of a field.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Ty {
+    /// `[[Real; NU]; HORIZON]`: one value per decision variable, stage by stage.
+    Stages,
+    /// `[Real; NC]`: one value per constraint row.
+    Rows,
+    /// `[Real; NX]`.
+    State,
+    /// `[Real; NU]`.
+    Input,
+    /// The run-time `Settings`.
+    Settings,
+    /// `usize`.
+    Index,
+    /// `bool`.
+    Flag,
+}
+
+impl Ty {
+    fn tokens(self) -> TokenStream {
+        match self {
+            Ty::Stages => quote!([[Real; NU]; HORIZON]),
+            Ty::Rows => quote!([Real; NC]),
+            Ty::State => quote!([Real; NX]),
+            Ty::Input => quote!([Real; NU]),
+            Ty::Settings => quote!(Settings),
+            Ty::Index => quote!(usize),
+            Ty::Flag => quote!(bool),
+        }
+    }
+
+    fn default_value(self) -> TokenStream {
+        match self {
+            Ty::Stages => quote!([[0.0; NU]; HORIZON]),
+            Ty::Rows => quote!([0.0; NC]),
+            Ty::State => quote!([0.0; NX]),
+            Ty::Input => quote!([0.0; NU]),
+            Ty::Settings => quote!(Settings::DEFAULT),
+            Ty::Index => quote!(0),
+            Ty::Flag => quote!(false),
+        }
+    }
+
+    /// `(size, alignment)` in bytes on a 64-bit target, with `real` bytes per scalar.
+    fn layout(self, plan: &Plan, real: usize) -> (usize, usize) {
+        let c = plan.condensed;
+        match self {
+            Ty::Stages => (c.n_vars * real, real),
+            Ty::Rows => (c.n_rows() * real, real),
+            Ty::State => (plan.problem.nx() * real, real),
+            Ty::Input => (plan.problem.nu() * real, real),
+            Ty::Settings => super::api::settings_layout(real),
+            Ty::Index => (8, 8),
+            Ty::Flag => (1, 1),
+        }
+    }
+}
+
+/// One field of `Solver`.
+pub(super) struct Field {
+    pub name: &'static str,
+    pub ty: Ty,
+    pub doc: &'static str,
+    /// Its value in `new()`; `None` is zero.
+    pub init: Option<TokenStream>,
+    /// Whether a cold start resets it to that value.
+    pub cold: bool,
+}
+
+/// `(name, ty, doc, init, cold)` rows, for a readable table below.
+type Row = (&'static str, Ty, &'static str, Option<TokenStream>, bool);
+
+/// The fields of this variant, in declaration order.
+pub(super) fn fields(plan: &Plan) -> Vec<Field> {
+    let (pr, lits) = (plan.problem, &plan.lits);
+    let x_ref = lits.list(pr.x_ref.iter().copied());
+    let u_ref = lits.list(pr.u_ref.iter().copied());
+    let r2u = lits.list((&pr.r * 2.0 * &pr.u_ref).iter().copied());
+    let mut rows: Vec<Row> = vec![
+        (
+            "settings",
+            Ty::Settings,
+            "The run-time settings.",
+            None,
+            false,
+        ),
+        (
+            "x_ref",
+            Ty::State,
+            "The state reference.",
+            Some(quote!([#x_ref])),
+            false,
+        ),
+        (
+            "u_ref",
+            Ty::Input,
+            "The input reference.",
+            Some(quote!([#u_ref])),
+            false,
+        ),
+        (
+            "r2u",
+            Ty::Input,
+            "`2 R u_ref`, kept up to date by `set_input_reference`.",
+            Some(quote!([#r2u])),
+            false,
+        ),
+        (
+            "u",
+            Ty::Stages,
+            "The decision variable `U` (or `V` with feedback) of the iteration.",
+            None,
+            true,
+        ),
+        (
+            "out",
+            Ty::Stages,
+            "The inputs of the last solve projected on their bounds: what `inputs` returns.",
+            None,
+            false,
+        ),
+        (
+            "ut",
+            Ty::Stages,
+            "`U~`, the KKT solution of the current iteration (the right-hand side before the solve).",
+            None,
+            false,
+        ),
+        (
+            "q",
+            Ty::Stages,
+            "The linear cost term `q` of this solve's QP.",
+            None,
+            false,
+        ),
+        (
+            "ctz",
+            Ty::Stages,
+            "`C' z`, kept for the next right-hand side and the dual residual.",
+            None,
+            true,
+        ),
+        (
+            "cty",
+            Ty::Stages,
+            "`C' y`, kept for the next right-hand side and the dual tolerance.",
+            None,
+            true,
+        ),
+        (
+            "z",
+            Ty::Rows,
+            "The split variable `z`, in the box `[lo, hi]`.",
+            None,
+            true,
+        ),
+        ("y", Ty::Rows, "The unscaled dual `y`.", None, true),
+        (
+            "cu",
+            Ty::Rows,
+            "`C U` of the (relaxed) iterate.",
+            None,
+            true,
+        ),
+        ("zt", Ty::Rows, "`z~ = C U~`.", None, false),
+        (
+            "lo",
+            Ty::Rows,
+            "Lower bounds of the rows for this solve's x0.",
+            Some(quote!(LO_INIT)),
+            false,
+        ),
+        (
+            "hi",
+            Ty::Rows,
+            "Upper bounds of the rows for this solve's x0.",
+            Some(quote!(HI_INIT)),
+            false,
+        ),
+    ];
+    if plan.gain.is_some() {
+        rows.push(("offset", Ty::Rows, "`C U_free`: the open-loop rows of the free input, by which this form's rows differ from those of the QP in the inputs.", None, false));
+        rows.push((
+            "feedforward",
+            Ty::Input,
+            "`u_ref + K x_ref`, the input the feedback adds to `v_k - K x_k`.",
+            None,
+            false,
+        ));
+    }
+    rows.push((
+        "rung",
+        Ty::Index,
+        "The current rung of the rho ladder.",
+        Some(quote!(INITIAL_RUNG)),
+        true,
+    ));
+    rows.push((
+        "warm",
+        Ty::Flag,
+        "Whether the last solve ended `Solved`, so that a warm start may use it.",
+        None,
+        false,
+    ));
+    rows.into_iter()
+        .map(|(name, ty, doc, init, cold)| Field {
+            name,
+            ty,
+            doc,
+            init,
+            cold,
+        })
+        .collect()
+}
+
+impl Field {
+    fn ident(&self) -> proc_macro2::Ident {
+        format_ident!("{}", self.name)
+    }
+
+    fn value(&self) -> TokenStream {
+        self.init.clone().unwrap_or_else(|| self.ty.default_value())
+    }
+}
+
+/// The field declarations of `pub struct Solver { ... }`.
+pub(super) fn declarations(fields: &[Field]) -> TokenStream {
+    fields
+        .iter()
+        .map(|f| {
+            let (name, ty, doc) = (f.ident(), f.ty.tokens(), super::docs::attrs(f.doc));
+            quote!(#doc #name: #ty,)
+        })
+        .collect()
+}
+
+/// The body of `new()`: every field at its initial value.
+pub(super) fn initial_values(fields: &[Field]) -> TokenStream {
+    let inits = fields.iter().map(|f| {
+        let (name, value) = (f.ident(), f.value());
+        quote!(#name: #value,)
+    });
+    quote!(Self { #(#inits)* })
+}
+
+/// The statements of a cold start: the iterate's fields back to their initial values.
+pub(super) fn cold_resets(fields: &[Field]) -> TokenStream {
+    fields
+        .iter()
+        .filter(|f| f.cold)
+        .map(|f| {
+            let (name, value) = (f.ident(), f.value());
+            quote!(self.#name = #value;)
+        })
+        .collect()
+}
+
+/// Bytes of the struct: rustc orders the fields by alignment, so only the tail is padded.
+pub(super) fn bytes(plan: &Plan, fields: &[Field], real: usize) -> usize {
+    let layouts: Vec<(usize, usize)> = fields.iter().map(|f| f.ty.layout(plan, real)).collect();
+    let align = layouts.iter().map(|l| l.1).max().unwrap_or(1);
+    layouts
+        .iter()
+        .map(|l| l.0)
+        .sum::<usize>()
+        .next_multiple_of(align)
+}

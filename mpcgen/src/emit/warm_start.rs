@@ -1,0 +1,37 @@
+//! Where a solve starts: cold (the iterate of `new()`), or warm from the previous solution
+//! shifted by one stage.
+
+use proc_macro2::TokenStream;
+use quote::quote;
+
+use super::state::{self, Field};
+
+/// `Solver::cold_start` and `Solver::shift`.
+pub(super) fn items(fields: &[Field]) -> TokenStream {
+    let resets = state::cold_resets(fields);
+    quote! {
+        impl Solver {
+            /// The iterate and the rung back to their values in [`Solver::new`].
+            fn cold_start(&mut self) {
+                #resets
+            }
+
+            /// Warm start: every stage of `u` and `y` takes the next one's values, the last is
+            /// repeated; the rung is kept. `z` is not shifted but set to the shifted inputs'
+            /// rows clamped to the new bounds: the rows are measured from the free response of
+            /// x0, which moved, so a shifted `z` would be off by the response to the applied
+            /// input.
+            fn shift(&mut self) {
+                self.u.copy_within(1.., 0);
+                self.y.copy_within(NU..NV, 0);
+                self.y.copy_within(NV + NS.., NV);
+                c_mul(&self.u, &mut self.cu);
+                for i in 0..NC {
+                    self.z[i] = clamp(self.cu[i], self.lo[i], self.hi[i]);
+                }
+                ct_mul(&self.z, &mut self.ctz);
+                ct_mul(&self.y, &mut self.cty);
+            }
+        }
+    }
+}
