@@ -258,6 +258,15 @@ mod tests {
         (u, xs)
     }
 
+    /// A random problem, its condensed QP, a state and a decision variable in [-1, 1).
+    fn draw(rng: &mut Lcg, trial: usize) -> (Problem, Condensed, DVector<f64>, DVector<f64>) {
+        let p = random_problem(rng, trial);
+        let c = condense(&p).unwrap();
+        let x0 = DVector::from_fn(p.nx(), |_, _| rng.uniform(-1.0, 1.0));
+        let v = DVector::from_fn(c.n_vars, |_, _| rng.uniform(-1.0, 1.0));
+        (p, c, x0, v)
+    }
+
     #[test]
     fn random_problems_cover_both_decision_variables() {
         let mut rng = Lcg(7);
@@ -271,10 +280,7 @@ mod tests {
     fn stacked_states_and_inputs_match_a_direct_simulation() {
         let mut rng = Lcg(7);
         for trial in 0..20 {
-            let p = random_problem(&mut rng, trial);
-            let c = condense(&p).unwrap();
-            let x0 = DVector::from_fn(p.nx(), |_, _| rng.uniform(-1.0, 1.0));
-            let v = DVector::from_fn(c.n_vars, |_, _| rng.uniform(-1.0, 1.0));
+            let (p, c, x0, v) = draw(&mut rng, trial);
             let (u, xs) = simulate(&p, &x0, &v);
             let stacked = &c.phi * &x0 + &c.gamma * &v;
             let err = (&xs - &stacked).amax();
@@ -294,10 +300,8 @@ mod tests {
     fn quadratic_form_matches_the_simulated_cost() {
         let mut rng = Lcg(11);
         for trial in 0..20 {
-            let p = random_problem(&mut rng, trial);
-            let c = condense(&p).unwrap();
+            let (p, c, x0, _) = draw(&mut rng, trial);
             let (nx, nu) = (p.nx(), p.nu());
-            let x0 = DVector::from_fn(nx, |_, _| rng.uniform(-1.0, 1.0));
             let x_ref = DVector::from_fn(nx, |_, _| rng.uniform(-1.0, 1.0));
             let u_ref = DVector::from_fn(nu, |_, _| rng.uniform(-1.0, 1.0));
             let q = c.linear_term(&x0, &x_ref, &u_ref);
@@ -322,10 +326,7 @@ mod tests {
     fn bounds_shift_with_the_free_response() {
         let mut rng = Lcg(5);
         for trial in 0..8 {
-            let p = random_problem(&mut rng, trial);
-            let c = condense(&p).unwrap();
-            let x0 = DVector::from_fn(p.nx(), |_, _| rng.uniform(-1.0, 1.0));
-            let v = DVector::from_fn(c.n_vars, |_, _| rng.uniform(-1.0, 1.0));
+            let (p, c, x0, v) = draw(&mut rng, trial);
             let (l, up) = c.bounds(&x0);
             // Each row's slack to its bounds is the simulated input's or state's slack.
             let cv = &c.c * &v;

@@ -52,6 +52,7 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
         consts::sizes(&plan, &costs),
         api::types(&plan),
         api::solver(&plan, &fields, &docs::solver_doc(&plan, p, &costs)),
+        api::accessors(),
         setup::items(&plan),
         iteration::items(&plan),
         stopping::items(&plan),

@@ -81,8 +81,8 @@ pub fn rung_values(p: &Problem) -> (Vec<f64>, f64) {
         return (vec![s.rho], 1.0);
     }
     let ratio = 10f64.powf(1.0 / s.steps_per_decade as f64);
-    let count =
-        (s.steps_per_decade as f64 * (s.rho_max / s.rho_min).log10() + 1e-9).floor() as usize + 1;
+    // Validation refused a ladder whose rungs cannot be counted or exceed MAX_RUNGS.
+    let count = s.rung_count().unwrap_or(1);
     // Each rung from its index (not by repeated multiplication) so rounding does not drift.
     let rhos = (0..count)
         .map(|i| s.rho_min * 10f64.powf(i as f64 / s.steps_per_decade as f64))

@@ -50,25 +50,25 @@ pub struct Summary {
 impl Summary {
     /// Summarises a prepared problem.
     pub fn of(p: &Prepared) -> Self {
-        let (pr, c, l) = (&p.problem, &p.condensed, &p.ladder);
+        let (problem, qp, ladder) = (&p.problem, &p.condensed, &p.ladder);
         Self {
-            name: pr.name.clone(),
-            nx: pr.nx(),
-            nu: pr.nu(),
-            horizon: pr.horizon,
-            n_vars: c.n_vars,
-            constraint_rows: c.n_rows(),
-            state_rows: c.state_rows(),
-            feedback: pr.settings.feedback,
-            rungs: l.len(),
-            rho_range: (l.rhos[0], l.rhos[l.len() - 1]),
-            initial_rho: l.rhos[l.initial],
-            requested_rho: pr.settings.rho,
-            effective_tau: (l.effective_tau_incr(), l.effective_tau_decr()),
-            factor_bytes_f64: l.table_bytes(8),
-            factor_bytes_f32: l.table_bytes(4),
-            h_condition: c.h_condition,
-            worst_factor_residual: l.residuals.iter().copied().fold(0.0, f64::max),
+            name: problem.name.clone(),
+            nx: problem.nx(),
+            nu: problem.nu(),
+            horizon: problem.horizon,
+            n_vars: qp.n_vars,
+            constraint_rows: qp.n_rows(),
+            state_rows: qp.state_rows(),
+            feedback: problem.settings.feedback,
+            rungs: ladder.len(),
+            rho_range: (ladder.rhos[0], ladder.rhos[ladder.len() - 1]),
+            initial_rho: ladder.rhos[ladder.initial],
+            requested_rho: problem.settings.rho,
+            effective_tau: (ladder.effective_tau_incr(), ladder.effective_tau_decr()),
+            factor_bytes_f64: ladder.table_bytes(8),
+            factor_bytes_f32: ladder.table_bytes(4),
+            h_condition: qp.h_condition,
+            worst_factor_residual: ladder.residuals.iter().copied().fold(0.0, f64::max),
             costs: crate::emit::costs(p),
             precision_warning: crate::emit::precision_warning(p),
         }

@@ -294,7 +294,9 @@ mod solver {
                 dual_residual: sqrt(last.dual),
             })
         }
+    }
 
+    impl Solver {
         /// The first input of the last solution: the one to apply now. Like
         /// [`Solver::inputs`], it lies within the input bounds.
         #[inline]

@@ -212,7 +212,14 @@ pub(super) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) -> TokenS
                     dual_residual: sqrt(last.dual),
                 })
             }
+        }
+    }
+}
 
+/// The getters and setters, and the bookkeeping `solve` calls at its ends.
+pub(super) fn accessors() -> TokenStream {
+    quote! {
+        impl Solver {
             /// The first input of the last solution: the one to apply now. Like
             /// [`Solver::inputs`], it lies within the input bounds.
             #[inline]

@@ -69,8 +69,8 @@ impl Table {
 
 /// The ladder's and the bounds' tables.
 pub(super) fn tables(plan: &Plan) -> Vec<Table> {
-    let (pr, c, l) = (plan.problem, plan.condensed, plan.ladder);
-    let kept = |b: &nalgebra::DVector<f64>| c.kept_states.iter().map(|&i| b[i]).collect();
+    let (problem, qp, ladder) = (plan.problem, plan.condensed, plan.ladder);
+    let kept = |b: &nalgebra::DVector<f64>| qp.kept_states.iter().map(|&i| b[i]).collect();
     let mut tables = vec![
         Table {
             public: true,
@@ -78,31 +78,31 @@ pub(super) fn tables(plan: &Plan) -> Vec<Table> {
                 "RHO_LADDER",
                 "The penalties the solver can use, increasing.",
                 quote!([Real; RUNGS]),
-                l.rhos.clone(),
+                ladder.rhos.clone(),
             )
         },
         Table::vector(
             "INV_RHO",
             "`1 / RHO_LADDER[i]`, so the iteration multiplies instead of dividing.",
             quote!([Real; RUNGS]),
-            l.rhos.iter().map(|r| 1.0 / r).collect(),
+            ladder.rhos.iter().map(|r| 1.0 / r).collect(),
         ),
         Table::vector(
             "LO_INIT",
             "Lower bounds of the rows for x0 = 0: the input rows are final, the state rows are \
              shifted by the free response in `setup`.",
             quote!([Real; NC]),
-            c.lower.iter().copied().collect(),
+            qp.lower.iter().copied().collect(),
         ),
         Table::vector(
             "HI_INIT",
             "Upper bounds of the rows for x0 = 0 (see [`LO_INIT`]).",
             quote!([Real; NC]),
-            c.upper.iter().copied().collect(),
+            qp.upper.iter().copied().collect(),
         ),
     ];
     // Only the kept state rows read the per-state bounds.
-    if c.kept_states.is_empty() {
+    if qp.kept_states.is_empty() {
         return tables;
     }
     tables.extend([
@@ -110,13 +110,13 @@ pub(super) fn tables(plan: &Plan) -> Vec<Table> {
             "X_LO",
             "Lower bounds of the kept states, one per state row of a stage.",
             quote!([Real; NS]),
-            kept(&pr.x_min),
+            kept(&problem.x_min),
         ),
         Table::vector(
             "X_HI",
             "Upper bounds of the kept states, one per state row of a stage.",
             quote!([Real; NS]),
-            kept(&pr.x_max),
+            kept(&problem.x_max),
         ),
     ]);
     tables
@@ -129,17 +129,17 @@ pub(super) fn table_items(plan: &Plan, tables: &[Table]) -> TokenStream {
 
 /// The public sizes and the private scalars of the iteration.
 pub(super) fn sizes(plan: &Plan, costs: &Costs) -> TokenStream {
-    let (pr, c, lits) = (plan.problem, plan.condensed, &plan.lits);
+    let (problem, qp, lits) = (plan.problem, plan.condensed, &plan.lits);
     let int = Plan::int;
-    let (nx, nu, horizon) = (int(pr.nx()), int(pr.nu()), int(pr.horizon));
-    let (nv, nc, ns) = (int(c.n_vars), int(c.n_rows()), int(c.kept_states.len()));
+    let (nx, nu, horizon) = (int(problem.nx()), int(problem.nu()), int(problem.horizon));
+    let (nv, nc, ns) = (int(qp.n_vars), int(qp.n_rows()), int(qp.kept_states.len()));
     let rungs = int(plan.ladder.len());
     let (table_bytes, solver_bytes) = (int(costs.table_bytes), int(costs.solver_bytes));
     let macs = int(costs.iteration_macs);
     let initial_rung = int(plan.ladder.initial);
-    let sigma = lits.real(pr.settings.sigma);
-    let sqrt_nc = lits.real((c.n_rows() as f64).sqrt());
-    let sqrt_nv = lits.real((c.n_vars as f64).sqrt());
+    let sigma = lits.real(problem.settings.sigma);
+    let sqrt_nc = lits.real((qp.n_rows() as f64).sqrt());
+    let sqrt_nv = lits.real((qp.n_vars as f64).sqrt());
     let real_doc = format!(" The scalar type of this solver ({}).", plan.real);
     let real = &plan.real;
     quote! {

@@ -46,8 +46,8 @@ pub(super) fn solver_doc(plan: &Plan, p: &Prepared, costs: &Costs) -> proc_macro
 }
 
 fn problem(plan: &Plan) -> String {
-    let (pr, c) = (plan.problem, plan.condensed);
-    let terminal = match pr.terminal {
+    let (problem, qp) = (plan.problem, plan.condensed);
+    let terminal = match problem.terminal {
         Terminal::StageWeight => "P = Q",
         Terminal::Riccati => "P from the discrete algebraic Riccati equation",
         Terminal::Given => "P as given",
@@ -60,20 +60,20 @@ fn problem(plan: &Plan) -> String {
              the u_k"
         }
     };
-    let kept: Vec<String> = c.kept_states.iter().map(|i| i.to_string()).collect();
+    let kept: Vec<String> = qp.kept_states.iter().map(|i| i.to_string()).collect();
     format!(
         "Problem: {nx}, {nu}, horizon {horizon}; {terminal}. The condensed QP has {n} variables \
          ({variable}; cond(H) = {cond:.3e}) and {m} constraint rows: {n} input rows and {mx} \
          state rows (states [{kept}] at each of the {horizon} stages; states unbounded on both \
          sides are dropped).",
-        nx = count(pr.nx(), "state"),
-        nu = count(pr.nu(), "input"),
-        horizon = pr.horizon,
-        n = c.n_vars,
-        m = c.n_rows(),
-        mx = c.state_rows(),
+        nx = count(problem.nx(), "state"),
+        nu = count(problem.nu(), "input"),
+        horizon = problem.horizon,
+        n = qp.n_vars,
+        m = qp.n_rows(),
+        mx = qp.state_rows(),
         kept = kept.join(", "),
-        cond = c.h_condition,
+        cond = qp.h_condition,
     )
 }
 
@@ -100,25 +100,25 @@ fn formulation(plan: &Plan) -> String {
 }
 
 fn method(plan: &Plan) -> String {
-    let (s, l) = (&plan.problem.settings, plan.ladder);
+    let (s, ladder) = (&plan.problem.settings, plan.ladder);
     let adapt = if plan.adaptive {
         format!(
             "adaptive ADMM (residual balancing, mu = {}): {} rungs rho = {:e} .. {:e}, ratio \
              {:.4}; a raise moves {} rung(s) (x{:.4}, asked tau_incr = {}), a lowering {} \
              rung(s) (/{:.4}, asked tau_decr = {}); starts on rung {} (rho = {}, asked {})",
             s.mu,
-            l.len(),
-            l.rhos[0],
-            l.rhos[l.len() - 1],
-            l.ratio,
-            l.steps_up,
-            l.effective_tau_incr(),
+            ladder.len(),
+            ladder.rhos[0],
+            ladder.rhos[ladder.len() - 1],
+            ladder.ratio,
+            ladder.steps_up,
+            ladder.effective_tau_incr(),
             s.tau_incr,
-            l.steps_down,
-            l.effective_tau_decr(),
+            ladder.steps_down,
+            ladder.effective_tau_decr(),
             s.tau_decr,
-            l.initial,
-            l.rhos[l.initial],
+            ladder.initial,
+            ladder.rhos[ladder.initial],
             s.rho
         )
     } else {
@@ -133,13 +133,17 @@ fn method(plan: &Plan) -> String {
 }
 
 fn memory(plan: &Plan, costs: &Costs) -> String {
-    let l = plan.ladder;
+    let ladder = plan.ladder;
     let factors = match plan.kkt {
-        Kkt::Packed => format!("{} packed factors of {} entries", l.len(), l.packed_len()),
+        Kkt::Packed => format!(
+            "{} packed factors of {} entries",
+            ladder.len(),
+            ladder.packed_len()
+        ),
         Kkt::Unrolled => format!(
             "{} factors of {} entries inline in the code",
-            l.len(),
-            l.packed_len()
+            ladder.len(),
+            ladder.packed_len()
         ),
     };
     let products = if costs.feedback_macs > 0 {

@@ -98,11 +98,11 @@ fn matvec_fn(
 
 /// `predict` (public) and the private products the other sections call.
 pub(super) fn items(plan: &Plan) -> TokenStream {
-    let (pr, lits) = (plan.problem, &plan.lits);
+    let (problem, lits) = (plan.problem, &plan.lits);
     let (x, u) = (quote!(x), quote!(u));
-    let steps = (0..pr.nx()).map(|i| {
-        let mut terms = row_terms(lits, pr.a.row(i).iter().copied(), &x);
-        terms.extend(row_terms(lits, pr.b.row(i).iter().copied(), &u));
+    let steps = (0..problem.nx()).map(|i| {
+        let mut terms = row_terms(lits, problem.a.row(i).iter().copied(), &x);
+        terms.extend(row_terms(lits, problem.b.row(i).iter().copied(), &u));
         sum(terms)
     });
     let product = |name, doc, m: &DMatrix<f64>, transpose| matvec_fn(lits, name, doc, m, transpose);
@@ -117,13 +117,13 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
         let nkt = product("nkt_mul", "`-K' v` (adjoint of the feedback).", &neg, true);
         quote!(#nk #nkt)
     });
-    let a = product("a_mul", "`A v` (free response).", &pr.a, false);
-    let at = product("at_mul", "`A' v` (adjoint recursion).", &pr.a, true);
-    let bt = product("bt_mul", "`B' v` (adjoint recursion).", &pr.b, true);
+    let a = product("a_mul", "`A v` (free response).", &problem.a, false);
+    let at = product("at_mul", "`A' v` (adjoint recursion).", &problem.a, true);
+    let bt = product("bt_mul", "`B' v` (adjoint recursion).", &problem.b, true);
     let r2 = product(
         "r2_mul",
         "`2 R v` (input-reference term of q).",
-        &(&pr.r * 2.0),
+        &(&problem.r * 2.0),
         false,
     );
     let q2_doc = if plan.terminal_is_stage {
@@ -131,12 +131,12 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
     } else {
         "`2 Q v` (stage weight)."
     };
-    let q2 = product("q2_mul", q2_doc, &(&pr.q * 2.0), false);
+    let q2 = product("q2_mul", q2_doc, &(&problem.q * 2.0), false);
     let p2 = (!plan.terminal_is_stage).then(|| {
         product(
             "p2_mul",
             "`2 P v` (terminal weight).",
-            &(&pr.p * 2.0),
+            &(&problem.p * 2.0),
             false,
         )
     });

@@ -133,9 +133,9 @@ fn closed_loop() -> TokenStream {
 /// `-K x` along one closed-loop recursion.
 pub(super) fn macs(plan: &Plan) -> (usize, usize) {
     let nnz = |a: &nalgebra::DMatrix<f64>| a.iter().filter(|&&x| x != 0.0).count();
-    let pr = plan.problem;
+    let problem = plan.problem;
     (
-        pr.horizon * (nnz(&pr.a) + nnz(&pr.b)),
-        pr.horizon * plan.gain.map_or(0, nnz),
+        problem.horizon * (nnz(&problem.a) + nnz(&problem.b)),
+        problem.horizon * plan.gain.map_or(0, nnz),
     )
 }

@@ -52,10 +52,10 @@ impl Ty {
 
     /// `(size, alignment)` in bytes on a 64-bit target, with `real` bytes per scalar.
     fn layout(self, plan: &Plan, real: usize) -> (usize, usize) {
-        let c = plan.condensed;
+        let qp = plan.condensed;
         match self {
-            Ty::Stages => (c.n_vars * real, real),
-            Ty::Rows => (c.n_rows() * real, real),
+            Ty::Stages => (qp.n_vars * real, real),
+            Ty::Rows => (qp.n_rows() * real, real),
             Ty::State => (plan.problem.nx() * real, real),
             Ty::Input => (plan.problem.nu() * real, real),
             Ty::Settings => super::api::settings_layout(real),
@@ -81,10 +81,10 @@ type Row = (&'static str, Ty, &'static str, Option<TokenStream>, bool);
 
 /// The fields of this variant, in declaration order.
 pub(super) fn fields(plan: &Plan) -> Vec<Field> {
-    let (pr, lits) = (plan.problem, &plan.lits);
-    let x_ref = lits.list(pr.x_ref.iter().copied());
-    let u_ref = lits.list(pr.u_ref.iter().copied());
-    let r2u = lits.list((&pr.r * 2.0 * &pr.u_ref).iter().copied());
+    let (problem, lits) = (plan.problem, &plan.lits);
+    let x_ref = lits.list(problem.x_ref.iter().copied());
+    let u_ref = lits.list(problem.u_ref.iter().copied());
+    let r2u = lits.list((&problem.r * 2.0 * &problem.u_ref).iter().copied());
     let mut rows: Vec<Row> = vec![
         (
             "settings",

@@ -14,19 +14,19 @@ use super::plan::Plan;
 /// `Solver::converged`, and with adaptive rho `Solver::adapt` and its constants.
 pub(super) fn items(plan: &Plan) -> TokenStream {
     let adapt = plan.adaptive.then(|| {
-        let (l, s) = (plan.ladder, &plan.problem.settings);
-        let steps_up = Plan::int(l.steps_up);
-        let steps_down = Plan::int(l.steps_down);
+        let (ladder, s) = (plan.ladder, &plan.problem.settings);
+        let steps_up = Plan::int(ladder.steps_up);
+        let steps_down = Plan::int(ladder.steps_down);
         let mu2 = plan.lits.real(s.mu * s.mu);
         let (up_doc, down_doc) = (
             super::docs::attrs(&format!(
                 "Rungs one raise moves up: rho times {:.4} (asked: tau_incr = {}).",
-                l.effective_tau_incr(),
+                ladder.effective_tau_incr(),
                 s.tau_incr
             )),
             super::docs::attrs(&format!(
                 "Rungs one lowering moves down: rho divided by {:.4} (asked: tau_decr = {}).",
-                l.effective_tau_decr(),
+                ladder.effective_tau_decr(),
                 s.tau_decr
             )),
         );

@@ -25,17 +25,21 @@ fn solve_kkt(l: &[Real; PACKED], b: &mut [[Real; NU]; HORIZON]) {
             return;
         };
         rest = tail;
-        let (Some((d0, below0)), Some((d1, below1))) = (c0.split_first(), c1.split_first()) else {
-            return;
-        };
-        let Some((l10, below0)) = below0.split_first() else {
+        let Some(Pair {
+            d0,
+            l10,
+            below0,
+            d1,
+            below1,
+        }) = split_pair(c0, c1)
+        else {
             return;
         };
         let Some([b0, b1, after @ ..]) = b.get_mut(j..) else {
             return;
         };
-        let y0 = *b0 * *d0;
-        let y1 = (*b1 - *l10 * y0) * *d1;
+        let y0 = *b0 * d0;
+        let y1 = (*b1 - l10 * y0) * d1;
         *b0 = y0;
         *b1 = y1;
         for ((bi, a), c) in after.iter_mut().zip(below0).zip(below1) {
@@ -61,18 +65,22 @@ fn solve_kkt(l: &[Real; PACKED], b: &mut [[Real; NU]; HORIZON]) {
         let Some((c0, c1)) = pair.split_at_checked(NV - j) else {
             return;
         };
-        let (Some((d0, below0)), Some((d1, below1))) = (c0.split_first(), c1.split_first()) else {
-            return;
-        };
-        let Some((l10, below0)) = below0.split_first() else {
+        let Some(Pair {
+            d0,
+            l10,
+            below0,
+            d1,
+            below1,
+        }) = split_pair(c0, c1)
+        else {
             return;
         };
         let Some([b0, b1, after @ ..]) = b.get_mut(j..) else {
             return;
         };
         let (s0, s1) = dot2(below0, below1, after);
-        let x1 = (*b1 - s1) * *d1;
-        *b0 = (*b0 - s0 - *l10 * x1) * *d0;
+        let x1 = (*b1 - s1) * d1;
+        *b0 = (*b0 - s0 - l10 * x1) * d0;
         *b1 = x1;
     }
     if j == 1 {
@@ -85,6 +93,34 @@ fn solve_kkt(l: &[Real; PACKED], b: &mut [[Real; NU]; HORIZON]) {
         };
         *b0 = (*b0 - dot(below0, after)) * *d0;
     }
+}
+
+/// Columns `j` and `j + 1` of a packed factor, each starting with its reciprocal diagonal.
+struct Pair<'a> {
+    /// `1 / L_jj`.
+    d0: Real,
+    /// `L_(j+1)j`.
+    l10: Real,
+    /// Column `j` below row `j + 1`.
+    below0: &'a [Real],
+    /// `1 / L_(j+1)(j+1)`.
+    d1: Real,
+    /// Column `j + 1` below its diagonal.
+    below1: &'a [Real],
+}
+
+/// The pair of columns `c0`, `c1`.
+#[inline(always)]
+fn split_pair<'a>(c0: &'a [Real], c1: &'a [Real]) -> Option<Pair<'a>> {
+    let ((d0, below0), (d1, below1)) = (c0.split_first()?, c1.split_first()?);
+    let (l10, below0) = below0.split_first()?;
+    Some(Pair {
+        d0: *d0,
+        l10: *l10,
+        below0,
+        d1: *d1,
+        below1,
+    })
 }
 
 /// Dot product with four independent accumulators, so the compiler can vectorise it without

@@ -1,0 +1,73 @@
+//! An f32 solver must be able to hold every number of the file: a finite value beyond f32's
+//! range would become infinite in the generated code.
+
+use toml::Spanned;
+
+use super::Ctx;
+use crate::spec::{Entry, MatrixSpec, Spec, TerminalSpec};
+
+/// Reports every number of `spec` that does not fit in an f32.
+pub(super) fn check_range(cx: &mut Ctx, spec: &Spec) {
+    let mut values: Vec<Spanned<f64>> = Vec::new();
+    let (model, cost) = (spec.model.get_ref(), spec.cost.get_ref());
+    let terminal = cost.p.as_ref().and_then(|p| match p.get_ref() {
+        TerminalSpec::Matrix(m) => Some(m),
+        TerminalSpec::Keyword(_) => None,
+    });
+    let matrices = [&model.a, &model.b, &cost.q, &cost.r].map(Spanned::get_ref);
+    for m in matrices.into_iter().chain(terminal) {
+        matrix_entries(m, &mut values);
+    }
+    let c = &spec.constraints;
+    let vectors = [
+        &cost.x_ref,
+        &cost.u_ref,
+        &c.x_min,
+        &c.x_max,
+        &c.u_min,
+        &c.u_max,
+    ];
+    for v in vectors.into_iter().flatten() {
+        values.extend(v.get_ref().iter().cloned());
+    }
+    let s = &spec.solver;
+    let ladder = s.ladder.as_ref().map(Spanned::get_ref);
+    let reals = [
+        &s.rho,
+        &s.alpha,
+        &s.sigma,
+        &s.eps_abs,
+        &s.eps_rel,
+        &s.eps_prim_inf,
+        &s.mu,
+        &s.tau_incr,
+        &s.tau_decr,
+    ];
+    values.extend(reals.into_iter().flatten().cloned());
+    if let Some(l) = ladder {
+        values.extend([&l.rho_min, &l.rho_max].into_iter().flatten().cloned());
+    }
+    for v in values {
+        let x = *v.get_ref();
+        if x.is_finite() && x.abs() > f64::from(f32::MAX) {
+            cx.err(
+                v.span(),
+                format!(
+                    "{x:e} does not fit in an f32 solver (largest f32 is {:e})",
+                    f32::MAX
+                ),
+            );
+        }
+    }
+}
+
+/// Every number of a matrix as written, each with its place: the entries of its rows, or the
+/// numbers of a diagonal.
+fn matrix_entries(m: &MatrixSpec, out: &mut Vec<Spanned<f64>>) {
+    for e in &m.0 {
+        match e.get_ref() {
+            Entry::Row(row) => out.extend(row.iter().cloned()),
+            Entry::Number(x) => out.push(Spanned::new(e.span(), *x)),
+        }
+    }
+}

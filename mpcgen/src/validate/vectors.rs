@@ -1,0 +1,123 @@
+//! Vectors as written: references and bounds.
+
+use nalgebra::DVector;
+use toml::Spanned;
+
+use super::{Ctx, count};
+
+/// A list of `dim` numbers, none NaN.
+fn numbers(
+    cx: &mut Ctx,
+    name: &str,
+    v: &Spanned<Vec<Spanned<f64>>>,
+    dim: Option<usize>,
+    what: &str,
+) -> Option<Vec<f64>> {
+    let list = v.get_ref();
+    if let Some(n) = dim
+        && list.len() != n
+    {
+        cx.err(
+            v.span(),
+            format!(
+                "{name} has {} but the model has {}",
+                count(list.len(), "entry"),
+                count(n, what)
+            ),
+        );
+        return None;
+    }
+    let mut ok = true;
+    for (i, x) in list.iter().enumerate() {
+        if x.get_ref().is_nan() {
+            cx.err(x.span(), format!("{name}[{i}] is NaN"));
+            ok = false;
+        }
+    }
+    ok.then(|| list.iter().map(|x| *x.get_ref()).collect())
+}
+
+/// A reference of `dim` finite entries; zero when absent.
+pub(super) fn reference(
+    cx: &mut Ctx,
+    name: &str,
+    v: &Option<Spanned<Vec<Spanned<f64>>>>,
+    dim: Option<usize>,
+    what: &str,
+) -> Option<DVector<f64>> {
+    let Some(v) = v else {
+        return dim.map(DVector::zeros);
+    };
+    let values = numbers(cx, name, v, dim, what)?;
+    let mut ok = true;
+    for (i, x) in v.get_ref().iter().enumerate() {
+        if x.get_ref().is_infinite() {
+            cx.err(
+                x.span(),
+                format!("{name}[{i}] is {}; references must be finite", x.get_ref()),
+            );
+            ok = false;
+        }
+    }
+    ok.then(|| DVector::from_vec(values))
+}
+
+/// The bounds `{prefix}_min` and `{prefix}_max` of `dim` entries, each satisfiable; infinite
+/// when absent.
+pub(super) fn bounds(
+    cx: &mut Ctx,
+    prefix: &str,
+    lo: &Option<Spanned<Vec<Spanned<f64>>>>,
+    hi: &Option<Spanned<Vec<Spanned<f64>>>>,
+    dim: Option<usize>,
+    what: &str,
+) -> (Option<DVector<f64>>, Option<DVector<f64>>) {
+    let lo_name = format!("{prefix}_min");
+    let hi_name = format!("{prefix}_max");
+    let read =
+        |cx: &mut Ctx, name: &str, v: &Option<Spanned<Vec<Spanned<f64>>>>, default: f64| match v {
+            None => dim.map(|n| vec![default; n]),
+            Some(v) => numbers(cx, name, v, dim, what),
+        };
+    let l = read(cx, &lo_name, lo, f64::NEG_INFINITY);
+    let h = read(cx, &hi_name, hi, f64::INFINITY);
+    let mut ok = l.is_some() && h.is_some();
+    let entry_span = |v: &Option<Spanned<Vec<Spanned<f64>>>>, i: usize| {
+        v.as_ref().map(|v| v.get_ref()[i].span())
+    };
+    if let (Some(l), Some(h)) = (&l, &h) {
+        for i in 0..l.len() {
+            if l[i] == f64::INFINITY {
+                let span = entry_span(lo, i).unwrap_or(0..0);
+                cx.err(
+                    span,
+                    format!("{lo_name}[{i}] is inf: no value can satisfy it"),
+                );
+                ok = false;
+            } else if h[i] == f64::NEG_INFINITY {
+                let span = entry_span(hi, i).unwrap_or(0..0);
+                cx.err(
+                    span,
+                    format!("{hi_name}[{i}] is -inf: no value can satisfy it"),
+                );
+                ok = false;
+            } else if l[i] > h[i] {
+                let span = entry_span(lo, i)
+                    .or_else(|| entry_span(hi, i))
+                    .unwrap_or(0..0);
+                cx.err(
+                    span,
+                    format!(
+                        "{lo_name}[{i}] = {} is greater than {hi_name}[{i}] = {}",
+                        l[i], h[i]
+                    ),
+                );
+                ok = false;
+            }
+        }
+    }
+    if !ok {
+        return (None, None);
+    }
+    (l.map(DVector::from_vec), h.map(DVector::from_vec))
+}
