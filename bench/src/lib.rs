@@ -271,13 +271,12 @@ impl Summary {
     }
 }
 
-/// The quadcopter starts of PERFORMANCE.md: x0 = 0, then `random` seeded states with roll,
-/// pitch, yaw in ±0.2 rad, x and y in ±1 m, z in ±0.5 m, rates zero (all feasible: the angles
-/// are inside ±pi/6 and z is above -1).
+/// The quadcopter starts: x0 = 0, then `random` seeded states with roll, pitch, yaw in
+/// ±0.2 rad, x and y in ±1 m, z in ±0.5 m, rates zero (the tests' generator).
 pub fn quad_starts(random: usize) -> Vec<Vec<f64>> {
-    let mut rng = mpcgen_tests::Lcg(2024);
-    std::iter::once(vec![0.0; 12])
-        .chain((0..random).map(|_| mpcgen_tests::quadcopter_state(&mut rng).to_vec()))
+    mpcgen_tests::quadcopter_starts(random)
+        .iter()
+        .map(|x| x.to_vec())
         .collect()
 }
 

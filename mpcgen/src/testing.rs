@@ -2,24 +2,11 @@
 
 use crate::validate::Problem;
 
-/// A small linear congruential generator: reproducible, dependency-free.
-pub struct Lcg(pub u64);
+#[path = "../../tests/src/random.rs"]
+#[allow(dead_code, reason = "the unit tests need only the generator")]
+mod random;
 
-impl Lcg {
-    pub fn next_f64(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next_f64()
-    }
-    pub fn below(&mut self, n: usize) -> usize {
-        (self.next_f64() * n as f64) as usize % n
-    }
-}
+pub use random::Lcg;
 
 fn rows(rng: &mut Lcg, r: usize, c: usize, scale: f64) -> String {
     let rows: Vec<String> = (0..r)
@@ -37,9 +24,9 @@ fn rows(rng: &mut Lcg, r: usize, c: usize, scale: f64) -> String {
 /// R, some finite state bounds, (for odd trials) a DARE terminal weight and (for trials 2 and 3
 /// mod 4) the LQR prestabilisation.
 pub fn random_problem(rng: &mut Lcg, trial: usize) -> Problem {
-    let nx = 1 + rng.below(5);
-    let nu = 1 + rng.below(3);
-    let horizon = 1 + rng.below(8);
+    let nx = 1 + rng.int(0, 4);
+    let nu = 1 + rng.int(0, 2);
+    let horizon = 1 + rng.int(0, 7);
     let a = rows(rng, nx, nx, 0.6);
     let b = rows(rng, nx, nu, 1.0);
     // Q = M M' is PSD by construction.

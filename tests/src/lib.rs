@@ -10,25 +10,11 @@ use mpcgen::Prepared;
 use nalgebra::{DMatrix, DVector};
 
 pub mod random;
-pub use random::Lcg;
+pub use random::{Lcg, quadcopter_starts, quadcopter_state};
 
 /// The state reference of `generated-example/quad.toml`: yaw 1 rad, everything else 0.
 pub const QUADCOPTER_X_REF: [f64; 12] =
     [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
-
-/// The random quadcopter states of PERFORMANCE.md: roll, pitch and yaw in ±0.2 rad, x and y
-/// in ±1 m, z in ±0.5 m, all rates zero. All are feasible (the angles are inside ±pi/6 and
-/// z above -1).
-pub fn quadcopter_state(rng: &mut Lcg) -> [f64; 12] {
-    let mut x = [0.0; 12];
-    for i in 0..3 {
-        x[i] = rng.uniform(-0.2, 0.2);
-    }
-    x[3] = rng.uniform(-1.0, 1.0);
-    x[4] = rng.uniform(-1.0, 1.0);
-    x[5] = rng.uniform(-0.5, 0.5);
-    x
-}
 
 fn csc(m: &DMatrix<f64>) -> CscMatrix<f64> {
     let mut colptr = vec![0];

@@ -1,5 +1,7 @@
-//! Seeded random MPC problems, as TOML text. Shared by the build script (which compiles the
-//! generated solvers of many of them into the property tests) and the tests themselves.
+//! The project's one seeded generator, and what it draws: random MPC problems as TOML text and
+//! the quadcopter benchmark's initial states. Plain `std` Rust with no dependency, so that the
+//! tests, their build script, mpcgen's unit tests, the examples and the benchmarks all use this
+//! file (the last three through `#[path]`).
 
 /// A small linear congruential generator: reproducible across platforms, no dependency.
 pub struct Lcg(pub u64);
@@ -23,6 +25,27 @@ impl Lcg {
     pub fn int(&mut self, lo: usize, hi: usize) -> usize {
         lo + ((self.next_f64() * (hi - lo + 1) as f64) as usize).min(hi - lo)
     }
+}
+
+/// A quadcopter benchmark state: roll, pitch and yaw in ±0.2 rad, x and y in ±1 m, z in
+/// ±0.5 m, all rates zero. All are feasible (the angles are inside ±pi/6 and z above -1).
+pub fn quadcopter_state(rng: &mut Lcg) -> [f64; 12] {
+    let mut x = [0.0; 12];
+    for xi in x.iter_mut().take(3) {
+        *xi = rng.uniform(-0.2, 0.2);
+    }
+    x[3] = rng.uniform(-1.0, 1.0);
+    x[4] = rng.uniform(-1.0, 1.0);
+    x[5] = rng.uniform(-0.5, 0.5);
+    x
+}
+
+/// The quadcopter benchmark's starts: x0 = 0, then `random` states drawn with seed 2024.
+pub fn quadcopter_starts(random: usize) -> Vec<[f64; 12]> {
+    let mut rng = Lcg(2024);
+    std::iter::once([0.0; 12])
+        .chain((0..random).map(|_| quadcopter_state(&mut rng)))
+        .collect()
 }
 
 fn list(xs: &[f64]) -> String {

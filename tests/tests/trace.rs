@@ -6,7 +6,7 @@
 //! refactor, new docs, a new layout) must leave these snapshots untouched; one that changes
 //! the arithmetic shows here which solvers and steps it changed.
 
-use mpcgen_tests::{Lcg, quadcopter_state};
+use mpcgen_tests::{Lcg, quadcopter_starts};
 
 /// Closed-loop steps per start.
 const STEPS: usize = 50;
@@ -64,14 +64,6 @@ fn small_starts<const NX: usize>(seed: u64) -> Vec<[f64; NX]> {
         .collect()
 }
 
-/// x0 = 0 and three seeded states of the quadcopter benchmark.
-fn quad_starts() -> Vec<[f64; 12]> {
-    let mut rng = Lcg(2024);
-    let mut all = vec![[0.0; 12]];
-    all.extend((0..3).map(|_| quadcopter_state(&mut rng)));
-    all
-}
-
 macro_rules! fixture {
     ($test:ident, $file:literal) => {
         #[test]
@@ -91,7 +83,7 @@ macro_rules! quadcopter {
             mod m {
                 mpcgen_macros::mpc_solver!($file);
             }
-            insta::assert_snapshot!(trace!(m, quad_starts()));
+            insta::assert_snapshot!(trace!(m, quadcopter_starts(3)));
         }
     };
 }
