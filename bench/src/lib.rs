@@ -1,4 +1,5 @@
-//! The paper's closed-loop experiment (DESIGN.md §6) as a benchmark: mpcgen's generated ADMM,
+//! The a-ADMM paper's closed-loop experiment (the quadcopter of `generated-example/quad.toml`)
+//! as a benchmark: mpcgen's generated ADMM,
 //! relaxed ADMM and a-ADMM against Clarabel, OSQP and tinympc-rs on the same QPs.
 //!
 //! Every solver sits behind [`QpSolver`]: `solve` takes the current state and does all the

@@ -1,7 +1,7 @@
 //! Time per solve and per iteration of the generated quadcopter solver at N = 10, 20, 30, 40,
 //! and with `feedback = "lqr"` at N = 10 and 40 (f64 at the same eps 1e-4, and f32 at 1e-3).
 //!
-//! The protocol of PERFORMANCE.md: closed loop on the linear model, 50 steps from x0 = 0 and
+//! The benchmark's protocol (BENCHMARKS.md): closed loop on the linear model, 50 steps from x0 = 0 and
 //! from 20 seeded random states (roll, pitch, yaw in ±0.2, x and y in ±1, z in ±0.5, rates 0),
 //! 1050 QPs per horizon; only the `solve` call is timed. Run with
 //! `cargo run --release -p generated-example --example timing`.

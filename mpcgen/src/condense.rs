@@ -1,7 +1,7 @@
 //! Stage 3: eliminate the states and write the MPC problem as a dense QP.
 //!
 //! The decision variable is `V = [v_0; ...; v_{N-1}]` with `u_k = -K x_k + v_k`: with no
-//! feedback (`K = 0`, DESIGN.md §2) `V` is the input sequence `U` itself; with
+//! feedback (`K = 0`) `V` is the input sequence `U` itself; with
 //! `feedback = "lqr"` the prediction runs in closed loop with the LQR gain, whose condensed
 //! Hessian stays well conditioned at long horizons (the open-loop one of an unstable model
 //! grows like the powers of `A`). With `A_K = A - B K`, `X = [x_1; ...; x_N]`:
@@ -211,7 +211,7 @@ pub fn condense(p: &Problem) -> Result<Condensed, Error> {
     })
 }
 
-/// The MPC cost of DESIGN.md §1 for inputs `u` (stacked), evaluated by simulating the
+/// The MPC cost ([`crate::algorithm`], section 1) for inputs `u` (stacked), evaluated by simulating the
 /// dynamics: the independent reference the condensed QP is tested against.
 pub fn simulated_cost(
     p: &Problem,

@@ -1,6 +1,6 @@
 //! Stage 1: the TOML file as written, before any checking.
 //!
-//! These structs mirror the schema of DESIGN.md §4 one to one. Every value a later stage may
+//! These structs mirror the problem file's schema (the README's "The problem file") one to one. Every value a later stage may
 //! want to complain about is wrapped in [`Spanned`] so that its byte range in the file survives
 //! deserialisation; `deny_unknown_fields` turns a typo into an error instead of a silently
 //! ignored key. Nothing here judges values: that is [`crate::validate`]'s job, which can then

@@ -301,7 +301,7 @@ pub fn reference_solution(
     qp.solve(x0).map(DVector::from_column_slice)
 }
 
-/// The MPC cost of DESIGN.md §1 for the stacked inputs `u` (by simulation).
+/// The MPC cost (`mpcgen::algorithm`, section 1) for the stacked inputs `u`, by simulation.
 pub fn objective(p: &Prepared, x0: &[f64], u: &DVector<f64>, x_ref: &[f64], u_ref: &[f64]) -> f64 {
     mpcgen::condense::simulated_cost(
         &p.problem,

@@ -1,6 +1,6 @@
 //! With the default tolerances the first input, the one a controller applies, is close to the
-//! exact QP solution along closed-loop trajectories (DESIGN.md §3: eps_abs = 1e-4 was chosen
-//! for this), cold and warm started.
+//! exact QP solution along closed-loop trajectories (eps_abs = 1e-4 is mpcgen's default for
+//! this, see BENCHMARKS.md), cold and warm started.
 
 use mpcgen_tests::{Lcg, quadcopter_state, reference_solution};
 
@@ -12,7 +12,7 @@ mod quad40 {
 }
 
 const X_REF: [f64; 12] = mpcgen_tests::QUADCOPTER_X_REF;
-/// What a user gets at the default tolerances on this problem (DESIGN.md: "a few 1e-3").
+/// What a user gets at the default tolerances on this problem: a few 1e-3.
 const FIRST_INPUT_TOLERANCE: f64 = 5e-3;
 
 macro_rules! closed_loop_accuracy {

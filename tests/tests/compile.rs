@@ -1,5 +1,5 @@
 //! Every valid fixture compiles through `mpc_solver!`, and every item of the API contract
-//! (DESIGN.md §5) is used on it, so a fixture whose expansion does not build, or an API item
+//! (the README's API list) is used on it, so a fixture whose expansion does not build, or an API item
 //! that goes missing, fails here.
 
 /// Uses every public item of one generated module and checks the basics of a solve.

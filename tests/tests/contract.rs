@@ -1,4 +1,5 @@
-//! The promises of DESIGN.md §5 that are about behaviour rather than numbers.
+//! The generated code's promises (README, "What the generated code promises") that are about
+//! behaviour rather than numbers.
 
 use mpcgen_tests::{Lcg, quadcopter_state};
 

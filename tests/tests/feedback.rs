@@ -63,7 +63,7 @@ fn f32_solves_what_f64_solves_at_n40() {
 fn prestabilised_solution_is_the_open_loop_qps() {
     let file = "../generated-example/feedback/quad_n40_lqr.toml";
     let source = std::fs::read_to_string(format!("{}/{file}", env!("CARGO_MANIFEST_DIR"))).unwrap();
-    // The exact answer of the open-loop QP of DESIGN.md §2: the same file without feedback.
+    // The exact answer of the QP in the inputs: the same file without feedback.
     let open = source.replace("feedback = \"lqr\"", "feedback = \"none\"");
     assert_ne!(open, source);
     let open = mpcgen::prepare(&open, file).unwrap();

@@ -37,7 +37,7 @@ fn random_problems_match_clarabel_and_satisfy_kkt() {
     for (k, case) in CASES.iter().enumerate() {
         let ctx = format!("case {k}:\n{}", case.toml);
         let p = mpcgen::prepare(case.toml, "random.toml").unwrap();
-        // The KKT conditions are checked in the open-loop form of DESIGN.md §2 whatever the
+        // The KKT conditions are checked in the form in the inputs (`mpcgen::algorithm`, section 2) whatever the
         // solver's decision variable: with feedback, U = S x0 + T V (T invertible) is a change
         // of variables that leaves the constraint rows and their multipliers as they are.
         let mut open = p.problem.clone();

@@ -1,0 +1,125 @@
+//! The generated code is for people too: every item of every generated module is documented
+//! (public or not), and the code comes before the tables of numbers.
+
+use std::path::Path;
+
+use syn::{Attribute, Expr, ImplItem, Item};
+
+fn documented(attrs: &[Attribute]) -> bool {
+    attrs.iter().any(|a| a.path().is_ident("doc"))
+}
+
+/// A constant table: a `const` or `static` whose value is an array literal.
+fn is_table(item: &Item) -> Option<String> {
+    let (ident, expr) = match item {
+        Item::Const(c) => (&c.ident, &*c.expr),
+        Item::Static(s) => (&s.ident, &*s.expr),
+        _ => return None,
+    };
+    matches!(expr, Expr::Array(_)).then(|| ident.to_string())
+}
+
+/// Every undocumented item of the generated module in `code`, by name, and the names of the
+/// tables in output order; fails if a table is followed by code.
+fn inspect(code: &str) -> (Vec<String>, Vec<String>) {
+    let file = syn::parse_file(code).unwrap();
+    let Some(Item::Mod(solver)) = file.items.first() else {
+        panic!("the generated file does not start with its module");
+    };
+    let items = &solver.content.as_ref().unwrap().1;
+    let mut missing = Vec::new();
+    let mut tables = Vec::new();
+    let mut need = |attrs: &[Attribute], name: String| {
+        if !documented(attrs) {
+            missing.push(name);
+        }
+    };
+    for item in items {
+        if let Some(table) = is_table(item) {
+            tables.push(table);
+        } else if let Some(last) = tables.last() {
+            panic!("code after the table {last}: {}", quote_of(item));
+        }
+        match item {
+            Item::Const(c) => need(&c.attrs, c.ident.to_string()),
+            Item::Static(s) => need(&s.attrs, s.ident.to_string()),
+            Item::Fn(f) => need(&f.attrs, f.sig.ident.to_string()),
+            Item::Type(t) => need(&t.attrs, t.ident.to_string()),
+            Item::Struct(s) => {
+                need(&s.attrs, s.ident.to_string());
+                for f in &s.fields {
+                    let field = f.ident.as_ref().map_or_else(String::new, ToString::to_string);
+                    need(&f.attrs, format!("{}::{field}", s.ident));
+                }
+            }
+            Item::Enum(e) => {
+                need(&e.attrs, e.ident.to_string());
+                for v in &e.variants {
+                    need(&v.attrs, format!("{}::{}", e.ident, v.ident));
+                }
+            }
+            // Methods of a trait are documented by the trait.
+            Item::Impl(i) if i.trait_.is_some() => {}
+            Item::Impl(i) => {
+                for member in &i.items {
+                    match member {
+                        ImplItem::Fn(f) => need(&f.attrs, f.sig.ident.to_string()),
+                        ImplItem::Const(c) => need(&c.attrs, c.ident.to_string()),
+                        other => panic!("unexpected impl item {}", quote_of(other)),
+                    }
+                }
+            }
+            other => panic!("unexpected item {}", quote_of(other)),
+        }
+    }
+    (missing, tables)
+}
+
+fn quote_of(t: &impl quote::ToTokens) -> String {
+    let s = t.to_token_stream().to_string();
+    s.chars().take(80).collect()
+}
+
+fn emit(path: &Path) -> String {
+    let source = std::fs::read_to_string(path).unwrap();
+    mpcgen::emit_source(&source, "problem.toml").unwrap()
+}
+
+#[test]
+fn every_generated_item_is_documented() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut files: Vec<_> = std::fs::read_dir(root.join("fixtures"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.push(root.join("../generated-example/quad.toml"));
+    files.push(root.join("../generated-example/feedback/quad_n40_f32_lqr.toml"));
+    for path in files {
+        let (missing, tables) = inspect(&emit(&path));
+        assert!(missing.is_empty(), "{}: undocumented {missing:?}", path.display());
+        assert!(tables.contains(&"RHO_LADDER".to_owned()), "{}", path.display());
+    }
+}
+
+#[test]
+fn the_quadcopter_file_reads_code_first() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../generated-example/quad.toml");
+    let code = emit(&path);
+    let (_, tables) = inspect(&code);
+    assert_eq!(
+        tables,
+        ["RHO_LADDER", "INV_RHO", "LO_INIT", "HI_INIT", "X_LO", "X_HI", "FACTORS"]
+    );
+    let first = code
+        .lines()
+        .position(|l| l.contains("const RHO_LADDER:"))
+        .unwrap();
+    assert!(first < 1500, "the code before the tables is {first} lines");
+    // Tables hold several numbers per line.
+    let table_lines = code.lines().count() - first;
+    let factors = mpcgen::prepare(&std::fs::read_to_string(&path).unwrap(), "quad.toml")
+        .unwrap()
+        .ladder;
+    assert!(table_lines * 3 < factors.len() * factors.packed_len());
+}
