@@ -23,6 +23,7 @@ mod runtime;
 mod setup;
 mod state;
 mod stopping;
+mod tables;
 mod warm_start;
 
 use proc_macro2::TokenStream;
@@ -46,7 +47,7 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
     let plan = Plan::new(p);
     let costs = Costs::of(&plan);
     let fields = state::fields(&plan);
-    let mut tables = consts::tables(&plan);
+    let mut tables = tables::tables(&plan);
     tables.extend(kkt::table(&plan));
     let sections = [
         consts::sizes(&plan, &costs),
@@ -62,7 +63,7 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
         kkt::items(&plan)?,
         runtime::scalar(&p.problem.locations.r.file)?,
         model::items(&plan),
-        consts::table_items(&plan, &tables),
+        tables::items(&plan, &tables),
     ];
     if let Some(x) = plan.lits.overflow() {
         return Err(p

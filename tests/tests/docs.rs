@@ -48,7 +48,10 @@ fn inspect(code: &str) -> (Vec<String>, Vec<String>) {
             Item::Struct(s) => {
                 need(&s.attrs, s.ident.to_string());
                 for f in &s.fields {
-                    let field = f.ident.as_ref().map_or_else(String::new, ToString::to_string);
+                    let field = f
+                        .ident
+                        .as_ref()
+                        .map_or_else(String::new, ToString::to_string);
                     need(&f.attrs, format!("{}::{field}", s.ident));
                 }
             }
@@ -97,8 +100,16 @@ fn every_generated_item_is_documented() {
     files.push(root.join("../generated-example/feedback/quad_n40_f32_lqr.toml"));
     for path in files {
         let (missing, tables) = inspect(&emit(&path));
-        assert!(missing.is_empty(), "{}: undocumented {missing:?}", path.display());
-        assert!(tables.contains(&"RHO_LADDER".to_owned()), "{}", path.display());
+        assert!(
+            missing.is_empty(),
+            "{}: undocumented {missing:?}",
+            path.display()
+        );
+        assert!(
+            tables.contains(&"RHO_LADDER".to_owned()),
+            "{}",
+            path.display()
+        );
     }
 }
 
@@ -109,7 +120,15 @@ fn the_quadcopter_file_reads_code_first() {
     let (_, tables) = inspect(&code);
     assert_eq!(
         tables,
-        ["RHO_LADDER", "INV_RHO", "LO_INIT", "HI_INIT", "X_LO", "X_HI", "FACTORS"]
+        [
+            "RHO_LADDER",
+            "INV_RHO",
+            "LO_INIT",
+            "HI_INIT",
+            "X_LO",
+            "X_HI",
+            "FACTORS"
+        ]
     );
     let first = code
         .lines()

@@ -58,7 +58,7 @@ pub(super) fn settings_layout(real: usize) -> (usize, usize) {
 pub(super) fn types(plan: &Plan) -> TokenStream {
     let table = settings_table(plan);
     let fields = table.iter().map(|(name, ty, doc, _)| {
-        let (name, doc) = (format_ident!("{name}"), super::docs::attrs(doc));
+        let (name, doc) = (format_ident!("{name}"), super::literal::attrs(doc));
         quote!(#doc pub #name: #ty,)
     });
     let defaults = table.iter().map(|(name, _, _, value)| {

@@ -2,7 +2,7 @@
 //! field table and tables the code is emitted from.
 
 use super::plan::Plan;
-use super::{consts, iteration, kkt, products, state};
+use super::{api, iteration, kkt, products, state, tables};
 
 /// Counts the emitter reports in the generated docs (and `mpcgen check` prints).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -33,9 +33,9 @@ impl Costs {
         // C U, C'z and C'y; with feedback C V runs in closed loop and the right-hand side takes
         // one more closed-loop recursion, T'.
         let (products, feedbacks) = if plan.gain.is_some() { (4, 2) } else { (3, 0) };
-        let numbers: usize = consts::tables(plan)
+        let numbers: usize = tables::tables(plan)
             .iter()
-            .map(consts::Table::len)
+            .map(tables::Table::len)
             .sum::<usize>()
             + kkt::factor_numbers(plan);
         Self {
@@ -48,7 +48,12 @@ impl Costs {
                 + feedbacks * feedback_macs
                 + iteration::vector_macs(plan),
             table_bytes: numbers * real,
-            solver_bytes: state::bytes(plan, &state::fields(plan), real),
+            solver_bytes: state::bytes(
+                plan,
+                &state::fields(plan),
+                real,
+                api::settings_layout(real),
+            ),
         }
     }
 }

@@ -42,7 +42,7 @@ pub(super) fn solver_doc(plan: &Plan, p: &Prepared, costs: &Costs) -> proc_macro
     if let Some(w) = precision_warning(p) {
         text.push(format!("Precision: {w}."));
     }
-    attrs(&text.join("\n\n"))
+    super::literal::attrs(&text.join("\n\n"))
 }
 
 fn problem(plan: &Plan) -> String {
@@ -163,31 +163,4 @@ fn memory(plan: &Plan, costs: &Costs) -> String {
          through the dynamics recursion).",
         costs.table_bytes, costs.solver_bytes, costs.iteration_macs, costs.sweep_macs
     )
-}
-
-/// `#[doc]` attributes for `text`, wrapped as [`doc_lines`] does.
-pub(super) fn attrs(text: &str) -> proc_macro2::TokenStream {
-    let lines = doc_lines(text);
-    quote::quote!(#(#[doc = #lines])*)
-}
-
-/// Splits text into `///` lines of at most 88 characters (paragraphs kept), each with the
-/// leading space rustdoc expects.
-pub(super) fn doc_lines(text: &str) -> Vec<String> {
-    let mut out = Vec::new();
-    for (i, para) in text.split("\n\n").enumerate() {
-        if i > 0 {
-            out.push(String::new());
-        }
-        let mut line = String::new();
-        for word in para.split_whitespace() {
-            if !line.is_empty() && line.len() + 1 + word.len() > 88 {
-                out.push(std::mem::take(&mut line));
-            }
-            line.push(' ');
-            line.push_str(word);
-        }
-        out.push(line);
-    }
-    out
 }

@@ -5,10 +5,10 @@ use nalgebra::DMatrix;
 use proc_macro2::TokenStream;
 use quote::quote;
 
-use super::consts::{Table, Values};
 use super::model::{sparse_terms, sum};
 use super::plan::{Kkt, Plan};
 use super::runtime;
+use super::tables::{Table, Values};
 
 /// The KKT items: the solve, and for packed factors its runtime and table size.
 pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {

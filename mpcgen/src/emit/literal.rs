@@ -1,4 +1,4 @@
-//! Float literals that round-trip exactly.
+//! Float literals that round-trip exactly, and doc comments wrapped for reading.
 //!
 //! Rust's `Display` for floats prints the shortest decimal that parses back to the same
 //! value, so a constant in the generated code is bit-for-bit the number mpcgen computed.
@@ -97,6 +97,33 @@ impl Literals {
             Scalar::F32 => 4,
         }
     }
+}
+
+/// `#[doc]` attributes for `text`, wrapped as [`doc_lines`] does.
+pub(crate) fn attrs(text: &str) -> proc_macro2::TokenStream {
+    let lines = doc_lines(text);
+    quote::quote!(#(#[doc = #lines])*)
+}
+
+/// Splits text into `///` lines of at most 88 characters (paragraphs kept), each with the
+/// leading space rustdoc expects.
+fn doc_lines(text: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    for (i, para) in text.split("\n\n").enumerate() {
+        if i > 0 {
+            out.push(String::new());
+        }
+        let mut line = String::new();
+        for word in para.split_whitespace() {
+            if !line.is_empty() && line.len() + 1 + word.len() > 88 {
+                out.push(std::mem::take(&mut line));
+            }
+            line.push(' ');
+            line.push_str(word);
+        }
+        out.push(line);
+    }
+    out
 }
 
 #[cfg(test)]

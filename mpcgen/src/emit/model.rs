@@ -80,7 +80,7 @@ fn matvec_fn(
     let exprs = m
         .row_iter()
         .map(|row| sum(row_terms(lits, row.iter().copied(), &v)));
-    let doc = super::docs::attrs(doc);
+    let doc = super::literal::attrs(doc);
     // An all-zero matrix (say, Q = 0) does not read its argument.
     let param = if m.iter().all(|&x| x == 0.0) {
         quote!(_v)

@@ -63,7 +63,7 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
             },
         ),
     };
-    let c_doc = super::docs::attrs(c_doc);
+    let c_doc = super::literal::attrs(c_doc);
     quote! {
         #c_doc
         fn c_mul(u: &[[Real; NU]; HORIZON], out: &mut [Real; NC]) {

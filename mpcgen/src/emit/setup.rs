@@ -81,7 +81,7 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
              the rows in `v` differ from those in the inputs."
         }
     };
-    let doc = super::docs::attrs(doc);
+    let doc = super::literal::attrs(doc);
     quote! {
         impl Solver {
             #doc

@@ -50,15 +50,16 @@ impl Ty {
         }
     }
 
-    /// `(size, alignment)` in bytes on a 64-bit target, with `real` bytes per scalar.
-    fn layout(self, plan: &Plan, real: usize) -> (usize, usize) {
+    /// `(size, alignment)` in bytes on a 64-bit target, with `real` bytes per scalar and
+    /// `settings` the layout of `Settings`.
+    fn layout(self, plan: &Plan, real: usize, settings: (usize, usize)) -> (usize, usize) {
         let qp = plan.condensed;
         match self {
             Ty::Stages => (qp.n_vars * real, real),
             Ty::Rows => (qp.n_rows() * real, real),
             Ty::State => (plan.problem.nx() * real, real),
             Ty::Input => (plan.problem.nu() * real, real),
-            Ty::Settings => super::api::settings_layout(real),
+            Ty::Settings => settings,
             Ty::Index => (8, 8),
             Ty::Flag => (1, 1),
         }
@@ -237,7 +238,7 @@ pub(super) fn declarations(fields: &[Field]) -> TokenStream {
     fields
         .iter()
         .map(|f| {
-            let (name, ty, doc) = (f.ident(), f.ty.tokens(), super::docs::attrs(f.doc));
+            let (name, ty, doc) = (f.ident(), f.ty.tokens(), super::literal::attrs(f.doc));
             quote!(#doc #name: #ty,)
         })
         .collect()
@@ -265,8 +266,11 @@ pub(super) fn cold_resets(fields: &[Field]) -> TokenStream {
 }
 
 /// Bytes of the struct: rustc orders the fields by alignment, so only the tail is padded.
-pub(super) fn bytes(plan: &Plan, fields: &[Field], real: usize) -> usize {
-    let layouts: Vec<(usize, usize)> = fields.iter().map(|f| f.ty.layout(plan, real)).collect();
+pub(super) fn bytes(plan: &Plan, fields: &[Field], real: usize, settings: (usize, usize)) -> usize {
+    let layouts: Vec<(usize, usize)> = fields
+        .iter()
+        .map(|f| f.ty.layout(plan, real, settings))
+        .collect();
     let align = layouts.iter().map(|l| l.1).max().unwrap_or(1);
     layouts
         .iter()

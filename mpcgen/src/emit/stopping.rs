@@ -19,12 +19,12 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
         let steps_down = Plan::int(ladder.steps_down);
         let mu2 = plan.lits.real(s.mu * s.mu);
         let (up_doc, down_doc) = (
-            super::docs::attrs(&format!(
+            super::literal::attrs(&format!(
                 "Rungs one raise moves up: rho times {:.4} (asked: tau_incr = {}).",
                 ladder.effective_tau_incr(),
                 s.tau_incr
             )),
-            super::docs::attrs(&format!(
+            super::literal::attrs(&format!(
                 "Rungs one lowering moves down: rho divided by {:.4} (asked: tau_decr = {}).",
                 ladder.effective_tau_decr(),
                 s.tau_decr
