@@ -181,11 +181,11 @@ mod solver {
         u_ref: [Real; NU],
         /// `2 R u_ref`, kept up to date by `set_input_reference`.
         r2u: [Real; NU],
-        /// The decision variable `U` (or `V` with feedback) of the iteration.
+        /// The decision variable `U` (or `V` with feedback).
         u: [[Real; NU]; HORIZON],
-        /// The inputs of the last solve projected on their bounds: what `inputs` returns.
+        /// The last solve's inputs within their bounds: what `inputs` returns.
         out: [[Real; NU]; HORIZON],
-        /// `U~`, the KKT solution of the current iteration (the right-hand side before the solve).
+        /// `U~`, the KKT solution of the iteration (its right-hand side before).
         ut: [[Real; NU]; HORIZON],
         /// The linear cost term `q` of this solve's QP.
         q: [[Real; NU]; HORIZON],

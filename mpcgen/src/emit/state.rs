@@ -77,153 +77,70 @@ pub(super) struct Field {
     pub cold: bool,
 }
 
-/// `(name, ty, doc, init, cold)` rows, for a readable table below.
-type Row = (&'static str, Ty, &'static str, Option<TokenStream>, bool);
-
 /// The fields of this variant, in declaration order.
+#[rustfmt::skip]
 pub(super) fn fields(plan: &Plan) -> Vec<Field> {
     let (problem, lits) = (plan.problem, &plan.lits);
     let x_ref = lits.list(problem.x_ref.iter().copied());
     let u_ref = lits.list(problem.u_ref.iter().copied());
     let r2u = lits.list((&problem.r * 2.0 * &problem.u_ref).iter().copied());
-    let mut rows: Vec<Row> = vec![
-        (
-            "settings",
-            Ty::Settings,
-            "The run-time settings.",
-            None,
-            false,
-        ),
-        (
-            "x_ref",
-            Ty::State,
-            "The state reference.",
-            Some(quote!([#x_ref])),
-            false,
-        ),
-        (
-            "u_ref",
-            Ty::Input,
-            "The input reference.",
-            Some(quote!([#u_ref])),
-            false,
-        ),
-        (
-            "r2u",
-            Ty::Input,
-            "`2 R u_ref`, kept up to date by `set_input_reference`.",
-            Some(quote!([#r2u])),
-            false,
-        ),
-        (
-            "u",
-            Ty::Stages,
-            "The decision variable `U` (or `V` with feedback) of the iteration.",
-            None,
-            true,
-        ),
-        (
-            "out",
-            Ty::Stages,
-            "The inputs of the last solve projected on their bounds: what `inputs` returns.",
-            None,
-            false,
-        ),
-        (
-            "ut",
-            Ty::Stages,
-            "`U~`, the KKT solution of the current iteration (the right-hand side before the solve).",
-            None,
-            false,
-        ),
-        (
-            "q",
-            Ty::Stages,
-            "The linear cost term `q` of this solve's QP.",
-            None,
-            false,
-        ),
-        (
-            "ctz",
-            Ty::Stages,
-            "`C' z`, kept for the next right-hand side and the dual residual.",
-            None,
-            true,
-        ),
-        (
-            "cty",
-            Ty::Stages,
-            "`C' y`, kept for the next right-hand side and the dual tolerance.",
-            None,
-            true,
-        ),
-        (
-            "z",
-            Ty::Rows,
-            "The split variable `z`, in the box `[lo, hi]`.",
-            None,
-            true,
-        ),
-        ("y", Ty::Rows, "The unscaled dual `y`.", None, true),
-        (
-            "cu",
-            Ty::Rows,
-            "`C U` of the (relaxed) iterate.",
-            None,
-            true,
-        ),
-        ("zt", Ty::Rows, "`z~ = C U~`.", None, false),
-        (
-            "lo",
-            Ty::Rows,
-            "Lower bounds of the rows for this solve's x0.",
-            Some(quote!(LO_INIT)),
-            false,
-        ),
-        (
-            "hi",
-            Ty::Rows,
-            "Upper bounds of the rows for this solve's x0.",
-            Some(quote!(HI_INIT)),
-            false,
-        ),
+    let field = Field::new;
+    let mut fields = vec![
+        field("settings", Ty::Settings, "The run-time settings."),
+        field("x_ref", Ty::State, "The state reference.").init(quote!([#x_ref])),
+        field("u_ref", Ty::Input, "The input reference.").init(quote!([#u_ref])),
+        field("r2u", Ty::Input, "`2 R u_ref`, kept up to date by `set_input_reference`.").init(quote!([#r2u])),
+        field("u", Ty::Stages, "The decision variable `U` (or `V` with feedback).").cold(),
+        field("out", Ty::Stages, "The last solve's inputs within their bounds: what `inputs` returns."),
+        field("ut", Ty::Stages, "`U~`, the KKT solution of the iteration (its right-hand side before)."),
+        field("q", Ty::Stages, "The linear cost term `q` of this solve's QP."),
+        field("ctz", Ty::Stages, "`C' z`, kept for the next right-hand side and the dual residual.").cold(),
+        field("cty", Ty::Stages, "`C' y`, kept for the next right-hand side and the dual tolerance.").cold(),
+        field("z", Ty::Rows, "The split variable `z`, in the box `[lo, hi]`.").cold(),
+        field("y", Ty::Rows, "The unscaled dual `y`.").cold(),
+        field("cu", Ty::Rows, "`C U` of the (relaxed) iterate.").cold(),
+        field("zt", Ty::Rows, "`z~ = C U~`."),
+        field("lo", Ty::Rows, "Lower bounds of the rows for this solve's x0.").init(quote!(LO_INIT)),
+        field("hi", Ty::Rows, "Upper bounds of the rows for this solve's x0.").init(quote!(HI_INIT)),
     ];
     if plan.gain.is_some() {
-        rows.push(("offset", Ty::Rows, "`C U_free`: the open-loop rows of the free input, by which this form's rows differ from those of the QP in the inputs.", None, false));
-        rows.push((
-            "feedforward",
-            Ty::Input,
-            "`u_ref + K x_ref`, the input the feedback adds to `v_k - K x_k`.",
-            None,
-            false,
-        ));
+        fields.extend([
+            field("offset", Ty::Rows, "`C U_free`: the open-loop rows of the free input, by which this form's rows differ from those of the QP in the inputs."),
+            field("feedforward", Ty::Input, "`u_ref + K x_ref`, the input the feedback adds to `v_k - K x_k`."),
+        ]);
     }
-    rows.push((
-        "rung",
-        Ty::Index,
-        "The current rung of the rho ladder.",
-        Some(quote!(INITIAL_RUNG)),
-        true,
-    ));
-    rows.push((
-        "warm",
-        Ty::Flag,
-        "Whether the last solve ended `Solved`, so that a warm start may use it.",
-        None,
-        false,
-    ));
-    rows.into_iter()
-        .map(|(name, ty, doc, init, cold)| Field {
-            name,
-            ty,
-            doc,
-            init,
-            cold,
-        })
-        .collect()
+    fields.extend([
+        field("rung", Ty::Index, "The current rung of the rho ladder.").init(quote!(INITIAL_RUNG)).cold(),
+        field("warm", Ty::Flag, "Whether the last solve ended `Solved`, so that a warm start may use it."),
+    ]);
+    fields
 }
 
 impl Field {
+    /// A field initialised to zero (or its type's default) and kept by a cold start.
+    fn new(name: &'static str, ty: Ty, doc: &'static str) -> Self {
+        Self {
+            name,
+            ty,
+            doc,
+            init: None,
+            cold: false,
+        }
+    }
+
+    /// With `value` in `new()`.
+    fn init(self, value: TokenStream) -> Self {
+        Self {
+            init: Some(value),
+            ..self
+        }
+    }
+
+    /// Reset to its initial value by a cold start.
+    fn cold(self) -> Self {
+        Self { cold: true, ..self }
+    }
+
     fn ident(&self) -> proc_macro2::Ident {
         format_ident!("{}", self.name)
     }
