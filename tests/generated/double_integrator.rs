@@ -80,6 +80,13 @@ mod solver {
             max_iter: 1000,
             warm_start: false,
         };
+        /// Whether [`Solver::solve`] accepts these settings: the three tolerances positive
+        /// and finite, `max_iter` at least 1 (the rules of the problem file).
+        pub fn is_valid(&self) -> bool {
+            let positive = |x: Real| x > 0.0 && x.is_finite();
+            positive(self.eps_abs) && positive(self.eps_rel)
+                && positive(self.eps_prim_inf) && self.max_iter >= 1
+        }
     }
 
     impl Default for Settings {
@@ -92,7 +99,8 @@ mod solver {
     #[derive(Clone, Copy, Debug, PartialEq, Eq)]
     #[non_exhaustive]
     pub enum Status {
-        /// Both residuals met their tolerances.
+        /// Both residuals are finite and met their tolerances, and the inputs are finite and
+        /// within their bounds.
         Solved,
         /// `max_iter` iterations ran first; the last iterate is still available.
         MaxIterations,
@@ -103,6 +111,10 @@ mod solver {
         /// input is bounded, the state rows of `dy` alone conflict with the input box. The
         /// last iterate is still available; the next solve starts cold.
         PrimalInfeasible,
+        /// A NaN or an infinity appeared in the iteration: the state, a reference or a
+        /// weight is too large for this scalar type. The inputs are `u_ref` within the
+        /// input bounds, and the next solve starts cold.
+        NonFinite,
     }
 
     /// What a solve did.
@@ -128,6 +140,8 @@ mod solver {
         NonFiniteState,
         /// A reference set at run time has a NaN or infinite entry.
         NonFiniteReference,
+        /// The run-time settings are out of range (see [`Settings::is_valid`]).
+        InvalidSettings,
     }
 
     impl ::core::fmt::Display for SolveError {
@@ -136,6 +150,7 @@ mod solver {
                 match self {
                     SolveError::NonFiniteState => "the initial state is not finite",
                     SolveError::NonFiniteReference => "a reference is not finite",
+                    SolveError::InvalidSettings => "the solver settings are out of range",
                 },
             )
         }
@@ -245,8 +260,8 @@ mod solver {
 
         /// Solves the MPC problem for the current state `x0`.
         ///
-        /// A non-finite `x0` (or reference) is refused and leaves the solver untouched,
-        /// warm-start state included. `Ok` does not mean converged: check
+        /// A non-finite `x0` or reference, or settings out of range, are refused and leave
+        /// the solver untouched, warm-start state included. `Ok` does not mean converged: check
         /// [`Info::status`]. The input sequence is then in [`Solver::inputs`]. After
         /// anything but [`Status::Solved`] the next solve starts cold: the iterates of an
         /// unfinished solve may be far off (or, when infeasible, growing).
@@ -258,6 +273,9 @@ mod solver {
             if !self.x_ref.iter().chain(self.u_ref.iter()).all(|v| v.is_finite()) {
                 return Err(SolveError::NonFiniteReference);
             }
+            if !self.settings.is_valid() {
+                return Err(SolveError::InvalidSettings);
+            }
             self.setup(x0);
             if self.settings.warm_start && self.warm {
                 self.shift();
@@ -268,9 +286,14 @@ mod solver {
             let mut iterations = 0;
             let mut last = Residuals::NONE;
             let mut checkpoint = (self.y, self.cty);
+            let mut balancing = Balancing::START;
             while iterations < self.settings.max_iter {
                 iterations += 1;
                 last = self.iterate();
+                if !last.finite() {
+                    status = Status::NonFinite;
+                    break;
+                }
                 if self.converged(&last) {
                     status = Status::Solved;
                     break;
@@ -282,7 +305,7 @@ mod solver {
                     }
                     checkpoint = (self.y, self.cty);
                 }
-                self.adapt(&last);
+                self.adapt(&last, &mut balancing, iterations);
             }
             self.warm = status == Status::Solved;
             self.publish(x0);
@@ -348,16 +371,16 @@ mod solver {
 
         /// Stores the inputs of the solution, projected on the input bounds: the iterate
         /// meets them only up to the primal residual, and an actuator command should never
-        /// exceed its limit (the projection moves it by no more than that residual).
+        /// exceed its limit (the projection moves it by no more than that residual). A plan
+        /// with a NaN or an infinity is replaced by `u_ref`, so that no actuator is ever
+        /// handed one.
         fn publish(&mut self, x0: &[Real; NX]) {
             let plan = self.planned_inputs(x0);
+            let finite = plan.as_flattened().iter().all(|v| v.is_finite());
             for k in 0..HORIZON {
                 for j in 0..NU {
-                    self.out[k][j] = clamp(
-                        plan[k][j],
-                        LO_INIT[k * NU + j],
-                        HI_INIT[k * NU + j],
-                    );
+                    let v = if finite { plan[k][j] } else { self.u_ref[j] };
+                    self.out[k][j] = clamp(v, LO_INIT[k * NU + j], HI_INIT[k * NU + j]);
                 }
             }
         }
@@ -418,6 +441,12 @@ mod solver {
             rows: 0.0,
             duals: 0.0,
         };
+        /// Whether all four are finite: a NaN or an infinity in any iterate reaches one of
+        /// them, and a comparison with one proves nothing.
+        fn finite(&self) -> bool {
+            self.primal.is_finite() && self.dual.is_finite() && self.rows.is_finite()
+                && self.duals.is_finite()
+        }
     }
 
     impl Solver {
@@ -490,18 +519,72 @@ mod solver {
     /// `mu^2`: residual balancing compares squared norms.
     const MU2: Real = 100.0;
 
+    /// Iterations of a solve under the paper's residual balancing; a solve still running
+    /// then is damped (see [`Solver::adapt`]).
+    const FREE_ITERATIONS: u32 = 50;
+
+    /// What residual balancing remembers within one solve.
+    #[derive(Clone, Copy, Debug)]
+    struct Balancing {
+        /// The last move: 1 up, -1 down, 0 none yet.
+        last: i8,
+        /// Moves opposite to the one before.
+        reversals: u32,
+        /// No move before this iteration.
+        hold_until: u32,
+    }
+
+    impl Balancing {
+        /// At the start of a solve.
+        const START: Balancing = Balancing {
+            last: 0,
+            reversals: 0,
+            hold_until: 0,
+        };
+    }
+
     impl Solver {
         /// Residual balancing: a primal residual more than `mu` times the dual one
-        /// raises rho, the opposite lowers it; the ends of the ladder clamp.
-        fn adapt(&mut self, last: &Residuals) {
-            if last.primal > MU2 * last.dual {
-                self.rung = if self.rung + STEPS_UP < RUNGS {
-                    self.rung + STEPS_UP
+        /// raises rho, the opposite lowers it; the ends of the ladder clamp. Left alone
+        /// it can alternate between rungs forever; so after [`FREE_ITERATIONS`] rho moves
+        /// one rung at a time, and the `k`-th reversal from then on holds it for `2^k`
+        /// iterations: a persistent imbalance still moves it, a cycle turns into ever
+        /// longer runs of fixed-rho ADMM, which converges.
+        fn adapt(
+            &mut self,
+            last: &Residuals,
+            balancing: &mut Balancing,
+            iteration: u32,
+        ) {
+            if iteration < balancing.hold_until {
+                return;
+            }
+            let damped = iteration >= FREE_ITERATIONS;
+            let (up, down) = if damped { (1, 1) } else { (STEPS_UP, STEPS_DOWN) };
+            let step = if last.primal > MU2 * last.dual {
+                self.rung = if self.rung + up < RUNGS {
+                    self.rung + up
                 } else {
                     RUNGS - 1
                 };
+                1
             } else if last.dual > MU2 * last.primal {
-                self.rung = self.rung.saturating_sub(STEPS_DOWN);
+                self.rung = self.rung.saturating_sub(down);
+                -1
+            } else {
+                0
+            };
+            if step != 0 {
+                if damped && step == -balancing.last {
+                    balancing.reversals += 1;
+                    let k = if balancing.reversals < 20 {
+                        balancing.reversals
+                    } else {
+                        20
+                    };
+                    balancing.hold_until = iteration.saturating_add(1 << k);
+                }
+                balancing.last = step;
             }
         }
     }
@@ -941,9 +1024,12 @@ mod solver {
     }
 
     /// Square root for `core`-only code (no `std`): an exponent-halving first guess and five
-    /// Newton steps, to full precision for the stopping thresholds. Zero for zero, negative and
-    /// NaN arguments.
+    /// Newton steps, to full precision for the stopping thresholds. Zero for zero and negative
+    /// arguments; NaN stays NaN (a residual that is not a number is not reported as 0).
     fn sqrt(x: Real) -> Real {
+        if x.is_nan() {
+            return x;
+        }
         if !(x > 0.0) {
             return 0.0;
         }

@@ -75,6 +75,16 @@ pub(super) fn types(plan: &Plan) -> TokenStream {
         impl Settings {
             /// The settings written in the problem file.
             pub const DEFAULT: Settings = Settings { #(#defaults)* };
+
+            /// Whether [`Solver::solve`] accepts these settings: the three tolerances positive
+            /// and finite, `max_iter` at least 1 (the rules of the problem file).
+            pub fn is_valid(&self) -> bool {
+                let positive = |x: Real| x > 0.0 && x.is_finite();
+                positive(self.eps_abs)
+                    && positive(self.eps_rel)
+                    && positive(self.eps_prim_inf)
+                    && self.max_iter >= 1
+            }
         }
 
         impl Default for Settings {
@@ -87,7 +97,8 @@ pub(super) fn types(plan: &Plan) -> TokenStream {
         #[derive(Clone, Copy, Debug, PartialEq, Eq)]
         #[non_exhaustive]
         pub enum Status {
-            /// Both residuals met their tolerances.
+            /// Both residuals are finite and met their tolerances, and the inputs are finite and
+            /// within their bounds.
             Solved,
             /// `max_iter` iterations ran first; the last iterate is still available.
             MaxIterations,
@@ -98,6 +109,10 @@ pub(super) fn types(plan: &Plan) -> TokenStream {
             /// input is bounded, the state rows of `dy` alone conflict with the input box. The
             /// last iterate is still available; the next solve starts cold.
             PrimalInfeasible,
+            /// A NaN or an infinity appeared in the iteration: the state, a reference or a
+            /// weight is too large for this scalar type. The inputs are `u_ref` within the
+            /// input bounds, and the next solve starts cold.
+            NonFinite,
         }
 
         /// What a solve did.
@@ -123,6 +138,8 @@ pub(super) fn types(plan: &Plan) -> TokenStream {
             NonFiniteState,
             /// A reference set at run time has a NaN or infinite entry.
             NonFiniteReference,
+            /// The run-time settings are out of range (see [`Settings::is_valid`]).
+            InvalidSettings,
         }
 
         impl ::core::fmt::Display for SolveError {
@@ -130,6 +147,7 @@ pub(super) fn types(plan: &Plan) -> TokenStream {
                 f.write_str(match self {
                     SolveError::NonFiniteState => "the initial state is not finite",
                     SolveError::NonFiniteReference => "a reference is not finite",
+                    SolveError::InvalidSettings => "the solver settings are out of range",
                 })
             }
         }
@@ -140,7 +158,7 @@ pub(super) fn types(plan: &Plan) -> TokenStream {
 pub(super) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) -> TokenStream {
     let declarations = state::declarations(fields);
     let initial = state::initial_values(fields);
-    let adapt = super::stopping::adapt_call(plan);
+    let (balancing, adapt) = super::stopping::adapt_calls(plan);
     quote! {
         #doc
         #[derive(Clone, Debug)]
@@ -163,8 +181,8 @@ pub(super) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) -> TokenS
 
             /// Solves the MPC problem for the current state `x0`.
             ///
-            /// A non-finite `x0` (or reference) is refused and leaves the solver untouched,
-            /// warm-start state included. `Ok` does not mean converged: check
+            /// A non-finite `x0` or reference, or settings out of range, are refused and leave
+            /// the solver untouched, warm-start state included. `Ok` does not mean converged: check
             /// [`Info::status`]. The input sequence is then in [`Solver::inputs`]. After
             /// anything but [`Status::Solved`] the next solve starts cold: the iterates of an
             /// unfinished solve may be far off (or, when infeasible, growing).
@@ -176,6 +194,9 @@ pub(super) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) -> TokenS
                 if !self.x_ref.iter().chain(self.u_ref.iter()).all(|v| v.is_finite()) {
                     return Err(SolveError::NonFiniteReference);
                 }
+                if !self.settings.is_valid() {
+                    return Err(SolveError::InvalidSettings);
+                }
                 self.setup(x0);
                 if self.settings.warm_start && self.warm {
                     self.shift();
@@ -186,9 +207,14 @@ pub(super) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) -> TokenS
                 let mut iterations = 0;
                 let mut last = Residuals::NONE;
                 let mut checkpoint = (self.y, self.cty);
+                #balancing
                 while iterations < self.settings.max_iter {
                     iterations += 1;
                     last = self.iterate();
+                    if !last.finite() {
+                        status = Status::NonFinite;
+                        break;
+                    }
                     if self.converged(&last) {
                         status = Status::Solved;
                         break;
@@ -271,12 +297,16 @@ pub(super) fn accessors() -> TokenStream {
 
             /// Stores the inputs of the solution, projected on the input bounds: the iterate
             /// meets them only up to the primal residual, and an actuator command should never
-            /// exceed its limit (the projection moves it by no more than that residual).
+            /// exceed its limit (the projection moves it by no more than that residual). A plan
+            /// with a NaN or an infinity is replaced by `u_ref`, so that no actuator is ever
+            /// handed one.
             fn publish(&mut self, x0: &[Real; NX]) {
                 let plan = self.planned_inputs(x0);
+                let finite = plan.as_flattened().iter().all(|v| v.is_finite());
                 for k in 0..HORIZON {
                     for j in 0..NU {
-                        self.out[k][j] = clamp(plan[k][j], LO_INIT[k * NU + j], HI_INIT[k * NU + j]);
+                        let v = if finite { plan[k][j] } else { self.u_ref[j] };
+                        self.out[k][j] = clamp(v, LO_INIT[k * NU + j], HI_INIT[k * NU + j]);
                     }
                 }
             }

@@ -41,6 +41,15 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
         impl Residuals {
             /// Before the first iteration.
             const NONE: Residuals = Residuals { primal: 0.0, dual: 0.0, rows: 0.0, duals: 0.0 };
+
+            /// Whether all four are finite: a NaN or an infinity in any iterate reaches one of
+            /// them, and a comparison with one proves nothing.
+            fn finite(&self) -> bool {
+                self.primal.is_finite()
+                    && self.dual.is_finite()
+                    && self.rows.is_finite()
+                    && self.duals.is_finite()
+            }
         }
 
         impl Solver {

@@ -77,6 +77,7 @@ mod tests {
         assert_eq!(f64_helpers::root(0.0), 0.0);
         assert_eq!(f64_helpers::root(-1.0), 0.0);
         assert_eq!(f64_helpers::root(f64::INFINITY), f64::INFINITY);
+        assert!(f64_helpers::root(f64::NAN).is_nan());
     }
 
     #[test]

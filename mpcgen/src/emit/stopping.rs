@@ -11,6 +11,10 @@ use quote::quote;
 
 use super::plan::Plan;
 
+/// Iterations of a solve under the paper's residual balancing, before it is damped (measured:
+/// BENCHMARKS.md, "Rho cycles").
+const FREE_ITERATIONS: u32 = 50;
+
 /// `Solver::converged`, and with adaptive rho `Solver::adapt` and its constants.
 pub(super) fn items(plan: &Plan) -> TokenStream {
     let adapt = plan.adaptive.then(|| {
@@ -18,6 +22,7 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
         let steps_up = Plan::int(ladder.steps_up);
         let steps_down = Plan::int(ladder.steps_down);
         let mu2 = plan.lits.real(s.mu * s.mu);
+        let free_iterations = proc_macro2::Literal::u32_unsuffixed(FREE_ITERATIONS);
         let (up_doc, down_doc) = (
             super::literal::attrs(&format!(
                 "Rungs one raise moves up: rho times {:.4} (asked: tau_incr = {}).",
@@ -38,14 +43,55 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
             /// `mu^2`: residual balancing compares squared norms.
             const MU2: Real = #mu2;
 
+            /// Iterations of a solve under the paper's residual balancing; a solve still running
+            /// then is damped (see [`Solver::adapt`]).
+            const FREE_ITERATIONS: u32 = #free_iterations;
+
+            /// What residual balancing remembers within one solve.
+            #[derive(Clone, Copy, Debug)]
+            struct Balancing {
+                /// The last move: 1 up, -1 down, 0 none yet.
+                last: i8,
+                /// Moves opposite to the one before.
+                reversals: u32,
+                /// No move before this iteration.
+                hold_until: u32,
+            }
+
+            impl Balancing {
+                /// At the start of a solve.
+                const START: Balancing = Balancing { last: 0, reversals: 0, hold_until: 0 };
+            }
+
             impl Solver {
                 /// Residual balancing: a primal residual more than `mu` times the dual one
-                /// raises rho, the opposite lowers it; the ends of the ladder clamp.
-                fn adapt(&mut self, last: &Residuals) {
-                    if last.primal > MU2 * last.dual {
-                        self.rung = if self.rung + STEPS_UP < RUNGS { self.rung + STEPS_UP } else { RUNGS - 1 };
+                /// raises rho, the opposite lowers it; the ends of the ladder clamp. Left alone
+                /// it can alternate between rungs forever; so after [`FREE_ITERATIONS`] rho moves
+                /// one rung at a time, and the `k`-th reversal from then on holds it for `2^k`
+                /// iterations: a persistent imbalance still moves it, a cycle turns into ever
+                /// longer runs of fixed-rho ADMM, which converges.
+                fn adapt(&mut self, last: &Residuals, balancing: &mut Balancing, iteration: u32) {
+                    if iteration < balancing.hold_until {
+                        return;
+                    }
+                    let damped = iteration >= FREE_ITERATIONS;
+                    let (up, down) = if damped { (1, 1) } else { (STEPS_UP, STEPS_DOWN) };
+                    let step = if last.primal > MU2 * last.dual {
+                        self.rung = if self.rung + up < RUNGS { self.rung + up } else { RUNGS - 1 };
+                        1
                     } else if last.dual > MU2 * last.primal {
-                        self.rung = self.rung.saturating_sub(STEPS_DOWN);
+                        self.rung = self.rung.saturating_sub(down);
+                        -1
+                    } else {
+                        0
+                    };
+                    if step != 0 {
+                        if damped && step == -balancing.last {
+                            balancing.reversals += 1;
+                            let k = if balancing.reversals < 20 { balancing.reversals } else { 20 };
+                            balancing.hold_until = iteration.saturating_add(1 << k);
+                        }
+                        balancing.last = step;
                     }
                 }
             }
@@ -66,11 +112,15 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
     }
 }
 
-/// The statement that adapts rho after an iteration (none with fixed rho).
-pub(super) fn adapt_call(plan: &Plan) -> TokenStream {
+/// The statements that start residual balancing before the first iteration, and that adapt
+/// rho after each (none with fixed rho).
+pub(super) fn adapt_calls(plan: &Plan) -> (TokenStream, TokenStream) {
     if plan.adaptive {
-        quote!(self.adapt(&last);)
+        (
+            quote!(let mut balancing = Balancing::START;),
+            quote!(self.adapt(&last, &mut balancing, iterations);),
+        )
     } else {
-        quote!()
+        (quote!(), quote!())
     }
 }

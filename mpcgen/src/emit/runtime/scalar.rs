@@ -3,9 +3,12 @@
 // (`emit::runtime_tests`). Line comments do not reach the generated code; doc comments do.
 
 /// Square root for `core`-only code (no `std`): an exponent-halving first guess and five
-/// Newton steps, to full precision for the stopping thresholds. Zero for zero, negative and
-/// NaN arguments.
+/// Newton steps, to full precision for the stopping thresholds. Zero for zero and negative
+/// arguments; NaN stays NaN (a residual that is not a number is not reported as 0).
 fn sqrt(x: Real) -> Real {
+    if x.is_nan() {
+        return x;
+    }
     if !(x > 0.0) {
         return 0.0;
     }
