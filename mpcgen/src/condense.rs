@@ -184,14 +184,7 @@ pub fn condense(p: &Problem) -> Result<Condensed, Error> {
     let eig = h.clone().symmetric_eigenvalues();
     let (lo, hi) = (eig.min(), eig.max());
     if !(lo > 0.0) || h.clone().cholesky().is_none() {
-        return Err(p
-            .locations
-            .r
-            .error(format!(
-                "the condensed Hessian H is not positive definite (smallest eigenvalue {lo:e}); \
-                 make cost.R larger or better scaled"
-            ))
-            .into());
+        return Err(not_positive_definite(p, lo));
     }
 
     Ok(Condensed {
@@ -209,6 +202,33 @@ pub fn condense(p: &Problem) -> Result<Condensed, Error> {
         upper,
         h_condition: hi / lo,
     })
+}
+
+/// Why `H` is not positive definite, at the key to change: with an open-loop unstable `A` and
+/// no prestabilisation, the powers of `A` over the horizon swamp `R`, whatever its size.
+fn not_positive_definite(p: &Problem, smallest: f64) -> Error {
+    let radius = crate::riccati::spectral_radius(&p.a);
+    let (at, advice) = if p.gain.is_none() && radius > 1.0 {
+        (
+            &p.locations.horizon,
+            format!(
+                "model.A is open-loop unstable (spectral radius {radius:.4}) and its powers over \
+                 the horizon of {} swamp the weights; set solver.feedback = \"lqr\" \
+                 (prestabilised condensing) or shorten the horizon",
+                p.horizon
+            ),
+        )
+    } else {
+        (
+            &p.locations.r,
+            "make cost.R larger or better scaled".to_owned(),
+        )
+    };
+    at.error(format!(
+        "the condensed Hessian H is not positive definite (smallest eigenvalue {smallest:e}); \
+         {advice}"
+    ))
+    .into()
 }
 
 /// The MPC cost ([`crate::algorithm`], section 1) for inputs `u` (stacked), evaluated by simulating the

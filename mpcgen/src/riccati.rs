@@ -125,8 +125,12 @@ fn closed_loop_radius(
     let Some(k) = lqr_gain(a, b, r, p) else {
         return f64::INFINITY;
     };
-    let acl = a - b * k;
-    acl.complex_eigenvalues()
+    spectral_radius(&(a - b * k))
+}
+
+/// The largest modulus of the eigenvalues of the square matrix `m`.
+pub fn spectral_radius(m: &DMatrix<f64>) -> f64 {
+    m.complex_eigenvalues()
         .iter()
         .map(|z| z.norm())
         .fold(0.0, f64::max)

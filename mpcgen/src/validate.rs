@@ -172,6 +172,8 @@ pub struct Locations {
     pub r: Location,
     /// `solver.sigma`, else `solver.rho`, else `cost.R`.
     pub sigma: Location,
+    /// `horizon`.
+    pub horizon: Location,
 }
 
 struct Ctx<'a> {
@@ -249,6 +251,7 @@ pub fn validate(spec: &Spec, source: &str, file: &str) -> Result<Problem, Error>
     let locations = Locations {
         r: cx.loc(cost.r.span()),
         sigma: cx.loc(sigma_span(spec)),
+        horizon: cx.loc(spec.horizon.span()),
     };
     if !cx.diags.is_empty() {
         return Err(Error::new(cx.diags));

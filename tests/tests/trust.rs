@@ -168,3 +168,73 @@ fn soak_no_rho_cycles() {
          {longest} iterations"
     );
 }
+
+/// The cart-pendulum of `fixtures/trust/cart_pendulum.toml` at `horizon`, with `extra` keys.
+fn cart_pendulum(horizon: usize, extra: &str) -> Result<mpcgen::Prepared, mpcgen::Error> {
+    let source = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/fixtures/trust/cart_pendulum.toml"
+    ))
+    .unwrap()
+    .replace("horizon = 20", &format!("horizon = {horizon}"));
+    mpcgen::prepare(
+        &format!("{source}\n[solver]\n{extra}\n"),
+        "cart_pendulum.toml",
+    )
+}
+
+/// Case 5: an open-loop unstable plant at long horizons. Where f64 cannot resolve the condensed
+/// QP, `check` and the generated docs say so and name the cure; where H is not even positive
+/// definite, the message blames the powers of A (not R) at `horizon`, and names the cure; and
+/// the cure works.
+#[test]
+fn unstable_plants_at_long_horizons_are_warned_about_or_refused_with_the_cure() {
+    let short = cart_pendulum(20, "").unwrap();
+    assert!(mpcgen::emit::precision_warning(&short).is_none());
+
+    let long = cart_pendulum(40, "").unwrap();
+    let warning = mpcgen::emit::precision_warning(&long).expect("a warning at N = 40");
+    assert!(
+        long.condensed.h_condition > 1e12,
+        "{}",
+        long.condensed.h_condition
+    );
+    assert!(
+        warning.contains("f64") && warning.contains("solver.feedback = \"lqr\""),
+        "{warning}"
+    );
+    let docs = mpcgen::emit_source(
+        &std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/fixtures/trust/cart_pendulum.toml"
+        ))
+        .unwrap()
+        .replace("horizon = 20", "horizon = 40"),
+        "cart_pendulum.toml",
+    )
+    .unwrap();
+    assert!(
+        docs.contains("/// Precision: cond(H)"),
+        "the generated docs warn too"
+    );
+
+    for horizon in [60, 100] {
+        let err = cart_pendulum(horizon, "").unwrap_err().to_string();
+        assert!(
+            err.starts_with("cart_pendulum.toml:5:11: the condensed Hessian"),
+            "{err}"
+        );
+        assert!(
+            err.contains("open-loop unstable") && err.contains("feedback = \"lqr\""),
+            "{err}"
+        );
+        assert!(!err.contains("cost.R"), "{err}");
+        let cured = cart_pendulum(horizon, "feedback = \"lqr\"").unwrap();
+        assert!(
+            cured.condensed.h_condition < 1e3,
+            "{}",
+            cured.condensed.h_condition
+        );
+        assert!(mpcgen::emit::precision_warning(&cured).is_none());
+    }
+}

@@ -8,20 +8,26 @@ use crate::validate::{Feedback, Scalar, Terminal, count};
 
 /// A warning when the solver's scalar type cannot resolve the condensed QP, else `None`.
 ///
-/// In f32 a Hessian whose condition number exceeds 1/eps (8.4e6) leaves rounding in the KKT
-/// solves as large as the steps along its stiffest directions, and some solves stop at
-/// `max_iter` with inaccurate inputs (BENCHMARKS.md, "f32"). Diagonal scaling does not cure
-/// this H; prestabilised condensing (`feedback = "lqr"`) does.
+/// Rounding in the KKT solves is about cond(H) times the scalar's epsilon, relative; beyond the
+/// tolerances the iteration cannot resolve the QP, and some solves stop at `max_iter` with
+/// inaccurate inputs (BENCHMARKS.md, "f32 and cond(H)"). In f32 that happens above 1/eps
+/// (8.4e6); in f64 above `min(eps_abs, eps_rel) / eps`. Diagonal scaling does not cure this H;
+/// prestabilised condensing (`feedback = "lqr"`) does, where A is unstable.
 pub fn precision_warning(p: &Prepared) -> Option<String> {
     let cond = p.condensed.h_condition;
-    let limit = 1.0 / f64::from(f32::EPSILON);
-    let cure = match p.problem.settings.feedback {
-        Feedback::None => "set solver.feedback = \"lqr\" (prestabilised condensing)",
-        Feedback::Lqr => "prefer scalar = \"f64\" or a shorter horizon",
+    let s = &p.problem.settings;
+    let (name, limit) = match s.scalar {
+        Scalar::F32 => ("f32", 1.0 / f64::from(f32::EPSILON)),
+        Scalar::F64 => ("f64", s.eps_abs.min(s.eps_rel) / f64::EPSILON),
     };
-    (p.problem.settings.scalar == Scalar::F32 && cond > limit).then(|| {
+    let cure = match s.feedback {
+        Feedback::None => "set solver.feedback = \"lqr\" (prestabilised condensing)",
+        Feedback::Lqr if s.scalar == Scalar::F32 => "prefer scalar = \"f64\" or a shorter horizon",
+        Feedback::Lqr => "use a shorter horizon or better scaled weights",
+    };
+    (cond > limit).then(|| {
         format!(
-            "cond(H) = {cond:.3e} is beyond what f32 resolves (1/eps = {limit:.1e}): some solves \
+            "cond(H) = {cond:.3e} is beyond what {name} resolves (limit {limit:.1e}): some solves \
              may stop at max_iter with inaccurate inputs; {cure}"
         )
     })
