@@ -42,7 +42,8 @@ pub fn costs(p: &Prepared) -> Costs {
 }
 
 /// Emits the solver items (to be placed inside a module) for a prepared problem. Fails only
-/// for an f32 solver whose computed constants (factors, scaled weights) leave f32's range.
+/// for a solver whose computed constants (factors, scaled weights) are not finite in its scalar
+/// type.
 pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
     let plan = Plan::new(p);
     let costs = Costs::of(&plan);
@@ -71,8 +72,14 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
             .locations
             .r
             .error(format!(
-                "a computed constant of the f32 solver ({x:e}) is beyond f32's range; \
-                 rescale the problem or use scalar = \"f64\""
+                "a constant the {} solver computes with ({x:e}) is not finite in {0}; rescale \
+                 the problem{}",
+                plan.real,
+                if plan.lits.bytes() == 4 {
+                    " or use scalar = \"f64\""
+                } else {
+                    ""
+                }
             ))
             .into());
     }

@@ -5,8 +5,8 @@
 //! nx) is skipped when that value is itself broken, so a single mistake does not fan out into
 //! a cascade of follow-on errors.
 
-mod f32;
 mod matrix;
+mod range;
 mod settings;
 mod terminal;
 mod vectors;
@@ -238,8 +238,18 @@ pub fn validate(spec: &Spec, source: &str, file: &str) -> Result<Problem, Error>
     let (x_min, x_max) = vectors::bounds(&mut cx, "constraints.x", &c.x_min, &c.x_max, nx, "state");
     let (u_min, u_max) = vectors::bounds(&mut cx, "constraints.u", &c.u_min, &c.u_max, nu, "input");
     let settings = settings::settings(&mut cx, &spec.solver);
-    if settings.as_ref().is_some_and(|s| s.scalar == Scalar::F32) {
-        f32::check_range(&mut cx, spec);
+    if let Some(s) = &settings {
+        if s.scalar == Scalar::F32 {
+            range::check_range(&mut cx, spec);
+        }
+        // A P of the Riccati equation has no key of its own to blame.
+        let given_p = p.as_ref().filter(|_| terminal == Terminal::Given);
+        let weights = [
+            ("cost.Q", q.as_ref()),
+            ("cost.R", r.as_ref()),
+            ("cost.P", given_p),
+        ];
+        range::check_weights(&mut cx, spec, s.scalar, weights);
     }
     let gain = settings
         .as_ref()

@@ -42,6 +42,7 @@ pub(super) fn table(plan: &Plan) -> Option<Table> {
         public: false,
         ty: quote!([[Real; PACKED]; RUNGS]),
         values: Values::Rows(plan.ladder.factors.iter().map(packed_factor).collect()),
+        bounds: false,
     })
 }
 

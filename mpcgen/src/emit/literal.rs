@@ -26,7 +26,7 @@ impl Literals {
         }
     }
 
-    /// A finite number that became infinite in this scalar type, if any was formatted.
+    /// A computed constant that is not finite in this scalar type, if any was formatted.
     pub fn overflow(&self) -> Option<f64> {
         self.overflow.get()
     }
@@ -64,17 +64,14 @@ impl Literals {
         }
     }
 
-    /// A `Real`-typed expression for `x`; infinities become `Real::INFINITY`.
-    ///
-    /// Callers only pass finite numbers or deliberate infinities (bounds); NaN never reaches
-    /// here because validation rejects it and every computed table is checked finite.
+    /// A `Real`-typed expression for the computed constant `x`, which must be finite in this
+    /// scalar type: a NaN or an infinity (a weight too large, say) is remembered as an
+    /// [`overflow`](Self::overflow), for `emit` to refuse the problem, and a placeholder is
+    /// emitted.
     pub fn real(&self, x: f64) -> TokenStream {
-        if x.is_infinite() {
-            return if x > 0.0 {
-                quote!(Real::INFINITY)
-            } else {
-                quote!(Real::NEG_INFINITY)
-            };
+        if !x.is_finite() {
+            self.overflow.set(Some(x));
+            return quote!(0.0);
         }
         let lit = syn::LitFloat::new(&self.digits(x), Span::call_site());
         if x.is_sign_negative() {
@@ -84,9 +81,25 @@ impl Literals {
         }
     }
 
+    /// A bound: like [`real`](Self::real), but an infinity is deliberate (no bound) and becomes
+    /// `Real::INFINITY` or `Real::NEG_INFINITY`.
+    pub fn bound(&self, x: f64) -> TokenStream {
+        match x {
+            f64::INFINITY => quote!(Real::INFINITY),
+            f64::NEG_INFINITY => quote!(Real::NEG_INFINITY),
+            _ => self.real(x),
+        }
+    }
+
     /// A comma-separated list of `real`s, for array bodies.
     pub fn list(&self, xs: impl IntoIterator<Item = f64>) -> TokenStream {
         let items = xs.into_iter().map(|x| self.real(x));
+        quote!(#(#items),*)
+    }
+
+    /// A comma-separated list of `bound`s.
+    pub fn bounds(&self, xs: impl IntoIterator<Item = f64>) -> TokenStream {
+        let items = xs.into_iter().map(|x| self.bound(x));
         quote!(#(#items),*)
     }
 
@@ -162,8 +175,15 @@ mod tests {
         let l = Literals::new(Scalar::F64);
         assert_eq!(l.real(-0.5).to_string(), "- 0.5");
         assert_eq!(
-            l.real(f64::NEG_INFINITY).to_string(),
+            l.bound(f64::NEG_INFINITY).to_string(),
             "Real :: NEG_INFINITY"
         );
+        assert_eq!(l.overflow(), None);
+        // A computed constant that is not finite is refused, in f64 as in f32.
+        l.real(f64::INFINITY);
+        assert_eq!(l.overflow(), Some(f64::INFINITY));
+        let l = Literals::new(Scalar::F32);
+        l.real(1e39);
+        assert_eq!(l.overflow(), Some(1e39));
     }
 }

@@ -16,6 +16,8 @@ pub(super) struct Table {
     pub ty: TokenStream,
     /// Its numbers.
     pub values: Values,
+    /// Whether they are bounds, which may be infinite.
+    pub bounds: bool,
 }
 
 /// The numbers of a table.
@@ -34,6 +36,14 @@ impl Table {
             public: false,
             ty,
             values: Values::Vector(v),
+            bounds: false,
+        }
+    }
+
+    fn bounds(name: &'static str, doc: &'static str, ty: TokenStream, v: Vec<f64>) -> Self {
+        Self {
+            bounds: true,
+            ..Self::vector(name, doc, ty, v)
         }
     }
 
@@ -54,6 +64,10 @@ impl Table {
         let ty = &self.ty;
         let vis = if self.public { quote!(pub) } else { quote!() };
         match &self.values {
+            Values::Vector(v) if self.bounds => {
+                let values = plan.lits.bounds(v.iter().copied());
+                quote!(#doc #vis const #name: #ty = [#values];)
+            }
             Values::Vector(v) => {
                 let values = plan.lits.list(v.iter().copied());
                 quote!(#doc #vis const #name: #ty = [#values];)
@@ -89,14 +103,14 @@ pub(super) fn tables(plan: &Plan) -> Vec<Table> {
             quote!([Real; RUNGS]),
             ladder.rhos.iter().map(|r| 1.0 / r).collect(),
         ),
-        Table::vector(
+        Table::bounds(
             "LO_INIT",
             "Lower bounds of the rows for x0 = 0: the input rows are final, the state rows are \
-             shifted by the free response in `setup`.",
+         shifted by the free response in `setup`.",
             quote!([Real; NC]),
             qp.lower.iter().copied().collect(),
         ),
-        Table::vector(
+        Table::bounds(
             "HI_INIT",
             "Upper bounds of the rows for x0 = 0 (see [`LO_INIT`]).",
             quote!([Real; NC]),
@@ -108,13 +122,13 @@ pub(super) fn tables(plan: &Plan) -> Vec<Table> {
         return tables;
     }
     tables.extend([
-        Table::vector(
+        Table::bounds(
             "X_LO",
             "Lower bounds of the kept states, one per state row of a stage.",
             quote!([Real; NS]),
             kept(&problem.x_min),
         ),
-        Table::vector(
+        Table::bounds(
             "X_HI",
             "Upper bounds of the kept states, one per state row of a stage.",
             quote!([Real; NS]),

@@ -1,10 +1,46 @@
-//! An f32 solver must be able to hold every number of the file: a finite value beyond f32's
-//! range would become infinite in the generated code.
+//! Numbers the generated code must hold: every number of the file in an f32 solver, and the
+//! doubled weights `2Q`, `2R`, `2P` it computes with in either scalar type. A finite value
+//! beyond the range would become infinite in the generated code.
 
+use nalgebra::DMatrix;
 use toml::Spanned;
 
-use super::Ctx;
+use super::{Ctx, Scalar};
 use crate::spec::{Entry, MatrixSpec, Spec, TerminalSpec};
+
+/// Reports every weight whose double, which the solver computes with, overflows `scalar`.
+pub(super) fn check_weights(
+    cx: &mut Ctx,
+    spec: &Spec,
+    scalar: Scalar,
+    weights: [(&str, Option<&DMatrix<f64>>); 3],
+) {
+    let (max, name) = match scalar {
+        Scalar::F64 => (f64::MAX, "f64"),
+        Scalar::F32 => (f64::from(f32::MAX), "f32"),
+    };
+    let cost = spec.cost.get_ref();
+    let spans = [
+        Some(cost.q.span()),
+        Some(cost.r.span()),
+        cost.p.as_ref().map(Spanned::span),
+    ];
+    for ((key, w), span) in weights.into_iter().zip(spans) {
+        let (Some(w), Some(span)) = (w, span) else {
+            continue;
+        };
+        let largest = w.amax();
+        if !(2.0 * largest <= max) {
+            cx.err(
+                span,
+                format!(
+                    "{key} has an entry of {largest:e}: the solver works with twice it, which \
+                     overflows {name}; rescale the weights"
+                ),
+            );
+        }
+    }
+}
 
 /// Reports every number of `spec` that does not fit in an f32.
 pub(super) fn check_range(cx: &mut Ctx, spec: &Spec) {
