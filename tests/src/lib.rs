@@ -16,6 +16,20 @@ pub use random::{Lcg, quadcopter_starts, quadcopter_state};
 pub const QUADCOPTER_X_REF: [f64; 12] =
     [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
 
+/// The valid fixtures, as the paths `fixtures/NAME.toml` (relative to this crate) by which
+/// the tests name them, sorted.
+pub fn fixture_names() -> Vec<String> {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures");
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .map(|p| format!("fixtures/{}", p.file_name().unwrap().to_str().unwrap()))
+        .collect();
+    names.sort();
+    names
+}
+
 fn csc(m: &DMatrix<f64>) -> CscMatrix<f64> {
     let mut colptr = vec![0];
     let (mut rowval, mut nzval) = (Vec::new(), Vec::new());

@@ -60,18 +60,11 @@ exercise!(quadcopter, "../generated-example/quad.toml");
 #[test]
 fn every_fixture_is_exercised() {
     let listed = include_str!("compile.rs");
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures");
-    for entry in std::fs::read_dir(dir).unwrap() {
-        let path = entry.unwrap().path();
-        if path.extension().is_some_and(|e| e == "toml") {
-            let name = format!(
-                "\"fixtures/{}\"",
-                path.file_name().unwrap().to_str().unwrap()
-            );
-            assert!(
-                listed.contains(&name),
-                "{name} is not exercised in compile.rs"
-            );
-        }
+    for name in mpcgen_tests::fixture_names() {
+        let quoted = format!("\"{name}\"");
+        assert!(
+            listed.contains(&quoted),
+            "{name} is not exercised in compile.rs"
+        );
     }
 }

@@ -91,10 +91,9 @@ fn emit(path: &Path) -> String {
 #[test]
 fn every_generated_item_is_documented() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let mut files: Vec<_> = std::fs::read_dir(root.join("fixtures"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+    let mut files: Vec<_> = mpcgen_tests::fixture_names()
+        .iter()
+        .map(|name| root.join(name))
         .collect();
     files.push(root.join("../generated-example/quad.toml"));
     files.push(root.join("../generated-example/feedback/quad_n40_f32_lqr.toml"));

@@ -64,27 +64,28 @@ fn small_starts<const NX: usize>(seed: u64) -> Vec<[f64; NX]> {
         .collect()
 }
 
-macro_rules! fixture {
-    ($test:ident, $file:literal) => {
+/// A test that traces the solver of `$file` from `$starts`, which may name its module `m`.
+macro_rules! traced {
+    ($test:ident, $file:literal, $starts:expr) => {
         #[test]
         fn $test() {
             mod m {
                 mpcgen_macros::mpc_solver!($file);
             }
-            insta::assert_snapshot!(trace!(m, small_starts::<{ m::NX }>(7)));
+            insta::assert_snapshot!(trace!(m, $starts));
         }
+    };
+}
+
+macro_rules! fixture {
+    ($test:ident, $file:literal) => {
+        traced!($test, $file, small_starts::<{ m::NX }>(7));
     };
 }
 
 macro_rules! quadcopter {
     ($test:ident, $file:literal) => {
-        #[test]
-        fn $test() {
-            mod m {
-                mpcgen_macros::mpc_solver!($file);
-            }
-            insta::assert_snapshot!(trace!(m, quadcopter_starts(3)));
-        }
+        traced!($test, $file, quadcopter_starts(3));
     };
 }
 
@@ -118,15 +119,8 @@ quadcopter!(
 #[test]
 fn every_fixture_is_traced() {
     let listed = include_str!("trace.rs");
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures");
-    for entry in std::fs::read_dir(dir).unwrap() {
-        let path = entry.unwrap().path();
-        if path.extension().is_some_and(|e| e == "toml") {
-            let name = format!(
-                "\"fixtures/{}\"",
-                path.file_name().unwrap().to_str().unwrap()
-            );
-            assert!(listed.contains(&name), "{name} is not traced in trace.rs");
-        }
+    for name in mpcgen_tests::fixture_names() {
+        let quoted = format!("\"{name}\"");
+        assert!(listed.contains(&quoted), "{name} is not traced in trace.rs");
     }
 }

@@ -25,24 +25,14 @@ fn solve_kkt(l: &[Real; PACKED], b: &mut [[Real; NU]; HORIZON]) {
             return;
         };
         rest = tail;
-        let Some(Pair {
-            d0,
-            l10,
-            below0,
-            d1,
-            below1,
-        }) = split_pair(c0, c1)
-        else {
+        let Some(p) = split_pair(c0, c1, b, j) else {
             return;
         };
-        let Some([b0, b1, after @ ..]) = b.get_mut(j..) else {
-            return;
-        };
-        let y0 = *b0 * d0;
-        let y1 = (*b1 - l10 * y0) * d1;
-        *b0 = y0;
-        *b1 = y1;
-        for ((bi, a), c) in after.iter_mut().zip(below0).zip(below1) {
+        let y0 = *p.b0 * p.d0;
+        let y1 = (*p.b1 - p.l10 * y0) * p.d1;
+        *p.b0 = y0;
+        *p.b1 = y1;
+        for ((bi, a), c) in p.after.iter_mut().zip(p.below0).zip(p.below1) {
             *bi = (*bi - *a * y0) - *c * y1;
         }
         j += 2;
@@ -65,23 +55,13 @@ fn solve_kkt(l: &[Real; PACKED], b: &mut [[Real; NU]; HORIZON]) {
         let Some((c0, c1)) = pair.split_at_checked(NV - j) else {
             return;
         };
-        let Some(Pair {
-            d0,
-            l10,
-            below0,
-            d1,
-            below1,
-        }) = split_pair(c0, c1)
-        else {
+        let Some(p) = split_pair(c0, c1, b, j) else {
             return;
         };
-        let Some([b0, b1, after @ ..]) = b.get_mut(j..) else {
-            return;
-        };
-        let (s0, s1) = dot2(below0, below1, after);
-        let x1 = (*b1 - s1) * d1;
-        *b0 = (*b0 - s0 - l10 * x1) * d0;
-        *b1 = x1;
+        let (s0, s1) = dot2(p.below0, p.below1, p.after);
+        let x1 = (*p.b1 - s1) * p.d1;
+        *p.b0 = (*p.b0 - s0 - p.l10 * x1) * p.d0;
+        *p.b1 = x1;
     }
     if j == 1 {
         // Column 0, the first entry of the factor, with the rest of x below it.
@@ -95,8 +75,9 @@ fn solve_kkt(l: &[Real; PACKED], b: &mut [[Real; NU]; HORIZON]) {
     }
 }
 
-/// Columns `j` and `j + 1` of a packed factor, each starting with its reciprocal diagonal.
-struct Pair<'a> {
+/// Columns `j` and `j + 1` of a packed factor, each starting with its reciprocal diagonal, and
+/// the entries of the right-hand side from row `j` on.
+struct Pair<'a, 'b> {
     /// `1 / L_jj`.
     d0: Real,
     /// `L_(j+1)j`.
@@ -107,19 +88,31 @@ struct Pair<'a> {
     d1: Real,
     /// Column `j + 1` below its diagonal.
     below1: &'a [Real],
+    /// `b_j`.
+    b0: &'b mut Real,
+    /// `b_(j+1)`.
+    b1: &'b mut Real,
+    /// `b` below row `j + 1`.
+    after: &'b mut [Real],
 }
 
-/// The pair of columns `c0`, `c1`.
+/// The pair of columns `c0`, `c1` with `b` from row `j` on.
 #[inline(always)]
-fn split_pair<'a>(c0: &'a [Real], c1: &'a [Real]) -> Option<Pair<'a>> {
+fn split_pair<'a, 'b>(c0: &'a [Real], c1: &'a [Real], b: &'b mut [Real], j: usize) -> Option<Pair<'a, 'b>> {
     let ((d0, below0), (d1, below1)) = (c0.split_first()?, c1.split_first()?);
     let (l10, below0) = below0.split_first()?;
+    let [b0, b1, after @ ..] = b.get_mut(j..)? else {
+        return None;
+    };
     Some(Pair {
         d0: *d0,
         l10: *l10,
         below0,
         d1: *d1,
         below1,
+        b0,
+        b1,
+        after,
     })
 }
 
