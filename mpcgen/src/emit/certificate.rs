@@ -77,7 +77,6 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
 
 /// The certificate for bounded inputs.
 fn box_certificate(plan: &Plan) -> TokenStream {
-    let base = plan.kept.base();
     let rows = plan.kept.each(|row, state, s| {
         quote! {
             let d = dy[#row];
@@ -85,6 +84,10 @@ fn box_certificate(plan: &Plan) -> TokenStream {
             support += support_of(d, X_LO[#s], X_HI[#s]);
         }
     });
+    let least = quote! {
+        least += if g[j] > 0.0 { g[j] * LO_INIT[k * NU + j] } else { g[j] * HI_INIT[k * NU + j] };
+    };
+    let pass = super::products::adjoint_pass(plan, &rows, &least);
     quote! {
         /// The certificate for bounded inputs: a feasible plan keeps the states within their
         /// bounds, so `dy_x' X <= x_max' max(dy_x, 0) + x_min' min(dy_x, 0)` for the state rows
@@ -96,15 +99,7 @@ fn box_certificate(plan: &Plan) -> TokenStream {
         fn infeasible_in_box(&self, x0: &[Real; NX], dy: &[Real; NC], eps: Real) -> bool {
             let mut lam = [0.0; NX];
             let (mut least, mut support) = (0.0, 0.0);
-            for k in (0..HORIZON).rev() {
-                lam = at_mul(&lam);
-                #base
-                #rows
-                let g = bt_mul(&lam);
-                for j in 0..NU {
-                    least += if g[j] > 0.0 { g[j] * LO_INIT[k * NU + j] } else { g[j] * HI_INIT[k * NU + j] };
-                }
-            }
+            #pass
             let free = at_mul(&lam);
             for i in 0..NX {
                 least += free[i] * x0[i];

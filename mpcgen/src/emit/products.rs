@@ -19,6 +19,7 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
     let ct_rows = plan
         .kept
         .each(|row, state, _| quote!(lam[#state] += v[#row];));
+    let ct_pass = adjoint_pass(plan, &ct_rows, &quote!(out[k][j] = g[j] + v[k * NU + j];));
     let (input, closed_loop) = match plan.gain {
         None => (quote!(let uk = u[k];), quote!()),
         Some(_) => (
@@ -85,21 +86,35 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
         /// residual and the certificates measure the same as without feedback.
         fn ct_mul(v: &[Real; NC], out: &mut [[Real; NU]; HORIZON]) {
             let mut lam = [0.0; NX];
-            for k in (0..HORIZON).rev() {
-                lam = at_mul(&lam);
-                #base
-                #ct_rows
-                let g = bt_mul(&lam);
-                for j in 0..NU {
-                    out[k][j] = g[j] + v[k * NU + j];
-                }
-            }
+            #ct_pass
         }
 
         #closed_loop
 
         impl Solver {
             #planned
+        }
+    }
+}
+
+/// The adjoint recursion over the stages, last first: `lam = A' lam` plus what `rows` adds
+/// for the kept state rows of stage `k`, then `g = B' lam`, which `per_input` uses for each
+/// input `j` of stage `k`.
+pub(super) fn adjoint_pass(
+    plan: &Plan,
+    rows: &TokenStream,
+    per_input: &TokenStream,
+) -> TokenStream {
+    let base = plan.kept.base();
+    quote! {
+        for k in (0..HORIZON).rev() {
+            lam = at_mul(&lam);
+            #base
+            #rows
+            let g = bt_mul(&lam);
+            for j in 0..NU {
+                #per_input
+            }
         }
     }
 }
