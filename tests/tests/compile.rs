@@ -43,6 +43,8 @@ macro_rules! exercise {
             let err: SolveError = solver.solve(&bad).unwrap_err();
             assert_eq!(err, SolveError::NonFiniteState);
             assert!(!format!("{err}").is_empty());
+            let boxed: Box<dyn core::error::Error> = err.into();
+            assert!(!boxed.to_string().is_empty());
         }
     };
 }

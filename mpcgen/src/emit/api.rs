@@ -151,6 +151,9 @@ pub(super) fn types(plan: &Plan) -> TokenStream {
                 })
             }
         }
+
+        /// So that `?` carries a refused solve into `Box<dyn Error>` and other error types.
+        impl ::core::error::Error for SolveError {}
     }
 }
 
