@@ -200,6 +200,9 @@ pub fn validate(spec: &Spec, source: &str, file: &str) -> Result<Problem, Error>
         diags: Vec::new(),
     };
     let (model, cost) = (spec.model.get_ref(), spec.cost.get_ref());
+    if let Some(name) = &spec.name {
+        check_name(&mut cx, name);
+    }
     let a = matrix::matrix(&mut cx, "model.A", &model.a, false);
     let nx = state_count(&mut cx, a.as_ref(), &model.a);
     let b = matrix::matrix(&mut cx, "model.B", &model.b, false);
@@ -293,6 +296,22 @@ pub fn validate(spec: &Spec, source: &str, file: &str) -> Result<Problem, Error>
             .error("internal error: a check failed without a message (please report)")
             .into()
     })
+}
+
+/// The name goes into doc comments of the generated code: a control character (a newline, or
+/// a bidirectional override such as U+202E) would break them or make them read other than
+/// they compile.
+fn check_name(cx: &mut Ctx, name: &Spanned<String>) {
+    let bidi = |c: char| matches!(c, '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}');
+    if let Some(c) = name.get_ref().chars().find(|&c| c.is_control() || bidi(c)) {
+        cx.err(
+            name.span(),
+            format!(
+                "name holds the control character U+{:04X}; write it without",
+                u32::from(c)
+            ),
+        );
+    }
 }
 
 /// `nx` from `model.A`, which must be square.
