@@ -1,6 +1,6 @@
 //! The `mpcgen` command line, kept apart from `main.rs` so it can be tested as a library.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use clap::{Parser, Subcommand};
 
@@ -69,8 +69,7 @@ pub fn run(args: &Args) -> Result<String, String> {
             }
             match output {
                 Some(out) if out.as_os_str() != "-" => {
-                    std::fs::write(out, &code)
-                        .map_err(|e| format!("{}: cannot write the file: {e}", out.display()))?;
+                    write_replacing(file, out, &code)?;
                     Ok(String::new())
                 }
                 _ => Ok(code),
@@ -84,4 +83,30 @@ fn read(file: &PathBuf) -> Result<(String, String), String> {
     let source =
         std::fs::read_to_string(file).map_err(|e| format!("{name}: cannot read the file: {e}"))?;
     Ok((source, name))
+}
+
+/// Writes `code` to `out` through a temporary file beside it, renamed into place, so that a
+/// failed write (a full disk) leaves the previous file whole; refuses an `out` that is the
+/// problem file itself.
+fn write_replacing(input: &Path, out: &Path, code: &str) -> Result<(), String> {
+    let shown = out.display();
+    let same = match (std::fs::canonicalize(input), std::fs::canonicalize(out)) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    };
+    if same {
+        return Err(format!(
+            "{shown}: the output is the problem file itself; write the solver to another file"
+        ));
+    }
+    let name = out
+        .file_name()
+        .map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
+    let temporary = out.with_file_name(format!(".{name}.mpcgen-tmp"));
+    let written = std::fs::write(&temporary, code).and_then(|()| std::fs::rename(&temporary, out));
+    written.map_err(|e| {
+        // Nothing useful is left in the temporary file; the old output is untouched.
+        let _ = std::fs::remove_file(&temporary);
+        format!("{shown}: cannot write the file: {e}")
+    })
 }

@@ -124,3 +124,89 @@ fn help_texts() {
         insta::assert_snapshot!(name, stdout(&out));
     }
 }
+
+/// A scratch directory of this test process, with a copy of the double integrator.
+fn scratch(test: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("mpcgen-cli-{}-{test}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let fixture =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures/double_integrator.toml");
+    std::fs::copy(fixture, dir.join("p.toml")).unwrap();
+    dir
+}
+
+/// `mpcgen emit p.toml -o p.toml` replaced the problem file and exited 0.
+#[test]
+fn emit_refuses_to_overwrite_its_input() {
+    let dir = scratch("same");
+    let before = std::fs::read_to_string(dir.join("p.toml")).unwrap();
+    let path = dir.join("p.toml");
+    let path = path.to_str().unwrap();
+    let out = mpcgen(&["emit", path, "-o", path]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        stderr(&out).contains("the output is the problem file itself"),
+        "{}",
+        stderr(&out)
+    );
+    assert_eq!(std::fs::read_to_string(dir.join("p.toml")).unwrap(), before);
+    // A different output is written whole, through a temporary file that does not remain.
+    let target = dir.join("p.rs");
+    let out = mpcgen(&["emit", path, "-o", target.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(
+        std::fs::read_to_string(&target)
+            .unwrap()
+            .starts_with("// @generated")
+    );
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(left.len(), 2, "{left:?}");
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+/// `mpcgen emit big.toml | head -1` panicked with exit 101 once the pipe closed.
+#[test]
+fn a_closed_pipe_ends_emit_quietly() {
+    use std::io::{BufRead, BufReader};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_mpcgen"))
+        .args(["emit", "generated-example/quad.toml"])
+        .current_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join(".."))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut first)
+        .unwrap();
+    assert!(first.starts_with("// @generated"));
+    // The reader is dropped here, with most of the 200 KB unread.
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success(), "{:?}: {}", out.status, stderr(&out));
+    assert!(!stderr(&out).contains("panicked"), "{}", stderr(&out));
+}
+
+/// `mpcgen emit quad.toml > /dev/full` panicked; a write error is a message and exit 1.
+#[cfg(target_os = "linux")]
+#[test]
+fn a_failed_write_to_standard_output_is_an_error() {
+    let full = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_mpcgen"))
+        .args(["emit", "generated-example/quad.toml"])
+        .current_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join(".."))
+        .stdout(full)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("cannot write to standard output"),
+        "{}",
+        stderr(&out)
+    );
+}
