@@ -39,6 +39,9 @@ pub fn solve_dare(
     let mut g = b * &r_inv * b.transpose();
     let mut h = q.clone();
     let eye = DMatrix::<f64>::identity(n, n);
+    // P scales with (Q, R) scaled together, so the thresholds do too: a double integrator with
+    // weights of 1e16 is as stabilisable as one with weights of 1.
+    let scale = q.norm().max(r.norm());
     let mut converged = false;
     for _ in 0..MAX_DOUBLINGS {
         let w = &eye + &g * &h;
@@ -53,12 +56,12 @@ pub fn solve_dare(
         ak = a_next;
         g = g_next;
         h = h_next;
-        if !size.is_finite() || size > 1e15 {
+        if !size.is_finite() || size > 1e15 * scale.max(1.0) {
             return Err(
                 "the Riccati iteration diverges; (A, B) is probably not stabilisable".into(),
             );
         }
-        if change <= 1e-14 * size.max(1.0) {
+        if change <= 1e-14 * size.max(scale.min(1.0)) {
             converged = true;
             break;
         }
@@ -71,7 +74,7 @@ pub fn solve_dare(
     }
     let p = (&h + h.transpose()) * 0.5;
     let residual = riccati_residual(a, b, q, r, &p);
-    if residual > 1e-8 * p.norm().max(1.0) {
+    if residual > 1e-8 * p.norm().max(scale.min(1.0)) {
         return Err(format!(
             "the Riccati solution is inaccurate (residual {residual:e}); the problem is badly conditioned"
         ));
@@ -150,6 +153,22 @@ mod tests {
         assert!(riccati_residual(&a, &b, &q, &r, &p) < 1e-9 * p.norm());
         assert!(p.clone().symmetric_eigenvalues().min() > 0.0);
         assert!(closed_loop_radius(&a, &b, &r, &p) < 1.0);
+    }
+
+    /// Weights of 1e16 were called "probably not stabilisable" (an absolute threshold); the
+    /// Riccati solution scales with the weights, in both directions.
+    #[test]
+    fn the_solution_scales_with_the_weights() {
+        let a = DMatrix::from_row_slice(2, 2, &[1.0, 0.1, 0.0, 1.0]);
+        let b = DMatrix::from_row_slice(2, 1, &[0.005, 0.1]);
+        let q = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(vec![1.0, 0.1]));
+        let r = DMatrix::from_element(1, 1, 0.01);
+        let p = solve_dare(&a, &b, &q, &r).unwrap();
+        for scale in [1e16, 1e-12] {
+            let scaled = solve_dare(&a, &b, &(&q * scale), &(&r * scale)).unwrap();
+            let err = (&scaled / scale - &p).norm() / p.norm();
+            assert!(err < 1e-9, "scale {scale}: relative difference {err}");
+        }
     }
 
     #[test]
