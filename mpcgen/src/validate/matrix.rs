@@ -200,12 +200,25 @@ pub(super) fn weight_matrix(
             );
             None
         }
-        Definite::Strict if !(min > 1e-13 * max.abs()) || min <= 0.0 => {
+        Definite::Strict if !(min > 0.0) => {
             cx.err(
                 span,
                 format!(
                     "{name} must be positive definite, but its smallest eigenvalue is {}",
                     num(min)
+                ),
+            );
+            None
+        }
+        Definite::Strict if !(min > 1e-13 * max.abs()) => {
+            cx.err(
+                span,
+                format!(
+                    "{name} is positive definite but too ill-conditioned: its eigenvalues run \
+                     from {} to {} (a ratio of {:.1e}, more than 1e13); rescale the inputs",
+                    num(min),
+                    num(max),
+                    max / min
                 ),
             );
             None
