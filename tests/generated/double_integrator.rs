@@ -309,8 +309,10 @@ mod solver {
                 }
                 self.adapt(&last, &mut balancing, iterations);
             }
+            if !self.publish(x0) {
+                status = Status::NonFinite;
+            }
             self.warm = status == Status::Solved;
-            self.publish(x0);
             Ok(Info {
                 status,
                 iterations,
@@ -375,8 +377,8 @@ mod solver {
         /// meets them only up to the primal residual, and an actuator command should never
         /// exceed its limit (the projection moves it by no more than that residual). A plan
         /// with a NaN or an infinity is replaced by `u_ref`, so that no actuator is ever
-        /// handed one.
-        fn publish(&mut self, x0: &[Real; NX]) {
+        /// handed one; then this returns false.
+        fn publish(&mut self, x0: &[Real; NX]) -> bool {
             let plan = self.planned_inputs(x0);
             let finite = plan.as_flattened().iter().all(|v| v.is_finite());
             for k in 0..HORIZON {
@@ -385,6 +387,7 @@ mod solver {
                     self.out[k][j] = clamp(v, LO_INIT[k * NU + j], HI_INIT[k * NU + j]);
                 }
             }
+            finite
         }
     }
 

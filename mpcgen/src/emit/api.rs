@@ -231,8 +231,10 @@ pub(super) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) -> TokenS
                     }
                     #adapt
                 }
+                if !self.publish(x0) {
+                    status = Status::NonFinite;
+                }
                 self.warm = status == Status::Solved;
-                self.publish(x0);
                 Ok(Info {
                     status,
                     iterations,
@@ -302,8 +304,8 @@ pub(super) fn accessors() -> TokenStream {
             /// meets them only up to the primal residual, and an actuator command should never
             /// exceed its limit (the projection moves it by no more than that residual). A plan
             /// with a NaN or an infinity is replaced by `u_ref`, so that no actuator is ever
-            /// handed one.
-            fn publish(&mut self, x0: &[Real; NX]) {
+            /// handed one; then this returns false.
+            fn publish(&mut self, x0: &[Real; NX]) -> bool {
                 let plan = self.planned_inputs(x0);
                 let finite = plan.as_flattened().iter().all(|v| v.is_finite());
                 for k in 0..HORIZON {
@@ -312,6 +314,7 @@ pub(super) fn accessors() -> TokenStream {
                         self.out[k][j] = clamp(v, LO_INIT[k * NU + j], HI_INIT[k * NU + j]);
                     }
                 }
+                finite
             }
         }
     }
