@@ -8,57 +8,87 @@ use quote::{format_ident, quote};
 use super::plan::Plan;
 use super::state::{self, Field};
 
+/// The type of a run-time setting.
+#[derive(Clone, Copy)]
+enum SettingTy {
+    Real,
+    Count,
+    Flag,
+}
+
+impl SettingTy {
+    fn tokens(self) -> TokenStream {
+        match self {
+            SettingTy::Real => quote!(Real),
+            SettingTy::Count => quote!(u32),
+            SettingTy::Flag => quote!(bool),
+        }
+    }
+
+    /// `(size, alignment)` with `real` bytes per scalar.
+    fn layout(self, real: usize) -> (usize, usize) {
+        match self {
+            SettingTy::Real => (real, real),
+            SettingTy::Count => (4, 4),
+            SettingTy::Flag => (1, 1),
+        }
+    }
+}
+
 /// `(name, type, doc, value in the problem file)` of each run-time setting.
-fn settings_table(plan: &Plan) -> Vec<(&'static str, TokenStream, &'static str, TokenStream)> {
+fn settings_table(plan: &Plan) -> Vec<(&'static str, SettingTy, &'static str, TokenStream)> {
     let (s, lits) = (&plan.problem.settings, &plan.lits);
     let max_iter = proc_macro2::Literal::u32_unsuffixed(s.max_iter);
     let warm_start = s.warm_start;
     vec![
         (
             "eps_abs",
-            quote!(Real),
+            SettingTy::Real,
             "Absolute tolerance on the primal and dual residuals.",
             lits.real(s.eps_abs),
         ),
         (
             "eps_rel",
-            quote!(Real),
+            SettingTy::Real,
             "Relative tolerance on the primal and dual residuals.",
             lits.real(s.eps_rel),
         ),
         (
             "eps_prim_inf",
-            quote!(Real),
+            SettingTy::Real,
             "Tolerance of the primal infeasibility certificate (see [`Status::PrimalInfeasible`]).",
             lits.real(s.eps_prim_inf),
         ),
         (
             "max_iter",
-            quote!(u32),
+            SettingTy::Count,
             "Iteration limit per solve.",
             quote!(#max_iter),
         ),
         (
             "warm_start",
-            quote!(bool),
+            SettingTy::Flag,
             "Start each solve from the previous solution shifted by one stage.",
             quote!(#warm_start),
         ),
     ]
 }
 
-/// `(size, alignment)` of `Settings` with `real` bytes per scalar: three reals, a `u32` and a
-/// `bool`, padded to the largest alignment.
-pub(super) fn settings_layout(real: usize) -> (usize, usize) {
-    let align = real.max(4);
-    ((3 * real + 4 + 1).next_multiple_of(align), align)
+/// `(size, alignment)` of `Settings`, from the same table the struct is emitted from.
+pub(super) fn settings_layout(plan: &Plan) -> (usize, usize) {
+    let real = plan.lits.bytes();
+    state::struct_layout(settings_table(plan).iter().map(|t| t.1.layout(real)))
 }
 
 /// `Settings`, `Status`, `Info` and `SolveError`.
 pub(super) fn types(plan: &Plan) -> TokenStream {
     let table = settings_table(plan);
     let fields = table.iter().map(|(name, ty, doc, _)| {
-        let (name, doc) = (format_ident!("{name}"), super::literal::attrs(doc));
+        let (name, ty, doc) = (
+            format_ident!("{name}"),
+            ty.tokens(),
+            super::literal::attrs(doc),
+        );
         quote!(#doc pub #name: #ty,)
     });
     let defaults = table.iter().map(|(name, _, _, value)| {

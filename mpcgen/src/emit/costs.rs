@@ -52,7 +52,7 @@ impl Costs {
                 plan,
                 &state::fields(plan),
                 real,
-                api::settings_layout(real),
+                api::settings_layout(plan),
             ),
         }
     }

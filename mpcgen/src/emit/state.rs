@@ -182,16 +182,14 @@ pub(super) fn cold_resets(fields: &[Field]) -> TokenStream {
         .collect()
 }
 
-/// Bytes of the struct: rustc orders the fields by alignment, so only the tail is padded.
+/// `(size, alignment)` of a struct with fields of these layouts: rustc orders the fields by
+/// alignment, so only the tail is padded.
+pub(super) fn struct_layout(fields: impl Iterator<Item = (usize, usize)>) -> (usize, usize) {
+    let (size, align) = fields.fold((0, 1), |(size, align), f| (size + f.0, align.max(f.1)));
+    (size.next_multiple_of(align), align)
+}
+
+/// Bytes of `Solver` with these fields.
 pub(super) fn bytes(plan: &Plan, fields: &[Field], real: usize, settings: (usize, usize)) -> usize {
-    let layouts: Vec<(usize, usize)> = fields
-        .iter()
-        .map(|f| f.ty.layout(plan, real, settings))
-        .collect();
-    let align = layouts.iter().map(|l| l.1).max().unwrap_or(1);
-    layouts
-        .iter()
-        .map(|l| l.0)
-        .sum::<usize>()
-        .next_multiple_of(align)
+    struct_layout(fields.iter().map(|f| f.ty.layout(plan, real, settings))).0
 }
