@@ -20,22 +20,13 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
         .kept
         .each(|row, state, _| quote!(lam[#state] += v[#row];));
     let ct_pass = adjoint_pass(plan, &ct_rows, &quote!(out[k][j] = g[j] + v[k * NU + j];));
-    let (input, closed_loop) = match plan.gain {
-        None => (quote!(let uk = u[k];), quote!()),
-        Some(_) => (
-            quote! {
-                let fb = nk_mul(&x);
-                let mut uk = u[k];
-                for j in 0..NU {
-                    uk[j] += fb[j];
-                }
-            },
-            closed_loop(),
-        ),
-    };
-    let (c_doc, planned) = match plan.gain {
+    // The open loop and the closed loop side by side: the input of stage k in `c_mul`, the
+    // product's doc, `T'`, and the plan's inputs.
+    let (input, c_doc, closed_loop, planned) = match plan.gain {
         None => (
+            quote!(let uk = u[k];),
             "`C U`: the inputs, then the kept states of the simulated trajectory from x0 = 0.",
+            quote!(),
             quote! {
                 /// The input sequence of the current iterate: `U` itself.
                 fn planned_inputs(&self, _x0: &[Real; NX]) -> [[Real; NU]; HORIZON] {
@@ -44,8 +35,16 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
             },
         ),
         Some(_) => (
+            quote! {
+                let fb = nk_mul(&x);
+                let mut uk = u[k];
+                for j in 0..NU {
+                    uk[j] += fb[j];
+                }
+            },
             "`C V`: the inputs `u_k = v_k - K x_k`, then the kept states, of the closed-loop \
              trajectory from x0 = 0.",
+            closed_loop(),
             quote! {
                 /// The input sequence of the current iterate: `u_k = v_k - K x_k` plus the
                 /// feedforward, along the closed-loop prediction from `x0`.
