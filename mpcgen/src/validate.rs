@@ -247,12 +247,13 @@ pub fn validate(spec: &Spec, source: &str, file: &str) -> Result<Problem, Error>
         }
         // A P of the Riccati equation has no key of its own to blame.
         let given_p = p.as_ref().filter(|_| terminal == Terminal::Given);
+        let p_span = cost.p.as_ref().map_or(0..0, Spanned::span);
         let weights = [
-            ("cost.Q", q.as_ref()),
-            ("cost.R", r.as_ref()),
-            ("cost.P", given_p),
+            ("cost.Q", cost.q.span(), q.as_ref()),
+            ("cost.R", cost.r.span(), r.as_ref()),
+            ("cost.P", p_span, given_p),
         ];
-        range::check_weights(&mut cx, spec, s.scalar, weights);
+        range::check_weights(&mut cx, s.scalar, weights);
     }
     let gain = settings
         .as_ref()

@@ -2,31 +2,26 @@
 //! doubled weights `2Q`, `2R`, `2P` it computes with in either scalar type. A finite value
 //! beyond the range would become infinite in the generated code.
 
+use std::ops::Range;
+
 use nalgebra::DMatrix;
 use toml::Spanned;
 
 use super::{Ctx, Scalar};
 use crate::spec::{Entry, MatrixSpec, Spec, TerminalSpec};
 
-/// Reports every weight whose double, which the solver computes with, overflows `scalar`.
-pub(super) fn check_weights(
-    cx: &mut Ctx,
-    spec: &Spec,
-    scalar: Scalar,
-    weights: [(&str, Option<&DMatrix<f64>>); 3],
-) {
+/// A weight's key, its span in the file, and the matrix where it is valid.
+pub(super) type Weight<'a> = (&'a str, Range<usize>, Option<&'a DMatrix<f64>>);
+
+/// Reports every weight, given as `(key, its span, its matrix)`, whose double (which the solver
+/// computes with) overflows `scalar`.
+pub(super) fn check_weights(cx: &mut Ctx, scalar: Scalar, weights: [Weight; 3]) {
     let (max, name) = match scalar {
         Scalar::F64 => (f64::MAX, "f64"),
         Scalar::F32 => (f64::from(f32::MAX), "f32"),
     };
-    let cost = spec.cost.get_ref();
-    let spans = [
-        Some(cost.q.span()),
-        Some(cost.r.span()),
-        cost.p.as_ref().map(Spanned::span),
-    ];
-    for ((key, w), span) in weights.into_iter().zip(spans) {
-        let (Some(w), Some(span)) = (w, span) else {
+    for (key, span, w) in weights {
+        let Some(w) = w else {
             continue;
         };
         let largest = w.amax();
