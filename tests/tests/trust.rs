@@ -170,17 +170,19 @@ fn soak_no_rho_cycles() {
 }
 
 /// The cart-pendulum of `fixtures/trust/cart_pendulum.toml` at `horizon`, with `extra` keys.
-fn cart_pendulum(horizon: usize, extra: &str) -> Result<mpcgen::Prepared, mpcgen::Error> {
+fn cart_pendulum_source(horizon: usize, extra: &str) -> String {
     let source = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/fixtures/trust/cart_pendulum.toml"
     ))
     .unwrap()
     .replace("horizon = 20", &format!("horizon = {horizon}"));
-    mpcgen::prepare(
-        &format!("{source}\n[solver]\n{extra}\n"),
-        "cart_pendulum.toml",
-    )
+    format!("{source}\n[solver]\n{extra}\n")
+}
+
+/// [`cart_pendulum_source`], prepared.
+fn cart_pendulum(horizon: usize, extra: &str) -> Result<mpcgen::Prepared, mpcgen::Error> {
+    mpcgen::prepare(&cart_pendulum_source(horizon, extra), "cart_pendulum.toml")
 }
 
 /// Case 5: an open-loop unstable plant at long horizons. Where f64 cannot resolve the condensed
@@ -203,16 +205,7 @@ fn unstable_plants_at_long_horizons_are_warned_about_or_refused_with_the_cure() 
         warning.contains("f64") && warning.contains("solver.feedback = \"lqr\""),
         "{warning}"
     );
-    let docs = mpcgen::emit_source(
-        &std::fs::read_to_string(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/fixtures/trust/cart_pendulum.toml"
-        ))
-        .unwrap()
-        .replace("horizon = 20", "horizon = 40"),
-        "cart_pendulum.toml",
-    )
-    .unwrap();
+    let docs = mpcgen::emit_source(&cart_pendulum_source(40, ""), "cart_pendulum.toml").unwrap();
     assert!(
         docs.contains("/// Precision: cond(H)"),
         "the generated docs warn too"
