@@ -35,7 +35,8 @@ impl Osqp {
     /// iterations). With adaptive rho, it is adapted every 25 iterations rather than on
     /// OSQP's default timer, so that runs are repeatable.
     pub fn new(p: &mpcgen::Prepared, eps_abs: f64, eps_rel: f64, how: OsqpSettings) -> Self {
-        let c = &p.condensed;
+        let qp = StateQp::new(p, p.problem.x_ref.as_slice(), p.problem.u_ref.as_slice());
+        let c = &qp.dense;
         let dense = |m: &nalgebra::DMatrix<f64>| {
             CscMatrix::from_column_iter_dense(m.nrows(), m.ncols(), m.iter().copied())
         };
@@ -59,7 +60,7 @@ impl Osqp {
         )
         .expect("OSQP accepts the condensed QP");
         Self {
-            qp: StateQp::new(p, p.problem.x_ref.as_slice(), p.problem.u_ref.as_slice()),
+            qp,
             nu: p.problem.nu(),
             problem,
             u0: vec![0.0; p.problem.nu()],

@@ -26,13 +26,20 @@
 //! multipliers and the residuals mean the same in both forms. (The generated solver's `v` is
 //! this one less the feedforward `u_ref + K x_ref`, so that `v = 0` is the LQR law around the
 //! reference: a translation, which changes no minimiser.)
+//!
+//! Generation needs only `H` and `C'C` (n x n, for the KKT factors) and the bounds, so
+//! [`condense`] never writes out `Gamma`, `Qbar` or `C`, whose sizes grow like `(nx N)^2`: it
+//! builds `H` and `C'C` a block column at a time by the same forward (states) and backward
+//! (adjoint) recursions the generated solver uses, in `O(N^2 nx^2 nu)` operations and
+//! `O(n^2 + N nx nu)` memory. [`DenseQp`] writes everything out, for reference solvers and as
+//! the independent check of the recursions.
 
 use nalgebra::{DMatrix, DVector};
 
 use crate::error::Error;
 use crate::validate::Problem;
 
-/// The condensed QP and the maps from run-time data (x0, references) to its vectors.
+/// The condensed QP as generation needs it: `H`, `C'C` and the bounds.
 #[derive(Debug, Clone)]
 pub struct Condensed {
     /// Number of decision variables `nu * N`.
@@ -40,6 +47,153 @@ pub struct Condensed {
     /// States (indices into x) whose bounds are kept, in order; the same at every stage.
     pub kept_states: Vec<usize>,
     /// Hessian `H` (n x n), symmetric positive definite; the cost is `V'HV + q'V + const`.
+    pub h: DMatrix<f64>,
+    /// `C'C` (n x n), the constraint matrix's Gram matrix, which the KKT matrices add rho times.
+    pub ctc: DMatrix<f64>,
+    /// Lower bounds of `C V` for x0 = 0 (m).
+    pub lower: DVector<f64>,
+    /// Upper bounds of `C V` for x0 = 0 (m).
+    pub upper: DVector<f64>,
+    /// Condition number of `H` (ratio of its extreme eigenvalues).
+    pub h_condition: f64,
+}
+
+impl Condensed {
+    /// Number of constraint rows `m = n + m_x`.
+    pub fn n_rows(&self) -> usize {
+        self.lower.len()
+    }
+
+    /// Number of state rows kept, `m_x = N * kept_states.len()`.
+    pub fn state_rows(&self) -> usize {
+        self.n_rows() - self.n_vars
+    }
+}
+
+/// Condenses a validated problem. Fails only if `H` is numerically not positive definite.
+pub fn condense(p: &Problem) -> Result<Condensed, Error> {
+    let kept_states = kept_states(p);
+    let h = gram(p, &p.q, &p.p, &p.r);
+    // The state rows select the kept states at stages 1..N, the input rows are u itself.
+    let select = DMatrix::from_fn(p.nx(), p.nx(), |r, c| {
+        f64::from(u8::from(r == c && kept_states.contains(&r)))
+    });
+    let ctc = gram(p, &select, &select, &DMatrix::identity(p.nu(), p.nu()));
+    let (lower, upper) = bound_vectors(p, &kept_states);
+
+    let eig = h.clone().symmetric_eigenvalues();
+    let (lo, hi) = (eig.min(), eig.max());
+    if !(lo > 0.0) || h.clone().cholesky().is_none() {
+        return Err(not_positive_definite(p, lo));
+    }
+    Ok(Condensed {
+        n_vars: p.nu() * p.horizon,
+        kept_states,
+        h,
+        ctc,
+        lower,
+        upper,
+        h_condition: hi / lo,
+    })
+}
+
+/// The matrix `M` (n x n) of the quadratic form `V'MV = sum_k x_k' W_k x_k + u_k' R u_k` of the
+/// prediction from x0 = 0 (states k = 1..N with `W_k = stage` before N and `terminal` at N,
+/// inputs k = 0..N-1): `H` for the cost weights, `C'C` for the row selections.
+///
+/// Block column j is `M` applied to `V = e_j` (v_j = I, the other blocks 0): the states run
+/// forward from `x_{j+1} = B`, the adjoint `lambda_k = W_k x_k - K'R u_k + A_K' lambda_{k+1}`
+/// (from `lambda_N = W_N x_N`) runs back, and block i of the column is `R u_i + B' lambda_{i+1}`.
+/// Only the blocks at and below the diagonal are formed; the others are their mirror images,
+/// so `M` is exactly symmetric.
+fn gram(
+    p: &Problem,
+    stage: &DMatrix<f64>,
+    terminal: &DMatrix<f64>,
+    input: &DMatrix<f64>,
+) -> DMatrix<f64> {
+    let (nx, nu, horizon) = (p.nx(), p.nu(), p.horizon);
+    let a_k = match &p.gain {
+        Some(k) => &p.a - &p.b * k,
+        None => p.a.clone(),
+    };
+    let (a_kt, bt) = (a_k.transpose(), p.b.transpose());
+    // -K'R, to carry the input weight of u_k = v_k - K x_k back to x_k.
+    let input_back = p.gain.as_ref().map(|k| -(k.transpose() * input));
+    let mut m = DMatrix::zeros(nu * horizon, nu * horizon);
+    // x[k] (nx x nu) and u[k] (nu x nu) of the response to v_j = I, for k >= j.
+    let mut x = vec![DMatrix::zeros(nx, nu); horizon + 1];
+    let mut u = vec![DMatrix::zeros(nu, nu); horizon];
+    for j in 0..horizon {
+        x[j].fill(0.0);
+        for k in j..horizon {
+            u[k] = match &p.gain {
+                Some(gain) if k > j => -(gain * &x[k]),
+                _ if k == j => DMatrix::identity(nu, nu),
+                _ => DMatrix::zeros(nu, nu),
+            };
+            x[k + 1] = if k == j {
+                p.b.clone()
+            } else {
+                &a_k * &x[k]
+            };
+        }
+        let mut lambda = terminal * &x[horizon];
+        for k in (j..horizon).rev() {
+            let block = input * &u[k] + &bt * &lambda;
+            if k == j {
+                let symmetric = (&block + block.transpose()) * 0.5;
+                m.view_mut((j * nu, j * nu), (nu, nu)).copy_from(&symmetric);
+                break;
+            }
+            m.view_mut((k * nu, j * nu), (nu, nu)).copy_from(&block);
+            m.view_mut((j * nu, k * nu), (nu, nu))
+                .copy_from(&block.transpose());
+            let mut next = stage * &x[k] + &a_kt * &lambda;
+            if let Some(back) = &input_back {
+                next += back * &u[k];
+            }
+            lambda = next;
+        }
+    }
+    m
+}
+
+/// The states with a finite bound on at least one side: the state rows of `C`, at every stage.
+fn kept_states(p: &Problem) -> Vec<usize> {
+    (0..p.nx())
+        .filter(|&i| p.x_min[i].is_finite() || p.x_max[i].is_finite())
+        .collect()
+}
+
+/// The bounds `(l, u)` on `C V` for x0 = 0: the input bounds at every stage, then the kept
+/// states' at every stage.
+fn bound_vectors(p: &Problem, kept: &[usize]) -> (DVector<f64>, DVector<f64>) {
+    let (nu, horizon) = (p.nu(), p.horizon);
+    let rows = nu * horizon + kept.len() * horizon;
+    let (mut lower, mut upper) = (DVector::zeros(rows), DVector::zeros(rows));
+    for k in 0..horizon {
+        for j in 0..nu {
+            lower[k * nu + j] = p.u_min[j];
+            upper[k * nu + j] = p.u_max[j];
+        }
+        for (s, &i) in kept.iter().enumerate() {
+            let row = nu * horizon + k * kept.len() + s;
+            lower[row] = p.x_min[i];
+            upper[row] = p.x_max[i];
+        }
+    }
+    (lower, upper)
+}
+
+/// The condensed QP with every matrix written out, as the formulas in the module docs state
+/// them. Generation never builds it (its memory grows like `(nx N)^2`); reference solvers in
+/// tests and benchmarks do, and it is the independent check of [`condense`]'s recursions.
+#[derive(Debug, Clone)]
+pub struct DenseQp {
+    /// Number of decision variables `nu * N`.
+    pub n_vars: usize,
+    /// Hessian `H = Gamma' Qbar Gamma + T' Rbar T` (n x n).
     pub h: DMatrix<f64>,
     /// `Phi` (nx N x nx): free response of the stacked states.
     pub phi: DMatrix<f64>,
@@ -60,19 +214,98 @@ pub struct Condensed {
     pub lower: DVector<f64>,
     /// Upper bounds of `C V` for x0 = 0 (m).
     pub upper: DVector<f64>,
-    /// Condition number of `H` (ratio of its extreme eigenvalues).
-    pub h_condition: f64,
 }
 
-impl Condensed {
+impl DenseQp {
+    /// Writes out the condensed QP of a validated problem.
+    pub fn new(p: &Problem) -> Self {
+        let (nx, nu, horizon) = (p.nx(), p.nu(), p.horizon);
+        let n_vars = nu * horizon;
+        let gain = p.gain.clone().unwrap_or_else(|| DMatrix::zeros(nu, nx));
+        let a_k = &p.a - &p.b * &gain;
+
+        // Powers A_K^0..A_K^N, computed once.
+        let mut powers = Vec::with_capacity(horizon + 1);
+        powers.push(DMatrix::<f64>::identity(nx, nx));
+        for k in 0..horizon {
+            powers.push(&a_k * &powers[k]);
+        }
+        let mut phi = DMatrix::zeros(nx * horizon, nx);
+        let mut gamma = DMatrix::zeros(nx * horizon, n_vars);
+        for i in 0..horizon {
+            phi.view_mut((i * nx, 0), (nx, nx))
+                .copy_from(&powers[i + 1]);
+            for j in 0..=i {
+                gamma
+                    .view_mut((i * nx, j * nu), (nx, nu))
+                    .copy_from(&(&powers[i - j] * &p.b));
+            }
+        }
+        // u_k = v_k - K x_k, where x_k is row block k - 1 of X (and x0 for k = 0).
+        let mut t = DMatrix::<f64>::identity(n_vars, n_vars);
+        let mut s = DMatrix::zeros(n_vars, nx);
+        for k in 0..horizon {
+            s.view_mut((k * nu, 0), (nu, nx))
+                .copy_from(&(-&gain * &powers[k]));
+            if k > 0 {
+                let mut rows = t.view_mut((k * nu, 0), (nu, n_vars));
+                rows -= &gain * gamma.view(((k - 1) * nx, 0), (nx, n_vars));
+            }
+        }
+
+        let mut qbar = DMatrix::zeros(nx * horizon, nx * horizon);
+        for i in 0..horizon {
+            let w = if i + 1 == horizon { &p.p } else { &p.q };
+            qbar.view_mut((i * nx, i * nx), (nx, nx)).copy_from(w);
+        }
+        let mut rbar = DMatrix::zeros(n_vars, n_vars);
+        for i in 0..horizon {
+            rbar.view_mut((i * nu, i * nu), (nu, nu)).copy_from(&p.r);
+        }
+
+        let gt_qbar = gamma.transpose() * &qbar;
+        let tt_rbar = t.transpose() * &rbar;
+        let h = &gt_qbar * &gamma + &tt_rbar * &t;
+        let h = (&h + h.transpose()) * 0.5;
+
+        let q_from_x0 = (&gt_qbar * &phi + &tt_rbar * &s) * 2.0;
+        let stack_x =
+            DMatrix::from_fn(nx * horizon, nx, |r, c| if r % nx == c { 1.0 } else { 0.0 });
+        let stack_u = DMatrix::from_fn(n_vars, nu, |r, c| if r % nu == c { 1.0 } else { 0.0 });
+        let q_from_x_ref = &gt_qbar * &stack_x * -2.0;
+        let q_from_u_ref = &tt_rbar * &stack_u * -2.0;
+
+        let kept = kept_states(p);
+        let (lower, upper) = bound_vectors(p, &kept);
+        let mut c = DMatrix::zeros(lower.len(), n_vars);
+        c.view_mut((0, 0), (n_vars, n_vars)).copy_from(&t);
+        let mut free = DMatrix::zeros(lower.len(), nx);
+        free.view_mut((0, 0), (n_vars, nx)).copy_from(&s);
+        for k in 0..horizon {
+            for (s, &i) in kept.iter().enumerate() {
+                let row = n_vars + k * kept.len() + s;
+                c.row_mut(row).copy_from(&gamma.row(k * nx + i));
+                free.row_mut(row).copy_from(&phi.row(k * nx + i));
+            }
+        }
+        Self {
+            n_vars,
+            h,
+            phi,
+            gamma,
+            c,
+            free,
+            q_from_x0,
+            q_from_x_ref,
+            q_from_u_ref,
+            lower,
+            upper,
+        }
+    }
+
     /// Number of constraint rows `m = n + m_x`.
     pub fn n_rows(&self) -> usize {
         self.c.nrows()
-    }
-
-    /// Number of state rows kept, `m_x = N * kept_states.len()`.
-    pub fn state_rows(&self) -> usize {
-        self.c.nrows() - self.n_vars
     }
 
     /// The linear cost term `q` for this state and these references.
@@ -97,113 +330,6 @@ impl Condensed {
     }
 }
 
-/// Condenses a validated problem. Fails only if `H` is numerically not positive definite.
-pub fn condense(p: &Problem) -> Result<Condensed, Error> {
-    let (nx, nu, horizon) = (p.nx(), p.nu(), p.horizon);
-    let n_vars = nu * horizon;
-    let gain = p.gain.clone().unwrap_or_else(|| DMatrix::zeros(nu, nx));
-    let a_k = &p.a - &p.b * &gain;
-
-    // Powers A_K^0..A_K^N, computed once.
-    let mut powers = Vec::with_capacity(horizon + 1);
-    powers.push(DMatrix::<f64>::identity(nx, nx));
-    for k in 0..horizon {
-        powers.push(&a_k * &powers[k]);
-    }
-    let mut phi = DMatrix::zeros(nx * horizon, nx);
-    let mut gamma = DMatrix::zeros(nx * horizon, n_vars);
-    for i in 0..horizon {
-        phi.view_mut((i * nx, 0), (nx, nx))
-            .copy_from(&powers[i + 1]);
-        for j in 0..=i {
-            gamma
-                .view_mut((i * nx, j * nu), (nx, nu))
-                .copy_from(&(&powers[i - j] * &p.b));
-        }
-    }
-    // u_k = v_k - K x_k, where x_k is row block k - 1 of X (and x0 for k = 0).
-    let mut t = DMatrix::<f64>::identity(n_vars, n_vars);
-    let mut s = DMatrix::zeros(n_vars, nx);
-    for k in 0..horizon {
-        s.view_mut((k * nu, 0), (nu, nx))
-            .copy_from(&(-&gain * &powers[k]));
-        if k > 0 {
-            let mut rows = t.view_mut((k * nu, 0), (nu, n_vars));
-            rows -= &gain * gamma.view(((k - 1) * nx, 0), (nx, n_vars));
-        }
-    }
-
-    let mut qbar = DMatrix::zeros(nx * horizon, nx * horizon);
-    for i in 0..horizon {
-        let w = if i + 1 == horizon { &p.p } else { &p.q };
-        qbar.view_mut((i * nx, i * nx), (nx, nx)).copy_from(w);
-    }
-    let mut rbar = DMatrix::zeros(n_vars, n_vars);
-    for i in 0..horizon {
-        rbar.view_mut((i * nu, i * nu), (nu, nu)).copy_from(&p.r);
-    }
-
-    let gt_qbar = gamma.transpose() * &qbar;
-    let tt_rbar = t.transpose() * &rbar;
-    let mut h = &gt_qbar * &gamma + &tt_rbar * &t;
-    // Symmetrise away the rounding of the product so the factorisations see an exact
-    // symmetric matrix.
-    h = (&h + h.transpose()) * 0.5;
-
-    let q_from_x0 = (&gt_qbar * &phi + &tt_rbar * &s) * 2.0;
-    let stack_x = DMatrix::from_fn(nx * horizon, nx, |r, c| if r % nx == c { 1.0 } else { 0.0 });
-    let stack_u = DMatrix::from_fn(n_vars, nu, |r, c| if r % nu == c { 1.0 } else { 0.0 });
-    let q_from_x_ref = &gt_qbar * &stack_x * -2.0;
-    let q_from_u_ref = &tt_rbar * &stack_u * -2.0;
-
-    let kept_states: Vec<usize> = (0..nx)
-        .filter(|&i| p.x_min[i].is_finite() || p.x_max[i].is_finite())
-        .collect();
-    let m_x = horizon * kept_states.len();
-    let n_rows = n_vars + m_x;
-    let mut c = DMatrix::zeros(n_rows, n_vars);
-    c.view_mut((0, 0), (n_vars, n_vars)).copy_from(&t);
-    let mut free = DMatrix::zeros(n_rows, nx);
-    free.view_mut((0, 0), (n_vars, nx)).copy_from(&s);
-    let mut lower = DVector::zeros(n_rows);
-    let mut upper = DVector::zeros(n_rows);
-    for k in 0..horizon {
-        for j in 0..nu {
-            lower[k * nu + j] = p.u_min[j];
-            upper[k * nu + j] = p.u_max[j];
-        }
-        for (s, &i) in kept_states.iter().enumerate() {
-            let row = n_vars + k * kept_states.len() + s;
-            c.row_mut(row).copy_from(&gamma.row(k * nx + i));
-            free.row_mut(row).copy_from(&phi.row(k * nx + i));
-            lower[row] = p.x_min[i];
-            upper[row] = p.x_max[i];
-        }
-    }
-
-    let eig = h.clone().symmetric_eigenvalues();
-    let (lo, hi) = (eig.min(), eig.max());
-    if !(lo > 0.0) || h.clone().cholesky().is_none() {
-        return Err(not_positive_definite(p, lo));
-    }
-
-    Ok(Condensed {
-        n_vars,
-        kept_states,
-        h,
-        phi,
-        gamma,
-        c,
-        free,
-        q_from_x0,
-        q_from_x_ref,
-        q_from_u_ref,
-        lower,
-        upper,
-        h_condition: hi / lo,
-    })
-}
-
 /// Why `H` is not positive definite, at the key to change: with an open-loop unstable `A` and
 /// no prestabilisation, the powers of `A` over the horizon swamp `R`, whatever its size.
 fn not_positive_definite(p: &Problem, smallest: f64) -> Error {
@@ -225,7 +351,7 @@ fn not_positive_definite(p: &Problem, smallest: f64) -> Error {
         )
     };
     at.error(format!(
-        "the condensed Hessian H is not positive definite (smallest eigenvalue {smallest:e}); \
+        "the condensed Hessian H is not positive definite (smallest eigenvalue {smallest:.1e}); \
          {advice}"
     ))
     .into()
@@ -278,10 +404,10 @@ mod tests {
         (u, xs)
     }
 
-    /// A random problem, its condensed QP, a state and a decision variable in [-1, 1).
-    fn draw(rng: &mut Lcg, trial: usize) -> (Problem, Condensed, DVector<f64>, DVector<f64>) {
+    /// A random problem, its dense QP, a state and a decision variable in [-1, 1).
+    fn draw(rng: &mut Lcg, trial: usize) -> (Problem, DenseQp, DVector<f64>, DVector<f64>) {
         let p = random_problem(rng, trial);
-        let c = condense(&p).unwrap();
+        let c = DenseQp::new(&p);
         let x0 = DVector::from_fn(p.nx(), |_, _| rng.uniform(-1.0, 1.0));
         let v = DVector::from_fn(c.n_vars, |_, _| rng.uniform(-1.0, 1.0));
         (p, c, x0, v)
@@ -294,6 +420,23 @@ mod tests {
             .map(|t| random_problem(&mut rng, t).gain.is_some())
             .collect();
         assert!(gains.contains(&true) && gains.contains(&false));
+    }
+
+    #[test]
+    fn recursions_match_the_dense_products() {
+        let mut rng = Lcg(3);
+        for trial in 0..20 {
+            let p = random_problem(&mut rng, trial);
+            let (c, dense) = (condense(&p).unwrap(), DenseQp::new(&p));
+            let close = |a: &DMatrix<f64>, b: &DMatrix<f64>| (a - b).amax() <= 1e-12 * b.amax();
+            assert!(close(&c.h, &dense.h), "trial {trial}: H");
+            assert!(
+                close(&c.ctc, &(dense.c.transpose() * &dense.c)),
+                "trial {trial}: C'C"
+            );
+            assert_eq!((&c.lower, &c.upper), (&dense.lower, &dense.upper));
+            assert_eq!(c.h, c.h.transpose());
+        }
     }
 
     #[test]
@@ -358,8 +501,9 @@ mod tests {
                 }
             }
             for k in 0..p.horizon {
-                for (s, &i) in c.kept_states.iter().enumerate() {
-                    let row = c.n_vars + k * c.kept_states.len() + s;
+                let kept = kept_states(&p);
+                for (s, &i) in kept.iter().enumerate() {
+                    let row = c.n_vars + k * kept.len() + s;
                     rows.push((row, xs[k * p.nx() + i], p.x_min[i], p.x_max[i]));
                 }
             }

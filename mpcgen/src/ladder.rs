@@ -96,11 +96,10 @@ pub fn build(p: &Problem, c: &Condensed) -> Result<Ladder, Error> {
     let (rhos, ratio) = rung_values(p);
     let n = c.n_vars;
     let base = &c.h * 2.0 + DMatrix::<f64>::identity(n, n) * s.sigma;
-    let ctc = c.c.transpose() * &c.c;
-    let mut factors = Vec::with_capacity(rhos.len());
+        let mut factors = Vec::with_capacity(rhos.len());
     let mut residuals = Vec::with_capacity(rhos.len());
     for &rho in &rhos {
-        let k = &base + &ctc * rho;
+        let k = &base + &c.ctc * rho;
         let Some(chol) = k.clone().cholesky() else {
             return Err(p
                 .locations
@@ -184,7 +183,7 @@ mod tests {
             for (i, f) in l.factors.iter().enumerate() {
                 let k = &c.h * 2.0
                     + DMatrix::identity(c.n_vars, c.n_vars) * p.settings.sigma
-                    + c.c.transpose() * &c.c * l.rhos[i];
+                    + &c.ctc * l.rhos[i];
                 let err = (&k - f * f.transpose()).norm() / k.norm();
                 assert!(err < 1e-13, "trial {trial} rung {i}: {err}");
                 assert!(

@@ -8,7 +8,7 @@
 //! |---|---|---|
 //! | parse | `spec.rs` ([`spec`]) | the file as written, with byte spans |
 //! | check | `validate.rs`, `validate/*.rs` ([`validate`]) | a [`Problem`] whose sizes and definiteness are guaranteed |
-//! | condense | `condense.rs` ([`condense`]) | the dense QP in the inputs, or in `v` of `u = -Kx + v` ([`Condensed`]) |
+//! | condense | `condense.rs` ([`condense`]) | `H`, `C'C` and the bounds of the QP in the inputs, or in `v` of `u = -Kx + v` ([`Condensed`]) |
 //! | precompute | `ladder.rs` ([`ladder`]) | the rho ladder and one Cholesky factor per rung ([`Ladder`]) |
 //! | emit | `emit.rs`, `emit/*.rs` ([`emit`]) | the solver module as tokens, one file per part of the solver |
 //! | format | `format.rs` | the emitted file laid out for people ([`render`]) |

@@ -22,10 +22,15 @@ use crate::spec::Spec;
 pub use crate::spec::{Feedback, Method, Scalar};
 pub use settings::rung_count;
 
-/// Longest horizon accepted; beyond it the dense condensed matrices and the factor tables grow
-/// past what an embedded target can hold (and what rustc compiles in reasonable time).
+/// Largest number of states accepted. Condensing costs `O(N^2 nx^2 nu)` operations (about 10 s
+/// in release at the limits nx = 400, nu = 2, N = 200), and the model's tables, emitted as
+/// source, grow like `nx^2`.
+pub const MAX_STATES: usize = 400;
+/// Longest horizon accepted; beyond it the factor tables grow past what an embedded target can
+/// hold (and what rustc compiles in reasonable time).
 pub const MAX_HORIZON: usize = 200;
-/// Largest number of decision variables `nu * N` accepted, for the same reason.
+/// Largest number of decision variables `nu * N` accepted, for the same reason: the KKT tables
+/// hold `n (n + 1) / 2` numbers per rung.
 pub const MAX_VARIABLES: usize = 400;
 /// Largest number of ladder rungs accepted.
 pub const MAX_RUNGS: usize = 64;
@@ -329,6 +334,16 @@ fn state_count(
                 "model.A must be square, but it is {}x{}",
                 a.nrows(),
                 a.ncols()
+            ),
+        );
+        return None;
+    }
+    if a.nrows() > MAX_STATES {
+        cx.err(
+            at.span(),
+            format!(
+                "model.A has {} states, more than the limit of {MAX_STATES}",
+                a.nrows()
             ),
         );
         return None;

@@ -59,8 +59,8 @@ pub enum Accuracy {
 /// to form `q` and the bounds for a state (Clarabel here, OSQP in the benchmark).
 #[derive(Debug, Clone)]
 pub struct StateQp {
-    /// The condensed QP.
-    pub condensed: mpcgen::Condensed,
+    /// The condensed QP, written out.
+    pub dense: mpcgen::condense::DenseQp,
     x_ref: DVector<f64>,
     u_ref: DVector<f64>,
 }
@@ -69,7 +69,7 @@ impl StateQp {
     /// The QP of `p` with these references.
     pub fn new(p: &Prepared, x_ref: &[f64], u_ref: &[f64]) -> Self {
         Self {
-            condensed: p.condensed.clone(),
+            dense: mpcgen::condense::DenseQp::new(&p.problem),
             x_ref: DVector::from_column_slice(x_ref),
             u_ref: DVector::from_column_slice(u_ref),
         }
@@ -77,7 +77,7 @@ impl StateQp {
 
     /// `(q, l, u)` at the state `x0`.
     pub fn at(&self, x0: &[f64]) -> (DVector<f64>, DVector<f64>, DVector<f64>) {
-        let c = &self.condensed;
+        let c = &self.dense;
         let x0 = DVector::from_column_slice(x0);
         let (lo, hi) = c.bounds(&x0);
         (c.linear_term(&x0, &self.x_ref, &self.u_ref), lo, hi)
@@ -86,7 +86,7 @@ impl StateQp {
     /// The stacked inputs the QP's decision variable `v` stands for at the state `x0` (`v`
     /// itself without feedback).
     pub fn inputs(&self, v: &[f64], x0: &[f64]) -> DVector<f64> {
-        self.condensed.inputs(
+        self.dense.inputs(
             &DVector::from_column_slice(v),
             &DVector::from_column_slice(x0),
         )
@@ -112,7 +112,8 @@ pub struct ClarabelQp {
 impl ClarabelQp {
     /// Sets up the QP of `p` with these references; `None` if Clarabel refuses it.
     pub fn new(p: &Prepared, x_ref: &[f64], u_ref: &[f64], accuracy: Accuracy) -> Option<Self> {
-        let c = &p.condensed;
+        let qp = StateQp::new(p, x_ref, u_ref);
+        let c = &qp.dense;
         // Clarabel minimises x'Px/2 + q'x subject to Ax + s = b, s >= 0: every finite bound is
         // a row. Which bounds are finite does not depend on x0, so the rows stay fixed.
         let mut rows = Vec::new();
@@ -143,7 +144,7 @@ impl ClarabelQp {
         let solver =
             DefaultSolver::new(&p_mat, &q, &csc(&a), &b, &cones, settings.build().ok()?).ok()?;
         Some(Self {
-            qp: StateQp::new(p, x_ref, u_ref),
+            qp,
             rows,
             b,
             q,
@@ -173,7 +174,7 @@ impl ClarabelQp {
         let mut v = DVector::from_column_slice(&self.solver.solution.x);
         if self.accuracy == Accuracy::Exact {
             // A reference that cannot be certified is no reference.
-            v = polish(&self.qp.condensed, &q, &lo, &hi, &v)?;
+            v = polish(&self.qp.dense, &q, &lo, &hi, &v)?;
         }
         let u = self.qp.inputs(v.as_slice(), x0);
         self.inputs.clear();
@@ -224,7 +225,7 @@ impl ClarabelQp {
 /// short of a bound it should touch, with an objective only 3e-7 (relative) too high. That
 /// would make it a poor yardstick for first-input errors of 1e-3.
 pub fn polish(
-    c: &mpcgen::Condensed,
+    c: &mpcgen::condense::DenseQp,
     q: &DVector<f64>,
     lo: &DVector<f64>,
     hi: &DVector<f64>,

@@ -47,3 +47,28 @@ fn every_invalid_fixture_gives_its_located_errors() {
         }
     }
 }
+
+/// A model past the state limit is refused at `model.A` before anything is built from it (a
+/// 401-state file is too large to keep as a fixture).
+#[test]
+fn a_model_past_the_state_limit_is_refused_at_its_key() {
+    let nx = mpcgen::validate::MAX_STATES + 1;
+    let row = |i: usize| {
+        let cells: Vec<&str> = (0..nx).map(|j| if i == j { "1.0" } else { "0.0" }).collect();
+        format!("[{}]", cells.join(", "))
+    };
+    let a: Vec<String> = (0..nx).map(row).collect();
+    let b: Vec<&str> = (0..nx).map(|_| "[1.0]").collect();
+    let source = format!(
+        "horizon = 10\n[model]\nA = [{}]\nB = [{}]\n[cost]\nQ = [{}]\nR = [1.0]\n",
+        a.join(", "),
+        b.join(", "),
+        vec!["1.0"; nx].join(", ")
+    );
+    let err = mpcgen::prepare(&source, "big.toml").unwrap_err();
+    let headlines: Vec<String> = err.diagnostics().iter().map(|d| d.headline()).collect();
+    assert_eq!(
+        headlines,
+        ["big.toml:3:5: model.A has 401 states, more than the limit of 400"]
+    );
+}

@@ -42,7 +42,7 @@ fn random_problems_match_clarabel_and_satisfy_kkt() {
         // of variables that leaves the constraint rows and their multipliers as they are.
         let mut open = p.problem.clone();
         open.gain = None;
-        let c = &mpcgen::condense::condense(&open).unwrap();
+        let c = &mpcgen::condense::DenseQp::new(&open);
         let x_ref: Vec<f64> = p.problem.x_ref.iter().copied().collect();
         let u_ref: Vec<f64> = p.problem.u_ref.iter().copied().collect();
         let x0 = vec![0.0; p.problem.nx()];
