@@ -16,7 +16,7 @@ use std::ops::Range;
 use nalgebra::{DMatrix, DVector};
 use toml::Spanned;
 
-use crate::error::{Diagnostic, Error, Location};
+use crate::error::{Error, Location};
 use crate::spec::Spec;
 
 pub use crate::spec::{Feedback, Method, Scalar};
@@ -184,7 +184,8 @@ pub struct Locations {
 struct Ctx<'a> {
     file: &'a str,
     source: &'a str,
-    diags: Vec<Diagnostic>,
+    /// Problems found so far, located only when reported (see [`Error::at_spans`]).
+    found: Vec<(Range<usize>, String)>,
 }
 
 impl Ctx<'_> {
@@ -192,8 +193,7 @@ impl Ctx<'_> {
         Location::new(self.file, self.source, Some(span))
     }
     fn err(&mut self, span: Range<usize>, msg: impl Into<String>) {
-        let d = self.loc(span).error(msg);
-        self.diags.push(d);
+        self.found.push((span, msg.into()));
     }
 }
 
@@ -202,7 +202,7 @@ pub fn validate(spec: &Spec, source: &str, file: &str) -> Result<Problem, Error>
     let mut cx = Ctx {
         file,
         source,
-        diags: Vec::new(),
+        found: Vec::new(),
     };
     let (model, cost) = (spec.model.get_ref(), spec.cost.get_ref());
     if let Some(name) = &spec.name {
@@ -272,8 +272,8 @@ pub fn validate(spec: &Spec, source: &str, file: &str) -> Result<Problem, Error>
         sigma: cx.loc(sigma_span(spec)),
         horizon: cx.loc(spec.horizon.span()),
     };
-    if !cx.diags.is_empty() {
-        return Err(Error::new(cx.diags));
+    if !cx.found.is_empty() {
+        return Err(Error::at_spans(file, source, cx.found));
     }
     // Every `None` above came with a diagnostic, so all are present here.
     let problem = || {

@@ -72,3 +72,24 @@ fn a_model_past_the_state_limit_is_refused_at_its_key() {
         ["big.toml:3:5: model.A has 401 states, more than the limit of 400"]
     );
 }
+
+/// One mistake repeated on every number of a 200 kB line: the first problems are shown, the
+/// rest counted, and every excerpt cropped (the report once grew with the square of the line).
+#[test]
+fn a_mistake_repeated_forty_thousand_times_is_reported_briefly() {
+    let nans = vec!["nan"; 40_000].join(", ");
+    let source = format!(
+        "horizon = 10\n[model]\nA = [[1.0, 0.1], [0.0, 1.0]]\nB = [[0.0], [0.1]]\n\
+         [cost]\nQ = [{nans}]\nR = [0.1]\n"
+    );
+    let err = mpcgen::prepare(&source, "nans.toml").unwrap_err();
+    assert_eq!(err.diagnostics().len(), mpcgen::error::MAX_SHOWN);
+    assert_eq!(err.omitted(), 40_000 - mpcgen::error::MAX_SHOWN);
+    assert_eq!(
+        err.diagnostics()[0].headline(),
+        "nans.toml:6:6: cost.Q[0] is NaN; weights must be finite"
+    );
+    let rendered = err.to_string();
+    assert!(rendered.ends_with("and 39,980 more; 40,000 problems found"));
+    assert!(rendered.len() < 10_000, "{} bytes", rendered.len());
+}
