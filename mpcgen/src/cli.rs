@@ -54,7 +54,10 @@ pub fn run(args: &Args) -> Result<String, String> {
             check,
         } => {
             let (source, name) = read(file)?;
-            let code = crate::emit_source(&source, &name).map_err(|e| e.to_string())?;
+            let written_to = check.as_deref().or(output.as_deref().filter(|o| *o != "-"));
+            let code = crate::generate(&source, &name)
+                .and_then(|items| crate::render(items, &header_name(file, written_to)))
+                .map_err(|e| e.to_string())?;
             if let Some(existing) = check {
                 let shown = existing.display();
                 let current = std::fs::read_to_string(existing)
@@ -83,6 +86,39 @@ fn read(file: &PathBuf) -> Result<(String, String), String> {
     let source =
         std::fs::read_to_string(file).map_err(|e| format!("{name}: cannot read the file: {e}"))?;
     Ok((source, name))
+}
+
+/// How the header of a generated file names its problem file: relative to the output's
+/// directory (the file is meant to be committed, so neither an absolute path nor the
+/// directory `mpcgen` ran in belongs in it), with `/` on every platform. On standard output, or
+/// where no relative path exists, a relative input path as typed, else the file name.
+fn header_name(input: &Path, output: Option<&Path>) -> String {
+    let relative = output.and_then(|out| {
+        let dir = out.parent().filter(|d| !d.as_os_str().is_empty());
+        let dir = std::fs::canonicalize(dir.unwrap_or(Path::new("."))).ok()?;
+        relative_path(&dir, &std::fs::canonicalize(input).ok()?)
+    });
+    let path = match relative {
+        Some(path) => path,
+        None if input.is_relative() => input.to_path_buf(),
+        None => input.file_name().map_or_else(PathBuf::new, PathBuf::from),
+    };
+    let parts: Vec<String> = path
+        .components()
+        .map(|c| c.as_os_str().to_string_lossy().into_owned())
+        .collect();
+    parts.join("/")
+}
+
+/// The path from the directory `from` to `to`, both canonical; `None` if they share no root.
+fn relative_path(from: &Path, to: &Path) -> Option<PathBuf> {
+    let (from, to): (Vec<_>, Vec<_>) = (from.components().collect(), to.components().collect());
+    let common = from.iter().zip(&to).take_while(|(a, b)| a == b).count();
+    if common == 0 {
+        return None;
+    }
+    let up = std::iter::repeat_n(std::path::Component::ParentDir, from.len() - common);
+    Some(up.chain(to[common..].iter().copied()).collect())
 }
 
 /// Writes `code` to `out` through a temporary file beside it, renamed into place, so that a

@@ -26,7 +26,9 @@ fn fixture() -> String {
 
 #[test]
 fn checked_in_cli_output_is_current() {
-    let emitted = mpcgen::emit_source(&fixture(), FIXTURE).unwrap();
+    // The header names the problem file relative to the output's directory, as `emit -o` does.
+    let items = mpcgen::generate(&fixture(), FIXTURE).unwrap();
+    let emitted = mpcgen::render(items, "../fixtures/double_integrator.toml").unwrap();
     let checked_in = include_str!("../generated/double_integrator.rs");
     assert!(
         emitted == checked_in,
