@@ -159,13 +159,20 @@ pub enum Feedback {
     Lqr,
 }
 
-/// A weight or model matrix as written: a list of numbers (a diagonal) or a list of rows.
+/// A weight or model matrix as written: a number, a list of numbers (a diagonal) or a list of
+/// rows.
 ///
-/// The two forms cannot be told apart before the first element is read, and an untagged enum
-/// would lose the per-entry spans, so the entries are kept as written and
+/// The two list forms cannot be told apart before the first element is read, and an untagged
+/// enum would lose the per-entry spans, so the entries are kept as written and
 /// [`crate::validate`] decides (and reports a list that mixes numbers and rows).
 #[derive(Debug)]
-pub struct MatrixSpec(pub Vec<Spanned<Entry>>);
+pub enum MatrixSpec {
+    /// One number `s`: `s I` for a weight (of the size the model gives it), a 1x1 matrix for
+    /// `A` or `B`.
+    Scalar(f64),
+    /// A list of numbers or of rows.
+    List(Vec<Spanned<Entry>>),
+}
 
 /// One element of a [`MatrixSpec`].
 #[derive(Debug)]
@@ -190,7 +197,7 @@ fn entries<'de, A: SeqAccess<'de>>(mut seq: A) -> Result<MatrixSpec, A::Error> {
     while let Some(e) = seq.next_element::<Spanned<Entry>>()? {
         out.push(e);
     }
-    Ok(MatrixSpec(out))
+    Ok(MatrixSpec::List(out))
 }
 
 struct MatrixVisitor;
@@ -198,7 +205,16 @@ struct MatrixVisitor;
 impl<'de> Visitor<'de> for MatrixVisitor {
     type Value = MatrixSpec;
     fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-        f.write_str("a list of numbers (a diagonal) or a list of rows")
+        f.write_str("a number, a list of numbers (a diagonal) or a list of rows")
+    }
+    fn visit_f64<E: de::Error>(self, v: f64) -> Result<MatrixSpec, E> {
+        Ok(MatrixSpec::Scalar(v))
+    }
+    fn visit_i64<E: de::Error>(self, v: i64) -> Result<MatrixSpec, E> {
+        Ok(MatrixSpec::Scalar(v as f64))
+    }
+    fn visit_u64<E: de::Error>(self, v: u64) -> Result<MatrixSpec, E> {
+        Ok(MatrixSpec::Scalar(v as f64))
     }
     fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<MatrixSpec, A::Error> {
         entries(seq)
@@ -207,7 +223,7 @@ impl<'de> Visitor<'de> for MatrixVisitor {
 
 impl<'de> Deserialize<'de> for MatrixSpec {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        d.deserialize_seq(MatrixVisitor)
+        d.deserialize_any(MatrixVisitor)
     }
 }
 
@@ -248,6 +264,15 @@ impl<'de> Visitor<'de> for TerminalVisitor {
     type Value = TerminalSpec;
     fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
         f.write_str(r#""Q", "dare", or a matrix"#)
+    }
+    fn visit_f64<E: de::Error>(self, v: f64) -> Result<TerminalSpec, E> {
+        MatrixVisitor.visit_f64(v).map(TerminalSpec::Matrix)
+    }
+    fn visit_i64<E: de::Error>(self, v: i64) -> Result<TerminalSpec, E> {
+        MatrixVisitor.visit_i64(v).map(TerminalSpec::Matrix)
+    }
+    fn visit_u64<E: de::Error>(self, v: u64) -> Result<TerminalSpec, E> {
+        MatrixVisitor.visit_u64(v).map(TerminalSpec::Matrix)
     }
     fn visit_str<E: de::Error>(self, v: &str) -> Result<TerminalSpec, E> {
         Ok(TerminalSpec::Keyword(v.to_owned()))

@@ -1,5 +1,5 @@
-//! Matrices as written: a list of rows, or a list of numbers for a diagonal; weights with
-//! their size, symmetry and definiteness.
+//! Matrices as written: a list of rows, a list of numbers for a diagonal, or one number (`s I`
+//! for a weight, 1x1 for the model); weights with their size, symmetry and definiteness.
 
 use nalgebra::{DMatrix, DVector};
 use toml::Spanned;
@@ -25,7 +25,14 @@ fn read_matrix(
     whole: &Spanned<()>,
     allow_diagonal: bool,
 ) -> Option<DMatrix<f64>> {
-    let entries = &m.0;
+    let entries = match m {
+        MatrixSpec::Scalar(x) => {
+            let what = if allow_diagonal { "weights" } else { "entries" };
+            return finite(cx, || name.to_owned(), *x, whole.span(), what)
+                .then(|| DMatrix::from_element(1, 1, *x));
+        }
+        MatrixSpec::List(entries) => entries,
+    };
     if entries.is_empty() {
         cx.err(whole.span(), format!("{name} is empty"));
         return None;
@@ -144,7 +151,10 @@ pub(super) fn weight_matrix(
     what: &str,
     def: Definite,
 ) -> Option<DMatrix<f64>> {
-    let w = read_matrix(cx, name, m, whole, true)?;
+    let mut w = read_matrix(cx, name, m, whole, true)?;
+    if let (MatrixSpec::Scalar(s), Some(n)) = (m, dim) {
+        w = DMatrix::identity(n, n) * *s;
+    }
     let span = whole.span();
     if let Some(n) = dim {
         if w.nrows() != n || w.ncols() != n {
@@ -224,5 +234,31 @@ pub(super) fn weight_matrix(
             None
         }
         _ => Some(w),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    const LISTS: &str = "horizon = 5\n[model]\nA = [[1.0, 0.1], [0.0, 1.0]]\nB = [[0.0], [0.1]]\n\
+                         [cost]\nQ = [2.0, 2.0]\nR = [0.1]\nP = [[3.0, 0.0], [0.0, 3.0]]\n";
+
+    #[test]
+    fn a_number_is_a_multiple_of_the_identity_for_a_weight() {
+        let numbers = LISTS
+            .replace("Q = [2.0, 2.0]", "Q = 2")
+            .replace("R = [0.1]", "R = 0.1")
+            .replace("P = [[3.0, 0.0], [0.0, 3.0]]", "P = 3.0");
+        let (a, b) = (crate::prepare(LISTS, "f.toml"), crate::prepare(&numbers, "f.toml"));
+        let (a, b) = (a.unwrap().problem, b.unwrap().problem);
+        assert_eq!((&a.q, &a.r, &a.p), (&b.q, &b.r, &b.p));
+        let generated = |s: &str| crate::generate(s, "f.toml").unwrap().to_string();
+        assert_eq!(generated(LISTS), generated(&numbers));
+    }
+
+    #[test]
+    fn a_number_is_a_one_by_one_model_matrix() {
+        let source = "horizon = 5\n[model]\nA = 0.9\nB = 1\n[cost]\nQ = 1.0\nR = 0.1\n";
+        let p = crate::prepare(source, "f.toml").unwrap().problem;
+        assert_eq!((p.nx(), p.nu(), p.a[(0, 0)], p.b[(0, 0)]), (1, 1, 0.9, 1.0));
     }
 }

@@ -42,12 +42,12 @@ pub(super) fn check_range(cx: &mut Ctx, spec: &Spec) {
     let mut values: Vec<Spanned<f64>> = Vec::new();
     let (model, cost) = (spec.model.get_ref(), spec.cost.get_ref());
     let terminal = cost.p.as_ref().and_then(|p| match p.get_ref() {
-        TerminalSpec::Matrix(m) => Some(m),
+        TerminalSpec::Matrix(m) => Some((m, p.span())),
         TerminalSpec::Keyword(_) => None,
     });
-    let matrices = [&model.a, &model.b, &cost.q, &cost.r].map(Spanned::get_ref);
-    for m in matrices.into_iter().chain(terminal) {
-        matrix_entries(m, &mut values);
+    let matrices = [&model.a, &model.b, &cost.q, &cost.r].map(|m| (m.get_ref(), m.span()));
+    for (m, span) in matrices.into_iter().chain(terminal) {
+        matrix_entries(m, span, &mut values);
     }
     let c = &spec.constraints;
     let vectors = [
@@ -92,10 +92,14 @@ pub(super) fn check_range(cx: &mut Ctx, spec: &Spec) {
     }
 }
 
-/// Every number of a matrix as written, each with its place: the entries of its rows, or the
-/// numbers of a diagonal.
-fn matrix_entries(m: &MatrixSpec, out: &mut Vec<Spanned<f64>>) {
-    for e in &m.0 {
+/// Every number of a matrix as written (at `span`), each with its place: the entries of its
+/// rows, the numbers of a diagonal, or the one number.
+fn matrix_entries(m: &MatrixSpec, span: Range<usize>, out: &mut Vec<Spanned<f64>>) {
+    let entries = match m {
+        MatrixSpec::Scalar(x) => return out.push(Spanned::new(span, *x)),
+        MatrixSpec::List(entries) => entries,
+    };
+    for e in entries {
         match e.get_ref() {
             Entry::Row(row) => out.extend(row.iter().cloned()),
             Entry::Number(x) => out.push(Spanned::new(e.span(), *x)),
