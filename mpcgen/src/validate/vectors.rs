@@ -85,7 +85,11 @@ pub(super) fn bounds(
     let entry_span = |v: &Option<Spanned<Vec<Spanned<f64>>>>, i: usize| {
         v.as_ref().map(|v| v.get_ref()[i].span())
     };
-    if let (Some(l), Some(h)) = (&l, &h) {
+    // The lengths can differ only while the model's size is unknown (itself an error); the
+    // pairs are compared once they line up.
+    if let (Some(l), Some(h)) = (&l, &h)
+        && l.len() == h.len()
+    {
         for i in 0..l.len() {
             if l[i] == f64::INFINITY {
                 let span = entry_span(lo, i).unwrap_or(0..0);
