@@ -5,7 +5,7 @@
 //! 1. the f32 solver (eps 1e-3) against the f64 solver (eps 1e-3) at N = 10 and 40, condensed
 //!    in the inputs and with `feedback = "lqr"`: iterations, and the first-input error of each
 //!    against the tight f64 answer;
-//! 2. iterations of the f64 solver at N = 10 with ladders of 7, 13 and 19 rungs, and the bytes
+//! 2. iterations of the f64 solver at N = 10 with ladders of 6, 12 and 18 rungs, and the bytes
 //!    each costs.
 //!
 //! `cargo run --release -p generated-example --example f32_and_ladders`

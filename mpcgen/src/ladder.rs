@@ -1,7 +1,8 @@
 //! Stage 4: the ladder of penalties and the Cholesky factor of each rung's KKT matrix.
 //!
 //! The generated solver never factorises anything: a change of rho moves an index along
-//! `rho_i = rho_min * ratio^i`, `ratio = 10^(1/steps_per_decade)`, and uses the factor of
+//! `rho * ratio^k` (the rungs in `[rho_min, rho_max]`, so the initial rho is one of them),
+//! `ratio = 10^(1/steps_per_decade)`, and uses the factor of
 //!
 //! ```text
 //! K_i = 2H + sigma I + rho_i C'C
@@ -31,7 +32,7 @@ pub struct Ladder {
     pub factors: Vec<DMatrix<f64>>,
     /// For each rung, the achieved `||K - LL'||_F / ||K||_F`.
     pub residuals: Vec<f64>,
-    /// Index of the rung the solver starts on (nearest to the requested rho).
+    /// Index of the rung the solver starts on: the requested rho.
     pub initial: usize,
     /// Rungs moved up when rho is raised (at least one, zero for a single rung).
     pub steps_up: usize,
@@ -82,10 +83,12 @@ pub fn rung_values(p: &Problem) -> (Vec<f64>, f64) {
     }
     let ratio = 10f64.powf(1.0 / s.steps_per_decade as f64);
     // Validation refused a ladder whose rungs cannot be counted or exceed MAX_RUNGS.
-    let count = s.rung_count().unwrap_or(1);
-    // Each rung from its index (not by repeated multiplication) so rounding does not drift.
-    let rhos = (0..count)
-        .map(|i| s.rho_min * 10f64.powf(i as f64 / s.steps_per_decade as f64))
+    let (first, count) = s.rungs().unwrap_or((0, 1));
+    // Each rung from its exponent (not by repeated multiplication) so rounding does not drift;
+    // the exponent 0 is rho itself, exactly.
+    let rhos = (first..)
+        .take(count)
+        .map(|k| s.rho * 10f64.powf(k as f64 / f64::from(s.steps_per_decade)))
         .collect();
     (rhos, ratio)
 }
@@ -159,18 +162,24 @@ mod tests {
     use crate::testing::{Lcg, random_problem};
 
     #[test]
-    fn default_ladder_has_nineteen_rungs_and_the_design_steps() {
+    fn the_default_ladder_runs_through_the_initial_rho() {
         let mut rng = Lcg(3);
-        let p = random_problem(&mut rng, 0);
+        let mut p = random_problem(&mut rng, 0);
         let c = crate::condense::condense(&p).unwrap();
         let l = build(&p, &c).unwrap();
-        assert_eq!(l.len(), 19);
-        assert!((l.rhos[0] - 1e-3).abs() < 1e-18);
-        assert!((l.rhos[18] - 1e3).abs() < 1e-9);
+        // 0.7 * 10^(k/3) for k = -8..=9: 1.508e-3 .. 700, inside [1e-3, 1e3].
+        assert_eq!(p.settings.rho, 0.7);
+        assert_eq!((l.len(), l.initial), (18, 8));
+        assert_eq!(l.rhos[l.initial], 0.7);
+        assert!((l.rhos[0] / (0.7 * 10f64.powf(-8.0 / 3.0)) - 1.0).abs() < 1e-15);
+        assert!((l.rhos[17] - 700.0).abs() < 1e-12);
         assert_eq!((l.steps_up, l.steps_down), (1, 3));
-        // rho = 0.7 snaps to 10^(-1/3) * ... the nearest rung on a log scale.
-        assert!((l.rhos[l.initial] / 0.7).ln().abs() <= (l.ratio.ln() / 2.0) + 1e-12);
         assert!((l.effective_tau_decr() - 10.0).abs() < 1e-12);
+        // rho = 1 gives the decades themselves, both ends included.
+        p.settings.rho = 1.0;
+        let l = build(&p, &c).unwrap();
+        assert_eq!((l.len(), l.initial, l.rhos[9]), (19, 9, 1.0));
+        assert!((l.rhos[0] - 1e-3).abs() < 1e-18 && (l.rhos[18] - 1e3).abs() < 1e-9);
     }
 
     #[test]

@@ -49,7 +49,8 @@
 //! "#;
 //! let prepared = mpcgen::prepare(toml, "double_integrator.toml").unwrap();
 //! assert_eq!(prepared.condensed.n_vars, 5);
-//! assert_eq!(prepared.ladder.len(), 19);
+//! assert_eq!(prepared.ladder.len(), 18);
+//! assert_eq!(prepared.ladder.rhos[prepared.ladder.initial], 0.7);
 //!
 //! let err = mpcgen::prepare(&toml.replace("R = [0.1]", "R = [0.1, 0.2]"), "bad.toml").unwrap_err();
 //! assert!(err.to_string().starts_with("bad.toml:8:5: cost.R is 2x2 but the model has 1 input"));

@@ -29,8 +29,6 @@ pub struct Summary {
     pub rho_range: (f64, f64),
     /// The rung the solver starts on.
     pub initial_rho: f64,
-    /// The rho the file asked for.
-    pub requested_rho: f64,
     /// What one raise and one lowering of rho really do.
     pub effective_tau: (f64, f64),
     /// Bytes of the factor tables in f64.
@@ -63,7 +61,6 @@ impl Summary {
             rungs: ladder.len(),
             rho_range: (ladder.rhos[0], ladder.rhos[ladder.len() - 1]),
             initial_rho: ladder.rhos[ladder.initial],
-            requested_rho: problem.settings.rho,
             effective_tau: (ladder.effective_tau_incr(), ladder.effective_tau_decr()),
             factor_bytes_f64: ladder.table_bytes(8),
             factor_bytes_f32: ladder.table_bytes(4),
@@ -100,8 +97,11 @@ impl fmt::Display for Summary {
         )?;
         writeln!(
             f,
-            "ladder            {} rungs, rho {:e} .. {:e}, starts at {} (the rung nearest rho = {})",
-            self.rungs, self.rho_range.0, self.rho_range.1, self.initial_rho, self.requested_rho
+            "ladder            {} rungs, rho {} .. {}, starts at rho = {}",
+            self.rungs,
+            short(self.rho_range.0),
+            short(self.rho_range.1),
+            self.initial_rho
         )?;
         writeln!(
             f,
@@ -125,4 +125,12 @@ impl fmt::Display for Summary {
         }
         Ok(())
     }
+}
+
+/// A rung to four significant digits: `1.508e-3`, `7e2`.
+fn short(x: f64) -> String {
+    let text = format!("{x:.3e}");
+    let (mantissa, exponent) = text.split_once('e').unwrap_or((&text, "0"));
+    let mantissa = mantissa.trim_end_matches('0').trim_end_matches('.');
+    format!("{mantissa}e{exponent}")
 }

@@ -20,7 +20,7 @@ use crate::error::{Error, Location};
 use crate::spec::Spec;
 
 pub use crate::spec::{Feedback, Method, Scalar};
-pub use settings::rung_count;
+pub use settings::rungs;
 
 /// Largest number of states accepted. Condensing costs `O(N^2 nx^2 nu)` operations (about 10 s
 /// in release at the limits nx = 400, nu = 2, N = 200), and the model's tables, emitted as
@@ -128,18 +128,19 @@ pub struct Settings {
     pub scalar: Scalar,
     /// Decision variable of the condensed QP.
     pub feedback: Feedback,
-    /// Smallest rung, > 0.
+    /// No rung lies below it, > 0.
     pub rho_min: f64,
-    /// Largest rung, > rho_min.
+    /// No rung lies above it, > rho_min.
     pub rho_max: f64,
     /// Rungs per decade, >= 1.
     pub steps_per_decade: u32,
 }
 
 impl Settings {
-    /// Rungs on the ladder these settings describe (see [`rung_count`]).
-    pub fn rung_count(&self) -> Option<usize> {
-        rung_count(self.steps_per_decade, self.rho_min, self.rho_max)
+    /// The adaptive ladder these settings describe, as `(first exponent, rungs)` (see
+    /// [`rungs`]).
+    pub fn rungs(&self) -> Option<(i64, usize)> {
+        rungs(self.steps_per_decade, self.rho, self.rho_min, self.rho_max)
     }
 }
 

@@ -30,7 +30,7 @@ fn check_summarises_the_quadcopter() {
         "horizon (N)       10",
         "variables         40",
         "constraint rows   70 (40 input rows + 30 state rows)",
-        "ladder            19 rungs",
+        "ladder            18 rungs, rho 1.508e-3 .. 7e2, starts at rho = 0.7",
     ] {
         assert!(text.contains(line), "missing {line:?} in\n{text}");
     }

@@ -85,7 +85,8 @@ fn falling(speed: f64) -> [f64; 12] {
 }
 
 /// Both certificates are sound and the box one is quick: across the edge of feasibility the
-/// solver's verdict is Clarabel's, and an infeasible state is proved so at the first check.
+/// solver's verdict is Clarabel's, and an infeasible state is proved so at the first check (at
+/// the second within 2 mm of the edge).
 macro_rules! verdict_matches_clarabel {
     ($test:ident, $m:ident, $file:literal) => {
         #[test]
@@ -117,7 +118,10 @@ macro_rules! verdict_matches_clarabel {
                         $m::Status::PrimalInfeasible,
                         "x0 {x0:?}: {info:?}"
                     );
-                    assert_eq!(info.iterations, 10, "x0 {x0:?}: {info:?}");
+                    // At the first check (10 iterations); within 2 mm of the edge (1.15 m/s,
+                    // where full thrust leaves z_1 2.0 mm below the floor), at the second.
+                    let checks = if margin < -2e-3 { 10 } else { 20 };
+                    assert!(info.iterations <= checks, "x0 {x0:?}: {info:?}");
                     infeasible += 1;
                 }
             }

@@ -65,13 +65,18 @@ const REALS: &[Real] = &[
     ("ladder.rho_max", |s| ladder(s)?.rho_max.as_ref(), Rule::Positive, |s| &mut s.rho_max),
 ];
 
-/// The rungs from `rho_min` to `rho_max` (inclusive, up to rounding) with `steps_per_decade`
-/// rungs per factor of ten; `None` where that many could not be counted (a ladder of more than
-/// `usize::MAX` rungs).
-pub fn rung_count(steps_per_decade: u32, rho_min: f64, rho_max: f64) -> Option<usize> {
-    let steps = (f64::from(steps_per_decade) * (rho_max / rho_min).log10() + 1e-9).floor();
+/// The ladder through `rho`: the rungs `rho * 10^(k / steps_per_decade)` for the integers `k`
+/// whose rung lies in `[rho_min, rho_max]` (up to rounding), as the first such `k` and their
+/// number; `None` where they cannot be counted (no rung, or more than `usize::MAX`). Anchoring
+/// at `rho` makes the initial rho a rung, whatever the ends.
+pub fn rungs(steps_per_decade: u32, rho: f64, rho_min: f64, rho_max: f64) -> Option<(i64, usize)> {
+    let steps = f64::from(steps_per_decade);
+    let first = (steps * (rho_min / rho).log10() - 1e-9).ceil();
+    let last = (steps * (rho_max / rho).log10() + 1e-9).floor();
+    let count = last - first + 1.0;
     // Saturating float-to-int: a ratio of 1e308 must not wrap into a small count.
-    (steps >= 0.0 && steps < usize::MAX as f64).then(|| steps as usize + 1)
+    let countable = first.abs() < 1e15 && count >= 1.0 && count < usize::MAX as f64;
+    countable.then_some((first as i64, count as usize))
 }
 
 /// Reads and checks `[solver]`; `None` when any key is out of range (each one reported).
@@ -161,22 +166,25 @@ fn ladder_is_sound(cx: &mut Ctx, s: &SolverSpec, out: &Settings) -> bool {
         );
         return false;
     }
-    let rungs = out.rung_count();
-    if rungs.is_none_or(|n| n > MAX_RUNGS) {
-        let many = rungs.map_or_else(|| "too many".to_owned(), |n| n.to_string());
-        cx.err(
-            first(&[steps, span(rho_min), span(rho_max)]),
-            format!("the ladder would have {many} rungs, more than the limit of {MAX_RUNGS}"),
-        );
-        return false;
+    if out.method == Method::Fixed {
+        return true;
     }
-    if out.method == Method::Adaptive && !(out.rho_min..=out.rho_max).contains(&out.rho) {
+    if !(out.rho_min..=out.rho_max).contains(&out.rho) {
         cx.err(
             first(&[span(s.rho.as_ref()), span(rho_min)]),
             format!(
                 "solver.rho = {} lies outside the ladder [rho_min, rho_max] = [{}, {}]",
                 out.rho, out.rho_min, out.rho_max
             ),
+        );
+        return false;
+    }
+    let rungs = out.rungs().map(|(_, count)| count);
+    if rungs.is_none_or(|n| n > MAX_RUNGS) {
+        let many = rungs.map_or_else(|| "too many".to_owned(), |n| n.to_string());
+        cx.err(
+            first(&[steps, span(rho_min), span(rho_max)]),
+            format!("the ladder would have {many} rungs, more than the limit of {MAX_RUNGS}"),
         );
         return false;
     }
