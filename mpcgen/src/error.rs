@@ -179,7 +179,7 @@ impl fmt::Display for Diagnostic {
 
 /// Everything that was wrong with one problem file, in file order: the first [`MAX_SHOWN`]
 /// problems, and how many more there were.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Error {
     diagnostics: Vec<Diagnostic>,
     omitted: usize,
@@ -223,6 +223,8 @@ impl Error {
         self.omitted
     }
 }
+
+impl std::error::Error for Error {}
 
 impl From<Diagnostic> for Error {
     fn from(d: Diagnostic) -> Self {
