@@ -132,11 +132,7 @@ fn gram(
                 _ if k == j => DMatrix::identity(nu, nu),
                 _ => DMatrix::zeros(nu, nu),
             };
-            x[k + 1] = if k == j {
-                p.b.clone()
-            } else {
-                &a_k * &x[k]
-            };
+            x[k + 1] = if k == j { p.b.clone() } else { &a_k * &x[k] };
         }
         let mut lambda = terminal * &x[horizon];
         for k in (j..horizon).rev() {

@@ -282,7 +282,10 @@ mod tests {
         assert_eq!((l.line, l.column), (2, start + 1));
         assert!(l.source_line.starts_with("...") && l.source_line.ends_with("..."));
         assert_eq!(l.source_line.chars().count(), MAX_EXCERPT + 6);
-        assert_eq!(&l.source_line[l.caret..l.caret + 3], &line[start..start + 3]);
+        assert_eq!(
+            &l.source_line[l.caret..l.caret + 3],
+            &line[start..start + 3]
+        );
         let rendered = d.to_string();
         let caret_line = rendered.lines().last().unwrap();
         assert_eq!(caret_line.find('^'), Some(4 + l.caret));
@@ -296,7 +299,10 @@ mod tests {
     #[test]
     fn a_short_line_is_shown_whole() {
         let d = Diagnostic::new("f.toml", "a = 1\nb = nan\n", Some(10..13), "bad");
-        assert_eq!(d.to_string(), "f.toml:2:5: bad\n  |\n2 | b = nan\n  |     ^^^");
+        assert_eq!(
+            d.to_string(),
+            "f.toml:2:5: bad\n  |\n2 | b = nan\n  |     ^^^"
+        );
     }
 
     #[test]

@@ -99,7 +99,7 @@ pub fn build(p: &Problem, c: &Condensed) -> Result<Ladder, Error> {
     let (rhos, ratio) = rung_values(p);
     let n = c.n_vars;
     let base = &c.h * 2.0 + DMatrix::<f64>::identity(n, n) * s.sigma;
-        let mut factors = Vec::with_capacity(rhos.len());
+    let mut factors = Vec::with_capacity(rhos.len());
     let mut residuals = Vec::with_capacity(rhos.len());
     for &rho in &rhos {
         let k = &base + &c.ctc * rho;

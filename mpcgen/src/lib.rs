@@ -56,6 +56,10 @@
 //! assert!(err.to_string().starts_with("bad.toml:8:5: cost.R is 2x2 but the model has 1 input"));
 //! ```
 //!
+//! Three routes lead to the same generated items: the proc macro `mpc_solver!` (crate
+//! `mpcgen-macros`, over [`generate`]), the `mpcgen emit` command (over [`emit_source`]), and
+//! [`Builder`] in a build script, which writes the file into `OUT_DIR`.
+//!
 //! ## Feature flags
 //!
 //! - `cli` (default): the `mpcgen` command-line tool and its `clap` dependency. The proc-macro
@@ -66,6 +70,7 @@
 pub mod algorithm {
     #![doc = include_str!("../ALGORITHM.md")]
 }
+pub mod builder;
 #[cfg(feature = "cli")]
 pub mod cli;
 pub mod condense;
@@ -81,6 +86,7 @@ pub mod validate;
 #[cfg(test)]
 mod testing;
 
+pub use builder::Builder;
 pub use condense::Condensed;
 pub use error::{Diagnostic, Error, Location};
 pub use ladder::Ladder;

@@ -54,7 +54,9 @@ fn every_invalid_fixture_gives_its_located_errors() {
 fn a_model_past_the_state_limit_is_refused_at_its_key() {
     let nx = mpcgen::validate::MAX_STATES + 1;
     let row = |i: usize| {
-        let cells: Vec<&str> = (0..nx).map(|j| if i == j { "1.0" } else { "0.0" }).collect();
+        let cells: Vec<&str> = (0..nx)
+            .map(|j| if i == j { "1.0" } else { "0.0" })
+            .collect();
         format!("[{}]", cells.join(", "))
     };
     let a: Vec<String> = (0..nx).map(row).collect();

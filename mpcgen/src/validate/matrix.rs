@@ -248,7 +248,10 @@ mod tests {
             .replace("Q = [2.0, 2.0]", "Q = 2")
             .replace("R = [0.1]", "R = 0.1")
             .replace("P = [[3.0, 0.0], [0.0, 3.0]]", "P = 3.0");
-        let (a, b) = (crate::prepare(LISTS, "f.toml"), crate::prepare(&numbers, "f.toml"));
+        let (a, b) = (
+            crate::prepare(LISTS, "f.toml"),
+            crate::prepare(&numbers, "f.toml"),
+        );
         let (a, b) = (a.unwrap().problem, b.unwrap().problem);
         assert_eq!((&a.q, &a.r, &a.p), (&b.q, &b.r, &b.p));
         let generated = |s: &str| crate::generate(s, "f.toml").unwrap().to_string();
