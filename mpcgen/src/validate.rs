@@ -146,8 +146,10 @@ impl Settings {
 
 impl Default for Settings {
     /// The a-ADMM paper's Table 1 (mu = 10, tau_incr = 2, tau_decr = 10, eps_rel = 1e-4,
-    /// max_iter = 1000, zero start), except eps_abs = 1e-4 instead of 1e-2: on the quadcopter
-    /// closed loop 1e-2 leaves first-input errors of several 1e-2 (BENCHMARKS.md).
+    /// max_iter = 1000), except eps_abs = 1e-4 instead of 1e-2 (on the quadcopter closed loop
+    /// 1e-2 leaves first-input errors of several 1e-2) and a warm start instead of the zero
+    /// start (on the quadcopter closed loop it cuts p95 iterations from 25 to 15 at N = 10 and
+    /// to 2 at N = 40; on unrelated states it costs nothing); BENCHMARKS.md has the figures.
     fn default() -> Self {
         Self {
             method: Method::Adaptive,
@@ -158,7 +160,7 @@ impl Default for Settings {
             eps_rel: 1e-4,
             eps_prim_inf: 1e-4,
             max_iter: 1000,
-            warm_start: false,
+            warm_start: true,
             mu: 10.0,
             tau_incr: 2.0,
             tau_decr: 10.0,

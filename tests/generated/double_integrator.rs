@@ -78,7 +78,7 @@ mod solver {
             eps_rel: 0.0001,
             eps_prim_inf: 0.0001,
             max_iter: 1000,
-            warm_start: false,
+            warm_start: true,
         };
         /// Whether [`Solver::solve`] accepts these settings: the three tolerances positive
         /// and finite, `max_iter` at least 1 (the rules of the problem file).
