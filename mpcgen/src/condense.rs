@@ -81,6 +81,18 @@ pub fn condense(p: &Problem) -> Result<Condensed, Error> {
     let ctc = gram(p, &select, &select, &DMatrix::identity(p.nu(), p.nu()));
     let (lower, upper) = bound_vectors(p, &kept_states);
 
+    if h.iter().chain(ctc.iter()).any(|x| !x.is_finite()) {
+        return Err(p
+            .locations
+            .a
+            .error(format!(
+                "the condensed matrices overflow f64: the products of model.A and model.B over \
+                 the horizon of {} reach infinity; rescale the states and inputs (or shorten the \
+                 horizon)",
+                p.horizon
+            ))
+            .into());
+    }
     let eig = h.clone().symmetric_eigenvalues();
     let (lo, hi) = (eig.min(), eig.max());
     if !(lo > 0.0) || h.clone().cholesky().is_none() {

@@ -182,6 +182,8 @@ pub struct Locations {
     pub sigma: Location,
     /// `horizon`.
     pub horizon: Location,
+    /// `model.A` (its powers over the horizon make the condensed matrices).
+    pub a: Location,
 }
 
 struct Ctx<'a> {
@@ -274,6 +276,7 @@ pub fn validate(spec: &Spec, source: &str, file: &str) -> Result<Problem, Error>
         r: cx.loc(cost.r.span()),
         sigma: cx.loc(sigma_span(spec)),
         horizon: cx.loc(spec.horizon.span()),
+        a: cx.loc(model.a.span()),
     };
     if !cx.found.is_empty() {
         return Err(Error::at_spans(file, source, cx.found));
