@@ -1,0 +1,81 @@
+"""The table of mpcgen against DAQP and qpOASES on the same QPs: python3 compare.py DIR RESULTS.
+
+Reads DIR/{mpcgen,daqp,qpoases}_nN.txt and the exact first inputs in DIR/qp_nN.txt, and
+writes RESULTS/peers.md and RESULTS/peers.csv: per horizon and solver the median, p95 and max
+time per QP, the worst first-input error, the share of QPs whose first input is within 1e-6 of
+the exact one, and mpcgen's time ratios to DAQP's own solve_time.
+"""
+
+import csv
+import sys
+from pathlib import Path
+
+import numpy as np
+
+HORIZONS = (10, 20, 30, 40)
+SOLVERS = ("mpcgen", "daqp", "daqp_internal", "qpoases")
+NAMES = {
+    "mpcgen": "mpcgen a-ADMM (defaults, warm)",
+    "daqp": "DAQP (update + solve, wall)",
+    "daqp_internal": "DAQP (its solve_time)",
+    "qpoases": "qpOASES (hotstart)",
+}
+
+
+def exact_inputs(path):
+    lines = path.read_text().splitlines()
+    n, m, qps, nu, _identity, _steps = (int(v) for v in lines[0].split())
+    at = 1 + n + m
+    return np.array([[float(v) for v in lines[at + 4 * k + 3].split()] for k in range(qps)])
+
+
+def results(path):
+    rows = np.array([[float(v) for v in line.split()] for line in path.read_text().splitlines()])
+    return rows[:, 0], rows[:, 1:]
+
+
+def main():
+    out = Path(sys.argv[1] if len(sys.argv) > 1 else "bench/peers/out")
+    dest = Path(sys.argv[2] if len(sys.argv) > 2 else "bench/results")
+    table, lines = [], []
+    for horizon in HORIZONS:
+        exact = exact_inputs(out / f"qp_n{horizon}.txt")
+        stats = {}
+        for solver in SOLVERS:
+            path = out / f"{solver}_n{horizon}.txt"
+            if not path.exists():
+                continue
+            micros, inputs = results(path)
+            error = np.abs(inputs - exact).max(axis=1)
+            error[np.isnan(error)] = np.inf
+            stats[solver] = (
+                np.median(micros),
+                np.percentile(micros, 95, method="inverted_cdf"),
+                micros.max(),
+                error.max(),
+                np.mean(error <= 1e-6),
+            )
+        for solver, (median, p95, worst, error, exact_share) in stats.items():
+            ratios = ("", "", "")
+            # Against DAQP's own solve_time: the stricter yardstick (no Python call in it).
+            if "daqp_internal" in stats and solver == "mpcgen":
+                d = stats["daqp_internal"]
+                ratios = tuple(f"{a / b:.2f}" for a, b in zip((median, p95, worst), d[:3]))
+            table.append([horizon, NAMES[solver], f"{median:.2f}", f"{p95:.2f}", f"{worst:.2f}",
+                          f"{error:.1e}", f"{100 * exact_share:.1f}", *ratios])
+    header = ["N", "solver", "median µs", "p95 µs", "max µs", "worst |u0 - u0*|",
+              "% within 1e-6", "median ÷ DAQP", "p95 ÷ DAQP", "max ÷ DAQP"]
+    with open(dest / "peers.csv", "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(header)
+        writer.writerows(table)
+    lines.append("| " + " | ".join(header) + " |")
+    lines.append("|" + "---|" * len(header))
+    for row in table:
+        lines.append("| " + " | ".join(str(v) for v in row) + " |")
+    (dest / "peers.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()

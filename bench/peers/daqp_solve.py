@@ -1,0 +1,72 @@
+"""DAQP on the benchmark's QPs: python3 daqp_solve.py DIR.
+
+Reads DIR/qp_nN.txt (written by `cargo run --release -p mpcgen-bench --bin peers`) and flies
+each closed loop as DAQP's embedded interface is meant to be used: `Model.setup` once per loop
+(H and C do not change), then `update` of f and the bounds and `solve` for every QP, from
+DAQP's default cold start. Best of three rounds per QP, it writes DIR/daqp_nN.txt (the wall
+time of update + solve, which includes the Python call overhead) and DIR/daqp_internal_nN.txt
+(DAQP's own solve_time, which leaves out work done in update), each line the time in
+microseconds and the first input.
+"""
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import daqp
+
+ROUNDS = 3
+HORIZONS = (10, 20, 30, 40)
+# DAQP takes a large finite number for a missing bound.
+FREE = 1e30
+
+
+def read(path):
+    rows = [np.array(line.split(), dtype=float) for line in path.read_text().splitlines()]
+    n, m, qps, nu, identity, steps = (int(v) for v in rows[0])
+    h = np.vstack(rows[1 : 1 + n])
+    c = np.vstack(rows[1 + n : 1 + n + m])
+    at = 1 + n + m
+    problems = []
+    for k in range(qps):
+        q, lo, hi, exact = rows[at + 4 * k : at + 4 * k + 4]
+        problems.append((q, lo, hi, exact))
+    return n, nu, bool(identity), steps, h, c, problems
+
+
+def main():
+    out = Path(sys.argv[1] if len(sys.argv) > 1 else "bench/peers/out")
+    for horizon in HORIZONS:
+        n, nu, identity, steps, h, c, problems = read(out / f"qp_n{horizon}.txt")
+        # DAQP minimises x'Hx/2 + f'x: the QP's H is doubled. With the input rows of C the
+        # identity, they are DAQP's simple bounds (its first len(bupper) - rows entries).
+        a = np.ascontiguousarray(c[n:] if identity else c)
+        h2 = 2.0 * h
+        bounds = [(np.clip(lo, -FREE, FREE), np.clip(hi, -FREE, FREE)) for _, lo, hi, _ in problems]
+        wall = np.full(len(problems), np.inf)
+        internal = np.full(len(problems), np.inf)
+        first = np.full((len(problems), nu), np.nan)
+        for _ in range(ROUNDS):
+            for start in range(0, len(problems), steps):
+                model = daqp.Model()
+                q0 = problems[start][0]
+                lo0, hi0 = bounds[start]
+                model.setup(h2, q0, a, hi0, lo0)
+                for k in range(start, min(start + steps, len(problems))):
+                    lo, hi = bounds[k]
+                    t0 = time.perf_counter()
+                    model.update(f=problems[k][0], bupper=hi, blower=lo)
+                    x, _, flag, info = model.solve()
+                    t1 = time.perf_counter()
+                    wall[k] = min(wall[k], (t1 - t0) * 1e6)
+                    internal[k] = min(internal[k], info["solve_time"] * 1e6)
+                    first[k] = x[:nu] if flag >= 1 else np.nan
+        for name, times in (("daqp", wall), ("daqp_internal", internal)):
+            lines = [" ".join(f"{v:e}" for v in [t, *u]) for t, u in zip(times, first)]
+            (out / f"{name}_n{horizon}.txt").write_text("\n".join(lines) + "\n")
+        print(f"DAQP, N = {horizon}: {len(problems)} QPs", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()

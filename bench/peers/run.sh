@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# mpcgen against DAQP and qpOASES on the benchmark's 1050 closed-loop QPs per horizon, in one
+# run: bash bench/peers/run.sh (from the repository root). Needs python3 (with venv) and a C++
+# compiler; installs DAQP, numpy and qpOASES (the cmeel build of the C++ library) from PyPI
+# into bench/peers/.venv. Writes bench/results/peers.md and peers.csv.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+here=bench/peers
+out=$here/out
+mkdir -p "$out"
+if [ ! -x "$here/.venv/bin/python" ]; then
+  python3 -m venv "$here/.venv"
+fi
+"$here/.venv/bin/pip" install --quiet -r "$here/requirements.txt"
+prefix=$("$here/.venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/cmeel.prefix
+c++ -O2 -std=c++17 -I"$prefix/include" "$here/qpoases_solve.cpp" -L"$prefix/lib" -lqpOASES \
+  -Wl,-rpath,"$prefix/lib" -o "$out/qpoases_solve"
+cargo run --release -p mpcgen-bench --bin peers -- "$out"
+"$here/.venv/bin/python" "$here/daqp_solve.py" "$out"
+"$out/qpoases_solve" "$out"
+"$here/.venv/bin/python" "$here/compare.py" "$out" bench/results
