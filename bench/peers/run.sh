@@ -2,7 +2,7 @@
 # mpcgen against DAQP and qpOASES on the benchmark's 1050 closed-loop QPs per horizon, in one
 # run: bash bench/peers/run.sh (from the repository root). Needs python3 (with venv) and a C++
 # compiler; installs DAQP, numpy and qpOASES (the cmeel build of the C++ library) from PyPI
-# into bench/peers/.venv. Writes bench/results/peers.md and peers.csv.
+# into bench/peers/.venv. Writes bench/results/peers.md, peers.csv and figure4_active_set.svg.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 here=bench/peers
@@ -19,3 +19,4 @@ cargo run --release -p mpcgen-bench --bin peers -- "$out"
 "$here/.venv/bin/python" "$here/daqp_solve.py" "$out"
 "$out/qpoases_solve" "$out"
 "$here/.venv/bin/python" "$here/compare.py" "$out" bench/results
+cargo run --release -p mpcgen-bench --bin peers -- plot "$out" bench/results

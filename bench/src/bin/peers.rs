@@ -7,12 +7,16 @@
 //! mpcgen's a-ADMM at its defaults (eps 1e-4, warm start) over every loop, best of three rounds
 //! per QP, and writes `DIR/mpcgen_nN.txt`: per QP the time in µs and the first input. DAQP and
 //! qpOASES (`bench/peers/`) read the first file and write theirs in the second's format.
+//!
+//! `peers plot DIR RESULTS` then draws `RESULTS/figure4_active_set.svg`: Figure 4 (cumulative
+//! solve time on the loop from x0 = 0) for mpcgen, DAQP and qpOASES from those files.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
 
 use mpcgen_bench::generated::{aadmm_n10, aadmm_n20, aadmm_n30, aadmm_n40};
+use mpcgen_bench::plot::{self, Panel};
 use mpcgen_bench::{Generated, Trajectory, prepared, quad_starts};
 use mpcgen_tests::StateQp;
 
@@ -89,10 +93,59 @@ fn horizon<G: Generated + 'static>(dir: &std::path::Path) {
     eprintln!("N = {n}: {qps} QPs written");
 }
 
+/// The per-QP times of the first loop (x0 = 0) in a solver's results file.
+fn first_loop(path: &std::path::Path) -> Vec<f64> {
+    let text = std::fs::read_to_string(path)
+        .unwrap_or_else(|e| panic!("{}: cannot read the file: {e}", path.display()));
+    text.lines()
+        .take(STEPS)
+        .map(|line| {
+            let micros = line.split_whitespace().next().unwrap_or("nan");
+            micros.parse().unwrap_or(f64::NAN)
+        })
+        .collect()
+}
+
+/// Figure 4 for the active-set peers, from the results files in `dir`.
+fn draw(dir: &std::path::Path, results: &std::path::Path) {
+    let solvers = [
+        ("mpcgen", "mpcgen a-ADMM, eps 1e-4, warm"),
+        ("daqp_internal", "DAQP (its solve_time)"),
+        ("qpoases", "qpOASES (hotstart)"),
+    ];
+    let panels: Vec<Panel> = [10, 20, 30, 40]
+        .into_iter()
+        .map(|n| Panel {
+            horizon: n,
+            lines: solvers
+                .iter()
+                .map(|&(file, label)| (label, first_loop(&dir.join(format!("{file}_n{n}.txt")))))
+                .collect(),
+        })
+        .collect();
+    let title = "Cumulative solve time, closed loop from x0 = 0, against the active-set peers";
+    let path = results.join("figure4_active_set.svg");
+    plot::cumulative(&path, title, "cumulative time [µs]", &panels)
+        .unwrap_or_else(|e| panic!("cannot draw {}: {e}", path.display()));
+}
+
 fn main() {
-    let dir: PathBuf = std::env::args_os()
-        .nth(1)
-        .map(PathBuf::from)
+    let args: Vec<PathBuf> = std::env::args_os().skip(1).map(PathBuf::from).collect();
+    if args.first().is_some_and(|a| a.as_os_str() == "plot") {
+        let dir = args
+            .get(1)
+            .cloned()
+            .unwrap_or_else(|| "bench/peers/out".into());
+        let results = args
+            .get(2)
+            .cloned()
+            .unwrap_or_else(|| "bench/results".into());
+        draw(&dir, &results);
+        return;
+    }
+    let dir = args
+        .first()
+        .cloned()
         .unwrap_or_else(|| "bench/peers/out".into());
     std::fs::create_dir_all(&dir).unwrap();
     horizon::<aadmm_n10::Solver>(&dir);
