@@ -21,7 +21,7 @@ use mpcgen_bench::generated::{
     lqr_n10, lqr_n20, lqr_n30, lqr_n40, random_30x10_n10, relaxed_n10, relaxed_n20, relaxed_n30,
     relaxed_n40,
 };
-use mpcgen_bench::plot::{self, Panel};
+use mpcgen_bench::plot;
 use mpcgen_bench::tiny::{Tiny, TinySettings};
 use mpcgen_bench::{
     Clarabel, Generated, QpSolver, Record, Summary, Trajectory, prepared, quad_starts, run,
@@ -430,17 +430,12 @@ fn main() {
             |r: &Record| r.iterations[0].iter().map(|&i| f64::from(i)).collect(),
         ),
     ] {
-        let panels: Vec<Panel> = [10, 20, 30, 40]
-            .into_iter()
-            .map(|n| Panel {
-                horizon: n,
-                lines: rows
-                    .iter()
-                    .filter(|r| r.horizon == n && r.in_figures)
-                    .map(|r| (r.solver.as_str(), pick(&r.record)))
-                    .collect(),
-            })
-            .collect();
+        let panels = plot::per_horizon(|n| {
+            rows.iter()
+                .filter(|r| r.horizon == n && r.in_figures)
+                .map(|r| (r.solver.as_str(), pick(&r.record)))
+                .collect()
+        });
         plot::cumulative(&out.join(file), title, label, &panels)
             .unwrap_or_else(|e| panic!("cannot draw {file}: {e}"));
     }

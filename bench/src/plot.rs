@@ -13,6 +13,17 @@ pub struct Panel<'a> {
     pub lines: Vec<(&'a str, Vec<f64>)>,
 }
 
+/// One panel per horizon of the benchmark (N = 10, 20, 30, 40), with the lines `lines(N)`.
+pub fn per_horizon<'a>(lines: impl Fn(usize) -> Vec<(&'a str, Vec<f64>)>) -> Vec<Panel<'a>> {
+    [10, 20, 30, 40]
+        .into_iter()
+        .map(|horizon| Panel {
+            horizon,
+            lines: lines(horizon),
+        })
+        .collect()
+}
+
 /// Distinguishable colours, one per solver row.
 const COLOURS: [RGBColor; 10] = [
     RGBColor(31, 119, 180),

@@ -16,7 +16,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use mpcgen_bench::generated::{aadmm_n10, aadmm_n20, aadmm_n30, aadmm_n40};
-use mpcgen_bench::plot::{self, Panel};
+use mpcgen_bench::plot;
 use mpcgen_bench::{Generated, Trajectory, prepared, quad_starts};
 use mpcgen_tests::StateQp;
 
@@ -113,16 +113,12 @@ fn draw(dir: &std::path::Path, results: &std::path::Path) {
         ("daqp_internal", "DAQP (its solve_time)"),
         ("qpoases", "qpOASES (hotstart)"),
     ];
-    let panels: Vec<Panel> = [10, 20, 30, 40]
-        .into_iter()
-        .map(|n| Panel {
-            horizon: n,
-            lines: solvers
-                .iter()
-                .map(|&(file, label)| (label, first_loop(&dir.join(format!("{file}_n{n}.txt")))))
-                .collect(),
-        })
-        .collect();
+    let panels = plot::per_horizon(|n| {
+        solvers
+            .iter()
+            .map(|&(file, label)| (label, first_loop(&dir.join(format!("{file}_n{n}.txt")))))
+            .collect()
+    });
     let title = "Cumulative solve time, closed loop from x0 = 0, against the active-set peers";
     let path = results.join("figure4_active_set.svg");
     plot::cumulative(&path, title, "cumulative time [µs]", &panels)
