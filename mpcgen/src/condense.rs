@@ -73,12 +73,26 @@ impl Condensed {
 /// Condenses a validated problem. Fails only if `H` is numerically not positive definite.
 pub fn condense(p: &Problem) -> Result<Condensed, Error> {
     let kept_states = kept_states(p);
-    let h = gram(p, &p.q, &p.p, &p.r);
     // The state rows select the kept states at stages 1..N, the input rows are u itself.
     let select = DMatrix::from_fn(p.nx(), p.nx(), |r, c| {
         f64::from(u8::from(r == c && kept_states.contains(&r)))
     });
-    let ctc = gram(p, &select, &select, &DMatrix::identity(p.nu(), p.nu()));
+    let identity = DMatrix::identity(p.nu(), p.nu());
+    let [h, ctc] = grams(
+        p,
+        [
+            Weights {
+                stage: &p.q,
+                terminal: &p.p,
+                input: &p.r,
+            },
+            Weights {
+                stage: &select,
+                terminal: &select,
+                input: &identity,
+            },
+        ],
+    );
     let (lower, upper) = bound_vectors(p, &kept_states);
 
     if h.iter().chain(ctc.iter()).any(|x| !x.is_finite()) {
@@ -109,21 +123,23 @@ pub fn condense(p: &Problem) -> Result<Condensed, Error> {
     })
 }
 
-/// The matrix `M` (n x n) of the quadratic form `V'MV = sum_k x_k' W_k x_k + u_k' R u_k` of the
-/// prediction from x0 = 0 (states k = 1..N with `W_k = stage` before N and `terminal` at N,
-/// inputs k = 0..N-1): `H` for the cost weights, `C'C` for the row selections.
+/// The weights of one quadratic form `sum_k x_k' W_k x_k + u_k' R u_k` of the prediction
+/// (states k = 1..N with `W_k = stage` before N and `terminal` at N, inputs k = 0..N-1).
+struct Weights<'a> {
+    stage: &'a DMatrix<f64>,
+    terminal: &'a DMatrix<f64>,
+    input: &'a DMatrix<f64>,
+}
+
+/// For each set of weights, the matrix `M` (n x n) of its form as `V'MV` from x0 = 0: `H` for
+/// the cost weights, `C'C` for the row selections.
 ///
 /// Block column j is `M` applied to `V = e_j` (v_j = I, the other blocks 0): the states run
-/// forward from `x_{j+1} = B`, the adjoint `lambda_k = W_k x_k - K'R u_k + A_K' lambda_{k+1}`
-/// (from `lambda_N = W_N x_N`) runs back, and block i of the column is `R u_i + B' lambda_{i+1}`.
-/// Only the blocks at and below the diagonal are formed; the others are their mirror images,
-/// so `M` is exactly symmetric.
-fn gram(
-    p: &Problem,
-    stage: &DMatrix<f64>,
-    terminal: &DMatrix<f64>,
-    input: &DMatrix<f64>,
-) -> DMatrix<f64> {
+/// forward from `x_{j+1} = B` (once, for every set), the adjoint
+/// `lambda_k = W_k x_k - K'R u_k + A_K' lambda_{k+1}` (from `lambda_N = W_N x_N`) runs back, and
+/// block i of the column is `R u_i + B' lambda_{i+1}`. Only the blocks at and below the
+/// diagonal are formed; the others are their mirror images, so `M` is exactly symmetric.
+fn grams<const W: usize>(p: &Problem, weights: [Weights; W]) -> [DMatrix<f64>; W] {
     let (nx, nu, horizon) = (p.nx(), p.nu(), p.horizon);
     let a_k = match &p.gain {
         Some(k) => &p.a - &p.b * k,
@@ -131,8 +147,12 @@ fn gram(
     };
     let (a_kt, bt) = (a_k.transpose(), p.b.transpose());
     // -K'R, to carry the input weight of u_k = v_k - K x_k back to x_k.
-    let input_back = p.gain.as_ref().map(|k| -(k.transpose() * input));
-    let mut m = DMatrix::zeros(nu * horizon, nu * horizon);
+    let input_back = weights
+        .each_ref()
+        .map(|w| p.gain.as_ref().map(|k| -(k.transpose() * w.input)));
+    let mut out = weights
+        .each_ref()
+        .map(|_| DMatrix::zeros(nu * horizon, nu * horizon));
     // x[k] (nx x nu) and u[k] (nu x nu) of the response to v_j = I, for k >= j.
     let mut x = vec![DMatrix::zeros(nx, nu); horizon + 1];
     let mut u = vec![DMatrix::zeros(nu, nu); horizon];
@@ -146,25 +166,27 @@ fn gram(
             };
             x[k + 1] = if k == j { p.b.clone() } else { &a_k * &x[k] };
         }
-        let mut lambda = terminal * &x[horizon];
-        for k in (j..horizon).rev() {
-            let block = input * &u[k] + &bt * &lambda;
-            if k == j {
-                let symmetric = (&block + block.transpose()) * 0.5;
-                m.view_mut((j * nu, j * nu), (nu, nu)).copy_from(&symmetric);
-                break;
+        for ((w, back), m) in weights.iter().zip(&input_back).zip(&mut out) {
+            let mut lambda = w.terminal * &x[horizon];
+            for k in (j..horizon).rev() {
+                let block = w.input * &u[k] + &bt * &lambda;
+                if k == j {
+                    let symmetric = (&block + block.transpose()) * 0.5;
+                    m.view_mut((j * nu, j * nu), (nu, nu)).copy_from(&symmetric);
+                    break;
+                }
+                m.view_mut((k * nu, j * nu), (nu, nu)).copy_from(&block);
+                m.view_mut((j * nu, k * nu), (nu, nu))
+                    .copy_from(&block.transpose());
+                let mut next = w.stage * &x[k] + &a_kt * &lambda;
+                if let Some(back) = back {
+                    next += back * &u[k];
+                }
+                lambda = next;
             }
-            m.view_mut((k * nu, j * nu), (nu, nu)).copy_from(&block);
-            m.view_mut((j * nu, k * nu), (nu, nu))
-                .copy_from(&block.transpose());
-            let mut next = stage * &x[k] + &a_kt * &lambda;
-            if let Some(back) = &input_back {
-                next += back * &u[k];
-            }
-            lambda = next;
         }
     }
-    m
+    out
 }
 
 /// The states with a finite bound on at least one side: the state rows of `C`, at every stage.
