@@ -18,6 +18,7 @@ mod kkt;
 mod literal;
 mod model;
 mod plan;
+mod polish;
 mod products;
 mod runtime;
 mod setup;
@@ -30,7 +31,7 @@ use proc_macro2::TokenStream;
 use quote::quote;
 
 use crate::Prepared;
-pub use costs::Costs;
+pub use costs::{Costs, PolishCosts};
 pub use docs::precision_warning;
 pub use literal::Literals;
 use plan::Plan;
@@ -50,6 +51,7 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
     let fields = state::fields(&plan);
     let mut tables = tables::tables(&plan);
     tables.extend(kkt::table(&plan));
+    tables.extend(polish::table(&plan));
     let sections = [
         consts::sizes(&plan, &costs),
         api::types(&plan),
@@ -59,6 +61,7 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
         iteration::items(&plan),
         stopping::items(&plan),
         certificate::items(&plan),
+        polish::items(&plan)?,
         warm_start::items(&fields),
         products::items(&plan),
         kkt::items(&plan)?,

@@ -40,6 +40,9 @@ pub struct Ladder {
     pub steps_down: usize,
     /// The ratio between neighbouring rungs (1 for a single rung).
     pub ratio: f64,
+    /// With `polish` on, the factor `L` of `2H` for the exact finish and its achieved
+    /// `||2H - LL'||_F / ||2H||_F`.
+    pub exact: Option<(DMatrix<f64>, f64)>,
 }
 
 impl Ladder {
@@ -127,6 +130,26 @@ pub fn build(p: &Problem, c: &Condensed) -> Result<Ladder, Error> {
         factors.push(l);
         residuals.push(residual);
     }
+    let exact = if s.polish {
+        let h2 = &c.h * 2.0;
+        let l = h2.clone().cholesky().map(|c| c.l());
+        let residual = l.as_ref().map_or(f64::INFINITY, |l| {
+            (&h2 - l * l.transpose()).norm() / h2.norm()
+        });
+        let Some(l) = l.filter(|_| residual <= MAX_FACTOR_RESIDUAL) else {
+            return Err(p
+                .locations
+                .r
+                .error(format!(
+                    "the exact finish needs the Cholesky factor of 2H, which is too inaccurate here \
+                     (relative residual {residual:e}); set solver.polish = false"
+                ))
+                .into());
+        };
+        Some((l, residual))
+    } else {
+        None
+    };
     let initial = nearest_rung(&rhos, s.rho);
     let (steps_up, steps_down) = if rhos.len() == 1 {
         (0, 0)
@@ -142,6 +165,7 @@ pub fn build(p: &Problem, c: &Condensed) -> Result<Ladder, Error> {
         steps_up,
         steps_down,
         ratio,
+        exact,
     })
 }
 

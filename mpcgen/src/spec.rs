@@ -101,6 +101,8 @@ pub struct SolverSpec {
     pub max_iter: Option<Spanned<i64>>,
     /// Default warm-start setting.
     pub warm_start: Option<Spanned<bool>>,
+    /// Whether the solver carries the exact finish (and its default run-time setting).
+    pub polish: Option<Spanned<bool>>,
     /// Residual-balancing threshold.
     pub mu: Option<Spanned<f64>>,
     /// Factor by which rho is raised.

@@ -37,7 +37,7 @@ pub struct Summary {
     pub factor_bytes_f32: usize,
     /// Condition number of H.
     pub h_condition: f64,
-    /// Largest relative factorisation residual over the rungs.
+    /// Largest relative factorisation residual over the rungs (and the exact finish's factor).
     pub worst_factor_residual: f64,
     /// What the emitted solver costs, in its configured scalar type.
     pub costs: crate::emit::Costs,
@@ -65,7 +65,12 @@ impl Summary {
             factor_bytes_f64: ladder.table_bytes(8),
             factor_bytes_f32: ladder.table_bytes(4),
             h_condition: qp.h_condition,
-            worst_factor_residual: ladder.residuals.iter().copied().fold(0.0, f64::max),
+            worst_factor_residual: ladder
+                .residuals
+                .iter()
+                .chain(ladder.exact.as_ref().map(|(_, r)| r))
+                .copied()
+                .fold(0.0, f64::max),
             costs: crate::emit::costs(p),
             precision_warning: crate::emit::precision_warning(p),
         }
@@ -118,6 +123,15 @@ impl fmt::Display for Summary {
             "generated solver  {} bytes of tables, {} bytes per Solver, ~{} multiply-adds per iteration",
             self.costs.table_bytes, self.costs.solver_bytes, self.costs.iteration_macs
         )?;
+        match &self.costs.polish {
+            Some(p) => writeln!(
+                f,
+                "exact finish      on: factor of 2H {} bytes, workspace {} bytes (up to {} active \
+                 rows), ~{} multiply-adds per attempt + {} per active row",
+                p.table_bytes, p.workspace_bytes, p.max_active, p.base_macs, p.row_macs
+            )?,
+            None => writeln!(f, "exact finish      off (solver.polish = false)")?,
+        }
         writeln!(f, "cond(H)           {:.3e}", self.h_condition)?;
         write!(f, "worst factor res. {:.1e}", self.worst_factor_residual)?;
         if let Some(w) = &self.precision_warning {

@@ -118,6 +118,8 @@ pub struct Settings {
     pub max_iter: u32,
     /// Default warm start.
     pub warm_start: bool,
+    /// Whether the solver carries the exact finish (polish), on by default at run time.
+    pub polish: bool,
     /// Residual balancing threshold, > 1.
     pub mu: f64,
     /// Raise factor, > 1.
@@ -161,6 +163,7 @@ impl Default for Settings {
             eps_prim_inf: 1e-4,
             max_iter: 1000,
             warm_start: true,
+            polish: true,
             mu: 10.0,
             tau_incr: 2.0,
             tau_decr: 10.0,

@@ -35,11 +35,11 @@ mod solver {
 
     /// Bytes of this module's constant tables (the factors counted whether they are a
     /// table or inline in the code).
-    pub const TABLE_BYTES: usize = 1264;
+    pub const TABLE_BYTES: usize = 1312;
 
     /// Bytes of a [`Solver`] on a 64-bit target (checked against `core::mem::size_of` by
     /// mpcgen's tests).
-    pub const SOLVER_BYTES: usize = 512;
+    pub const SOLVER_BYTES: usize = 656;
 
     /// Multiply-adds per ADMM iteration (approximate for the vector work).
     pub const MACS_PER_ITERATION: usize = 105;
@@ -69,6 +69,8 @@ mod solver {
         pub max_iter: u32,
         /// Start each solve from the previous solution shifted by one stage.
         pub warm_start: bool,
+        /// Try the exact finish on ADMM's active-set guess (see [`Info::polished`]).
+        pub polish: bool,
     }
 
     impl Settings {
@@ -79,6 +81,7 @@ mod solver {
             eps_prim_inf: 0.0001,
             max_iter: 1000,
             warm_start: true,
+            polish: true,
         };
         /// Whether [`Solver::solve`] accepts these settings: the three tolerances positive
         /// and finite, `max_iter` at least 1 (the rules of the problem file).
@@ -99,8 +102,9 @@ mod solver {
     #[derive(Clone, Copy, Debug, PartialEq, Eq)]
     #[non_exhaustive]
     pub enum Status {
-        /// Both residuals are finite and met their tolerances, and the inputs are finite and
-        /// within their bounds.
+        /// Both residuals are finite and met their tolerances, or the exact finish's answer
+        /// passed its check ([`Info::polished`]); the inputs are finite and within their
+        /// bounds.
         Solved,
         /// `max_iter` iterations ran first; the last iterate is still available.
         MaxIterations,
@@ -128,8 +132,14 @@ mod solver {
         pub rho: Real,
         /// Final `||C U - z||`.
         pub primal_residual: Real,
-        /// Final `||rho C'(z - z_prev)||`.
+        /// Final `||rho C'(z - z_prev)||`; 0 when polished, as the polished answer solves
+        /// the optimality conditions of its active rows exactly (up to rounding).
         pub dual_residual: Real,
+        /// Whether the answer is the exact finish's: the QP solved on ADMM's guess of the
+        /// active rows, kept because it met every bound to a relative 1e-9 (1e-4 in f32)
+        /// with multipliers of the right signs; then `primal_residual` is its distance to
+        /// the bounds. Always false for a solver generated with `polish = false`.
+        pub polished: bool,
     }
 
     /// Why a solve was refused. The solver's state is left as it was.
@@ -184,11 +194,16 @@ mod solver {
     /// solution by one stage and keeps the rung; after anything but `Solved` the next solve
     /// starts cold.
     ///
-    /// Memory: 1264 bytes of constant tables (18 factors of 6 entries inline in the code), 512
+    /// Memory: 1312 bytes of constant tables (18 factors of 6 entries inline in the code), 656
     /// bytes for a `Solver`.
     ///
     /// Work per iteration: about 105 multiply-adds (9 in the two triangular sweeps, 3 x 15 in
     /// the products with C and C' through the dynamics recursion).
+    ///
+    /// Exact finish (see [`Info::polished`]): the factor of 2H, 48 of the table bytes, and a
+    /// workspace for up to 3 active rows, 144 of the `Solver`'s bytes. One attempt costs about
+    /// 24 multiply-adds plus 23 per active row; a guess that fails is repaired up to 16 times,
+    /// one row at a time.
     #[derive(Clone, Debug)]
     pub struct Solver {
         /// The run-time settings.
@@ -223,6 +238,10 @@ mod solver {
         lo: [Real; NC],
         /// Upper bounds of the rows for this solve's x0.
         hi: [Real; NC],
+        /// The exact finish's columns `L^-1 c_i` of the active rows.
+        columns: [[[Real; NU]; HORIZON]; MAX_ACTIVE],
+        /// The exact finish's `M_A' M_A`, factorised in place.
+        gram: [[Real; MAX_ACTIVE]; MAX_ACTIVE],
         /// The current rung of the rho ladder.
         rung: usize,
         /// Whether the last solve ended `Solved`, so that a warm start may use it.
@@ -256,6 +275,8 @@ mod solver {
                 zt: [0.0; NC],
                 lo: LO_INIT,
                 hi: HI_INIT,
+                columns: [[[0.0; NU]; HORIZON]; MAX_ACTIVE],
+                gram: [[0.0; MAX_ACTIVE]; MAX_ACTIVE],
                 rung: INITIAL_RUNG,
                 warm: false,
             }
@@ -280,7 +301,8 @@ mod solver {
                 return Err(SolveError::InvalidSettings);
             }
             self.setup(x0);
-            if self.settings.warm_start && self.warm {
+            let warm = self.settings.warm_start && self.warm;
+            if warm {
                 self.shift();
             } else {
                 self.cold_start();
@@ -288,16 +310,38 @@ mod solver {
             let mut status = Status::MaxIterations;
             let mut iterations = 0;
             let mut last = Residuals::NONE;
+            let mut polished = false;
+            let mut polishing = Polishing::START;
+            let attempt = warm && self.settings.polish
+                && polishing.due(self.guess(), true);
+            if let Some(primal) = attempt.then(|| self.polish()).flatten() {
+                last.primal = primal;
+                polished = true;
+                status = Status::Solved;
+            }
+            if warm && !polished {
+                self.dual_products();
+            }
             let mut checkpoint = (self.y, self.cty);
             let mut balancing = Balancing::START;
-            while iterations < self.settings.max_iter {
+            while !polished && iterations < self.settings.max_iter {
                 iterations += 1;
                 last = self.iterate();
                 if !last.finite() {
                     status = Status::NonFinite;
                     break;
                 }
-                if self.converged(&last) {
+                let converged = self.converged(&last);
+                let due = converged || iterations == self.settings.max_iter;
+                let attempt = self.settings.polish && polishing.due(self.guess(), due);
+                if let Some(primal) = attempt.then(|| self.polish()).flatten() {
+                    last.primal = primal;
+                    last.dual = 0.0;
+                    polished = true;
+                    status = Status::Solved;
+                    break;
+                }
+                if converged {
                     status = Status::Solved;
                     break;
                 }
@@ -320,6 +364,7 @@ mod solver {
                 rho: RHO_LADDER[self.rung()],
                 primal_residual: sqrt(last.primal),
                 dual_residual: sqrt(last.dual),
+                polished: polished && status == Status::Solved,
             })
         }
     }
@@ -686,6 +731,484 @@ mod solver {
         }
     }
 
+    /// Most rows the exact finish takes as active; a guess with more is not tried.
+    const MAX_ACTIVE: usize = 3;
+
+    /// Relative tolerance of the exact finish's KKT check.
+    const POLISH_TOL: Real = 1e-9;
+
+    /// Iterations the active-set guess must stay the same before the finish tries it
+    /// ahead of ADMM's own convergence.
+    const POLISH_STABLE: u32 = 3;
+
+    /// Repairs of a guess the finish tries before it gives up (see [`Solver::polish`]).
+    const POLISH_REPAIRS: usize = 16;
+
+    /// What the exact finish remembers within one solve.
+    #[derive(Clone, Copy, Debug)]
+    struct Polishing {
+        /// The fingerprint of the last iteration's guess.
+        seen: u64,
+        /// Iterations it has stayed the same.
+        stable: u32,
+        /// The last guess tried, if any: the same guess gives the same answer.
+        tried: Option<u64>,
+    }
+
+    impl Polishing {
+        /// At the start of a solve.
+        const START: Polishing = Polishing {
+            seen: 0,
+            stable: 0,
+            tried: None,
+        };
+        /// Records this iteration's guess; whether to try it: when `now` (ADMM met its
+        /// tolerance or the budget is spent) or once it has held for [`POLISH_STABLE`]
+        /// iterations, and never twice.
+        fn due(&mut self, guess: u64, now: bool) -> bool {
+            self.stable = if guess == self.seen { self.stable + 1 } else { 1 };
+            self.seen = guess;
+            let due = (now || self.stable >= POLISH_STABLE) && self.tried != Some(guess);
+            if due {
+                self.tried = Some(guess);
+            }
+            due
+        }
+    }
+
+    impl Solver {
+        /// A fingerprint of the active-set guess of the iterate (see [`side_of`]): equal
+        /// guesses give equal fingerprints, and a rare collision of two different ones
+        /// only skips one attempt.
+        fn guess(&self) -> u64 {
+            let inv_rho = INV_RHO[self.rung()];
+            let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+            for i in 0..NC {
+                let side = side_of(
+                    self.z[i],
+                    self.y[i] * inv_rho,
+                    self.lo[i],
+                    self.hi[i],
+                );
+                if side != 0 {
+                    h = (h ^ (2 * i as u64 + u64::from(side > 0)))
+                        .wrapping_mul(0x0100_0000_01b3);
+                }
+            }
+            h
+        }
+
+        /// The exact finish on the current guess: `||C U - z||^2` of the polished answer,
+        /// which then replaces `U`, `z` and `y` (`C'z` and `C'y` are left to the next
+        /// solve's start, which sets them anyway). A guess whose answer misses a bound by
+        /// more than `POLISH_TOL` relative, or has a multiplier of the wrong sign, is
+        /// repaired up to [`POLISH_REPAIRS`] times: the rows it misses join the set, those
+        /// of wrong sign leave it. `None`, changing nothing, when no set passes, or one has
+        /// more than [`MAX_ACTIVE`] or dependent rows. Stationarity `2H U + q + C'y = 0`
+        /// holds by construction.
+        fn polish(&mut self) -> Option<Real> {
+            let inv_rho = INV_RHO[self.rung()];
+            let mut set = Active::EMPTY;
+            for i in 0..NC {
+                let side = side_of(
+                    self.z[i],
+                    self.y[i] * inv_rho,
+                    self.lo[i],
+                    self.hi[i],
+                );
+                if side != 0 && !set.push(i, side > 0) {
+                    return None;
+                }
+            }
+            for _ in 0..=POLISH_REPAIRS {
+                let (u, lambda) = self.solve_on(&set)?;
+                let mut cu = [0.0; NC];
+                c_mul(&u, &mut cu);
+                let k = set.len();
+                let mut largest: Real = 0.0;
+                for &l in lambda.iter().take(k) {
+                    largest = if abs(l) > largest { abs(l) } else { largest };
+                }
+                let (mut worst_sign, mut leaving) = (POLISH_TOL * (1.0 + largest), k);
+                for a in 0..k {
+                    let wrong = if set.upper[a] { -lambda[a] } else { lambda[a] };
+                    if wrong > worst_sign {
+                        (worst_sign, leaving) = (wrong, a);
+                    }
+                }
+                for a in 0..k {
+                    let row = set.rows[a];
+                    let (Some(&c), Some(&lo), Some(&hi)) = (
+                        cu.get(row),
+                        self.lo.get(row),
+                        self.hi.get(row),
+                    ) else {
+                        return None;
+                    };
+                    let at = if set.upper[a] { hi } else { lo };
+                    if !(abs(c - at) <= POLISH_TOL * (1.0 + abs(c))) {
+                        return None;
+                    }
+                }
+                let (mut primal, mut worst_row, mut joining) = (0.0, 0.0, NC);
+                for i in 0..NC {
+                    let r = cu[i] - clamp(cu[i], self.lo[i], self.hi[i]);
+                    if r.is_nan() {
+                        return None;
+                    }
+                    primal += r * r;
+                    let excess = abs(r) - POLISH_TOL * (1.0 + abs(cu[i]));
+                    if excess > worst_row {
+                        (worst_row, joining) = (excess, i);
+                    }
+                }
+                let changed = leaving < k || joining < NC;
+                let mut next = Active::EMPTY;
+                if leaving < k {
+                    for a in 0..k {
+                        if a != leaving {
+                            next.push(set.rows[a], set.upper[a]);
+                        }
+                    }
+                } else if joining < NC {
+                    next = set;
+                    let upper = cu
+                        .get(joining)
+                        .zip(self.hi.get(joining))
+                        .is_some_and(|(c, h)| c > h);
+                    if set.contains(joining) || !next.push(joining, upper) {
+                        return None;
+                    }
+                }
+                if !changed {
+                    let mut y = [0.0; NC];
+                    for (&row, &l) in set.rows.iter().zip(&lambda).take(k) {
+                        if let Some(v) = y.get_mut(row) {
+                            *v = l;
+                        }
+                    }
+                    for i in 0..NC {
+                        self.z[i] = clamp(cu[i], self.lo[i], self.hi[i]);
+                    }
+                    self.u = u;
+                    self.cu = cu;
+                    self.y = y;
+                    return Some(primal);
+                }
+                set = next;
+            }
+            None
+        }
+
+        /// The equality-constrained QP on the rows of `set`: `(U, lambda)`, or `None` when
+        /// its rows are (nearly) dependent.
+        fn solve_on(
+            &mut self,
+            set: &Active,
+        ) -> Option<([[Real; NU]; HORIZON], [Real; MAX_ACTIVE])> {
+            let k = set.len();
+            for (column, &row) in self.columns.iter_mut().zip(&set.rows).take(k) {
+                if row < NV {
+                    *column = [[0.0; NU]; HORIZON];
+                    if let Some(v) = column.as_flattened_mut().get_mut(row) {
+                        *v = 1.0;
+                    }
+                } else {
+                    let mut e = [0.0; NC];
+                    if let Some(v) = e.get_mut(row) {
+                        *v = 1.0;
+                    }
+                    ct_mul(&e, column);
+                }
+                forward_sweep(&POLISH_FACTOR, column.as_flattened_mut());
+            }
+            let mut w = self.q;
+            forward_sweep(&POLISH_FACTOR, w.as_flattened_mut());
+            let mut lambda = [0.0; MAX_ACTIVE];
+            for a in 0..k {
+                let ma = self.columns[a].as_flattened();
+                for c in 0..=a {
+                    self.gram[a][c] = dot(ma, self.columns[c].as_flattened());
+                }
+                let row = set.rows[a];
+                let at = if set.upper[a] { self.hi.get(row) } else { self.lo.get(row) };
+                lambda[a] = -at.copied().unwrap_or(0.0) - dot(ma, w.as_flattened());
+            }
+            if !solve_gram(&mut self.gram, &mut lambda, k) {
+                return None;
+            }
+            for a in 0..k {
+                let ma = self.columns[a].as_flattened();
+                for (t, m) in w.as_flattened_mut().iter_mut().zip(ma) {
+                    *t += *m * lambda[a];
+                }
+            }
+            backward_sweep(&POLISH_FACTOR, w.as_flattened_mut());
+            let mut u = [[0.0; NU]; HORIZON];
+            for (v, t) in u.as_flattened_mut().iter_mut().zip(w.as_flattened()) {
+                *v = -*t;
+            }
+            Some((u, lambda))
+        }
+    }
+
+    /// A set of rows taken as active, each at its upper or lower bound.
+    #[derive(Clone, Copy, Debug)]
+    struct Active {
+        /// The rows, the first `k` in use.
+        rows: [usize; MAX_ACTIVE],
+        /// Whether each is at its upper bound.
+        upper: [bool; MAX_ACTIVE],
+        /// Rows in use.
+        k: usize,
+    }
+
+    impl Active {
+        /// No row.
+        const EMPTY: Active = Active {
+            rows: [0; MAX_ACTIVE],
+            upper: [false; MAX_ACTIVE],
+            k: 0,
+        };
+        /// Rows in use, provably at most `MAX_ACTIVE`.
+        fn len(&self) -> usize {
+            if self.k < MAX_ACTIVE { self.k } else { MAX_ACTIVE }
+        }
+
+        /// Adds `row`; false when the set is full.
+        fn push(&mut self, row: usize, upper: bool) -> bool {
+            match (self.rows.get_mut(self.k), self.upper.get_mut(self.k)) {
+                (Some(r), Some(u)) => {
+                    *r = row;
+                    *u = upper;
+                    self.k += 1;
+                    true
+                }
+                _ => false,
+            }
+        }
+
+        /// Whether `row` is in the set.
+        fn contains(&self, row: usize) -> bool {
+            self.rows.iter().take(self.len()).any(|&r| r == row)
+        }
+    }
+
+    /// Which bound the active-set guess puts a row at, from its `z` and `w = y / rho`: `-1` the
+    /// lower (`z - lo < -w`), `1` the upper (`hi - z < w`), `0` neither. An infinite bound is never
+    /// active, as `z - lo` or `hi - z` is then infinite.
+    fn side_of(z: Real, w: Real, lo: Real, hi: Real) -> i8 {
+        if z - lo < -w { -1 } else if hi - z < w { 1 } else { 0 }
+    }
+
+    /// Solves `S x = b` in place for the leading `k x k` block of `s` (its lower triangle), by
+    /// Cholesky in place. False, leaving `x` unusable, when a pivot falls to rounding level (16
+    /// machine epsilons of its diagonal entry): the active rows are then dependent, and their
+    /// multipliers not unique. Nearly dependent rows pass; the check of the answer judges them.
+    fn solve_gram(
+        s: &mut [[Real; MAX_ACTIVE]; MAX_ACTIVE],
+        b: &mut [Real; MAX_ACTIVE],
+        k: usize,
+    ) -> bool {
+        let k = if k < MAX_ACTIVE { k } else { MAX_ACTIVE };
+        for j in 0..k {
+            let mut d = s[j][j];
+            for p in 0..j {
+                d -= s[j][p] * s[j][p];
+            }
+            if !(d > 16.0 * Real::EPSILON * s[j][j]) {
+                return false;
+            }
+            let d = sqrt(d);
+            s[j][j] = d;
+            for i in j + 1..k {
+                let mut v = s[i][j];
+                for p in 0..j {
+                    v -= s[i][p] * s[j][p];
+                }
+                s[i][j] = v / d;
+            }
+        }
+        for j in 0..k {
+            let mut v = b[j];
+            for p in 0..j {
+                v -= s[j][p] * b[p];
+            }
+            b[j] = v / s[j][j];
+        }
+        for j in (0..k).rev() {
+            let mut v = b[j];
+            for p in j + 1..k {
+                v -= s[p][j] * b[p];
+            }
+            b[j] = v / s[j][j];
+        }
+        true
+    }
+
+    /// Entries of one packed factor, `NV (NV + 1) / 2`.
+    const PACKED: usize = NV * (NV + 1) / 2;
+
+    /// `L y = b` in place with one packed factor: `L` column by column, lower triangle only, each
+    /// column starting with the reciprocal of its diagonal entry, so that the sweeps walk
+    /// contiguous memory. The columns go in pairs, so each entry of `b` below them is loaded and
+    /// stored once per two columns, with the arithmetic in the order of one column at a time.
+    /// Every access is checked (`get`, `split_at_checked`) and a failed check returns, so the
+    /// sweeps have no panic path.
+    #[inline(always)]
+    fn forward_sweep(l: &[Real; PACKED], b: &mut [Real]) {
+        let mut rest: &[Real] = l;
+        let mut j = 0;
+        while j + 1 < NV {
+            let Some((c0, tail)) = rest.split_at_checked(NV - j) else {
+                return;
+            };
+            let Some((c1, tail)) = tail.split_at_checked(NV - j - 1) else {
+                return;
+            };
+            rest = tail;
+            let Some(p) = split_pair(c0, c1, b, j) else {
+                return;
+            };
+            let y0 = *p.b0 * p.d0;
+            let y1 = (*p.b1 - p.l10 * y0) * p.d1;
+            *p.b0 = y0;
+            *p.b1 = y1;
+            for ((bi, a), c) in p.after.iter_mut().zip(p.below0).zip(p.below1) {
+                *bi = (*bi - *a * y0) - *c * y1;
+            }
+            j += 2;
+        }
+        if let (Some(bj), Some(d)) = (b.get_mut(j), rest.first()) {
+            *bj *= *d;
+        }
+    }
+
+    /// `L' x = y` in place with the factor of [`forward_sweep`], from the last column, two per
+    /// pass: both dot products run over the same entries of `x` below the pair, so each is loaded
+    /// once per two columns and the two sums are independent.
+    #[inline(always)]
+    fn backward_sweep(l: &[Real; PACKED], b: &mut [Real]) {
+        let mut rest: &[Real] = l;
+        let mut j = NV;
+        while j >= 2 {
+            j -= 2;
+            let Some(at) = rest.len().checked_sub(2 * (NV - j) - 1) else {
+                return;
+            };
+            let Some((head, pair)) = rest.split_at_checked(at) else {
+                return;
+            };
+            rest = head;
+            let Some((c0, c1)) = pair.split_at_checked(NV - j) else {
+                return;
+            };
+            let Some(p) = split_pair(c0, c1, b, j) else {
+                return;
+            };
+            let (s0, s1) = dot2(p.below0, p.below1, p.after);
+            let x1 = (*p.b1 - s1) * p.d1;
+            *p.b0 = (*p.b0 - s0 - p.l10 * x1) * p.d0;
+            *p.b1 = x1;
+        }
+        if j == 1 {
+            let (Some((d0, below0)), Some((b0, after))) = (
+                l.get(..NV).and_then(<[Real]>::split_first),
+                b.split_first_mut(),
+            ) else {
+                return;
+            };
+            *b0 = (*b0 - dot(below0, after)) * *d0;
+        }
+    }
+
+    /// Columns `j` and `j + 1` of a packed factor, each starting with its reciprocal diagonal, and
+    /// the entries of the right-hand side from row `j` on.
+    struct Pair<'a, 'b> {
+        /// `1 / L_jj`.
+        d0: Real,
+        /// `L_(j+1)j`.
+        l10: Real,
+        /// Column `j` below row `j + 1`.
+        below0: &'a [Real],
+        /// `1 / L_(j+1)(j+1)`.
+        d1: Real,
+        /// Column `j + 1` below its diagonal.
+        below1: &'a [Real],
+        /// `b_j`.
+        b0: &'b mut Real,
+        /// `b_(j+1)`.
+        b1: &'b mut Real,
+        /// `b` below row `j + 1`.
+        after: &'b mut [Real],
+    }
+
+    /// The pair of columns `c0`, `c1` with `b` from row `j` on.
+    #[inline(always)]
+    fn split_pair<'a, 'b>(
+        c0: &'a [Real],
+        c1: &'a [Real],
+        b: &'b mut [Real],
+        j: usize,
+    ) -> Option<Pair<'a, 'b>> {
+        let ((d0, below0), (d1, below1)) = (c0.split_first()?, c1.split_first()?);
+        let (l10, below0) = below0.split_first()?;
+        let [b0, b1, after @ ..] = b.get_mut(j..)? else {
+            return None;
+        };
+        Some(Pair {
+            d0: *d0,
+            l10: *l10,
+            below0,
+            d1: *d1,
+            below1,
+            b0,
+            b1,
+            after,
+        })
+    }
+
+    /// Dot product with four independent accumulators, so the compiler can vectorise it without
+    /// reassociating a single sum.
+    #[inline(always)]
+    fn dot(a: &[Real], b: &[Real]) -> Real {
+        let (ac, ar) = a.as_chunks::<4>();
+        let (bc, br) = b.as_chunks::<4>();
+        let mut acc = [0.0; 4];
+        for (x, y) in ac.iter().zip(bc) {
+            for t in 0..4 {
+                acc[t] += x[t] * y[t];
+            }
+        }
+        let mut tail = 0.0;
+        for (x, y) in ar.iter().zip(br) {
+            tail += x * y;
+        }
+        (acc[0] + acc[2]) + (acc[1] + acc[3]) + tail
+    }
+
+    /// `(dot(a, v), dot(c, v))` in one pass over `v`, accumulated as [`dot`] does.
+    #[inline(always)]
+    fn dot2(a: &[Real], c: &[Real], v: &[Real]) -> (Real, Real) {
+        let (ac, ar) = a.as_chunks::<4>();
+        let (cc, cr) = c.as_chunks::<4>();
+        let (vc, vr) = v.as_chunks::<4>();
+        let mut sa = [0.0; 4];
+        let mut sc = [0.0; 4];
+        for ((x, z), y) in ac.iter().zip(cc).zip(vc) {
+            for t in 0..4 {
+                sa[t] += x[t] * y[t];
+                sc[t] += z[t] * y[t];
+            }
+        }
+        let (mut ta, mut tc) = (0.0, 0.0);
+        for ((x, z), y) in ar.iter().zip(cr).zip(vr) {
+            ta += x * y;
+            tc += z * y;
+        }
+        ((sa[0] + sa[2]) + (sa[1] + sa[3]) + ta, (sc[0] + sc[2]) + (sc[1] + sc[3]) + tc)
+    }
+
     impl Solver {
         /// The iterate and the rung back to their values in [`Solver::new`].
         fn cold_start(&mut self) {
@@ -711,6 +1234,11 @@ mod solver {
             for i in 0..NC {
                 self.z[i] = clamp(self.cu[i], self.lo[i], self.hi[i]);
             }
+        }
+
+        /// `C'z` and `C'y` of a warm start, which the iteration needs and the exact
+        /// finish does not.
+        fn dual_products(&mut self) {
             ct_mul(&self.z, &mut self.ctz);
             ct_mul(&self.y, &mut self.cty);
         }
@@ -1122,6 +1650,14 @@ mod solver {
 
     /// Upper bounds of the kept states, one per state row of a stage.
     const X_HI: [Real; NS] = [1.0];
+
+    /// The Cholesky factor `L` of `2H` for the exact finish, packed as `FACTORS` are: the
+    /// lower triangle by columns, each column starting with the reciprocal of its diagonal
+    /// entry.
+    static POLISH_FACTOR: [Real; PACKED] = [
+        6.003002251876643, 0.02941471103419556, 0.01350675506672245, 6.504654984479063,
+        0.011400726371445062, 6.782570136937458,
+    ];
 }
 
 pub use self::solver::*;

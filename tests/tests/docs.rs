@@ -126,7 +126,8 @@ fn the_quadcopter_file_reads_code_first() {
             "HI_INIT",
             "X_LO",
             "X_HI",
-            "FACTORS"
+            "FACTORS",
+            "POLISH_FACTOR"
         ]
     );
     let first = code

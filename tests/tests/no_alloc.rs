@@ -37,15 +37,23 @@ static GLOBAL: Counting = Counting;
 fn solve_does_not_allocate() {
     let mut rng = Lcg(3);
     let states: Vec<[f64; 12]> = (0..20).map(|_| quadcopter_state(&mut rng)).collect();
-    let mut solver = Box::new(quad::Solver::new());
-    solver.settings_mut().warm_start = true;
+    // Cold starts run ADMM; warm ones mostly the exact finish alone.
+    let mut solvers = [false, true].map(|warm| {
+        let mut s = Box::new(quad::Solver::new());
+        s.settings_mut().warm_start = warm;
+        s
+    });
     let before = ALLOCATIONS.load(Ordering::SeqCst);
-    let mut iterations = 0;
-    for x0 in &states {
-        iterations += solver.solve(x0).unwrap().iterations;
-        let _ = solver.first_input();
+    let (mut iterations, mut polished) = (0, 0);
+    for solver in &mut solvers {
+        for x0 in &states {
+            let info = solver.solve(x0).unwrap();
+            iterations += info.iterations;
+            polished += u32::from(info.polished);
+            let _ = solver.first_input();
+        }
     }
     let after = ALLOCATIONS.load(Ordering::SeqCst);
-    assert!(iterations > 20, "the solves did real work");
+    assert!(iterations > 20 && polished > 20, "the solves did real work");
     assert_eq!(after - before, 0, "solve allocated");
 }

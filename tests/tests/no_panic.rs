@@ -58,6 +58,10 @@ macro_rules! proven {
                 st.max_iter = max_iter;
             }
             #[no_panic]
+            pub fn polish(s: &mut Solver, on: bool) {
+                s.settings_mut().polish = on;
+            }
+            #[no_panic]
             pub fn step(x: &[Real; NX], u: &[Real; NU]) -> [Real; NX] {
                 predict(x, u)
             }
@@ -77,10 +81,12 @@ fn checked_wrappers_run() {
     f64_checked::settings(&mut s, true, 1000);
     f64_checked::references(&mut s, &[0.0; 12], &[0.0; 4]);
     let x = [0.1, -0.1, 0.0, 0.5, 0.5, 0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
-    assert_eq!(
-        f64_checked::solve(&mut s, &x).unwrap().status,
-        f64_solver::Status::Solved
-    );
+    let info = f64_checked::solve(&mut s, &x).unwrap();
+    assert!(info.status == f64_solver::Status::Solved && info.polished);
+    // The same solve without the exact finish: ADMM alone.
+    let mut plain = f64_checked::new();
+    f64_checked::polish(&mut plain, false);
+    assert!(!f64_checked::solve(&mut plain, &x).unwrap().polished);
     assert_eq!(f64_checked::first_input(&s), f64_checked::inputs(&s)[0]);
     let _ = (f64_checked::duals(&s), f64_checked::step(&x, &[0.0; 4]));
     assert!(f64_checked::solve(&mut s, &[f64::NAN; 12]).is_err());

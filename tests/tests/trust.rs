@@ -231,3 +231,69 @@ fn unstable_plants_at_long_horizons_are_warned_about_or_refused_with_the_cure() 
         assert!(mpcgen::emit::precision_warning(&cured).is_none());
     }
 }
+
+/// The cart-pendulum of the fixture, N = 20, at the defaults (exact finish on).
+mod cart {
+    mpcgen_macros::mpc_solver!("fixtures/trust/cart_pendulum.toml");
+}
+
+/// Case 5 at N = 20, the cart bound active: of 50 seeded states, 18 of the feasible QPs ended
+/// at `MaxIterations` (about 0.8 ms each against a 20 µs median), and with max_iter = 20000 one
+/// was `Solved` 0.13 N off the exact first input. What must hold: no QP `Solved` unless every
+/// input is within 1e-6 of the exact answer, none `Solved` when infeasible, every `Solved` one
+/// here polished, and the QPs that stay unsolved few (17 of 37 feasible at this commit, all
+/// with the cart at its bound for many stages and the force saturated: see BENCHMARKS.md).
+#[test]
+fn the_cart_pendulum_is_never_solved_wrong() {
+    use mpcgen_tests::{Accuracy, ClarabelQp};
+    let p = cart_pendulum(20, "").unwrap();
+    let (x_ref, u_ref) = (p.problem.x_ref.as_slice(), p.problem.u_ref.as_slice());
+    let mut reference = ClarabelQp::new(&p, x_ref, u_ref, Accuracy::Exact).unwrap();
+    let mut rng = mpcgen_tests::Lcg(42);
+    let (mut feasible, mut solved, mut at_bound, mut worst) = (0, 0, 0, 0.0f64);
+    for trial in 0..50 {
+        let x0 = [
+            rng.uniform(0.3, 0.5),
+            rng.uniform(0.0, 1.0),
+            rng.uniform(-0.2, 0.2),
+            rng.uniform(-0.5, 0.5),
+        ];
+        let mut s = cart::Solver::new();
+        let info = s.solve(&x0).unwrap();
+        for u in s.inputs().as_flattened() {
+            assert!(u.is_finite() && u.abs() <= 10.0, "trial {trial}: input {u}");
+        }
+        match reference.feasible(&x0) {
+            Some(true) => feasible += 1,
+            Some(false) => {
+                assert_ne!(info.status, cart::Status::Solved, "trial {trial}");
+                continue;
+            }
+            None => continue,
+        }
+        if info.status != cart::Status::Solved {
+            continue;
+        }
+        solved += 1;
+        assert!(info.polished, "trial {trial}: {info:?}");
+        let error = s
+            .inputs()
+            .as_flattened()
+            .iter()
+            .zip(reference.solution())
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        worst = worst.max(error);
+        assert!(error <= 1e-6, "trial {trial}: {error:e}, {info:?}");
+        let cart_rows = &s.constraint_duals()[cart::NV..];
+        at_bound += usize::from(cart_rows.iter().any(|y| *y != 0.0));
+    }
+    eprintln!(
+        "{feasible} feasible, {solved} solved ({at_bound} at the cart bound), worst {worst:e}"
+    );
+    assert!(feasible >= 30, "{feasible} feasible");
+    assert!(
+        solved >= 20 && at_bound >= 1,
+        "{solved} solved, {at_bound} at the bound"
+    );
+}

@@ -40,7 +40,7 @@ fn settings_table(plan: &Plan) -> Vec<(&'static str, SettingTy, &'static str, To
     let (s, lits) = (&plan.problem.settings, &plan.lits);
     let max_iter = proc_macro2::Literal::u32_unsuffixed(s.max_iter);
     let warm_start = s.warm_start;
-    vec![
+    let mut table = vec![
         (
             "eps_abs",
             SettingTy::Real,
@@ -71,7 +71,16 @@ fn settings_table(plan: &Plan) -> Vec<(&'static str, SettingTy, &'static str, To
             "Start each solve from the previous solution shifted by one stage.",
             quote!(#warm_start),
         ),
-    ]
+    ];
+    if plan.exact.is_some() {
+        table.push((
+            "polish",
+            SettingTy::Flag,
+            "Try the exact finish on ADMM's active-set guess (see [`Info::polished`]).",
+            quote!(true),
+        ));
+    }
+    table
 }
 
 /// `(size, alignment)` of `Settings`, from the same table the struct is emitted from.
@@ -127,8 +136,9 @@ pub(super) fn types(plan: &Plan) -> TokenStream {
         #[derive(Clone, Copy, Debug, PartialEq, Eq)]
         #[non_exhaustive]
         pub enum Status {
-            /// Both residuals are finite and met their tolerances, and the inputs are finite and
-            /// within their bounds.
+            /// Both residuals are finite and met their tolerances, or the exact finish's answer
+            /// passed its check ([`Info::polished`]); the inputs are finite and within their
+            /// bounds.
             Solved,
             /// `max_iter` iterations ran first; the last iterate is still available.
             MaxIterations,
@@ -156,8 +166,14 @@ pub(super) fn types(plan: &Plan) -> TokenStream {
             pub rho: Real,
             /// Final `||C U - z||`.
             pub primal_residual: Real,
-            /// Final `||rho C'(z - z_prev)||`.
+            /// Final `||rho C'(z - z_prev)||`; 0 when polished, as the polished answer solves
+            /// the optimality conditions of its active rows exactly (up to rounding).
             pub dual_residual: Real,
+            /// Whether the answer is the exact finish's: the QP solved on ADMM's guess of the
+            /// active rows, kept because it met every bound to a relative 1e-9 (1e-4 in f32)
+            /// with multipliers of the right signs; then `primal_residual` is its distance to
+            /// the bounds. Always false for a solver generated with `polish = false`.
+            pub polished: bool,
         }
 
         /// Why a solve was refused. The solver's state is left as it was.
@@ -192,6 +208,7 @@ pub(super) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) -> TokenS
     let declarations = state::declarations(fields);
     let initial = state::initial_values(fields);
     let (balancing, adapt) = super::stopping::adapt_calls(plan);
+    let (polishing, polish) = super::polish::calls(plan);
     quote! {
         #doc
         #[derive(Clone, Debug)]
@@ -231,7 +248,8 @@ pub(super) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) -> TokenS
                     return Err(SolveError::InvalidSettings);
                 }
                 self.setup(x0);
-                if self.settings.warm_start && self.warm {
+                let warm = self.settings.warm_start && self.warm;
+                if warm {
                     self.shift();
                 } else {
                     self.cold_start();
@@ -239,16 +257,22 @@ pub(super) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) -> TokenS
                 let mut status = Status::MaxIterations;
                 let mut iterations = 0;
                 let mut last = Residuals::NONE;
+                #polishing
+                if warm && !polished {
+                    self.dual_products();
+                }
                 let mut checkpoint = (self.y, self.cty);
                 #balancing
-                while iterations < self.settings.max_iter {
+                while !polished && iterations < self.settings.max_iter {
                     iterations += 1;
                     last = self.iterate();
                     if !last.finite() {
                         status = Status::NonFinite;
                         break;
                     }
-                    if self.converged(&last) {
+                    let converged = self.converged(&last);
+                    #polish
+                    if converged {
                         status = Status::Solved;
                         break;
                     }
@@ -271,6 +295,7 @@ pub(super) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) -> TokenS
                     rho: RHO_LADDER[self.rung()],
                     primal_residual: sqrt(last.primal),
                     dual_residual: sqrt(last.dual),
+                    polished: polished && status == Status::Solved,
                 })
             }
         }

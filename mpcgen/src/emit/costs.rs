@@ -2,7 +2,7 @@
 //! field table and tables the code is emitted from.
 
 use super::plan::Plan;
-use super::{api, iteration, kkt, products, state, tables};
+use super::{api, iteration, kkt, polish, products, state, tables};
 
 /// Counts the emitter reports in the generated docs (and `mpcgen check` prints).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -22,6 +22,25 @@ pub struct Costs {
     pub table_bytes: usize,
     /// Bytes of the `Solver` struct, as `core::mem::size_of` reports it on a 64-bit target.
     pub solver_bytes: usize,
+    /// What the exact finish costs, when the solver has it.
+    pub polish: Option<PolishCosts>,
+}
+
+/// What the exact finish adds to a solver.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PolishCosts {
+    /// Bytes of its factor of `2H` (counted in [`Costs::table_bytes`]).
+    pub table_bytes: usize,
+    /// Bytes of its workspace (counted in [`Costs::solver_bytes`]).
+    pub workspace_bytes: usize,
+    /// The most active rows it takes on.
+    pub max_active: usize,
+    /// Multiply-adds of one equality solve on an empty active set: the two sweeps and the
+    /// product with `C` that checks the answer.
+    pub base_macs: usize,
+    /// Multiply-adds each active row adds: its column (a product with `C'` and a sweep) and its
+    /// share of the small system, about.
+    pub row_macs: usize,
 }
 
 impl Costs {
@@ -37,7 +56,8 @@ impl Costs {
             .iter()
             .map(tables::Table::len)
             .sum::<usize>()
-            + kkt::factor_numbers(plan);
+            + kkt::factor_numbers(plan)
+            + polish::numbers(plan);
         Self {
             sweep_macs,
             product_macs,
@@ -54,6 +74,21 @@ impl Costs {
                 real,
                 api::settings_layout(plan),
             ),
+            polish: plan.exact.as_ref().map(|e| {
+                let (n, k) = (plan.condensed.n_vars, e.max_active);
+                let closed_loop = if plan.gain.is_some() {
+                    feedback_macs
+                } else {
+                    0
+                };
+                PolishCosts {
+                    table_bytes: polish::numbers(plan) * real,
+                    workspace_bytes: (k * n + k * k) * real,
+                    max_active: k,
+                    base_macs: sweep_macs + product_macs + closed_loop,
+                    row_macs: product_macs + closed_loop + n * n / 2 + n * k / 2,
+                }
+            }),
         }
     }
 }

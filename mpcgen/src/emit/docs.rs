@@ -3,6 +3,7 @@
 
 use super::costs::Costs;
 use super::plan::{Kkt, Plan};
+use super::polish::REPAIRS;
 use crate::Prepared;
 use crate::validate::{Feedback, Scalar, Terminal, count};
 
@@ -163,10 +164,19 @@ fn memory(plan: &Plan, costs: &Costs) -> String {
             costs.products, costs.product_macs
         )
     };
+    let exact = costs.polish.map_or(String::new(), |p| {
+        format!(
+            "\n\nExact finish (see [`Info::polished`]): the factor of 2H, {} of the table bytes, \
+             and a workspace for up to {} active rows, {} of the `Solver`'s bytes. One attempt \
+             costs about {} multiply-adds plus {} per active row; a guess that fails is \
+             repaired up to {REPAIRS} times, one row at a time.",
+            p.table_bytes, p.max_active, p.workspace_bytes, p.base_macs, p.row_macs
+        )
+    });
     format!(
         "Memory: {} bytes of constant tables ({factors}), {} bytes for a `Solver`.\n\n\
          Work per iteration: about {} multiply-adds ({} in the two triangular sweeps, {products} \
-         through the dynamics recursion).",
+         through the dynamics recursion).{exact}",
         costs.table_bytes, costs.solver_bytes, costs.iteration_macs, costs.sweep_macs
     )
 }

@@ -10,18 +10,32 @@ use super::plan::{Kkt, Plan};
 use super::runtime;
 use super::tables::{Table, Values};
 
-/// The KKT items: the solve, and for packed factors its runtime and table size.
+/// The KKT items: the solve, and for packed factors the sweeps and their sizes.
 pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
     Ok(match plan.kkt {
         Kkt::Unrolled => unrolled(plan),
         Kkt::Packed => {
-            let sweeps = runtime::packed(&plan.problem.locations.r.file)?;
+            let sweeps = packed_sweeps(plan)?;
             quote! {
-                /// Entries of one packed factor, `NV (NV + 1) / 2`.
-                const PACKED: usize = NV * (NV + 1) / 2;
+                /// Solves `L L' x = b` in place with one packed factor.
+                fn solve_kkt(l: &[Real; PACKED], b: &mut [[Real; NU]; HORIZON]) {
+                    let b = b.as_flattened_mut();
+                    forward_sweep(l, b);
+                    backward_sweep(l, b);
+                }
                 #sweeps
             }
         }
+    })
+}
+
+/// `PACKED` and the sweeps with a packed factor, which the exact finish shares.
+pub(super) fn packed_sweeps(plan: &Plan) -> Result<TokenStream, crate::Error> {
+    let sweeps = runtime::sweeps(&plan.problem.locations.r.file)?;
+    Ok(quote! {
+        /// Entries of one packed factor, `NV (NV + 1) / 2`.
+        const PACKED: usize = NV * (NV + 1) / 2;
+        #sweeps
     })
 }
 
@@ -57,7 +71,7 @@ pub(super) fn macs(plan: &Plan) -> usize {
 }
 
 /// The packed, column-major factor of one rung with reciprocal diagonal.
-fn packed_factor(l: &DMatrix<f64>) -> Vec<f64> {
+pub(super) fn packed_factor(l: &DMatrix<f64>) -> Vec<f64> {
     let n = l.nrows();
     let mut out = Vec::with_capacity(n * (n + 1) / 2);
     for j in 0..n {
@@ -129,9 +143,11 @@ mod tests {
                 pub const HORIZON: usize = $horizon;
                 pub const NV: usize = NU * HORIZON;
                 pub const PACKED: usize = NV * (NV + 1) / 2;
-                include!("runtime/packed.rs");
+                include!("runtime/sweeps.rs");
                 pub fn solve(l: &[Real; PACKED], b: &mut [[Real; NU]; HORIZON]) {
-                    solve_kkt(l, b);
+                    let b = b.as_flattened_mut();
+                    forward_sweep(l, b);
+                    backward_sweep(l, b);
                 }
             }
         };

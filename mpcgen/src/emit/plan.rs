@@ -8,6 +8,7 @@ use proc_macro2::{Literal, TokenStream};
 use quote::quote;
 
 use super::literal::Literals;
+use super::polish::Exact;
 use crate::validate::{Method, Problem, Scalar};
 use crate::{Condensed, Ladder, Prepared};
 
@@ -47,6 +48,8 @@ pub(super) struct Plan<'a> {
     pub terminal_is_stage: bool,
     /// The kept state rows of one stage.
     pub kept: Kept,
+    /// The exact finish, with `polish` on.
+    pub exact: Option<Exact<'a>>,
 }
 
 impl<'a> Plan<'a> {
@@ -81,6 +84,7 @@ impl<'a> Plan<'a> {
             kept: Kept {
                 states: condensed.kept_states.clone(),
             },
+            exact: p.ladder.exact.as_ref().map(|(l, _)| Exact::new(l)),
         }
     }
 

@@ -12,8 +12,13 @@ pub(super) fn scalar(file: &str) -> Result<TokenStream, Error> {
 }
 
 /// The triangular sweeps with a packed factor.
-pub(super) fn packed(file: &str) -> Result<TokenStream, Error> {
-    parse(include_str!("runtime/packed.rs"), "packed.rs", file)
+pub(super) fn sweeps(file: &str) -> Result<TokenStream, Error> {
+    parse(include_str!("runtime/sweeps.rs"), "sweeps.rs", file)
+}
+
+/// The exact finish's guess and small solve.
+pub(super) fn exact(file: &str) -> Result<TokenStream, Error> {
+    parse(include_str!("runtime/exact.rs"), "exact.rs", file)
 }
 
 fn parse(source: &str, name: &str, file: &str) -> Result<TokenStream, Error> {
@@ -102,7 +107,11 @@ mod tests {
 
     #[test]
     fn runtime_files_parse_as_items() {
-        for tokens in [super::scalar("t.toml"), super::packed("t.toml")] {
+        for tokens in [
+            super::scalar("t.toml"),
+            super::sweeps("t.toml"),
+            super::exact("t.toml"),
+        ] {
             syn::parse2::<syn::File>(tokens.unwrap()).unwrap();
         }
     }

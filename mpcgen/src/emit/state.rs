@@ -23,6 +23,10 @@ pub(super) enum Ty {
     Index,
     /// `bool`.
     Flag,
+    /// `[[[Real; NU]; HORIZON]; MAX_ACTIVE]`: the exact finish's columns.
+    Columns,
+    /// `[[Real; MAX_ACTIVE]; MAX_ACTIVE]`: the exact finish's small system.
+    Gram,
 }
 
 impl Ty {
@@ -35,6 +39,8 @@ impl Ty {
             Ty::Settings => quote!(Settings),
             Ty::Index => quote!(usize),
             Ty::Flag => quote!(bool),
+            Ty::Columns => quote!([[[Real; NU]; HORIZON]; MAX_ACTIVE]),
+            Ty::Gram => quote!([[Real; MAX_ACTIVE]; MAX_ACTIVE]),
         }
     }
 
@@ -47,6 +53,8 @@ impl Ty {
             Ty::Settings => quote!(Settings::DEFAULT),
             Ty::Index => quote!(0),
             Ty::Flag => quote!(false),
+            Ty::Columns => quote!([[[0.0; NU]; HORIZON]; MAX_ACTIVE]),
+            Ty::Gram => quote!([[0.0; MAX_ACTIVE]; MAX_ACTIVE]),
         }
     }
 
@@ -54,6 +62,7 @@ impl Ty {
     /// `settings` the layout of `Settings`.
     fn layout(self, plan: &Plan, real: usize, settings: (usize, usize)) -> (usize, usize) {
         let qp = plan.condensed;
+        let active = plan.exact.as_ref().map_or(0, |e| e.max_active);
         match self {
             Ty::Stages => (qp.n_vars * real, real),
             Ty::Rows => (qp.n_rows() * real, real),
@@ -62,6 +71,8 @@ impl Ty {
             Ty::Settings => settings,
             Ty::Index => (8, 8),
             Ty::Flag => (1, 1),
+            Ty::Columns => (active * qp.n_vars * real, real),
+            Ty::Gram => (active * active * real, real),
         }
     }
 }
@@ -109,6 +120,7 @@ pub(super) fn fields(plan: &Plan) -> Vec<Field> {
             field("feedforward", Ty::Input, "`u_ref + K x_ref`, the input the feedback adds to `v_k - K x_k`."),
         ]);
     }
+    fields.extend(super::polish::fields(plan));
     fields.extend([
         field("rung", Ty::Index, "The current rung of the rho ladder.").init(quote!(INITIAL_RUNG)).cold(),
         field("warm", Ty::Flag, "Whether the last solve ended `Solved`, so that a warm start may use it."),
@@ -118,7 +130,7 @@ pub(super) fn fields(plan: &Plan) -> Vec<Field> {
 
 impl Field {
     /// A field initialised to zero (or its type's default) and kept by a cold start.
-    fn new(name: &'static str, ty: Ty, doc: &'static str) -> Self {
+    pub(super) fn new(name: &'static str, ty: Ty, doc: &'static str) -> Self {
         Self {
             name,
             ty,

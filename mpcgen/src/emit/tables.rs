@@ -26,6 +26,8 @@ pub(super) enum Values {
     Vector(Vec<f64>),
     /// An array of arrays, emitted as a `static` (large: one copy, not one per use).
     Rows(Vec<Vec<f64>>),
+    /// A long vector, emitted as a `static` for the same reason.
+    Long(Vec<f64>),
 }
 
 impl Table {
@@ -50,7 +52,7 @@ impl Table {
     /// How many numbers it holds.
     pub fn len(&self) -> usize {
         match &self.values {
-            Values::Vector(v) => v.len(),
+            Values::Vector(v) | Values::Long(v) => v.len(),
             Values::Rows(rows) => rows.iter().map(Vec::len).sum(),
         }
     }
@@ -71,6 +73,10 @@ impl Table {
             Values::Vector(v) => {
                 let values = plan.lits.list(v.iter().copied());
                 quote!(#doc #vis const #name: #ty = [#values];)
+            }
+            Values::Long(v) => {
+                let values = plan.lits.list(v.iter().copied());
+                quote!(#doc #vis static #name: #ty = [#values];)
             }
             Values::Rows(rows) => {
                 let rows = rows.iter().map(|r| {

@@ -6,7 +6,7 @@ use quote::quote;
 
 use super::state::{self, Field};
 
-/// `Solver::cold_start` and `Solver::shift`.
+/// `Solver::cold_start`, `Solver::shift` and `Solver::dual_products`.
 pub(super) fn items(fields: &[Field]) -> TokenStream {
     let resets = state::cold_resets(fields);
     quote! {
@@ -29,6 +29,11 @@ pub(super) fn items(fields: &[Field]) -> TokenStream {
                 for i in 0..NC {
                     self.z[i] = clamp(self.cu[i], self.lo[i], self.hi[i]);
                 }
+            }
+
+            /// `C'z` and `C'y` of a warm start, which the iteration needs and the exact
+            /// finish does not.
+            fn dual_products(&mut self) {
                 ct_mul(&self.z, &mut self.ctz);
                 ct_mul(&self.y, &mut self.cty);
             }

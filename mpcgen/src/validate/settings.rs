@@ -117,6 +117,9 @@ pub(super) fn settings(cx: &mut Ctx, s: &SolverSpec) -> Option<Settings> {
     if let Some(w) = &s.warm_start {
         out.warm_start = *w.get_ref();
     }
+    if let Some(p) = &s.polish {
+        out.polish = *p.get_ref();
+    }
     if let Some(x) = &s.scalar {
         out.scalar = *x.get_ref();
     }

@@ -1,20 +1,17 @@
-// The triangular solves with one packed factor, copied verbatim into every solver whose
-// variables are too many for straight-line code. Plain Rust over the generated module's `Real`,
-// `NV`, `NU`, `HORIZON` and `PACKED`, so that mpcgen's own tests compile, lint and check it
-// (`emit::kkt::tests`). Line comments do not reach the generated code; doc comments do.
+// The triangular sweeps with one packed factor, copied verbatim into every solver whose
+// variables are too many for straight-line code, and into every solver with the exact finish.
+// Plain Rust over the generated module's `Real`, `NV` and `PACKED`, so that mpcgen's own tests
+// compile, lint and check it (`emit::kkt::tests`). Line comments do not reach the generated
+// code; doc comments do.
 
-/// Solves `L L' x = b` in place with one packed factor: `L` column by column, lower triangle
-/// only, each column starting with the reciprocal of its diagonal entry, so that both sweeps
-/// walk contiguous memory.
-///
-/// The forward sweep `L y = b` takes the columns in pairs, so each entry of `b` below them is
-/// loaded and stored once per two columns, with the arithmetic in the order of one column at a
-/// time. The backward sweep `L' x = y` runs from the last column, two per pass: both dot
-/// products run over the same entries of `x` below the pair, so each is loaded once per two
-/// columns and the two sums are independent. Every access is checked (`get`, `split_at_checked`)
-/// and a failed check returns, so the function has no panic path.
-fn solve_kkt(l: &[Real; PACKED], b: &mut [[Real; NU]; HORIZON]) {
-    let b = b.as_flattened_mut();
+/// `L y = b` in place with one packed factor: `L` column by column, lower triangle only, each
+/// column starting with the reciprocal of its diagonal entry, so that the sweeps walk
+/// contiguous memory. The columns go in pairs, so each entry of `b` below them is loaded and
+/// stored once per two columns, with the arithmetic in the order of one column at a time.
+/// Every access is checked (`get`, `split_at_checked`) and a failed check returns, so the
+/// sweeps have no panic path.
+#[inline(always)]
+fn forward_sweep(l: &[Real; PACKED], b: &mut [Real]) {
     let mut rest: &[Real] = l;
     let mut j = 0;
     while j + 1 < NV {
@@ -40,6 +37,13 @@ fn solve_kkt(l: &[Real; PACKED], b: &mut [[Real; NU]; HORIZON]) {
     if let (Some(bj), Some(d)) = (b.get_mut(j), rest.first()) {
         *bj *= *d;
     }
+}
+
+/// `L' x = y` in place with the factor of [`forward_sweep`], from the last column, two per
+/// pass: both dot products run over the same entries of `x` below the pair, so each is loaded
+/// once per two columns and the two sums are independent.
+#[inline(always)]
+fn backward_sweep(l: &[Real; PACKED], b: &mut [Real]) {
     let mut rest: &[Real] = l;
     let mut j = NV;
     while j >= 2 {

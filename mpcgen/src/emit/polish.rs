@@ -1,0 +1,536 @@
+//! The exact finish (polish): on ADMM's guess of the active rows, one equality-constrained
+//! solve gives the QP's exact solution, kept only when it passes the KKT check.
+//!
+//! With `L L' = 2H` precomputed and `M_A = L^-1 C_A'` built online one active row at a time
+//! (a product with `C'` and a forward sweep), the multipliers solve the small system
+//! `(M_A' M_A) lambda = -b_A - M_A' L^-1 q` and the answer is `U = -L^-T (L^-1 q + M_A lambda)`,
+//! which meets stationarity `2H U + q + C_A' lambda = 0` by construction. The check recomputes
+//! `C U` against every bound and looks at the multipliers' signs, so a wrong guess or a lost
+//! digit is refused, never returned. A guess that fails is repaired one row at a time (the
+//! steps of a primal active-set method), which is what cuts the cold starts' tail.
+
+use nalgebra::DMatrix;
+use proc_macro2::TokenStream;
+use quote::quote;
+
+use super::plan::{Kkt, Plan};
+use super::runtime;
+use super::state::{Field, Ty};
+use super::tables::{Table, Values};
+use crate::validate::Scalar;
+
+/// Most active rows the finish takes on: the Gram matrix is `MAX_ACTIVE^2` numbers and its
+/// columns `MAX_ACTIVE NV` in the solver (measured: BENCHMARKS.md, "The exact finish").
+const MAX_ACTIVE: usize = 24;
+
+/// Iterations the guess must stay the same before it is tried ahead of convergence.
+const STABLE_ITERATIONS: u32 = 3;
+
+/// Repairs of one guess (measured: BENCHMARKS.md, "The exact finish").
+pub(super) const REPAIRS: usize = 16;
+
+/// What the plan knows about the finish.
+pub(super) struct Exact<'a> {
+    /// `L` with `L L' = 2H`.
+    pub factor: &'a DMatrix<f64>,
+    /// The bound on the active set, at most `NV` (more rows than variables are dependent).
+    pub max_active: usize,
+}
+
+impl<'a> Exact<'a> {
+    /// The finish with the factor `L` of `2H`.
+    pub fn new(factor: &'a DMatrix<f64>) -> Self {
+        Self {
+            factor,
+            max_active: MAX_ACTIVE.min(factor.nrows()),
+        }
+    }
+}
+
+/// The relative tolerance of the KKT check in the solver's scalar type.
+fn tolerance(scalar: Scalar) -> f64 {
+    match scalar {
+        Scalar::F64 => 1e-9,
+        Scalar::F32 => 1e-4,
+    }
+}
+
+/// The solver's workspace for the finish.
+#[rustfmt::skip]
+pub(super) fn fields(plan: &Plan) -> Vec<Field> {
+    if plan.exact.is_none() {
+        return Vec::new();
+    }
+    vec![
+        Field::new("columns", Ty::Columns, "The exact finish's columns `L^-1 c_i` of the active rows."),
+        Field::new("gram", Ty::Gram, "The exact finish's `M_A' M_A`, factorised in place."),
+    ]
+}
+
+/// `POLISH_FACTOR`, the packed `L` of `2H`.
+pub(super) fn table(plan: &Plan) -> Option<Table> {
+    plan.exact.as_ref().map(|e| Table {
+        name: "POLISH_FACTOR",
+        doc: "The Cholesky factor `L` of `2H` for the exact finish, packed as `FACTORS` are: \
+              the lower triangle by columns, each column starting with the reciprocal of its \
+              diagonal entry.",
+        public: false,
+        ty: quote!([Real; PACKED]),
+        values: Values::Long(super::kkt::packed_factor(e.factor)),
+        bounds: false,
+    })
+}
+
+/// Numbers of [`table`].
+pub(super) fn numbers(plan: &Plan) -> usize {
+    plan.exact.as_ref().map_or(0, |e| {
+        let n = e.factor.nrows();
+        n * (n + 1) / 2
+    })
+}
+
+/// The statements `solve` runs once the iterate is set up (with `warm` whether it is a warm
+/// start), and in its loop after each finite iteration. A warm start is tried at once: in a
+/// closed loop the shifted guess is usually the new active set, and then no ADMM iteration runs.
+pub(super) fn calls(plan: &Plan) -> (TokenStream, TokenStream) {
+    if plan.exact.is_none() {
+        return (quote!(let polished = false;), quote!());
+    }
+    (
+        quote! {
+            let mut polished = false;
+            let mut polishing = Polishing::START;
+            // Not a let chain: the generated code must build in crates of any edition.
+            let attempt = warm && self.settings.polish && polishing.due(self.guess(), true);
+            if let Some(primal) = attempt.then(|| self.polish()).flatten() {
+                last.primal = primal;
+                polished = true;
+                status = Status::Solved;
+            }
+        },
+        quote! {
+            let due = converged || iterations == self.settings.max_iter;
+            let attempt = self.settings.polish && polishing.due(self.guess(), due);
+            if let Some(primal) = attempt.then(|| self.polish()).flatten() {
+                last.primal = primal;
+                last.dual = 0.0;
+                polished = true;
+                status = Status::Solved;
+                break;
+            }
+        },
+    )
+}
+
+/// The constants, the schedule and `Solver::polish`.
+pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
+    let Some(exact) = &plan.exact else {
+        return Ok(quote!());
+    };
+    let max_active = Plan::int(exact.max_active);
+    let tol = plan.lits.real(tolerance(plan.problem.settings.scalar));
+    let repairs = Plan::int(REPAIRS);
+    let stable = proc_macro2::Literal::u32_unsuffixed(STABLE_ITERATIONS);
+    // The row's `c_i = C' e_i` in the decision variable: an input row is a unit vector, unless
+    // the feedback mixes the stages.
+    let unit = quote! {
+        let mut e = [0.0; NC];
+        if let Some(v) = e.get_mut(row) {
+            *v = 1.0;
+        }
+    };
+    let column = if plan.gain.is_some() {
+        quote! {
+            #unit
+            ct_mul(&e, column);
+            tt_mul(column);
+        }
+    } else {
+        quote! {
+            if row < NV {
+                *column = [[0.0; NU]; HORIZON];
+                if let Some(v) = column.as_flattened_mut().get_mut(row) {
+                    *v = 1.0;
+                }
+            } else {
+                #unit
+                ct_mul(&e, column);
+            }
+        }
+    };
+    let algebra = runtime::exact(&plan.problem.locations.r.file)?;
+    // Unrolled KKT solves leave the packed sweeps to the finish.
+    let sweeps = match plan.kkt {
+        Kkt::Unrolled => super::kkt::packed_sweeps(plan)?,
+        Kkt::Packed => quote!(),
+    };
+    Ok(quote! {
+        /// Most rows the exact finish takes as active; a guess with more is not tried.
+        const MAX_ACTIVE: usize = #max_active;
+
+        /// Relative tolerance of the exact finish's KKT check.
+        const POLISH_TOL: Real = #tol;
+
+        /// Iterations the active-set guess must stay the same before the finish tries it
+        /// ahead of ADMM's own convergence.
+        const POLISH_STABLE: u32 = #stable;
+
+        /// Repairs of a guess the finish tries before it gives up (see [`Solver::polish`]).
+        const POLISH_REPAIRS: usize = #repairs;
+
+        /// What the exact finish remembers within one solve.
+        #[derive(Clone, Copy, Debug)]
+        struct Polishing {
+            /// The fingerprint of the last iteration's guess.
+            seen: u64,
+            /// Iterations it has stayed the same.
+            stable: u32,
+            /// The last guess tried, if any: the same guess gives the same answer.
+            tried: Option<u64>,
+        }
+
+        impl Polishing {
+            /// At the start of a solve.
+            const START: Polishing = Polishing {
+                seen: 0,
+                stable: 0,
+                tried: None,
+            };
+
+            /// Records this iteration's guess; whether to try it: when `now` (ADMM met its
+            /// tolerance or the budget is spent) or once it has held for [`POLISH_STABLE`]
+            /// iterations, and never twice.
+            fn due(&mut self, guess: u64, now: bool) -> bool {
+                self.stable = if guess == self.seen { self.stable + 1 } else { 1 };
+                self.seen = guess;
+                let due = (now || self.stable >= POLISH_STABLE) && self.tried != Some(guess);
+                if due {
+                    self.tried = Some(guess);
+                }
+                due
+            }
+        }
+
+        impl Solver {
+            /// A fingerprint of the active-set guess of the iterate (see [`side_of`]): equal
+            /// guesses give equal fingerprints, and a rare collision of two different ones
+            /// only skips one attempt.
+            fn guess(&self) -> u64 {
+                let inv_rho = INV_RHO[self.rung()];
+                let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+                for i in 0..NC {
+                    let side = side_of(self.z[i], self.y[i] * inv_rho, self.lo[i], self.hi[i]);
+                    if side != 0 {
+                        h = (h ^ (2 * i as u64 + u64::from(side > 0))).wrapping_mul(0x0100_0000_01b3);
+                    }
+                }
+                h
+            }
+
+            /// The exact finish on the current guess: `||C U - z||^2` of the polished answer,
+            /// which then replaces `U`, `z` and `y` (`C'z` and `C'y` are left to the next
+            /// solve's start, which sets them anyway). A guess whose answer misses a bound by
+            /// more than `POLISH_TOL` relative, or has a multiplier of the wrong sign, is
+            /// repaired up to [`POLISH_REPAIRS`] times: the rows it misses join the set, those
+            /// of wrong sign leave it. `None`, changing nothing, when no set passes, or one has
+            /// more than [`MAX_ACTIVE`] or dependent rows. Stationarity `2H U + q + C'y = 0`
+            /// holds by construction.
+            fn polish(&mut self) -> Option<Real> {
+                let inv_rho = INV_RHO[self.rung()];
+                let mut set = Active::EMPTY;
+                for i in 0..NC {
+                    let side = side_of(self.z[i], self.y[i] * inv_rho, self.lo[i], self.hi[i]);
+                    if side != 0 && !set.push(i, side > 0) {
+                        return None;
+                    }
+                }
+                for _ in 0..=POLISH_REPAIRS {
+                    let (u, lambda) = self.solve_on(&set)?;
+                    let mut cu = [0.0; NC];
+                    c_mul(&u, &mut cu);
+                    let k = set.len();
+                    let mut largest: Real = 0.0;
+                    for &l in lambda.iter().take(k) {
+                        largest = if abs(l) > largest { abs(l) } else { largest };
+                    }
+                    // One change per repair: the multiplier most of the wrong sign leaves, else
+                    // the row most outside its bounds joins.
+                    let (mut worst_sign, mut leaving) = (POLISH_TOL * (1.0 + largest), k);
+                    for a in 0..k {
+                        let wrong = if set.upper[a] { -lambda[a] } else { lambda[a] };
+                        if wrong > worst_sign {
+                            (worst_sign, leaving) = (wrong, a);
+                        }
+                    }
+                    // Active rows at their bounds (else the multipliers are not the answer's).
+                    for a in 0..k {
+                        let row = set.rows[a];
+                        let (Some(&c), Some(&lo), Some(&hi)) =
+                            (cu.get(row), self.lo.get(row), self.hi.get(row))
+                        else {
+                            return None;
+                        };
+                        let at = if set.upper[a] { hi } else { lo };
+                        if !(abs(c - at) <= POLISH_TOL * (1.0 + abs(c))) {
+                            return None;
+                        }
+                    }
+                    let (mut primal, mut worst_row, mut joining) = (0.0, 0.0, NC);
+                    for i in 0..NC {
+                        let r = cu[i] - clamp(cu[i], self.lo[i], self.hi[i]);
+                        if r.is_nan() {
+                            return None;
+                        }
+                        primal += r * r;
+                        let excess = abs(r) - POLISH_TOL * (1.0 + abs(cu[i]));
+                        if excess > worst_row {
+                            (worst_row, joining) = (excess, i);
+                        }
+                    }
+                    let changed = leaving < k || joining < NC;
+                    let mut next = Active::EMPTY;
+                    if leaving < k {
+                        for a in 0..k {
+                            if a != leaving {
+                                next.push(set.rows[a], set.upper[a]);
+                            }
+                        }
+                    } else if joining < NC {
+                        next = set;
+                        let upper = cu.get(joining).zip(self.hi.get(joining)).is_some_and(|(c, h)| c > h);
+                        if set.contains(joining) || !next.push(joining, upper) {
+                            return None;
+                        }
+                    }
+                    if !changed {
+                        let mut y = [0.0; NC];
+                        for (&row, &l) in set.rows.iter().zip(&lambda).take(k) {
+                            if let Some(v) = y.get_mut(row) {
+                                *v = l;
+                            }
+                        }
+                        for i in 0..NC {
+                            self.z[i] = clamp(cu[i], self.lo[i], self.hi[i]);
+                        }
+                        self.u = u;
+                        self.cu = cu;
+                        self.y = y;
+                        return Some(primal);
+                    }
+                    set = next;
+                }
+                None
+            }
+
+            /// The equality-constrained QP on the rows of `set`: `(U, lambda)`, or `None` when
+            /// its rows are (nearly) dependent.
+            fn solve_on(&mut self, set: &Active) -> Option<([[Real; NU]; HORIZON], [Real; MAX_ACTIVE])> {
+                let k = set.len();
+                for (column, &row) in self.columns.iter_mut().zip(&set.rows).take(k) {
+                    #column
+                    forward_sweep(&POLISH_FACTOR, column.as_flattened_mut());
+                }
+                // w = L^-1 q, then the multipliers, then U = -L^-T (w + M_A lambda).
+                let mut w = self.q;
+                forward_sweep(&POLISH_FACTOR, w.as_flattened_mut());
+                let mut lambda = [0.0; MAX_ACTIVE];
+                for a in 0..k {
+                    let ma = self.columns[a].as_flattened();
+                    for c in 0..=a {
+                        self.gram[a][c] = dot(ma, self.columns[c].as_flattened());
+                    }
+                    let row = set.rows[a];
+                    let at = if set.upper[a] { self.hi.get(row) } else { self.lo.get(row) };
+                    lambda[a] = -at.copied().unwrap_or(0.0) - dot(ma, w.as_flattened());
+                }
+                if !solve_gram(&mut self.gram, &mut lambda, k) {
+                    return None;
+                }
+                for a in 0..k {
+                    let ma = self.columns[a].as_flattened();
+                    for (t, m) in w.as_flattened_mut().iter_mut().zip(ma) {
+                        *t += *m * lambda[a];
+                    }
+                }
+                backward_sweep(&POLISH_FACTOR, w.as_flattened_mut());
+                let mut u = [[0.0; NU]; HORIZON];
+                for (v, t) in u.as_flattened_mut().iter_mut().zip(w.as_flattened()) {
+                    *v = -*t;
+                }
+                Some((u, lambda))
+            }
+        }
+
+        /// A set of rows taken as active, each at its upper or lower bound.
+        #[derive(Clone, Copy, Debug)]
+        struct Active {
+            /// The rows, the first `k` in use.
+            rows: [usize; MAX_ACTIVE],
+            /// Whether each is at its upper bound.
+            upper: [bool; MAX_ACTIVE],
+            /// Rows in use.
+            k: usize,
+        }
+
+        impl Active {
+            /// No row.
+            const EMPTY: Active = Active {
+                rows: [0; MAX_ACTIVE],
+                upper: [false; MAX_ACTIVE],
+                k: 0,
+            };
+
+            /// Rows in use, provably at most `MAX_ACTIVE`.
+            fn len(&self) -> usize {
+                if self.k < MAX_ACTIVE { self.k } else { MAX_ACTIVE }
+            }
+
+            /// Adds `row`; false when the set is full.
+            fn push(&mut self, row: usize, upper: bool) -> bool {
+                // `get_mut`, not indexing: the optimiser then proves this panic-free.
+                match (self.rows.get_mut(self.k), self.upper.get_mut(self.k)) {
+                    (Some(r), Some(u)) => {
+                        *r = row;
+                        *u = upper;
+                        self.k += 1;
+                        true
+                    }
+                    _ => false,
+                }
+            }
+
+            /// Whether `row` is in the set.
+            fn contains(&self, row: usize) -> bool {
+                self.rows.iter().take(self.len()).any(|&r| r == row)
+            }
+        }
+
+        #algebra
+        #sweeps
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    //! The finish's guess and small solve, compiled as ordinary code against nalgebra.
+
+    use nalgebra::{DMatrix, DVector};
+
+    mod algebra {
+        #![allow(dead_code, reason = "only the algebra is exercised")]
+        pub type Real = f64;
+        pub const MAX_ACTIVE: usize = 4;
+        include!("runtime/scalar.rs");
+        include!("runtime/exact.rs");
+        pub fn side(z: Real, w: Real, lo: Real, hi: Real) -> i8 {
+            side_of(z, w, lo, hi)
+        }
+        pub fn gram(
+            s: &mut [[Real; MAX_ACTIVE]; MAX_ACTIVE],
+            b: &mut [Real; MAX_ACTIVE],
+            k: usize,
+        ) -> bool {
+            solve_gram(s, b, k)
+        }
+    }
+
+    #[test]
+    fn the_guess_reads_the_clamp_of_the_z_step() {
+        // z = clamp(C U + y_old / rho) and y = rho (C U + y_old / rho - z): a row clamped at a
+        // bound has y of the bound's sign, an unclamped one y = 0.
+        assert_eq!(algebra::side(-1.0, -0.5, -1.0, 1.0), -1);
+        assert_eq!(algebra::side(1.0, 0.5, -1.0, 1.0), 1);
+        assert_eq!(algebra::side(0.3, 0.0, -1.0, 1.0), 0);
+        assert_eq!(
+            algebra::side(-1.0, 0.0, -1.0, 1.0),
+            0,
+            "at the bound, no pull"
+        );
+        assert_eq!(algebra::side(2.0, 0.5, -1.0, 2.0), 1, "an equality row");
+        assert_eq!(algebra::side(2.0, -0.5, 2.0, 2.0), -1);
+        assert_eq!(
+            algebra::side(5.0, 1e300, f64::NEG_INFINITY, f64::INFINITY),
+            0
+        );
+        assert_eq!(
+            algebra::side(5.0, -1e300, f64::NEG_INFINITY, f64::INFINITY),
+            0
+        );
+    }
+
+    #[test]
+    fn the_small_system_is_solved_and_dependent_rows_are_refused() {
+        let mut rng = crate::testing::Lcg(7);
+        let m = DMatrix::from_fn(3, 3, |_, _| rng.uniform(-1.0, 1.0));
+        let s = &m * m.transpose() + DMatrix::identity(3, 3);
+        let mut gram = [[0.0; 4]; 4];
+        for i in 0..3 {
+            for j in 0..3 {
+                gram[i][j] = s[(i, j)];
+            }
+        }
+        let mut b = [1.0, -2.0, 0.5, 99.0];
+        assert!(algebra::gram(&mut gram, &mut b, 3));
+        let want = s
+            .cholesky()
+            .unwrap()
+            .solve(&DVector::from_vec(vec![1.0, -2.0, 0.5]));
+        for i in 0..3 {
+            assert!((b[i] - want[i]).abs() < 1e-12);
+        }
+        assert_eq!(b[3], 99.0, "rows past k untouched");
+        // Two equal rows: M_A' M_A is singular.
+        let mut gram = [
+            [1.0, 1.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0, 0.0],
+            [0.0; 4],
+            [0.0; 4],
+        ];
+        assert!(!algebra::gram(&mut gram, &mut [1.0; 4], 2));
+    }
+
+    #[test]
+    fn polish_false_leaves_the_finish_out() {
+        let toml = "horizon = 5\n[model]\nA = [[1.0, 0.1], [0.0, 1.0]]\nB = [[0.0], [0.1]]\n\
+                    [cost]\nQ = [1.0, 1.0]\nR = [0.1]\n[constraints]\nu_min = [-1.0]\n\
+                    u_max = [1.0]\n";
+        let off = format!("{toml}[solver]\npolish = false\n");
+        let (with, without) = (
+            crate::emit_source(toml, "t.toml").unwrap(),
+            crate::emit_source(&off, "t.toml").unwrap(),
+        );
+        for item in [
+            "static POLISH_FACTOR",
+            "fn polish(",
+            "pub polish: bool",
+            "MAX_ACTIVE",
+        ] {
+            assert!(with.contains(item), "{item}");
+            assert!(!without.contains(item), "{item}");
+        }
+        assert!(
+            without.contains("pub polished: bool"),
+            "the Info field stays"
+        );
+        let (p_on, p_off) = (
+            crate::prepare(toml, "t.toml").unwrap(),
+            crate::prepare(&off, "t.toml").unwrap(),
+        );
+        let (c_on, c_off) = (crate::emit::costs(&p_on), crate::emit::costs(&p_off));
+        let finish = c_on.polish.unwrap();
+        assert!(c_off.polish.is_none());
+        // 5 variables: a factor of 15 numbers; 5 columns of 5 and a 5 x 5 system.
+        assert_eq!(
+            (
+                finish.table_bytes,
+                finish.workspace_bytes,
+                finish.max_active
+            ),
+            (120, 400, 5)
+        );
+        assert_eq!(c_on.table_bytes - c_off.table_bytes, finish.table_bytes);
+        assert!(c_on.solver_bytes >= c_off.solver_bytes + finish.workspace_bytes);
+        let summary = crate::summary::Summary::of(&p_off).to_string();
+        assert!(summary.contains("exact finish      off"), "{summary}");
+    }
+}
