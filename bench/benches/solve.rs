@@ -13,7 +13,7 @@ fn main() {
 /// box (typical QPs, not the hard first one).
 fn states<G: Generated>() -> (Vec<f64>, Vec<f64>) {
     let mut x = quad_starts(1).pop().expect("one random start");
-    let mut solver = G::configured(Some((1e-4, 1e-4)), true);
+    let mut solver = G::configured(Some((1e-4, 1e-4)), true, true);
     let mut previous = x.clone();
     for _ in 0..6 {
         solver.solve(&x);
@@ -25,13 +25,13 @@ fn states<G: Generated>() -> (Vec<f64>, Vec<f64>) {
 
 fn cold<G: Generated>(bencher: divan::Bencher) {
     let (_, x) = states::<G>();
-    let mut solver = G::configured(Some((1e-4, 1e-4)), false);
+    let mut solver = G::configured(Some((1e-4, 1e-4)), false, true);
     bencher.bench_local(|| solver.solve(divan::black_box(&x)));
 }
 
 fn warm<G: Generated + Clone>(bencher: divan::Bencher) {
     let (x0, x1) = states::<G>();
-    let mut solver = G::configured(Some((1e-4, 1e-4)), true);
+    let mut solver = G::configured(Some((1e-4, 1e-4)), true, true);
     solver.solve(&x0);
     // Each measured solve starts from the same warm start: the solution at x0, shifted.
     bencher

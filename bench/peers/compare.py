@@ -13,9 +13,10 @@ from pathlib import Path
 import numpy as np
 
 HORIZONS = (10, 20, 30, 40)
-SOLVERS = ("mpcgen", "daqp", "daqp_internal", "qpoases")
+SOLVERS = ("mpcgen", "mpcgen_nopolish", "daqp", "daqp_internal", "qpoases")
 NAMES = {
-    "mpcgen": "mpcgen a-ADMM (defaults, warm)",
+    "mpcgen": "mpcgen a-ADMM (defaults: warm, polish)",
+    "mpcgen_nopolish": "mpcgen a-ADMM (warm, polish off)",
     "daqp": "DAQP (update + solve, wall)",
     "daqp_internal": "DAQP (its solve_time)",
     "qpoases": "qpOASES (hotstart)",
@@ -58,7 +59,7 @@ def main():
         for solver, (median, p95, worst, error, exact_share) in stats.items():
             ratios = ("", "", "")
             # Against DAQP's own solve_time: the stricter yardstick (no Python call in it).
-            if "daqp_internal" in stats and solver == "mpcgen":
+            if "daqp_internal" in stats and solver.startswith("mpcgen"):
                 d = stats["daqp_internal"]
                 ratios = tuple(f"{a / b:.2f}" for a, b in zip((median, p95, worst), d[:3]))
             table.append([horizon, NAMES[solver], f"{median:.2f}", f"{p95:.2f}", f"{worst:.2f}",

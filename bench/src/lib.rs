@@ -35,6 +35,8 @@ pub struct Outcome {
     pub solved: bool,
     /// Iterations it ran (interior-point iterations for Clarabel).
     pub iterations: u32,
+    /// Whether the answer is mpcgen's exact finish (false for every other solver).
+    pub polished: bool,
 }
 
 /// A solver under test.
@@ -53,8 +55,9 @@ pub trait Generated: QpSolver + Sized {
     const MACS_PER_ITERATION: usize;
     /// The TOML the solver was generated from.
     const TOML: &'static str;
-    /// A solver with these tolerances (`None`: the generated defaults) and warm start.
-    fn configured(tolerances: Option<(f64, f64)>, warm_start: bool) -> Self;
+    /// A solver with these tolerances (`None`: the generated defaults), warm start and exact
+    /// finish.
+    fn configured(tolerances: Option<(f64, f64)>, warm_start: bool, polish: bool) -> Self;
     /// The model's next state.
     fn predict(x: &[f64], u: &[f64]) -> Vec<f64>;
 }
@@ -69,16 +72,19 @@ macro_rules! generated_solver {
                     return $crate::Outcome {
                         solved: false,
                         iterations: 0,
+                        polished: false,
                     };
                 };
                 match $m::Solver::solve(self, x0) {
                     Ok(info) => $crate::Outcome {
                         solved: info.status == $m::Status::Solved,
                         iterations: info.iterations,
+                        polished: info.polished,
                     },
                     Err(_) => $crate::Outcome {
                         solved: false,
                         iterations: 0,
+                        polished: false,
                     },
                 }
             }
@@ -90,7 +96,7 @@ macro_rules! generated_solver {
             const HORIZON: usize = $m::HORIZON;
             const MACS_PER_ITERATION: usize = $m::MACS_PER_ITERATION;
             const TOML: &'static str = $m::TOML;
-            fn configured(tolerances: Option<(f64, f64)>, warm_start: bool) -> Self {
+            fn configured(tolerances: Option<(f64, f64)>, warm_start: bool, polish: bool) -> Self {
                 let mut solver = $m::Solver::new();
                 let settings = solver.settings_mut();
                 if let Some((eps_abs, eps_rel)) = tolerances {
@@ -98,6 +104,7 @@ macro_rules! generated_solver {
                     settings.eps_rel = eps_rel;
                 }
                 settings.warm_start = warm_start;
+                settings.polish = polish;
                 solver
             }
             fn predict(x: &[f64], u: &[f64]) -> Vec<f64> {
@@ -137,6 +144,7 @@ impl QpSolver for Clarabel {
         Outcome {
             solved,
             iterations: self.0.iterations(),
+            polished: false,
         }
     }
     fn first_input(&self) -> Vec<f64> {
@@ -300,7 +308,11 @@ mod tests {
         let p = prepared::<aadmm_n10::Solver>();
         let t = Trajectory::fly(&p, &quad_starts(2), 10, aadmm_n10::Solver::predict);
         let tight = run(&t, || {
-            Box::new(aadmm_n10::Solver::configured(Some((1e-7, 1e-7)), false))
+            Box::new(aadmm_n10::Solver::configured(
+                Some((1e-7, 1e-7)),
+                false,
+                false,
+            ))
         });
         let clarabel = run(&t, || Box::new(Clarabel::new(&p)));
         assert_eq!((tight.failed, clarabel.failed), (0, 0));

@@ -72,37 +72,49 @@ where
     push(
         "ADMM (rho 0.7)".into(),
         true,
-        measure(&t, || Box::new(A::configured(None, false))),
+        measure(&t, || Box::new(A::configured(None, false, false))),
     );
     push(
         "relaxed ADMM (rho 0.7, alpha 1.5)".into(),
         true,
-        measure(&t, || Box::new(R::configured(None, false))),
+        measure(&t, || Box::new(R::configured(None, false, false))),
     );
-    // Table 1's tolerances (the paper's figures), mpcgen's defaults, and 1e-5 for the accuracy
-    // the peers are held to.
-    for (tolerance, warm) in [
-        (None, false),
-        (None, true),
-        (Some(EPS), false),
-        (Some(EPS), true),
-        (Some(1e-5), true),
+    // Table 1's tolerances (the paper's figures) and mpcgen's, without the exact finish (the
+    // paper's a-ADMM), 1e-5 for the accuracy the peers are held to, and mpcgen's defaults:
+    // eps 1e-4, warm, polish.
+    for (tolerance, warm, polish) in [
+        (None, false, false),
+        (None, true, false),
+        (Some(EPS), false, false),
+        (Some(EPS), true, false),
+        (Some(1e-5), true, false),
+        (Some(EPS), false, true),
+        (Some(EPS), true, true),
     ] {
         let eps = tolerance.map_or(String::new(), |e: f64| format!(", eps {e:e}"));
-        let label = format!("a-ADMM{eps}{}", if warm { ", warm" } else { "" });
+        let label = format!(
+            "a-ADMM{eps}{}{}",
+            if warm { ", warm" } else { "" },
+            if polish { ", polish" } else { "" }
+        );
         let tolerances = tolerance.map(|e| (e, e));
         push(
             label,
-            tolerance.is_none(),
-            measure(&t, || Box::new(G::configured(tolerances, warm))),
+            tolerance.is_none() || polish && warm,
+            measure(&t, || Box::new(G::configured(tolerances, warm, polish))),
         );
     }
     // The same a-ADMM condensed in v of u = u_ref - K (x - x_ref) + v.
-    for eps in [EPS, 1e-5] {
+    for (eps, polish) in [(EPS, false), (1e-5, false), (EPS, true)] {
         push(
-            format!("a-ADMM, feedback lqr, eps {eps:e}, warm"),
+            format!(
+                "a-ADMM, feedback lqr, eps {eps:e}, warm{}",
+                if polish { ", polish" } else { "" }
+            ),
             false,
-            measure(&t, || Box::new(L::configured(Some((eps, eps)), true))),
+            measure(&t, || {
+                Box::new(L::configured(Some((eps, eps)), true, polish))
+            }),
         );
     }
     push(
@@ -193,7 +205,7 @@ fn scaling<G: Generated>(problem: &str, starts: &[Vec<f64>]) -> Scaling {
     for _ in 0..3 {
         let (mut micros, mut its) = (0.0, 0u64);
         for x0 in starts {
-            let mut solver = G::configured(Some((EPS, EPS)), false);
+            let mut solver = G::configured(Some((EPS, EPS)), false, false);
             let mut x = x0.clone();
             for _ in 0..STEPS {
                 let start = Instant::now();

@@ -86,6 +86,7 @@ impl QpSolver for Osqp {
         Outcome {
             solved: matches!(status, Status::Solved(_)),
             iterations: status.iter(),
+            polished: false,
         }
     }
 

@@ -108,6 +108,7 @@ impl<const NX: usize, const NU: usize, const HX: usize, const HU: usize> QpSolve
         Outcome {
             solved: solution.reason == TerminationReason::Converged,
             iterations: solution.iterations as u32,
+            polished: false,
         }
     }
 

@@ -4,9 +4,10 @@
 //! For each horizon N = 10, 20, 30, 40 it flies the benchmark's closed loops (the same 1050
 //! QPs as `compare`), then writes `DIR/qp_nN.txt`: the condensed QP `min V'HV + q'V,
 //! l <= CV <= u` once (`H`, `C`) and per QP `q`, `l`, `u` and the exact first input. It times
-//! mpcgen's a-ADMM at its defaults (eps 1e-4, warm start) over every loop, best of three rounds
-//! per QP, and writes `DIR/mpcgen_nN.txt`: per QP the time in µs and the first input. DAQP and
-//! qpOASES (`bench/peers/`) read the first file and write theirs in the second's format.
+//! mpcgen's a-ADMM at its defaults (eps 1e-4, warm start, exact finish) over every loop, best of
+//! three rounds per QP, and writes `DIR/mpcgen_nN.txt`: per QP the time in µs and the first
+//! input; `DIR/mpcgen_nopolish_nN.txt` likewise with the exact finish switched off. DAQP and
+//! qpOASES (`bench/peers/`) read the first file and write theirs in the third's format.
 //!
 //! `peers plot DIR RESULTS` then draws `RESULTS/figure4_active_set.svg`: Figure 4 (cumulative
 //! solve time on the loop from x0 = 0) for mpcgen, DAQP and qpOASES from those files.
@@ -66,31 +67,47 @@ fn horizon<G: Generated + 'static>(dir: &std::path::Path) {
     }
     std::fs::write(dir.join(format!("qp_n{n}.txt")), text).unwrap();
 
-    // Best of ROUNDS per QP; each round flies every loop with a fresh, warm-started solver.
+    // mpcgen at its defaults (eps 1e-4, warm, polish), and without the exact finish.
+    for (polish, file) in [(true, "mpcgen"), (false, "mpcgen_nopolish")] {
+        let (times, inputs, polished) = timed::<G>(&t, polish);
+        let mut text = String::new();
+        for (micros, u0) in times.iter().zip(&inputs) {
+            line(
+                &mut text,
+                std::iter::once(*micros).chain(u0.iter().copied()),
+            );
+        }
+        std::fs::write(dir.join(format!("{file}_n{n}.txt")), text).unwrap();
+        if polish {
+            eprintln!("N = {n}: {polished} of {qps} answers polished");
+        }
+    }
+    eprintln!("N = {n}: {qps} QPs written");
+}
+
+/// Best of [`ROUNDS`] per QP (each round flies every loop with a fresh, warm-started solver):
+/// the times in µs, the first inputs and how many answers were polished in the last round.
+fn timed<G: Generated>(t: &Trajectory, polish: bool) -> (Vec<f64>, Vec<Vec<f64>>, usize) {
+    let qps = t.states.iter().map(Vec::len).sum::<usize>();
     let mut best = vec![f64::INFINITY; qps];
     let mut inputs = vec![Vec::new(); qps];
+    let mut polished = 0;
     for _ in 0..ROUNDS {
         let mut k = 0;
+        polished = 0;
         for states in &t.states {
-            let mut solver = G::configured(Some((1e-4, 1e-4)), true);
+            let mut solver = G::configured(Some((1e-4, 1e-4)), true, polish);
             for x in states {
                 let start = Instant::now();
-                solver.solve(x);
+                let outcome = solver.solve(x);
                 best[k] = best[k].min(start.elapsed().as_secs_f64() * 1e6);
                 inputs[k] = solver.first_input();
+                polished += usize::from(outcome.polished);
                 k += 1;
             }
         }
     }
-    let mut text = String::new();
-    for (micros, u0) in best.iter().zip(&inputs) {
-        line(
-            &mut text,
-            std::iter::once(*micros).chain(u0.iter().copied()),
-        );
-    }
-    std::fs::write(dir.join(format!("mpcgen_n{n}.txt")), text).unwrap();
-    eprintln!("N = {n}: {qps} QPs written");
+    (best, inputs, polished)
 }
 
 /// The per-QP times of the first loop (x0 = 0) in a solver's results file.
@@ -109,7 +126,7 @@ fn first_loop(path: &std::path::Path) -> Vec<f64> {
 /// Figure 4 for the active-set peers, from the results files in `dir`.
 fn draw(dir: &std::path::Path, results: &std::path::Path) {
     let solvers = [
-        ("mpcgen", "mpcgen a-ADMM, eps 1e-4, warm"),
+        ("mpcgen", "mpcgen a-ADMM, eps 1e-4, warm, polish"),
         ("daqp_internal", "DAQP (its solve_time)"),
         ("qpoases", "qpOASES (hotstart)"),
     ];
