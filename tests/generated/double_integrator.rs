@@ -312,12 +312,17 @@ mod solver {
             let mut last = Residuals::NONE;
             let mut polished = false;
             let mut polishing = Polishing::START;
-            let attempt = warm && self.settings.polish
-                && polishing.due(self.guess(), true);
-            if let Some(primal) = attempt.then(|| self.polish()).flatten() {
-                last.primal = primal;
-                polished = true;
-                status = Status::Solved;
+            if warm && self.settings.polish {
+                let (print, set) = self.guess();
+                let attempt = polishing.due(print, true);
+                if let Some(primal) = set
+                    .filter(|_| attempt)
+                    .and_then(|s| self.polish(s))
+                {
+                    last.primal = primal;
+                    polished = true;
+                    status = Status::Solved;
+                }
             }
             if warm && !polished {
                 self.dual_products();
@@ -332,14 +337,20 @@ mod solver {
                     break;
                 }
                 let converged = self.converged(&last);
-                let due = converged || iterations == self.settings.max_iter;
-                let attempt = self.settings.polish && polishing.due(self.guess(), due);
-                if let Some(primal) = attempt.then(|| self.polish()).flatten() {
-                    last.primal = primal;
-                    last.dual = 0.0;
-                    polished = true;
-                    status = Status::Solved;
-                    break;
+                if self.settings.polish {
+                    let (print, set) = self.guess();
+                    let attempt = polishing
+                        .due(print, converged || iterations == self.settings.max_iter);
+                    if let Some(primal) = set
+                        .filter(|_| attempt)
+                        .and_then(|s| self.polish(s))
+                    {
+                        last.primal = primal;
+                        last.dual = 0.0;
+                        polished = true;
+                        status = Status::Solved;
+                        break;
+                    }
                 }
                 if converged {
                     status = Status::Solved;
@@ -777,12 +788,13 @@ mod solver {
     }
 
     impl Solver {
-        /// A fingerprint of the active-set guess of the iterate (see [`side_of`]): equal
-        /// guesses give equal fingerprints, and a rare collision of two different ones
-        /// only skips one attempt.
-        fn guess(&self) -> u64 {
+        /// The active-set guess of the iterate (see [`side_of`]), `None` when it has more
+        /// than [`MAX_ACTIVE`] rows, and its fingerprint: equal guesses give equal
+        /// fingerprints, and a rare collision of two different ones only skips one attempt.
+        fn guess(&self) -> (u64, Option<Active>) {
             let inv_rho = INV_RHO[self.rung()];
             let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+            let (mut set, mut fits) = (Active::EMPTY, true);
             for i in 0..NC {
                 let side = side_of(
                     self.z[i],
@@ -793,33 +805,22 @@ mod solver {
                 if side != 0 {
                     h = (h ^ (2 * i as u64 + u64::from(side > 0)))
                         .wrapping_mul(0x0100_0000_01b3);
+                    fits &= set.push(i, side > 0);
                 }
             }
-            h
+            (h, fits.then_some(set))
         }
 
-        /// The exact finish on the current guess: `||C U - z||^2` of the polished answer,
+        /// The exact finish on the guess `set`: `||C U - z||^2` of the polished answer,
         /// which then replaces `U`, `z` and `y` (`C'z` and `C'y` are left to the next
         /// solve's start, which sets them anyway). A guess whose answer misses a bound by
         /// more than `POLISH_TOL` relative, or has a multiplier of the wrong sign, is
-        /// repaired up to [`POLISH_REPAIRS`] times: the rows it misses join the set, those
-        /// of wrong sign leave it. `None`, changing nothing, when no set passes, or one has
-        /// more than [`MAX_ACTIVE`] or dependent rows. Stationarity `2H U + q + C'y = 0`
-        /// holds by construction.
-        fn polish(&mut self) -> Option<Real> {
-            let inv_rho = INV_RHO[self.rung()];
-            let mut set = Active::EMPTY;
-            for i in 0..NC {
-                let side = side_of(
-                    self.z[i],
-                    self.y[i] * inv_rho,
-                    self.lo[i],
-                    self.hi[i],
-                );
-                if side != 0 && !set.push(i, side > 0) {
-                    return None;
-                }
-            }
+        /// repaired up to [`POLISH_REPAIRS`] times, one row at a time: the row whose
+        /// multiplier is most of the wrong sign leaves the set, else the row furthest
+        /// outside its bounds joins it. `None`, changing nothing, when no set passes, or one
+        /// has more than [`MAX_ACTIVE`] or dependent rows. Stationarity
+        /// `2H U + q + C'y = 0` holds by construction.
+        fn polish(&mut self, mut set: Active) -> Option<Real> {
             for _ in 0..=POLISH_REPAIRS {
                 let (u, lambda) = self.solve_on(&set)?;
                 let mut cu = [0.0; NC];
