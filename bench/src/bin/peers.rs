@@ -5,7 +5,7 @@
 //! QPs as `compare`), then writes `DIR/qp_nN.txt`: the condensed QP `min V'HV + q'V,
 //! l <= CV <= u` once (`H`, `C`) and per QP `q`, `l`, `u` and the exact first input. It times
 //! mpcgen's a-ADMM at its defaults (eps 1e-4, warm start, exact finish) over every loop, best of
-//! three rounds per QP, and writes `DIR/mpcgen_nN.txt`: per QP the time in µs and the first
+//! three rounds per QP (alternating between the two variants), and writes `DIR/mpcgen_nN.txt`: per QP the time in µs and the first
 //! input; `DIR/mpcgen_nopolish_nN.txt` likewise with the exact finish switched off. DAQP and
 //! qpOASES (`bench/peers/`) read the first file and write theirs in the third's format.
 //!
@@ -67,11 +67,18 @@ fn horizon<G: Generated + 'static>(dir: &std::path::Path) {
     }
     std::fs::write(dir.join(format!("qp_n{n}.txt")), text).unwrap();
 
-    // mpcgen at its defaults (eps 1e-4, warm, polish), and without the exact finish.
-    for (polish, file) in [(true, "mpcgen"), (false, "mpcgen_nopolish")] {
-        let (times, inputs, polished) = timed::<G>(&t, polish);
+    // mpcgen at its defaults (eps 1e-4, warm, polish), and without the exact finish, in
+    // alternating rounds so that a drift of the machine's speed touches both alike.
+    let variants = [(true, "mpcgen"), (false, "mpcgen_nopolish")];
+    let mut times = variants.map(|_| Timed::new(qps));
+    for _ in 0..ROUNDS {
+        for (timed, &(polish, _)) in times.iter_mut().zip(&variants) {
+            timed.round::<G>(&t, polish);
+        }
+    }
+    for (timed, &(polish, file)) in times.iter().zip(&variants) {
         let mut text = String::new();
-        for (micros, u0) in times.iter().zip(&inputs) {
+        for (micros, u0) in timed.best.iter().zip(&timed.inputs) {
             line(
                 &mut text,
                 std::iter::once(*micros).chain(u0.iter().copied()),
@@ -79,35 +86,45 @@ fn horizon<G: Generated + 'static>(dir: &std::path::Path) {
         }
         std::fs::write(dir.join(format!("{file}_n{n}.txt")), text).unwrap();
         if polish {
-            eprintln!("N = {n}: {polished} of {qps} answers polished");
+            eprintln!("N = {n}: {} of {qps} answers polished", timed.polished);
         }
     }
     eprintln!("N = {n}: {qps} QPs written");
 }
 
-/// Best of [`ROUNDS`] per QP (each round flies every loop with a fresh, warm-started solver):
-/// the times in µs, the first inputs and how many answers were polished in the last round.
-fn timed<G: Generated>(t: &Trajectory, polish: bool) -> (Vec<f64>, Vec<Vec<f64>>, usize) {
-    let qps = t.states.iter().map(Vec::len).sum::<usize>();
-    let mut best = vec![f64::INFINITY; qps];
-    let mut inputs = vec![Vec::new(); qps];
-    let mut polished = 0;
-    for _ in 0..ROUNDS {
+/// One variant's results: per QP the best time in µs over the rounds and the first input, and
+/// how many answers the last round polished.
+struct Timed {
+    best: Vec<f64>,
+    inputs: Vec<Vec<f64>>,
+    polished: usize,
+}
+
+impl Timed {
+    fn new(qps: usize) -> Self {
+        Self {
+            best: vec![f64::INFINITY; qps],
+            inputs: vec![Vec::new(); qps],
+            polished: 0,
+        }
+    }
+
+    /// One round: every loop flown with a fresh, warm-started solver.
+    fn round<G: Generated>(&mut self, t: &Trajectory, polish: bool) {
         let mut k = 0;
-        polished = 0;
+        self.polished = 0;
         for states in &t.states {
             let mut solver = G::configured(Some((1e-4, 1e-4)), true, polish);
             for x in states {
                 let start = Instant::now();
                 let outcome = solver.solve(x);
-                best[k] = best[k].min(start.elapsed().as_secs_f64() * 1e6);
-                inputs[k] = solver.first_input();
-                polished += usize::from(outcome.polished);
+                self.best[k] = self.best[k].min(start.elapsed().as_secs_f64() * 1e6);
+                self.inputs[k] = solver.first_input();
+                self.polished += usize::from(outcome.polished);
                 k += 1;
             }
         }
     }
-    (best, inputs, polished)
 }
 
 /// The per-QP times of the first loop (x0 = 0) in a solver's results file.
