@@ -40,8 +40,9 @@ pub struct Ladder {
     pub steps_down: usize,
     /// The ratio between neighbouring rungs (1 for a single rung).
     pub ratio: f64,
-    /// With `polish` on, the factor `L` of `2H` for the exact finish and its achieved
-    /// `||2H - LL'||_F / ||2H||_F`.
+    /// With `polish` on and cond(H) within what the scalar type resolves
+    /// ([`crate::validate::Settings::precision_limit`]), the factor `L` of `2H` for the exact
+    /// finish and its achieved `||2H - LL'||_F / ||2H||_F`.
     pub exact: Option<(DMatrix<f64>, f64)>,
 }
 
@@ -130,7 +131,7 @@ pub fn build(p: &Problem, c: &Condensed) -> Result<Ladder, Error> {
         factors.push(l);
         residuals.push(residual);
     }
-    let exact = if s.polish {
+    let exact = if s.polish && c.h_condition <= s.precision_limit() {
         let h2 = &c.h * 2.0;
         let l = h2.clone().cholesky().map(|c| c.l());
         let residual = l.as_ref().map_or(f64::INFINITY, |l| {

@@ -43,6 +43,8 @@ pub struct Summary {
     pub costs: crate::emit::Costs,
     /// Why the configured scalar type may not be enough, if it may not.
     pub precision_warning: Option<String>,
+    /// Whether the file asks for the exact finish (`solver.polish`).
+    pub polish_requested: bool,
 }
 
 impl Summary {
@@ -73,6 +75,7 @@ impl Summary {
                 .fold(0.0, f64::max),
             costs: crate::emit::costs(p),
             precision_warning: crate::emit::precision_warning(p),
+            polish_requested: problem.settings.polish,
         }
     }
 }
@@ -129,6 +132,10 @@ impl fmt::Display for Summary {
                 "exact finish      on: factor of 2H {} bytes, workspace {} bytes (up to {} active \
                  rows), ~{} multiply-adds per attempt + {} per active row",
                 p.table_bytes, p.workspace_bytes, p.max_active, p.base_macs, p.row_macs
+            )?,
+            None if self.polish_requested => writeln!(
+                f,
+                "exact finish      off: cond(H) is beyond what the scalar type resolves (warning below)"
             )?,
             None => writeln!(f, "exact finish      off (solver.polish = false)")?,
         }

@@ -144,6 +144,17 @@ impl Settings {
     pub fn rungs(&self) -> Option<(i64, usize)> {
         rungs(self.steps_per_decade, self.rho, self.rho_min, self.rho_max)
     }
+
+    /// The largest cond(H) the scalar type resolves at these tolerances: 1/eps in f32 (8.4e6),
+    /// `min(eps_abs, eps_rel) / eps` in f64 (4.5e11 at the defaults). Beyond it ADMM may stop
+    /// at max_iter with inaccurate inputs, and an exact finish would be exact only for the
+    /// rounded H, so it is left out.
+    pub fn precision_limit(&self) -> f64 {
+        match self.scalar {
+            Scalar::F32 => 1.0 / f64::from(f32::EPSILON),
+            Scalar::F64 => self.eps_abs.min(self.eps_rel) / f64::EPSILON,
+        }
+    }
 }
 
 impl Default for Settings {

@@ -17,19 +17,28 @@ use crate::validate::{Feedback, Scalar, Terminal, count};
 pub fn precision_warning(p: &Prepared) -> Option<String> {
     let cond = p.condensed.h_condition;
     let s = &p.problem.settings;
-    let (name, limit) = match s.scalar {
-        Scalar::F32 => ("f32", 1.0 / f64::from(f32::EPSILON)),
-        Scalar::F64 => ("f64", s.eps_abs.min(s.eps_rel) / f64::EPSILON),
-    };
+    let (name, limit) = (
+        match s.scalar {
+            Scalar::F32 => "f32",
+            Scalar::F64 => "f64",
+        },
+        s.precision_limit(),
+    );
     let cure = match s.feedback {
         Feedback::None => "set solver.feedback = \"lqr\" (prestabilised condensing)",
         Feedback::Lqr if s.scalar == Scalar::F32 => "prefer scalar = \"f64\" or a shorter horizon",
         Feedback::Lqr => "use a shorter horizon or better scaled weights",
     };
+    let finish = if s.polish {
+        " (the exact finish is left out: its answer would be exact only for H rounded to the \
+         scalar type)"
+    } else {
+        ""
+    };
     (cond > limit).then(|| {
         format!(
             "cond(H) = {cond:.3e} is beyond what {name} resolves (limit {limit:.1e}): some solves \
-             may stop at max_iter with inaccurate inputs; {cure}"
+             may stop at max_iter with inaccurate inputs{finish}; {cure}"
         )
     })
 }
