@@ -1,5 +1,7 @@
 //! Time per solve and per iteration of the generated quadcopter solver at N = 10, 20, 30, 40,
-//! and with `feedback = "lqr"` at N = 10 and 40 (f64 at the same eps 1e-4, and f32 at 1e-3).
+//! and with `feedback = "lqr"` at N = 10 and 40 (f64 at the same eps 1e-4, and f32 at 1e-3):
+//! ADMM alone cold (whose time per iteration is the iteration's cost), and with the exact
+//! finish (the default) cold and warm.
 //!
 //! The benchmark's protocol (BENCHMARKS.md): closed loop on the linear model, 50 steps from x0 = 0 and
 //! from 20 seeded random states (roll, pitch, yaw in ±0.2, x and y in ±1, z in ±0.5, rates 0),
@@ -41,16 +43,17 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
 }
 
 macro_rules! run {
-    ($m:ident, $warm:expr) => {
-        run!($m, $warm, "f64", "none")
+    ($m:ident, $warm:expr, $polish:expr) => {
+        run!($m, $warm, $polish, "f64", "none")
     };
-    ($m:ident, $warm:expr, $scalar:expr, $feedback:expr) => {{
+    ($m:ident, $warm:expr, $polish:expr, $scalar:expr, $feedback:expr) => {{
         let mut times = Vec::new();
         let mut iterations = Vec::new();
         let mut unsolved = 0;
         for x0 in starts() {
             let mut solver = $m::Solver::new();
             solver.settings_mut().warm_start = $warm;
+            solver.settings_mut().polish = $polish;
             let mut x = x0;
             for _ in 0..STEPS {
                 let xm = x.map(|v| v as $m::Real);
@@ -67,15 +70,21 @@ macro_rules! run {
                 x = n40::predict(&x, &u);
             }
         }
-        let per_iter: f64 = times.iter().sum::<f64>() / iterations.iter().sum::<f64>();
+        // Polished solves spend time outside the iterations (warm ones often run none).
+        let per_iter = if $polish {
+            "-".to_owned()
+        } else {
+            format!("{:.3}", times.iter().sum::<f64>() / iterations.iter().sum::<f64>())
+        };
         times.sort_by(f64::total_cmp);
         iterations.sort_by(f64::total_cmp);
         println!(
-            "| {:3} | {} | {} | {:5} | {:8.2} | {:8.2} | {:8.2} | {:5.0} | {:5.0} | {:4.0} | {:8.3} | {:6} | {} |",
+            "| {:3} | {} | {} | {:5} | {:3} | {:8.2} | {:8.2} | {:8.2} | {:5.0} | {:5.0} | {:4.0} | {:>8} | {:6} | {} |",
             $m::HORIZON,
             $scalar,
             $feedback,
             if $warm { "warm" } else { "cold" },
+            if $polish { "on" } else { "off" },
             percentile(&times, 0.5),
             percentile(&times, 0.95),
             times[times.len() - 1],
@@ -91,23 +100,23 @@ macro_rules! run {
 
 fn main() {
     println!(
-        "| N | scalar | feedback | start | median µs | p95 µs | max µs | median it | p95 it | max it | µs/iter | MACs/iter | unsolved |"
+        "| N | scalar | feedback | start | polish | median µs | p95 µs | max µs | median it | p95 it | max it | µs/iter | MACs/iter | unsolved |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     // One untimed pass first, so page faults on the tables are not counted.
-    run!(n10, false);
-    run!(n10, false);
-    run!(n10, true);
-    run!(n20, false);
-    run!(n20, true);
-    run!(n30, false);
-    run!(n30, true);
-    run!(n40, false);
-    run!(n40, true);
-    run!(n10_lqr, false, "f64", "lqr");
-    run!(n10_lqr, true, "f64", "lqr");
-    run!(n40_lqr, false, "f64", "lqr");
-    run!(n40_lqr, true, "f64", "lqr");
-    run!(n40_f32_lqr, false, "f32", "lqr");
-    run!(n40_f32_lqr, true, "f32", "lqr");
+    run!(n10, false, false);
+    macro_rules! rows {
+        ($m:ident $(, $scalar:expr, $feedback:expr)?) => {
+            run!($m, false, false $(, $scalar, $feedback)?);
+            run!($m, false, true $(, $scalar, $feedback)?);
+            run!($m, true, true $(, $scalar, $feedback)?);
+        };
+    }
+    rows!(n10);
+    rows!(n20);
+    rows!(n30);
+    rows!(n40);
+    rows!(n10_lqr, "f64", "lqr");
+    rows!(n40_lqr, "f64", "lqr");
+    rows!(n40_f32_lqr, "f32", "lqr");
 }
