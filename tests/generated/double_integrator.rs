@@ -320,6 +320,7 @@ mod solver {
                     .and_then(|s| self.polish(s))
                 {
                     last.primal = primal;
+                    last.dual = 0.0;
                     polished = true;
                     status = Status::Solved;
                 }

@@ -96,32 +96,38 @@ pub(super) fn calls(plan: &Plan) -> (TokenStream, TokenStream) {
     if plan.exact.is_none() {
         return (quote!(let polished = false;), quote!());
     }
+    // Not a let chain: the generated code must build in crates of any edition.
+    let attempt = |now: TokenStream, then: TokenStream| {
+        quote! {
+            let (print, set) = self.guess();
+            let attempt = polishing.due(print, #now);
+            if let Some(primal) = set.filter(|_| attempt).and_then(|s| self.polish(s)) {
+                last.primal = primal;
+                last.dual = 0.0;
+                polished = true;
+                status = Status::Solved;
+                #then
+            }
+        }
+    };
+    let (first, later) = (
+        attempt(quote!(true), quote!()),
+        attempt(
+            quote!(converged || iterations == self.settings.max_iter),
+            quote!(break;),
+        ),
+    );
     (
         quote! {
             let mut polished = false;
             let mut polishing = Polishing::START;
             if warm && self.settings.polish {
-                let (print, set) = self.guess();
-                // Not a let chain: the generated code must build in crates of any edition.
-                let attempt = polishing.due(print, true);
-                if let Some(primal) = set.filter(|_| attempt).and_then(|s| self.polish(s)) {
-                    last.primal = primal;
-                    polished = true;
-                    status = Status::Solved;
-                }
+                #first
             }
         },
         quote! {
             if self.settings.polish {
-                let (print, set) = self.guess();
-                let attempt = polishing.due(print, converged || iterations == self.settings.max_iter);
-                if let Some(primal) = set.filter(|_| attempt).and_then(|s| self.polish(s)) {
-                    last.primal = primal;
-                    last.dual = 0.0;
-                    polished = true;
-                    status = Status::Solved;
-                    break;
-                }
+                #later
             }
         },
     )
