@@ -313,7 +313,7 @@ mod solver {
             let mut polished = false;
             let mut polishing = Polishing::START;
             if warm && self.settings.polish {
-                let (print, set) = self.guess();
+                let (print, set) = self.shifted_guess();
                 let attempt = polishing.due(print, true);
                 if let Some(primal) = set
                     .filter(|_| attempt)
@@ -326,7 +326,7 @@ mod solver {
                 }
             }
             if warm && !polished {
-                self.dual_products();
+                self.shifted_rows();
             }
             let mut checkpoint = (self.y, self.cty);
             let mut balancing = Balancing::START;
@@ -789,27 +789,26 @@ mod solver {
     }
 
     impl Solver {
-        /// The active-set guess of the iterate (see [`side_of`]), `None` when it has more
-        /// than [`MAX_ACTIVE`] rows, and its fingerprint: equal guesses give equal
-        /// fingerprints, and a rare collision of two different ones only skips one attempt.
+        /// The active-set guess of the iterate (see [`side_of`]).
         fn guess(&self) -> (u64, Option<Active>) {
             let inv_rho = INV_RHO[self.rung()];
-            let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-            let (mut set, mut fits) = (Active::EMPTY, true);
-            for i in 0..NC {
-                let side = side_of(
-                    self.z[i],
-                    self.y[i] * inv_rho,
-                    self.lo[i],
-                    self.hi[i],
-                );
-                if side != 0 {
-                    h = (h ^ (2 * i as u64 + u64::from(side > 0)))
-                        .wrapping_mul(0x0100_0000_01b3);
-                    fits &= set.push(i, side > 0);
+            guess_by(|i| side_of(self.z[i], self.y[i] * inv_rho, self.lo[i], self.hi[i]))
+        }
+
+        /// The guess of a warm start before its rows are computed: the rows whose shifted
+        /// multiplier is not zero, at the (finite) bound of its sign. After a polished
+        /// solve that is the previous active set, one stage on.
+        fn shifted_guess(&self) -> (u64, Option<Active>) {
+            guess_by(|i| {
+                let y = self.y[i];
+                if y > 0.0 && self.hi[i] < Real::INFINITY {
+                    1
+                } else if y < 0.0 && self.lo[i] > Real::NEG_INFINITY {
+                    -1
+                } else {
+                    0
                 }
-            }
-            (h, fits.then_some(set))
+            })
         }
 
         /// The exact finish on the guess `set`: `||C U - z||^2` of the polished answer,
@@ -952,6 +951,23 @@ mod solver {
             }
             Some((u, lambda))
         }
+    }
+
+    /// The rows `side` puts at a bound (`1` upper, `-1` lower), `None` when they are more
+    /// than [`MAX_ACTIVE`], and their fingerprint: equal guesses give equal fingerprints,
+    /// and a rare collision of two different ones only skips one attempt.
+    fn guess_by(side: impl Fn(usize) -> i8) -> (u64, Option<Active>) {
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        let (mut set, mut fits) = (Active::EMPTY, true);
+        for i in 0..NC {
+            let side = side(i);
+            if side != 0 {
+                h = (h ^ (2 * i as u64 + u64::from(side > 0)))
+                    .wrapping_mul(0x0100_0000_01b3);
+                fits &= set.push(i, side > 0);
+            }
+        }
+        (h, fits.then_some(set))
     }
 
     /// A set of rows taken as active, each at its upper or lower bound.
@@ -1224,23 +1240,23 @@ mod solver {
         }
 
         /// Warm start: every stage of `u` and `y` takes the next one's values, the last is
-        /// repeated; the rung is kept. `z` is not shifted but set to the shifted inputs'
-        /// rows clamped to the new bounds: the rows are measured from the free response of
-        /// x0, which moved, so a shifted `z` would be off by the response to the applied
-        /// input.
+        /// repeated; the rung is kept. The rest is in [`Solver::shifted_rows`].
         fn shift(&mut self) {
             self.u.copy_within(1.., 0);
             self.y.copy_within(NU..NV, 0);
             self.y.copy_within(NV + NS.., NV);
+        }
+
+        /// The rest of a warm start, which the iteration needs and a first exact finish
+        /// that passes does not: `z` is not shifted but set to the shifted inputs' rows
+        /// clamped to the new bounds (the rows are measured from the free response of x0,
+        /// which moved, so a shifted `z` would be off by the response to the applied
+        /// input), then `C'z` and `C'y`.
+        fn shifted_rows(&mut self) {
             c_mul(&self.u, &mut self.cu);
             for i in 0..NC {
                 self.z[i] = clamp(self.cu[i], self.lo[i], self.hi[i]);
             }
-        }
-
-        /// `C'z` and `C'y` of a warm start, which the iteration needs and the exact
-        /// finish does not.
-        fn dual_products(&mut self) {
             ct_mul(&self.z, &mut self.ctz);
             ct_mul(&self.y, &mut self.cty);
         }

@@ -259,7 +259,7 @@ pub(super) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) -> TokenS
                 let mut last = Residuals::NONE;
                 #polishing
                 if warm && !polished {
-                    self.dual_products();
+                    self.shifted_rows();
                 }
                 let mut checkpoint = (self.y, self.cty);
                 #balancing

@@ -97,9 +97,9 @@ pub(super) fn calls(plan: &Plan) -> (TokenStream, TokenStream) {
         return (quote!(let polished = false;), quote!());
     }
     // Not a let chain: the generated code must build in crates of any edition.
-    let attempt = |now: TokenStream, then: TokenStream| {
+    let attempt = |guess: TokenStream, now: TokenStream, then: TokenStream| {
         quote! {
-            let (print, set) = self.guess();
+            let (print, set) = self.#guess();
             let attempt = polishing.due(print, #now);
             if let Some(primal) = set.filter(|_| attempt).and_then(|s| self.polish(s)) {
                 last.primal = primal;
@@ -111,8 +111,9 @@ pub(super) fn calls(plan: &Plan) -> (TokenStream, TokenStream) {
         }
     };
     let (first, later) = (
-        attempt(quote!(true), quote!()),
+        attempt(quote!(shifted_guess), quote!(true), quote!()),
         attempt(
+            quote!(guess),
             quote!(converged || iterations == self.settings.max_iter),
             quote!(break;),
         ),
@@ -223,21 +224,26 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
         }
 
         impl Solver {
-            /// The active-set guess of the iterate (see [`side_of`]), `None` when it has more
-            /// than [`MAX_ACTIVE`] rows, and its fingerprint: equal guesses give equal
-            /// fingerprints, and a rare collision of two different ones only skips one attempt.
+            /// The active-set guess of the iterate (see [`side_of`]).
             fn guess(&self) -> (u64, Option<Active>) {
                 let inv_rho = INV_RHO[self.rung()];
-                let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-                let (mut set, mut fits) = (Active::EMPTY, true);
-                for i in 0..NC {
-                    let side = side_of(self.z[i], self.y[i] * inv_rho, self.lo[i], self.hi[i]);
-                    if side != 0 {
-                        h = (h ^ (2 * i as u64 + u64::from(side > 0))).wrapping_mul(0x0100_0000_01b3);
-                        fits &= set.push(i, side > 0);
+                guess_by(|i| side_of(self.z[i], self.y[i] * inv_rho, self.lo[i], self.hi[i]))
+            }
+
+            /// The guess of a warm start before its rows are computed: the rows whose shifted
+            /// multiplier is not zero, at the (finite) bound of its sign. After a polished
+            /// solve that is the previous active set, one stage on.
+            fn shifted_guess(&self) -> (u64, Option<Active>) {
+                guess_by(|i| {
+                    let y = self.y[i];
+                    if y > 0.0 && self.hi[i] < Real::INFINITY {
+                        1
+                    } else if y < 0.0 && self.lo[i] > Real::NEG_INFINITY {
+                        -1
+                    } else {
+                        0
                     }
-                }
-                (h, fits.then_some(set))
+                })
             }
 
             /// The exact finish on the guess `set`: `||C U - z||^2` of the polished answer,
@@ -365,6 +371,22 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
                 }
                 Some((u, lambda))
             }
+        }
+
+        /// The rows `side` puts at a bound (`1` upper, `-1` lower), `None` when they are more
+        /// than [`MAX_ACTIVE`], and their fingerprint: equal guesses give equal fingerprints,
+        /// and a rare collision of two different ones only skips one attempt.
+        fn guess_by(side: impl Fn(usize) -> i8) -> (u64, Option<Active>) {
+            let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+            let (mut set, mut fits) = (Active::EMPTY, true);
+            for i in 0..NC {
+                let side = side(i);
+                if side != 0 {
+                    h = (h ^ (2 * i as u64 + u64::from(side > 0))).wrapping_mul(0x0100_0000_01b3);
+                    fits &= set.push(i, side > 0);
+                }
+            }
+            (h, fits.then_some(set))
         }
 
         /// A set of rows taken as active, each at its upper or lower bound.

@@ -6,7 +6,7 @@ use quote::quote;
 
 use super::state::{self, Field};
 
-/// `Solver::cold_start`, `Solver::shift` and `Solver::dual_products`.
+/// `Solver::cold_start`, `Solver::shift` and `Solver::shifted_rows`.
 pub(super) fn items(fields: &[Field]) -> TokenStream {
     let resets = state::cold_resets(fields);
     quote! {
@@ -17,23 +17,23 @@ pub(super) fn items(fields: &[Field]) -> TokenStream {
             }
 
             /// Warm start: every stage of `u` and `y` takes the next one's values, the last is
-            /// repeated; the rung is kept. `z` is not shifted but set to the shifted inputs'
-            /// rows clamped to the new bounds: the rows are measured from the free response of
-            /// x0, which moved, so a shifted `z` would be off by the response to the applied
-            /// input.
+            /// repeated; the rung is kept. The rest is in [`Solver::shifted_rows`].
             fn shift(&mut self) {
                 self.u.copy_within(1.., 0);
                 self.y.copy_within(NU..NV, 0);
                 self.y.copy_within(NV + NS.., NV);
+            }
+
+            /// The rest of a warm start, which the iteration needs and a first exact finish
+            /// that passes does not: `z` is not shifted but set to the shifted inputs' rows
+            /// clamped to the new bounds (the rows are measured from the free response of x0,
+            /// which moved, so a shifted `z` would be off by the response to the applied
+            /// input), then `C'z` and `C'y`.
+            fn shifted_rows(&mut self) {
                 c_mul(&self.u, &mut self.cu);
                 for i in 0..NC {
                     self.z[i] = clamp(self.cu[i], self.lo[i], self.hi[i]);
                 }
-            }
-
-            /// `C'z` and `C'y` of a warm start, which the iteration needs and the exact
-            /// finish does not.
-            fn dual_products(&mut self) {
                 ct_mul(&self.z, &mut self.ctz);
                 ct_mul(&self.y, &mut self.cty);
             }
