@@ -853,8 +853,10 @@ mod solver {
                     }
                 }
                 let (mut primal, mut worst_row, mut joining) = (0.0, 0.0, NC);
+                let mut z = [0.0; NC];
                 for i in 0..NC {
-                    let r = cu[i] - clamp(cu[i], self.lo[i], self.hi[i]);
+                    z[i] = clamp(cu[i], self.lo[i], self.hi[i]);
+                    let r = cu[i] - z[i];
                     if r.is_nan() {
                         return None;
                     }
@@ -889,9 +891,7 @@ mod solver {
                             *v = l;
                         }
                     }
-                    for i in 0..NC {
-                        self.z[i] = clamp(cu[i], self.lo[i], self.hi[i]);
-                    }
+                    self.z = z;
                     self.u = u;
                     self.cu = cu;
                     self.y = y;

@@ -83,10 +83,7 @@ pub(super) fn table(plan: &Plan) -> Option<Table> {
 
 /// Numbers of [`table`].
 pub(super) fn numbers(plan: &Plan) -> usize {
-    plan.exact.as_ref().map_or(0, |e| {
-        let n = e.factor.nrows();
-        n * (n + 1) / 2
-    })
+    plan.exact.as_ref().map_or(0, |_| plan.ladder.packed_len())
 }
 
 /// The statements `solve` runs once the iterate is set up (with `warm` whether it is a warm
@@ -288,8 +285,10 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
                         }
                     }
                     let (mut primal, mut worst_row, mut joining) = (0.0, 0.0, NC);
+                    let mut z = [0.0; NC];
                     for i in 0..NC {
-                        let r = cu[i] - clamp(cu[i], self.lo[i], self.hi[i]);
+                        z[i] = clamp(cu[i], self.lo[i], self.hi[i]);
+                        let r = cu[i] - z[i];
                         if r.is_nan() {
                             return None;
                         }
@@ -321,9 +320,7 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
                                 *v = l;
                             }
                         }
-                        for i in 0..NC {
-                            self.z[i] = clamp(cu[i], self.lo[i], self.hi[i]);
-                        }
+                        self.z = z;
                         self.u = u;
                         self.cu = cu;
                         self.y = y;
