@@ -135,11 +135,11 @@ mod solver {
         /// Final `||rho C'(z - z_prev)||`; 0 when polished, as the polished answer solves
         /// the optimality conditions of its active rows exactly (up to rounding).
         pub dual_residual: Real,
-        /// Whether the answer is the exact finish's: the QP solved on ADMM's guess of the
-        /// active rows, kept because it met every bound to a relative 1e-9 (1e-4 in f32)
-        /// with multipliers of the right signs; then `primal_residual` is its distance to
-        /// the bounds. Always false for a solver generated without the finish (`polish =
-        /// false`, or cond(H) beyond the scalar type: see the [`Solver`] docs).
+        /// Whether the answer is the exact finish's: the QP solved on ADMM's guess of the active
+        /// rows, kept because it met every bound to a relative 1e-9 with multipliers of the right
+        /// signs; then `primal_residual` is its distance to the bounds. Always false for a solver
+        /// generated without the finish (`polish = false`, or cond(H) beyond the scalar type: see
+        /// the [`Solver`] docs).
         pub polished: bool,
     }
 

@@ -92,6 +92,14 @@ pub(super) fn settings_layout(plan: &Plan) -> (usize, usize) {
 /// `Settings`, `Status`, `Info` and `SolveError`.
 pub(super) fn types(plan: &Plan) -> TokenStream {
     let table = settings_table(plan);
+    let polished_doc = super::literal::attrs(&format!(
+        "Whether the answer is the exact finish's: the QP solved on ADMM's guess of the active \
+         rows, kept because it met every bound to a relative {:e} with multipliers of the right \
+         signs; then `primal_residual` is its distance to the bounds. Always false for a solver \
+         generated without the finish (`polish = false`, or cond(H) beyond the scalar type: see \
+         the [`Solver`] docs).",
+        super::polish::tolerance(plan.problem.settings.scalar)
+    ));
     let fields = table.iter().map(|(name, ty, doc, _)| {
         let (name, ty, doc) = (
             format_ident!("{name}"),
@@ -169,11 +177,7 @@ pub(super) fn types(plan: &Plan) -> TokenStream {
             /// Final `||rho C'(z - z_prev)||`; 0 when polished, as the polished answer solves
             /// the optimality conditions of its active rows exactly (up to rounding).
             pub dual_residual: Real,
-            /// Whether the answer is the exact finish's: the QP solved on ADMM's guess of the
-            /// active rows, kept because it met every bound to a relative 1e-9 (1e-4 in f32)
-            /// with multipliers of the right signs; then `primal_residual` is its distance to
-            /// the bounds. Always false for a solver generated without the finish (`polish =
-            /// false`, or cond(H) beyond the scalar type: see the [`Solver`] docs).
+            #polished_doc
             pub polished: bool,
         }
 

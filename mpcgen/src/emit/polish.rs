@@ -48,7 +48,7 @@ impl<'a> Exact<'a> {
 }
 
 /// The relative tolerance of the KKT check in the solver's scalar type.
-fn tolerance(scalar: Scalar) -> f64 {
+pub(super) fn tolerance(scalar: Scalar) -> f64 {
     match scalar {
         Scalar::F64 => 1e-9,
         Scalar::F32 => 1e-4,
