@@ -18,7 +18,7 @@ const QUAD: &str = "../generated-example/quad.toml";
 const TABLE_1: &str = "eps_abs = 1e-2\neps_rel = 1e-4\nmax_iter = 1000\n";
 
 /// (module prefix, `[solver]` keys beyond Table 1).
-const METHODS: [(&str, &str); 4] = [
+const METHODS: [(&str, &str); 6] = [
     ("admm", "method = \"fixed\"\nrho = 0.7\n"),
     ("relaxed", "method = \"fixed\"\nrho = 0.7\nalpha = 1.5\n"),
     (
@@ -30,6 +30,17 @@ const METHODS: [(&str, &str); 4] = [
         "lqr",
         "method = \"adaptive\"\nrho = 0.7\nmu = 10.0\ntau_incr = 2.0\ntau_decr = 10.0\n\
          feedback = \"lqr\"\n",
+    ),
+    // a-ADMM with the eigenbasis KKT back end instead of the ladder (not in the paper).
+    (
+        "eigen",
+        "method = \"adaptive\"\nrho = 0.7\nmu = 10.0\ntau_incr = 2.0\ntau_decr = 10.0\n\
+         kkt = \"eigen\"\n",
+    ),
+    (
+        "eigen_lqr",
+        "method = \"adaptive\"\nrho = 0.7\nmu = 10.0\ntau_incr = 2.0\ntau_decr = 10.0\n\
+         kkt = \"eigen\"\nfeedback = \"lqr\"\n",
     ),
 ];
 
@@ -101,6 +112,11 @@ fn main() {
             80,
             &format!("{aadmm}[ladder]\nsteps_per_decade = 1\n"),
         ),
+    ));
+    let eigen = METHODS[4].1;
+    variants.push((
+        "eigen_n80".into(),
+        quad_variant(&base, 80, &format!("{eigen}{TABLE_1}")),
     ));
     variants.push(("random_30x10_n10".into(), random_system(30, 10, 10)));
 

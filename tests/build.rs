@@ -1,7 +1,8 @@
 //! Compiles the generated solvers of seeded random problems into the property tests
-//! (`tests/properties.rs`): each problem's TOML goes through `mpcgen::emit_source`, the
-//! function behind `mpcgen emit` and `mpc_solver!`, and the emitted module is included as is,
-//! so the tests drive the real generated code, not a second copy of the algorithm.
+//! (`tests/properties.rs`), each with both KKT back ends, and every fixture with both back ends
+//! into `tests/backends.rs`: each TOML goes through `mpcgen::emit_source`, the function behind
+//! `mpcgen emit` and `mpc_solver!`, and the emitted module is included as is, so the tests
+//! drive the real generated code, not a second copy of the algorithm.
 
 #[path = "src/random.rs"]
 #[allow(
@@ -16,9 +17,32 @@ use std::fmt::Write as _;
 const PROBLEMS: usize = 40;
 const SEED: u64 = 0x5eed_2026;
 
+/// The module text of the solver emitted from `toml`, as `pub mod name`.
+fn module(name: &str, toml: &str, doc: &str) -> Option<String> {
+    let code = mpcgen::emit_source(toml, "random.toml").ok()?;
+    let body = code
+        .split_once("\n\n")
+        .map_or(code.as_str(), |(_, rest)| rest);
+    Some(format!("/// {doc}\npub mod {name} {{\n{body}\n}}\n"))
+}
+
+/// `toml` with `solver.kkt` set to `kkt`.
+fn with_kkt(toml: &str, kkt: &str) -> String {
+    let mut t: toml::Table = toml.parse().expect("a fixture parses");
+    let solver = t
+        .entry("solver")
+        .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    if let toml::Value::Table(s) = solver {
+        s.insert("kkt".into(), toml::Value::String(kkt.into()));
+    }
+    toml::to_string(&t).expect("a table prints")
+}
+
 fn main() {
     println!("cargo::rerun-if-changed=src/random.rs");
     println!("cargo::rerun-if-changed=build.rs");
+    println!("cargo::rerun-if-changed=fixtures");
+    let out_dir = std::env::var("OUT_DIR").unwrap();
     let mut rng = random::Lcg(SEED);
     let mut out = String::new();
     let mut cases = String::new();
@@ -26,34 +50,88 @@ fn main() {
     while made < PROBLEMS {
         let toml = random::problem(&mut rng);
         // A draw whose pair (A, B) is not stabilisable cannot have P = "dare"; draw again.
-        let Ok(code) = mpcgen::emit_source(&toml, "random.toml") else {
+        let Some(ladder) = module(
+            &format!("p{made}"),
+            &toml,
+            &format!("Random problem {made}."),
+        ) else {
             continue;
         };
-        let body = code
-            .split_once("\n\n")
-            .map_or(code.as_str(), |(_, rest)| rest);
-        writeln!(
-            out,
-            "/// Random problem {made}.\npub mod p{made} {{\n{body}\n}}"
+        let eigen_toml = with_kkt(&toml, "eigen");
+        let eigen = module(
+            &format!("e{made}"),
+            &eigen_toml,
+            &format!("Random problem {made}, kkt = \"eigen\"."),
         )
-        .unwrap();
-        writeln!(
-            cases,
-            "    Case {{ toml: {toml:?}, solve: |eps, max_iter| {{ \
-                 let mut s = p{made}::Solver::new(); \
-                 let st = s.settings_mut(); st.eps_abs = eps; st.eps_rel = eps; st.max_iter = max_iter; \
-                 let info = s.solve(&[0.0; p{made}::NX]).ok()?; \
-                 Some(Outcome {{ solved: info.status == p{made}::Status::Solved, iterations: info.iterations, \
-                 inputs: s.inputs().as_flattened().to_vec(), duals: s.constraint_duals().to_vec() }}) }} }},"
-        )
-        .unwrap();
+        .expect("a problem the ladder takes, the eigenbasis takes");
+        out.push_str(&ladder);
+        out.push_str(&eigen);
+        for (m, text) in [
+            (format!("p{made}"), &toml),
+            (format!("e{made}"), &eigen_toml),
+        ] {
+            writeln!(
+                cases,
+                "    Case {{ toml: {text:?}, solve: |eps, max_iter| {{ \
+                     let mut s = {m}::Solver::new(); \
+                     let st = s.settings_mut(); st.eps_abs = eps; st.eps_rel = eps; st.max_iter = max_iter; \
+                     let info = s.solve(&[0.0; {m}::NX]).ok()?; \
+                     Some(Outcome {{ solved: info.status == {m}::Status::Solved, iterations: info.iterations, \
+                     inputs: s.inputs().as_flattened().to_vec(), duals: s.constraint_duals().to_vec() }}) }} }},"
+            )
+            .unwrap();
+        }
         made += 1;
     }
     writeln!(
         out,
-        "/// Every compiled problem.\npub static CASES: &[Case] = &[\n{cases}];"
+        "/// Every compiled problem, each with the ladder then the eigenbasis.\npub static CASES: &[Case] = &[\n{cases}];"
     )
     .unwrap();
-    let path = std::path::Path::new(&std::env::var("OUT_DIR").unwrap()).join("random_problems.rs");
+    let path = std::path::Path::new(&out_dir).join("random_problems.rs");
     std::fs::write(path, out).unwrap();
+    backends(&out_dir);
+}
+
+/// Every valid fixture with `kkt = "ladder"` and `kkt = "eigen"`, and `PAIRS`: per fixture a
+/// function that solves both from a state at tight tolerances and returns both first inputs.
+fn backends(out_dir: &str) {
+    let mut names: Vec<_> = std::fs::read_dir("fixtures")
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    names.sort();
+    let (mut out, mut pairs) = (String::new(), String::new());
+    for (i, path) in names.iter().enumerate() {
+        let toml = std::fs::read_to_string(path).unwrap();
+        let name = path.display().to_string();
+        for (m, kkt) in [(format!("l{i}"), "ladder"), (format!("e{i}"), "eigen")] {
+            let text = with_kkt(&toml, kkt);
+            out.push_str(
+                &module(&m, &text, &format!("`{name}` with kkt = \"{kkt}\"."))
+                    .unwrap_or_else(|| panic!("{name} with kkt = {kkt} does not generate")),
+            );
+        }
+        writeln!(
+            pairs,
+            "    Pair {{ name: {name:?}, nx: l{i}::NX, f32: core::mem::size_of::<l{i}::Real>() == 4, \
+                 solve: |x0, eps| {{ \
+                 let mut l = l{i}::Solver::new(); let mut e = e{i}::Solver::new(); \
+                 {{ let s = l.settings_mut(); s.eps_abs = eps as l{i}::Real; s.eps_rel = eps as l{i}::Real; s.max_iter = 100_000; }} \
+                 {{ let s = e.settings_mut(); s.eps_abs = eps as e{i}::Real; s.eps_rel = eps as e{i}::Real; s.max_iter = 100_000; }} \
+                 let x: [l{i}::Real; l{i}::NX] = core::array::from_fn(|j| x0[j] as l{i}::Real); \
+                 let (a, b) = (l.solve(&x).ok()?, e.solve(&x).ok()?); \
+                 let solved = (a.status == l{i}::Status::Solved, b.status == e{i}::Status::Solved); \
+                 Some((solved, l.first_input().iter().map(|&v| f64::from(v)).collect(), \
+                 e.first_input().iter().map(|&v| f64::from(v)).collect())) }} }},"
+        )
+        .unwrap();
+    }
+    writeln!(
+        out,
+        "/// Every fixture's pair.\npub static PAIRS: &[Pair] = &[\n{pairs}];"
+    )
+    .unwrap();
+    std::fs::write(std::path::Path::new(out_dir).join("backend_pairs.rs"), out).unwrap();
 }

@@ -18,8 +18,8 @@ use std::time::Instant;
 
 use mpcgen_bench::generated::{
     aadmm_n10, aadmm_n20, aadmm_n30, aadmm_n40, aadmm_n80, admm_n10, admm_n20, admm_n30, admm_n40,
-    lqr_n10, lqr_n20, lqr_n30, lqr_n40, random_30x10_n10, relaxed_n10, relaxed_n20, relaxed_n30,
-    relaxed_n40,
+    eigen_n10, eigen_n20, eigen_n40, eigen_n80, lqr_n10, lqr_n20, lqr_n30, lqr_n40,
+    random_30x10_n10, relaxed_n10, relaxed_n20, relaxed_n30, relaxed_n40,
 };
 use mpcgen_bench::plot;
 use mpcgen_bench::tiny::{Tiny, TinySettings};
@@ -284,6 +284,10 @@ fn main() {
         scaling::<aadmm_n20::Solver>("quadcopter N = 20", &quad),
         scaling::<aadmm_n40::Solver>("quadcopter N = 40", &quad),
         scaling::<aadmm_n80::Solver>("quadcopter N = 80 (7 rungs)", &quad),
+        scaling::<eigen_n10::Solver>("quadcopter N = 10, kkt = eigen", &quad),
+        scaling::<eigen_n20::Solver>("quadcopter N = 20, kkt = eigen", &quad),
+        scaling::<eigen_n40::Solver>("quadcopter N = 40, kkt = eigen", &quad),
+        scaling::<eigen_n80::Solver>("quadcopter N = 80, kkt = eigen", &quad),
         scaling::<random_30x10_n10::Solver>("random nx = 30, nu = 10, N = 10", &random),
     ];
 

@@ -17,6 +17,7 @@ mod iteration;
 mod kkt;
 mod literal;
 mod model;
+mod penalty;
 mod plan;
 mod polish;
 mod products;
@@ -50,13 +51,13 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
     let costs = Costs::of(&plan);
     let fields = state::fields(&plan);
     let mut tables = tables::tables(&plan);
-    tables.extend(kkt::table(&plan));
+    tables.extend(kkt::tables(&plan));
     tables.extend(polish::table(&plan));
     let sections = [
         consts::sizes(&plan, &costs),
         api::types(&plan),
         api::solver(&plan, &fields, &docs::solver_doc(&plan, p, &costs)),
-        api::accessors(),
+        api::accessors(&plan),
         setup::items(&plan),
         iteration::items(&plan),
         stopping::items(&plan),

@@ -13,15 +13,27 @@
 //! error at generation time rather than a wrong answer in flight.
 //!
 //! For `method = "fixed"` the ladder has the single rung `rho` (no snapping).
+//!
+//! Under `kkt = "eigen"` one table serves every rho instead: with `L L' = 2H + sigma I` and the
+//! symmetric eigendecomposition `W D W' = L^-1 C'C L^-T`, the basis `V = L^-T W` satisfies
+//! `V'(2H + sigma I)V = I` and `V'C'CV = D`, so `K_rho^-1 = V (I + rho D)^-1 V'` for all
+//! rho > 0 ([`Basis`]). Both identities are checked here, as the factors are. There sigma is 0
+//! (H is positive definite), so that `V V' = (2H)^-1` also serves the exact finish.
 
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
 
 use crate::condense::Condensed;
 use crate::error::Error;
-use crate::validate::{Method, Problem};
+use crate::validate::{Kkt, Method, Problem};
 
 /// Largest accepted relative factorisation residual `||K - LL'|| / ||K||`.
 pub const MAX_FACTOR_RESIDUAL: f64 = 1e-12;
+
+/// Largest accepted residual of the eigenbasis, `||V'(2H + sigma I)V - I||_F / sqrt(n)` and
+/// `||V'C'CV - D||_F / ||D||_F`. Unlike a factor's, these are forward errors: computed in f64,
+/// they carry its rounding times about cond(2H + sigma I) (7e-10 on the quadcopter at N = 40,
+/// cond 1.7e8), and past 1e-6 the basis leaves no digit for the tolerances.
+pub const MAX_BASIS_RESIDUAL: f64 = 1e-6;
 
 /// The rungs and their factors.
 #[derive(Debug, Clone)]
@@ -41,9 +53,37 @@ pub struct Ladder {
     /// The ratio between neighbouring rungs (1 for a single rung).
     pub ratio: f64,
     /// With `polish` on and cond(H) within what the scalar type resolves
-    /// ([`crate::validate::Settings::precision_limit`]), the factor `L` of `2H` for the exact
-    /// finish and its achieved `||2H - LL'||_F / ||2H||_F`.
-    pub exact: Option<(DMatrix<f64>, f64)>,
+    /// ([`crate::validate::Settings::precision_limit`]), what the exact finish solves with.
+    pub exact: Option<Finish>,
+    /// Under `kkt = "eigen"`, the basis that serves every rho; the ladder then has no factors
+    /// and its one "rung" is the initial rho.
+    pub basis: Option<Basis>,
+}
+
+/// What the exact finish solves its equality-constrained QPs with.
+#[derive(Debug, Clone)]
+pub enum Finish {
+    /// The factor `L` of `2H` and its achieved `||2H - LL'||_F / ||2H||_F`.
+    Factor(DMatrix<f64>, f64),
+    /// The eigenbasis, whose `V V'` is `(2H)^-1` (`sigma` is 0 under `kkt = "eigen"`).
+    Basis,
+}
+
+/// The eigenbasis of `kkt = "eigen"`.
+#[derive(Debug, Clone)]
+pub struct Basis {
+    /// `V` (n x n), with `V'(2H + sigma I)V = I` and `V'C'CV = D`.
+    pub v: DMatrix<f64>,
+    /// The diagonal of `D`, each entry `>= 0`.
+    pub d: DVector<f64>,
+    /// The achieved `||V'(2H + sigma I)V - I||_F / sqrt(n)`.
+    pub identity_residual: f64,
+    /// The achieved `||V'C'CV - D||_F / ||D||_F`.
+    pub diagonal_residual: f64,
+    /// The factors rho is raised and lowered by: exactly `tau_incr`, `tau_decr`.
+    pub tau: (f64, f64),
+    /// The range rho moves in.
+    pub rho_range: (f64, f64),
 }
 
 impl Ladder {
@@ -59,23 +99,47 @@ impl Ladder {
 
     /// The factor by which one raise actually multiplies rho.
     pub fn effective_tau_incr(&self) -> f64 {
-        self.ratio.powi(self.steps_up as i32)
+        self.basis
+            .as_ref()
+            .map_or_else(|| self.ratio.powi(self.steps_up as i32), |b| b.tau.0)
     }
 
     /// The factor by which one lowering actually divides rho.
     pub fn effective_tau_decr(&self) -> f64 {
-        self.ratio.powi(self.steps_down as i32)
+        self.basis
+            .as_ref()
+            .map_or_else(|| self.ratio.powi(self.steps_down as i32), |b| b.tau.1)
     }
 
-    /// Entries of one packed triangular factor: `n (n + 1) / 2`.
-    pub fn packed_len(&self) -> usize {
-        let n = self.factors.first().map_or(0, |f| f.nrows());
+    /// Entries of one packed triangular factor of the `n` variables: `n (n + 1) / 2`.
+    pub fn packed_len(n: usize) -> usize {
         n * (n + 1) / 2
     }
 
-    /// Bytes all rungs' packed factors take when stored with `scalar_bytes`-wide numbers.
-    pub fn table_bytes(&self, scalar_bytes: usize) -> usize {
-        self.len() * self.packed_len() * scalar_bytes
+    /// Numbers of the KKT tables: every rung's packed factor, or the basis and its diagonal.
+    pub fn numbers(&self, n: usize) -> usize {
+        match &self.basis {
+            None => self.len() * Self::packed_len(n),
+            Some(_) => n * n + n,
+        }
+    }
+
+    /// The worst residual of the KKT tables and the exact finish's factor.
+    pub fn worst_residual(&self) -> f64 {
+        let basis = self
+            .basis
+            .iter()
+            .flat_map(|b| [b.identity_residual, b.diagonal_residual]);
+        let finish = self.exact.iter().filter_map(|f| match f {
+            Finish::Factor(_, r) => Some(*r),
+            Finish::Basis => None,
+        });
+        self.residuals
+            .iter()
+            .copied()
+            .chain(basis)
+            .chain(finish)
+            .fold(0.0, f64::max)
     }
 }
 
@@ -97,9 +161,23 @@ pub fn rung_values(p: &Problem) -> (Vec<f64>, f64) {
     (rhos, ratio)
 }
 
-/// Builds the ladder for a condensed problem.
+/// Builds the ladder (or under `kkt = "eigen"` the basis) for a condensed problem.
 pub fn build(p: &Problem, c: &Condensed) -> Result<Ladder, Error> {
     let s = &p.settings;
+    if s.kkt == Kkt::Eigen {
+        let basis = basis(p, c)?;
+        return Ok(Ladder {
+            rhos: vec![s.rho],
+            factors: Vec::new(),
+            residuals: Vec::new(),
+            initial: 0,
+            steps_up: 0,
+            steps_down: 0,
+            ratio: 1.0,
+            exact: finish_allowed(p, c).then_some(Finish::Basis),
+            basis: Some(basis),
+        });
+    }
     let (rhos, ratio) = rung_values(p);
     let n = c.n_vars;
     let base = &c.h * 2.0 + DMatrix::<f64>::identity(n, n) * s.sigma;
@@ -131,7 +209,7 @@ pub fn build(p: &Problem, c: &Condensed) -> Result<Ladder, Error> {
         factors.push(l);
         residuals.push(residual);
     }
-    let exact = if s.polish && c.h_condition <= s.precision_limit() {
+    let exact = if finish_allowed(p, c) {
         let h2 = &c.h * 2.0;
         let l = h2.clone().cholesky().map(|c| c.l());
         let residual = l.as_ref().map_or(f64::INFINITY, |l| {
@@ -147,7 +225,7 @@ pub fn build(p: &Problem, c: &Condensed) -> Result<Ladder, Error> {
                 ))
                 .into());
         };
-        Some((l, residual))
+        Some(Finish::Factor(l, residual))
     } else {
         None
     };
@@ -167,6 +245,69 @@ pub fn build(p: &Problem, c: &Condensed) -> Result<Ladder, Error> {
         steps_down,
         ratio,
         exact,
+        basis: None,
+    })
+}
+
+/// Whether the exact finish is generated: asked for, and cond(H) within what the scalar type
+/// resolves.
+fn finish_allowed(p: &Problem, c: &Condensed) -> bool {
+    p.settings.polish && c.h_condition <= p.settings.precision_limit()
+}
+
+/// The eigenbasis `V`, `D` of `2H + sigma I` and `C'C`, checked.
+fn basis(p: &Problem, c: &Condensed) -> Result<Basis, Error> {
+    let s = &p.settings;
+    let n = c.n_vars;
+    let m = &c.h * 2.0 + DMatrix::<f64>::identity(n, n) * s.sigma;
+    let Some(chol) = m.clone().cholesky() else {
+        return Err(p
+            .locations
+            .sigma
+            .error("2H + sigma I is not positive definite; increase solver.sigma")
+            .into());
+    };
+    let l = chol.l();
+    // X = L^-1 C'C L^-T, from two triangular solves (C'C is symmetric), made exactly symmetric.
+    let y = l
+        .solve_lower_triangular(&c.ctc)
+        .expect("a Cholesky factor has a nonzero diagonal");
+    let x = l
+        .solve_lower_triangular(&y.transpose())
+        .expect("a Cholesky factor has a nonzero diagonal");
+    let x = (&x + x.transpose()) * 0.5;
+    let eigen = x.symmetric_eigen();
+    // D is positive semidefinite; a rounding-level negative eigenvalue is zero.
+    let d = eigen.eigenvalues.map(|e| e.max(0.0));
+    let v = l
+        .transpose()
+        .solve_upper_triangular(&eigen.eigenvectors)
+        .expect("a Cholesky factor has a nonzero diagonal");
+    let vt = v.transpose();
+    let identity_residual =
+        (&vt * &m * &v - DMatrix::<f64>::identity(n, n)).norm() / (n as f64).sqrt();
+    let diagonal = DMatrix::from_diagonal(&d);
+    let diagonal_residual =
+        (&vt * &c.ctc * &v - &diagonal).norm() / diagonal.norm().max(f64::MIN_POSITIVE);
+    let worst = identity_residual.max(diagonal_residual);
+    if !(worst <= MAX_BASIS_RESIDUAL) {
+        return Err(p
+            .locations
+            .sigma
+            .error(format!(
+                "the eigenbasis of kkt = \"eigen\" is inaccurate here (residual {worst:e}, cond(H) \
+                 {:.1e}); use kkt = \"ladder\", or feedback = \"lqr\" to condition H",
+                c.h_condition
+            ))
+            .into());
+    }
+    Ok(Basis {
+        v,
+        d,
+        identity_residual,
+        diagonal_residual,
+        tau: (s.tau_incr, s.tau_decr),
+        rho_range: (s.rho_min, s.rho_max),
     })
 }
 
@@ -226,6 +367,34 @@ mod tests {
                         .enumerate()
                         .all(|(j, &x)| x == 0.0 || j % (c.n_vars + 1) == 0)
                 );
+            }
+        }
+    }
+
+    #[test]
+    fn the_eigenbasis_inverts_every_kkt_matrix() {
+        let mut rng = Lcg(21);
+        for trial in 0..10 {
+            let mut p = random_problem(&mut rng, trial);
+            p.settings.kkt = Kkt::Eigen;
+            p.settings.sigma = 0.0;
+            let c = crate::condense::condense(&p).unwrap();
+            let l = build(&p, &c).unwrap();
+            let b = l.basis.as_ref().unwrap();
+            let n = c.n_vars;
+            assert!(l.factors.is_empty() && matches!(l.exact, Some(Finish::Basis)));
+            assert!(b.d.iter().all(|&d| d >= 0.0));
+            assert!(
+                b.identity_residual < 1e-12 && b.diagonal_residual < 1e-12,
+                "trial {trial}"
+            );
+            // V (I + rho D)^-1 V' is the inverse of 2H + rho C'C at any rho, and V V' that of 2H.
+            for rho in [0.0, 1e-4, 0.7, 3e3] {
+                let k = &c.h * 2.0 + &c.ctc * rho;
+                let middle = DMatrix::from_diagonal(&b.d.map(|d| 1.0 / (1.0 + rho * d)));
+                let inverse = &b.v * middle * b.v.transpose();
+                let err = (&k * inverse - DMatrix::<f64>::identity(n, n)).amax();
+                assert!(err < 1e-10, "trial {trial}, rho {rho}: {err:e}");
             }
         }
     }

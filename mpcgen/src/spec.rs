@@ -103,6 +103,8 @@ pub struct SolverSpec {
     pub warm_start: Option<Spanned<bool>>,
     /// Whether the solver carries the exact finish (and its default run-time setting).
     pub polish: Option<Spanned<bool>>,
+    /// The most active rows the exact finish takes on.
+    pub max_active: Option<Spanned<i64>>,
     /// Residual-balancing threshold.
     pub mu: Option<Spanned<f64>>,
     /// Factor by which rho is raised.
@@ -113,6 +115,8 @@ pub struct SolverSpec {
     pub scalar: Option<Spanned<Scalar>>,
     /// `"none"` or `"lqr"`: what the condensed QP's decision variable is.
     pub feedback: Option<Spanned<Feedback>>,
+    /// `"ladder"` or `"eigen"`: how the KKT system is solved for each rho.
+    pub kkt: Option<Spanned<Kkt>>,
     /// `[solver.ladder]`.
     pub ladder: Option<Spanned<LadderSpec>>,
 }
@@ -137,6 +141,17 @@ pub enum Method {
     Adaptive,
     /// ADMM (alpha = 1) or relaxed ADMM with a constant rho.
     Fixed,
+}
+
+/// How the generated solver solves `(2H + sigma I + rho C'C) x = b`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Kkt {
+    /// One Cholesky factor per rung of a ladder of rho values; rho moves between rungs.
+    Ladder,
+    /// One eigenbasis `V` with `V'(2H + sigma I)V = I` and `V'C'CV = D` for every rho; rho is
+    /// continuous.
+    Eigen,
 }
 
 /// Floating-point type of the generated solver.

@@ -23,21 +23,24 @@ pub struct Summary {
     pub state_rows: usize,
     /// The decision variable of the condensed QP.
     pub feedback: crate::validate::Feedback,
-    /// Rungs on the ladder.
+    /// How the KKT system is solved.
+    pub kkt: crate::validate::Kkt,
+    /// Rungs on the ladder (1 under `kkt = "eigen"`).
     pub rungs: usize,
-    /// Smallest and largest rung.
+    /// Smallest and largest rung, or the range of the continuous rho.
     pub rho_range: (f64, f64),
     /// The rung the solver starts on.
     pub initial_rho: f64,
     /// What one raise and one lowering of rho really do.
     pub effective_tau: (f64, f64),
-    /// Bytes of the factor tables in f64.
+    /// Bytes of the KKT tables (factors or basis) in f64.
     pub factor_bytes_f64: usize,
-    /// Bytes of the factor tables in f32.
+    /// Bytes of the KKT tables in f32.
     pub factor_bytes_f32: usize,
     /// Condition number of H.
     pub h_condition: f64,
-    /// Largest relative factorisation residual over the rungs (and the exact finish's factor).
+    /// Largest relative residual of the KKT tables: over the rungs' factors and the exact
+    /// finish's, or of the eigenbasis's two identities.
     pub worst_factor_residual: f64,
     /// What the emitted solver costs, in its configured scalar type.
     pub costs: crate::emit::Costs,
@@ -60,19 +63,20 @@ impl Summary {
             constraint_rows: qp.n_rows(),
             state_rows: qp.state_rows(),
             feedback: problem.settings.feedback,
+            kkt: problem.settings.kkt,
             rungs: ladder.len(),
-            rho_range: (ladder.rhos[0], ladder.rhos[ladder.len() - 1]),
+            rho_range: ladder
+                .basis
+                .as_ref()
+                .map_or((ladder.rhos[0], ladder.rhos[ladder.len() - 1]), |b| {
+                    b.rho_range
+                }),
             initial_rho: ladder.rhos[ladder.initial],
             effective_tau: (ladder.effective_tau_incr(), ladder.effective_tau_decr()),
-            factor_bytes_f64: ladder.table_bytes(8),
-            factor_bytes_f32: ladder.table_bytes(4),
+            factor_bytes_f64: ladder.numbers(qp.n_vars) * 8,
+            factor_bytes_f32: ladder.numbers(qp.n_vars) * 4,
             h_condition: qp.h_condition,
-            worst_factor_residual: ladder
-                .residuals
-                .iter()
-                .chain(ladder.exact.as_ref().map(|(_, r)| r))
-                .copied()
-                .fold(0.0, f64::max),
+            worst_factor_residual: ladder.worst_residual(),
             costs: crate::emit::costs(p),
             precision_warning: crate::emit::precision_warning(p),
             polish_requested: problem.settings.polish,
@@ -103,14 +107,20 @@ impl fmt::Display for Summary {
                     "v_k in u_k = u_ref - K (x_k - x_ref) + v_k, K the LQR gain (feedback = \"lqr\")",
             }
         )?;
-        writeln!(
-            f,
-            "ladder            {} rungs, rho {} .. {}, starts at rho = {}",
-            self.rungs,
-            short(self.rho_range.0),
-            short(self.rho_range.1),
-            self.initial_rho
-        )?;
+        let (lo, hi) = (short(self.rho_range.0), short(self.rho_range.1));
+        match self.kkt {
+            crate::validate::Kkt::Ladder => writeln!(
+                f,
+                "ladder            {} rungs, rho {lo} .. {hi}, starts at rho = {}",
+                self.rungs, self.initial_rho
+            )?,
+            crate::validate::Kkt::Eigen => writeln!(
+                f,
+                "eigenbasis        one table for every rho, rho continuous in {lo} .. {hi}, \
+                 starts at rho = {}",
+                self.initial_rho
+            )?,
+        }
         writeln!(
             f,
             "effective tau     incr {:.4}, decr {:.4}",
@@ -118,15 +128,38 @@ impl fmt::Display for Summary {
         )?;
         writeln!(
             f,
-            "factor tables     {} bytes as f64, {} bytes as f32",
-            self.factor_bytes_f64, self.factor_bytes_f32
+            "{}     {} bytes as f64, {} bytes as f32",
+            match self.kkt {
+                crate::validate::Kkt::Ladder => "factor tables",
+                crate::validate::Kkt::Eigen => "basis tables ",
+            },
+            self.factor_bytes_f64,
+            self.factor_bytes_f32
         )?;
         writeln!(
             f,
             "generated solver  {} bytes of tables, {} bytes per Solver, ~{} multiply-adds per iteration",
             self.costs.table_bytes, self.costs.solver_bytes, self.costs.iteration_macs
         )?;
+        for b in &self.costs.backends {
+            writeln!(
+                f,
+                "kkt = {:<11} {} bytes of tables, {} bytes per Solver, ~{} multiply-adds per \
+                 iteration{}",
+                format!("\"{}\"", b.name),
+                b.table_bytes,
+                b.solver_bytes,
+                b.iteration_macs,
+                if b.chosen { " (this solver)" } else { "" }
+            )?;
+        }
         match &self.costs.polish {
+            Some(p) if self.kkt == crate::validate::Kkt::Eigen => writeln!(
+                f,
+                "exact finish      on, through the eigenbasis: workspace {} bytes (up to {} active \
+                 rows), ~{} multiply-adds per attempt + {} per active row",
+                p.workspace_bytes, p.max_active, p.base_macs, p.row_macs
+            )?,
             Some(p) => writeln!(
                 f,
                 "exact finish      on: factor of 2H {} bytes, workspace {} bytes (up to {} active \

@@ -19,8 +19,8 @@ use toml::Spanned;
 use crate::error::{Error, Location};
 use crate::spec::Spec;
 
-pub use crate::spec::{Feedback, Method, Scalar};
-pub use settings::rungs;
+pub use crate::spec::{Feedback, Kkt, Method, Scalar};
+pub use settings::{EIGEN_RHO_RANGE, rungs};
 
 /// Largest number of states accepted. Condensing costs `O(N^2 nx^2 nu)` operations (about 10 s
 /// in release at the limits nx = 400, nu = 2, N = 200), and the model's tables, emitted as
@@ -106,7 +106,7 @@ pub struct Settings {
     pub rho: f64,
     /// Relaxation, in (0, 2).
     pub alpha: f64,
-    /// Proximal regularisation, > 0.
+    /// Proximal regularisation, > 0; 0 under `kkt = "eigen"`, whose basis is that of `2H`.
     pub sigma: f64,
     /// Absolute tolerance, > 0.
     pub eps_abs: f64,
@@ -120,6 +120,10 @@ pub struct Settings {
     pub warm_start: bool,
     /// Whether the solver carries the exact finish (polish), on by default at run time.
     pub polish: bool,
+    /// The most active rows the exact finish takes on, 1..=400 (at most `NV` are used): each
+    /// costs the `Solver` `NV + max_active` numbers of workspace. 24 by default: 12, 24, 40 and
+    /// 160 gave the same iterations on the quadcopter's closed loops (BENCHMARKS.md).
+    pub max_active: u32,
     /// Residual balancing threshold, > 1.
     pub mu: f64,
     /// Raise factor, > 1.
@@ -130,9 +134,12 @@ pub struct Settings {
     pub scalar: Scalar,
     /// Decision variable of the condensed QP.
     pub feedback: Feedback,
-    /// No rung lies below it, > 0.
+    /// How the KKT system is solved.
+    pub kkt: Kkt,
+    /// No rung lies below it, > 0; under `kkt = "eigen"` the least rho (see
+    /// [`EIGEN_RHO_RANGE`]).
     pub rho_min: f64,
-    /// No rung lies above it, > rho_min.
+    /// No rung lies above it, > rho_min; under `kkt = "eigen"` the largest rho.
     pub rho_max: f64,
     /// Rungs per decade, >= 1.
     pub steps_per_decade: u32,
@@ -175,11 +182,13 @@ impl Default for Settings {
             max_iter: 1000,
             warm_start: true,
             polish: true,
+            max_active: 24,
             mu: 10.0,
             tau_incr: 2.0,
             tau_decr: 10.0,
             scalar: Scalar::F64,
             feedback: Feedback::None,
+            kkt: Kkt::Ladder,
             rho_min: 1e-3,
             rho_max: 1e3,
             steps_per_decade: 3,

@@ -192,8 +192,8 @@ mod solver {
     /// 1.5081042830223188e-3 .. 7e2, ratio 2.1544; a raise moves 1 rung(s) (x2.1544, asked
     /// tau_incr = 2), a lowering 3 rung(s) (/10.0000, asked tau_decr = 10); starts on rung 8
     /// (rho = 0.7, asked 0.7); alpha = 1, sigma = 1e-6, f64. A warm start shifts the previous
-    /// solution by one stage and keeps the rung; after anything but `Solved` the next solve
-    /// starts cold.
+    /// solution by one stage and keeps rho; after anything but `Solved` the next solve starts
+    /// cold.
     ///
     /// Memory: 1312 bytes of constant tables (18 factors of 6 entries inline in the code), 656
     /// bytes for a `Solver`.
@@ -205,6 +205,10 @@ mod solver {
     /// workspace for up to 3 active rows, 144 of the `Solver`'s bytes. One attempt costs about
     /// 24 multiply-adds plus 23 per active row; a guess that fails is repaired up to 16 times,
     /// one row at a time.
+    ///
+    /// KKT back ends: `kkt = "ladder"` (this solver): 1312 bytes of tables, 656 bytes per
+    /// `Solver`, 105 multiply-adds per iteration; `kkt = "eigen"`: 208 bytes of tables, 680
+    /// bytes per `Solver`, 117 multiply-adds per iteration.
     #[derive(Clone, Debug)]
     pub struct Solver {
         /// The run-time settings.
@@ -514,7 +518,7 @@ mod solver {
     }
 
     impl Solver {
-        /// One ADMM iteration on the current rung (the module docs of [`Solver`] give the
+        /// One ADMM iteration at the current rho (the module docs of [`Solver`] give the
         /// formulas). `C'z+` is needed for the next right-hand side anyway, so the dual
         /// residual `rho C'(z+ - z)` costs one subtraction per variable.
         fn iterate(&mut self) -> Residuals {
@@ -902,8 +906,9 @@ mod solver {
             None
         }
 
-        /// The equality-constrained QP on the rows of `set`: `(U, lambda)`, or `None` when
-        /// its rows are (nearly) dependent.
+        /// The equality-constrained QP on the rows of `set`: `(U, lambda)`, or `None` when its
+        /// rows are (nearly) dependent. With `M_A = L^-1 C_A'` and `w = L^-1 q`, the multipliers
+        /// solve `(M_A' M_A) lambda = -b_A - M_A' w` and `U = -L^-T (w + M_A lambda)`.
         fn solve_on(
             &mut self,
             set: &Active,
@@ -924,21 +929,25 @@ mod solver {
                 }
                 forward_sweep(&POLISH_FACTOR, column.as_flattened_mut());
             }
-            let mut w = self.q;
-            forward_sweep(&POLISH_FACTOR, w.as_flattened_mut());
-            let mut lambda = [0.0; MAX_ACTIVE];
             for a in 0..k {
                 let ma = self.columns[a].as_flattened();
                 for c in 0..=a {
                     self.gram[a][c] = dot(ma, self.columns[c].as_flattened());
                 }
-                let row = set.rows[a];
-                let at = if set.upper[a] { self.hi.get(row) } else { self.lo.get(row) };
-                lambda[a] = -at.copied().unwrap_or(0.0) - dot(ma, w.as_flattened());
             }
-            if !solve_gram(&mut self.gram, &mut lambda, k) {
+            if !factor_gram(&mut self.gram, k) {
                 return None;
             }
+            let mut w = self.q;
+            let mut lambda = [0.0; MAX_ACTIVE];
+            forward_sweep(&POLISH_FACTOR, w.as_flattened_mut());
+            for a in 0..k {
+                let row = set.rows[a];
+                let at = if set.upper[a] { self.hi.get(row) } else { self.lo.get(row) };
+                lambda[a] = -at.copied().unwrap_or(0.0)
+                    - dot(self.columns[a].as_flattened(), w.as_flattened());
+            }
+            solve_factored(&self.gram, &mut lambda, k);
             for a in 0..k {
                 let ma = self.columns[a].as_flattened();
                 for (t, m) in w.as_flattened_mut().iter_mut().zip(ma) {
@@ -1020,15 +1029,11 @@ mod solver {
         if z - lo < -w { -1 } else if hi - z < w { 1 } else { 0 }
     }
 
-    /// Solves `S x = b` in place for the leading `k x k` block of `s` (its lower triangle), by
-    /// Cholesky in place. False, leaving `x` unusable, when a pivot falls to rounding level (16
-    /// machine epsilons of its diagonal entry): the active rows are then dependent, and their
-    /// multipliers not unique. Nearly dependent rows pass; the check of the answer judges them.
-    fn solve_gram(
-        s: &mut [[Real; MAX_ACTIVE]; MAX_ACTIVE],
-        b: &mut [Real; MAX_ACTIVE],
-        k: usize,
-    ) -> bool {
+    /// Factorises the leading `k x k` block of `s` (its lower triangle) in place, by Cholesky.
+    /// False, leaving `s` unusable, when a pivot falls to rounding level (16 machine epsilons of its
+    /// diagonal entry): the active rows are then dependent, and their multipliers not unique.
+    /// Nearly dependent rows pass; the check of the answer judges them.
+    fn factor_gram(s: &mut [[Real; MAX_ACTIVE]; MAX_ACTIVE], k: usize) -> bool {
         let k = if k < MAX_ACTIVE { k } else { MAX_ACTIVE };
         for j in 0..k {
             let mut d = s[j][j];
@@ -1048,6 +1053,16 @@ mod solver {
                 s[i][j] = v / d;
             }
         }
+        true
+    }
+
+    /// Solves `S x = b` in place with the factor [`factor_gram`] left in `s`.
+    fn solve_factored(
+        s: &[[Real; MAX_ACTIVE]; MAX_ACTIVE],
+        b: &mut [Real; MAX_ACTIVE],
+        k: usize,
+    ) {
+        let k = if k < MAX_ACTIVE { k } else { MAX_ACTIVE };
         for j in 0..k {
             let mut v = b[j];
             for p in 0..j {
@@ -1062,7 +1077,6 @@ mod solver {
             }
             b[j] = v / s[j][j];
         }
-        true
     }
 
     /// Entries of one packed factor, `NV (NV + 1) / 2`.

@@ -2,19 +2,34 @@
 //! (the README's API list) is used on it, so a fixture whose expansion does not build, or an API item
 //! that goes missing, fails here.
 
+/// The items of the penalty: the ladder's rungs, or the continuous rho's range.
+macro_rules! penalty {
+    (ladder, $rho:expr) => {{
+        let _: usize = RUNGS;
+        assert_eq!(RHO_LADDER.len(), RUNGS);
+        assert!(RHO_LADDER.windows(2).all(|w| w[0] < w[1]));
+        assert!(RHO_LADDER.contains(&$rho));
+    }};
+    (eigen, $rho:expr) => {{
+        let (lo, hi): (Real, Real) = (RHO_MIN, RHO_MAX);
+        assert!(lo <= $rho && $rho <= hi, "{} in [{lo}, {hi}]", $rho);
+    }};
+}
+
 /// Uses every public item of one generated module and checks the basics of a solve.
 macro_rules! exercise {
     ($test:ident, $file:literal) => {
+        exercise!($test, $file, ladder);
+    };
+    ($test:ident, $file:literal, $kkt:ident) => {
         #[test]
         fn $test() {
             mod m {
                 mpcgen_macros::mpc_solver!($file);
             }
             use m::*;
-            let _: usize = NX + NU + HORIZON + NV + NC + NS + RUNGS;
+            let _: usize = NX + NU + HORIZON + NV + NC + NS;
             let _: usize = TABLE_BYTES + SOLVER_BYTES + MACS_PER_ITERATION;
-            assert_eq!(RHO_LADDER.len(), RUNGS);
-            assert!(RHO_LADDER.windows(2).all(|w| w[0] < w[1]));
             assert_eq!(core::mem::size_of::<Solver>(), SOLVER_BYTES);
             let defaults: Settings = Settings::default();
             assert_eq!(defaults, Settings::DEFAULT);
@@ -33,7 +48,7 @@ macro_rules! exercise {
                 info.dual_residual,
             );
             assert_eq!(info.status, Status::Solved, "{info:?}");
-            assert!(RHO_LADDER.contains(&info.rho));
+            penalty!($kkt, info.rho);
             let first: [Real; NU] = solver.first_input();
             let all: &[[Real; NU]; HORIZON] = solver.inputs();
             assert_eq!(first, all[0]);
@@ -57,6 +72,16 @@ exercise!(dare_terminal, "fixtures/dare_terminal.toml");
 exercise!(references, "fixtures/references.toml");
 exercise!(double_integrator_lqr, "fixtures/double_integrator_lqr.toml");
 exercise!(quadcopter, "../generated-example/quad.toml");
+exercise!(
+    quadcopter_eigen,
+    "../generated-example/eigen/quad.toml",
+    eigen
+);
+exercise!(
+    double_integrator_eigen,
+    "fixtures/double_integrator_eigen.toml",
+    eigen
+);
 
 /// The fixture list above is complete.
 #[test]

@@ -97,6 +97,7 @@ fn every_generated_item_is_documented() {
         .collect();
     files.push(root.join("../generated-example/quad.toml"));
     files.push(root.join("../generated-example/feedback/quad_n40_f32_lqr.toml"));
+    files.push(root.join("../generated-example/eigen/quad_n40_f32_lqr.toml"));
     for path in files {
         let (missing, tables) = inspect(&emit(&path));
         assert!(
@@ -104,8 +105,9 @@ fn every_generated_item_is_documented() {
             "{}: undocumented {missing:?}",
             path.display()
         );
+        // The KKT tables of either back end come last, like the rest.
         assert!(
-            tables.contains(&"RHO_LADDER".to_owned()),
+            tables.iter().any(|t| t == "RHO_LADDER" || t == "BASIS"),
             "{}",
             path.display()
         );
@@ -137,8 +139,6 @@ fn the_quadcopter_file_reads_code_first() {
     assert!(first < 1500, "the code before the tables is {first} lines");
     // Tables hold several numbers per line.
     let table_lines = code.lines().count() - first;
-    let factors = mpcgen::prepare(&std::fs::read_to_string(&path).unwrap(), "quad.toml")
-        .unwrap()
-        .ladder;
-    assert!(table_lines * 3 < factors.len() * factors.packed_len());
+    let p = mpcgen::prepare(&std::fs::read_to_string(&path).unwrap(), "quad.toml").unwrap();
+    assert!(table_lines * 3 < p.ladder.numbers(p.condensed.n_vars));
 }

@@ -15,6 +15,10 @@ mod f32_lqr_solver {
     // The closed-loop recursions of feedback = "lqr".
     mpcgen_macros::mpc_solver!("../generated-example/feedback/quad_f32_lqr.toml");
 }
+mod eigen_solver {
+    // The eigenbasis KKT back end (continuous rho, the finish through the basis).
+    mpcgen_macros::mpc_solver!("../generated-example/eigen/quad.toml");
+}
 mod small {
     // Straight-line triangular solves (few variables) instead of table loops.
     mpcgen_macros::mpc_solver!("fixtures/oscillator.toml");
@@ -72,6 +76,7 @@ macro_rules! proven {
 proven!(f64_checked, f64_solver);
 proven!(f32_checked, f32_solver);
 proven!(f32_lqr_checked, f32_lqr_solver);
+proven!(eigen_checked, eigen_solver);
 proven!(small_checked, small);
 
 #[test]
@@ -90,6 +95,20 @@ fn checked_wrappers_run() {
     assert_eq!(f64_checked::first_input(&s), f64_checked::inputs(&s)[0]);
     let _ = (f64_checked::duals(&s), f64_checked::step(&x, &[0.0; 4]));
     assert!(f64_checked::solve(&mut s, &[f64::NAN; 12]).is_err());
+
+    let mut s = eigen_checked::new();
+    eigen_checked::settings(&mut s, true, 1000);
+    eigen_checked::references(&mut s, &[0.0; 12], &[0.0; 4]);
+    let info = eigen_checked::solve(&mut s, &x).unwrap();
+    assert!(info.status == eigen_solver::Status::Solved && info.polished);
+    eigen_checked::polish(&mut s, false);
+    assert!(!eigen_checked::solve(&mut s, &x).unwrap().polished);
+    let _ = (
+        eigen_checked::first_input(&s),
+        eigen_checked::inputs(&s),
+        eigen_checked::duals(&s),
+        eigen_checked::step(&x, &[0.0; 4]),
+    );
 
     let mut s = f32_checked::new();
     f32_checked::settings(&mut s, false, 1000);

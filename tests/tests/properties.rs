@@ -1,7 +1,7 @@
 //! Property tests over seeded random problems (see `src/random.rs` for what is drawn): the
-//! generated solvers of 40 of them are compiled in by `build.rs`. For each, from x0 = 0 with
-//! eps = 1e-7, the solution must match Clarabel's objective and satisfy the KKT conditions of
-//! the condensed QP.
+//! generated solvers of 40 of them, each with `kkt = "ladder"` and `kkt = "eigen"`, are
+//! compiled in by `build.rs`. For each, from x0 = 0 with eps = 1e-7, the solution must match
+//! Clarabel's objective and satisfy the KKT conditions of the condensed QP.
 
 use mpcgen_tests::{objective, reference_solution};
 use nalgebra::DVector;
@@ -31,7 +31,14 @@ const KKT_TOL: f64 = 1e-5;
 
 #[test]
 fn random_problems_match_clarabel_and_satisfy_kkt() {
-    assert!(CASES.len() >= 40);
+    assert!(CASES.len() >= 80);
+    assert_eq!(
+        CASES
+            .iter()
+            .filter(|c| c.toml.contains("kkt = \"eigen\""))
+            .count(),
+        CASES.len() / 2
+    );
     let mut worst = (0.0f64, 0.0f64, 0.0f64);
     let mut total_iterations = 0u64;
     for (k, case) in CASES.iter().enumerate() {
@@ -108,7 +115,7 @@ fn random_problems_match_clarabel_and_satisfy_kkt() {
         );
     }
     eprintln!(
-        "{} random problems: worst objective error {:e}, stationarity {:e}, complementarity {:e}; {} iterations in all",
+        "{} random solvers: worst objective error {:e}, stationarity {:e}, complementarity {:e}; {} iterations in all",
         CASES.len(),
         worst.0,
         worst.1,

@@ -1,5 +1,6 @@
 //! The generated solver against an interior-point reference (Clarabel) on the same condensed
-//! QP: the paper's quadcopter at N = 10 and N = 40 from seeded random states.
+//! QP: the paper's quadcopter at N = 10 and N = 40 from seeded random states, with either KKT
+//! back end.
 
 use mpcgen_tests::{Lcg, bound_violation, objective, quadcopter_state, reference_solution};
 use nalgebra::DVector;
@@ -12,6 +13,13 @@ mod quad40 {
 }
 mod quad40_lqr {
     mpcgen_macros::mpc_solver!("../generated-example/feedback/quad_n40_lqr.toml");
+}
+
+mod quad10_eigen {
+    mpcgen_macros::mpc_solver!("../generated-example/eigen/quad.toml");
+}
+mod quad40_eigen {
+    mpcgen_macros::mpc_solver!("../generated-example/eigen/quad_n40.toml");
 }
 
 const X_REF: [f64; 12] = mpcgen_tests::QUADCOPTER_X_REF;
@@ -65,4 +73,14 @@ compare_with_clarabel!(
     prestabilised_quadcopter_n40_matches_clarabel,
     quad40_lqr,
     "../generated-example/feedback/quad_n40_lqr.toml"
+);
+compare_with_clarabel!(
+    eigenbasis_quadcopter_n10_matches_clarabel,
+    quad10_eigen,
+    "../generated-example/eigen/quad.toml"
+);
+compare_with_clarabel!(
+    eigenbasis_quadcopter_n40_matches_clarabel,
+    quad40_eigen,
+    "../generated-example/eigen/quad_n40.toml"
 );

@@ -92,6 +92,10 @@ macro_rules! quadcopter {
 fixture!(dare_terminal, "fixtures/dare_terminal.toml");
 fixture!(double_integrator, "fixtures/double_integrator.toml");
 fixture!(double_integrator_f32, "fixtures/double_integrator_f32.toml");
+fixture!(
+    double_integrator_eigen,
+    "fixtures/double_integrator_eigen.toml"
+);
 fixture!(double_integrator_lqr, "fixtures/double_integrator_lqr.toml");
 fixture!(oscillator, "fixtures/oscillator.toml");
 fixture!(references, "fixtures/references.toml");
@@ -113,6 +117,12 @@ quadcopter!(
 quadcopter!(
     quad_n40_f32_lqr,
     "../generated-example/feedback/quad_n40_f32_lqr.toml"
+);
+quadcopter!(quad_n10_eigen, "../generated-example/eigen/quad.toml");
+quadcopter!(quad_n40_eigen, "../generated-example/eigen/quad_n40.toml");
+quadcopter!(
+    quad_n40_f32_lqr_eigen,
+    "../generated-example/eigen/quad_n40_f32_lqr.toml"
 );
 
 /// The fixture list above is complete.

@@ -213,6 +213,7 @@ pub(super) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) -> TokenS
     let declarations = state::declarations(fields);
     let initial = state::initial_values(fields);
     let (balancing, adapt) = super::stopping::adapt_calls(plan);
+    let rho = super::penalty::value(plan);
     let (polishing, polish) = super::polish::calls(plan);
     quote! {
         #doc
@@ -297,7 +298,7 @@ pub(super) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) -> TokenS
                 Ok(Info {
                     status,
                     iterations,
-                    rho: RHO_LADDER[self.rung()],
+                    rho: #rho,
                     primal_residual: sqrt(last.primal),
                     dual_residual: sqrt(last.dual),
                     polished: polished && status == Status::Solved,
@@ -308,7 +309,8 @@ pub(super) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) -> TokenS
 }
 
 /// The getters and setters, and the bookkeeping `solve` calls at its ends.
-pub(super) fn accessors() -> TokenStream {
+pub(super) fn accessors(plan: &Plan) -> TokenStream {
+    let penalty = super::penalty::methods(plan);
     quote! {
         impl Solver {
             /// The first input of the last solution: the one to apply now. Like
@@ -355,10 +357,7 @@ pub(super) fn accessors() -> TokenStream {
                 &mut self.settings
             }
 
-            /// The current rung, provably on the ladder (so indexing with it cannot fail).
-            fn rung(&self) -> usize {
-                if self.rung < RUNGS { self.rung } else { RUNGS - 1 }
-            }
+            #penalty
 
             /// Stores the inputs of the solution, projected on the input bounds: the iterate
             /// meets them only up to the primal residual, and an actuator command should never

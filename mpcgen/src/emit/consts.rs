@@ -12,11 +12,17 @@ pub(super) fn sizes(plan: &Plan, costs: &Costs) -> TokenStream {
     let int = Plan::int;
     let (nx, nu, horizon) = (int(problem.nx()), int(problem.nu()), int(problem.horizon));
     let (nv, nc, ns) = (int(qp.n_vars), int(qp.n_rows()), int(qp.kept_states.len()));
-    let rungs = int(plan.ladder.len());
+    let rungs = super::penalty::rungs_const(plan);
     let (table_bytes, solver_bytes) = (int(costs.table_bytes), int(costs.solver_bytes));
     let macs = int(costs.iteration_macs);
-    let initial_rung = int(plan.ladder.initial);
-    let sigma = lits.real(problem.settings.sigma);
+    let initial = super::penalty::initial_const(plan);
+    let sigma = (problem.settings.sigma > 0.0).then(|| {
+        let sigma = lits.real(problem.settings.sigma);
+        quote! {
+            /// The proximal weight `sigma` of the KKT matrix `2H + sigma I + rho C'C`.
+            const SIGMA: Real = #sigma;
+        }
+    });
     let sqrt_nc = lits.real((qp.n_rows() as f64).sqrt());
     let sqrt_nv = lits.real((qp.n_vars as f64).sqrt());
     let real_doc = format!(" The scalar type of this solver ({}).", plan.real);
@@ -36,8 +42,7 @@ pub(super) fn sizes(plan: &Plan, costs: &Costs) -> TokenStream {
         pub const NC: usize = #nc;
         /// State rows kept per stage (states with a finite bound).
         pub const NS: usize = #ns;
-        /// Rungs on the rho ladder.
-        pub const RUNGS: usize = #rungs;
+        #rungs
         /// Bytes of this module's constant tables (the factors counted whether they are a
         /// table or inline in the code).
         pub const TABLE_BYTES: usize = #table_bytes;
@@ -46,10 +51,8 @@ pub(super) fn sizes(plan: &Plan, costs: &Costs) -> TokenStream {
         pub const SOLVER_BYTES: usize = #solver_bytes;
         /// Multiply-adds per ADMM iteration (approximate for the vector work).
         pub const MACS_PER_ITERATION: usize = #macs;
-        /// The rung a cold start uses: the one nearest the problem file's rho.
-        const INITIAL_RUNG: usize = #initial_rung;
-        /// The proximal weight `sigma` of the KKT matrix `2H + sigma I + rho C'C`.
-        const SIGMA: Real = #sigma;
+        #initial
+        #sigma
         /// `sqrt(NC)`: the absolute part of the primal tolerance scales with it.
         const SQRT_NC: Real = #sqrt_nc;
         /// `sqrt(NV)`: the absolute part of the dual tolerance scales with it.

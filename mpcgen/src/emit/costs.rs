@@ -1,13 +1,14 @@
 //! What a solver costs: multiply-adds per iteration and bytes, counted from the same plan,
 //! field table and tables the code is emitted from.
 
-use super::plan::Plan;
-use super::{api, iteration, kkt, polish, products, state, tables};
+use super::plan::{Kkt, Plan};
+use super::{api, iteration, kkt, penalty, polish, products, state, tables};
 
 /// Counts the emitter reports in the generated docs (and `mpcgen check` prints).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Costs {
-    /// Multiply-adds of the two triangular sweeps.
+    /// Multiply-adds of the KKT solve: the two triangular sweeps, or the two products with the
+    /// eigenbasis.
     pub sweep_macs: usize,
     /// Multiply-adds of one product with `C` or `C'` of the QP in the inputs (structural
     /// nonzeros only).
@@ -24,6 +25,23 @@ pub struct Costs {
     pub solver_bytes: usize,
     /// What the exact finish costs, when the solver has it.
     pub polish: Option<PolishCosts>,
+    /// The same solver with either KKT back end, so that a user can choose: `[ladder, eigen]`.
+    pub backends: [Backend; 2],
+}
+
+/// What one KKT back end makes of the solver.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Backend {
+    /// `"ladder"` or `"eigen"`, as `solver.kkt` spells it.
+    pub name: &'static str,
+    /// Whether the solver was generated with it.
+    pub chosen: bool,
+    /// Bytes of all constant tables.
+    pub table_bytes: usize,
+    /// Bytes of the `Solver` struct.
+    pub solver_bytes: usize,
+    /// Multiply-adds of one iteration.
+    pub iteration_macs: usize,
 }
 
 /// What the exact finish adds to a solver.
@@ -58,22 +76,21 @@ impl Costs {
             .sum::<usize>()
             + kkt::factor_numbers(plan)
             + polish::numbers(plan);
+        let iteration_macs = sweep_macs
+            + products * product_macs
+            + feedbacks * feedback_macs
+            + iteration::vector_macs(plan);
+        let solver_bytes =
+            state::bytes(plan, &state::fields(plan), real, api::settings_layout(plan));
         Self {
             sweep_macs,
             product_macs,
             feedback_macs,
             products,
-            iteration_macs: sweep_macs
-                + products * product_macs
-                + feedbacks * feedback_macs
-                + iteration::vector_macs(plan),
+            iteration_macs,
             table_bytes: numbers * real,
-            solver_bytes: state::bytes(
-                plan,
-                &state::fields(plan),
-                real,
-                api::settings_layout(plan),
-            ),
+            solver_bytes,
+            backends: backends(plan, numbers * real, solver_bytes, iteration_macs),
             polish: plan.exact.as_ref().map(|e| {
                 let (n, k) = (plan.condensed.n_vars, e.max_active);
                 let closed_loop = if plan.gain.is_some() {
@@ -81,14 +98,80 @@ impl Costs {
                 } else {
                     0
                 };
+                // A column costs a forward sweep, or a product with the basis (an input row's
+                // is read off it).
+                let column = if e.factor.is_some() { n * n / 2 } else { n * n };
                 PolishCosts {
                     table_bytes: polish::numbers(plan) * real,
                     workspace_bytes: (k * n + k * k) * real,
                     max_active: k,
                     base_macs: sweep_macs + product_macs + closed_loop,
-                    row_macs: product_macs + closed_loop + n * n / 2 + n * k / 2,
+                    row_macs: product_macs + closed_loop + column + n * k / 2,
                 }
             }),
         }
     }
+}
+
+/// Both back ends, from the chosen one's counts: they differ only in the KKT tables (with the
+/// rungs' `RHO_LADDER`, `INV_RHO`, and the exact finish's factor of `2H`, which the eigenbasis
+/// replaces), the `Solver`'s rho (a rung, or rho and `NV` shrink factors) and the solve's
+/// multiply-adds (`n^2` for two sweeps, `2 n^2 + n` through the basis).
+fn backends(plan: &Plan, table_bytes: usize, solver_bytes: usize, macs: usize) -> [Backend; 2] {
+    let (n, real) = (plan.condensed.n_vars, plan.lits.bytes());
+    let packed = crate::Ladder::packed_len(n);
+    let finish = usize::from(plan.exact.is_some());
+    // The ladder the same file would get with the default [solver.ladder].
+    let rungs = if plan.kkt == Kkt::Eigen {
+        let d = crate::validate::Settings::default();
+        let s = &plan.problem.settings;
+        let count = crate::validate::rungs(d.steps_per_decade, s.rho, d.rho_min, d.rho_max);
+        if s.method == crate::validate::Method::Fixed {
+            1
+        } else {
+            count.map_or(1, |(_, c)| c)
+        }
+    } else {
+        plan.ladder.len()
+    };
+    let ladder_numbers = rungs * (packed + 2) + finish * packed;
+    let eigen_numbers = n * n + n;
+    let (shared_tables, ladder_macs, eigen_macs) = (
+        table_bytes
+            - real
+                * if plan.kkt == Kkt::Eigen {
+                    eigen_numbers
+                } else {
+                    ladder_numbers
+                },
+        macs - kkt::macs(plan) + n * n,
+        macs - kkt::macs(plan) + 2 * n * n + n,
+    );
+    // The same fields with the other form of rho.
+    let mut other = state::fields(plan);
+    let own = penalty::fields(plan.kkt == Kkt::Eigen);
+    other.retain(|f| own.iter().all(|o| o.name != f.name));
+    other.extend(penalty::fields(plan.kkt != Kkt::Eigen));
+    let other = state::bytes(plan, &other, real, api::settings_layout(plan));
+    let (ladder_solver, eigen_solver) = if plan.kkt == Kkt::Eigen {
+        (other, solver_bytes)
+    } else {
+        (solver_bytes, other)
+    };
+    [
+        Backend {
+            name: "ladder",
+            chosen: plan.kkt != Kkt::Eigen,
+            table_bytes: shared_tables + ladder_numbers * real,
+            solver_bytes: ladder_solver,
+            iteration_macs: ladder_macs,
+        },
+        Backend {
+            name: "eigen",
+            chosen: plan.kkt == Kkt::Eigen,
+            table_bytes: shared_tables + eigen_numbers * real,
+            solver_bytes: eigen_solver,
+            iteration_macs: eigen_macs,
+        },
+    ]
 }

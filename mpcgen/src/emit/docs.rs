@@ -117,7 +117,14 @@ fn formulation(plan: &Plan) -> String {
 
 fn method(plan: &Plan) -> String {
     let (s, ladder) = (&plan.problem.settings, plan.ladder);
-    let adapt = if plan.adaptive {
+    let adapt = if let Some(b) = ladder.basis.as_ref().filter(|_| plan.adaptive) {
+        format!(
+            "adaptive ADMM (residual balancing, mu = {}) with a continuous rho: a raise \
+             multiplies it by tau_incr = {}, a lowering divides it by tau_decr = {}, within \
+             [{:e}, {:e}]; starts at rho = {}",
+            s.mu, s.tau_incr, s.tau_decr, b.rho_range.0, b.rho_range.1, s.rho
+        )
+    } else if plan.adaptive {
         format!(
             "adaptive ADMM (residual balancing, mu = {}): {} rungs rho = {:e} .. {:e}, ratio \
              {:.4}; a raise moves {} rung(s) (x{:.4}, asked tau_incr = {}), a lowering {} \
@@ -142,7 +149,7 @@ fn method(plan: &Plan) -> String {
     };
     format!(
         "Method: {adapt}; alpha = {}, sigma = {:e}, {}. A warm start shifts the previous \
-         solution by one stage and keeps the rung; after anything but `Solved` the next solve \
+         solution by one stage and keeps rho; after anything but `Solved` the next solve \
          starts cold.",
         s.alpha, s.sigma, plan.real
     )
@@ -150,16 +157,17 @@ fn method(plan: &Plan) -> String {
 
 fn memory(plan: &Plan, costs: &Costs) -> String {
     let ladder = plan.ladder;
+    let packed = crate::Ladder::packed_len(plan.condensed.n_vars);
     let factors = match plan.kkt {
-        Kkt::Packed => format!(
-            "{} packed factors of {} entries",
-            ladder.len(),
-            ladder.packed_len()
-        ),
+        Kkt::Packed => format!("{} packed factors of {} entries", ladder.len(), packed),
         Kkt::Unrolled => format!(
             "{} factors of {} entries inline in the code",
             ladder.len(),
-            ladder.packed_len()
+            packed
+        ),
+        Kkt::Eigen => format!(
+            "the eigenbasis, {n} x {n}, and its {n} eigenvalues",
+            n = plan.condensed.n_vars
         ),
     };
     let products = if costs.feedback_macs > 0 {
@@ -174,18 +182,44 @@ fn memory(plan: &Plan, costs: &Costs) -> String {
         )
     };
     let exact = costs.polish.map_or(String::new(), |p| {
+        let table = if plan.kkt == Kkt::Eigen {
+            "solves through the eigenbasis (no table of its own)".to_owned()
+        } else {
+            format!("the factor of 2H, {} of the table bytes,", p.table_bytes)
+        };
         format!(
-            "\n\nExact finish (see [`Info::polished`]): the factor of 2H, {} of the table bytes, \
-             and a workspace for up to {} active rows, {} of the `Solver`'s bytes. One attempt \
-             costs about {} multiply-adds plus {} per active row; a guess that fails is \
-             repaired up to {REPAIRS} times, one row at a time.",
-            p.table_bytes, p.max_active, p.workspace_bytes, p.base_macs, p.row_macs
+            "\n\nExact finish (see [`Info::polished`]): {table} and a workspace for up to {} \
+             active rows, {} of the `Solver`'s bytes. One attempt costs about {} multiply-adds \
+             plus {} per active row; a guess that fails is repaired up to {REPAIRS} times, one \
+             row at a time.",
+            p.max_active, p.workspace_bytes, p.base_macs, p.row_macs
         )
     });
+    let kkt = if plan.kkt == Kkt::Eigen {
+        "the two products with the eigenbasis"
+    } else {
+        "the two triangular sweeps"
+    };
+    let backends = costs
+        .backends
+        .iter()
+        .map(|b| {
+            format!(
+                "`kkt = \"{}\"`{}: {} bytes of tables, {} bytes per `Solver`, {} multiply-adds \
+                 per iteration",
+                b.name,
+                if b.chosen { " (this solver)" } else { "" },
+                b.table_bytes,
+                b.solver_bytes,
+                b.iteration_macs
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("; ");
     format!(
         "Memory: {} bytes of constant tables ({factors}), {} bytes for a `Solver`.\n\n\
-         Work per iteration: about {} multiply-adds ({} in the two triangular sweeps, {products} \
-         through the dynamics recursion).{exact}",
+         Work per iteration: about {} multiply-adds ({} in {kkt}, {products} through the \
+         dynamics recursion).{exact}\n\nKKT back ends: {backends}.",
         costs.table_bytes, costs.solver_bytes, costs.iteration_macs, costs.sweep_macs
     )
 }

@@ -17,6 +17,7 @@ use super::plan::Plan;
 pub(super) fn items(plan: &Plan) -> TokenStream {
     let rhs = right_hand_side(plan);
     let kkt = super::kkt::call(plan);
+    let current = super::penalty::current(plan);
     let (relax_u, relax_row) = relaxation(plan);
     // The tolerances scale with ||C U|| and ||z|| of the QP in the inputs; in v the rows are
     // shifted by the open-loop rows of the free input, kept per solve in `offset`.
@@ -53,13 +54,11 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
         }
 
         impl Solver {
-            /// One ADMM iteration on the current rung (the module docs of [`Solver`] give the
+            /// One ADMM iteration at the current rho (the module docs of [`Solver`] give the
             /// formulas). `C'z+` is needed for the next right-hand side anyway, so the dual
             /// residual `rho C'(z+ - z)` costs one subtraction per variable.
             fn iterate(&mut self) -> Residuals {
-                let rung = self.rung();
-                let rho = RHO_LADDER[rung];
-                let inv_rho = INV_RHO[rung];
+                #current
                 #rhs
                 #kkt
                 c_mul(&self.ut, &mut self.zt);
@@ -102,12 +101,14 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
 /// `U~ <- sigma U - q + C'(rho z - y)`, in `v` through `T'` (the `C'` products being those of
 /// the QP in the inputs).
 fn right_hand_side(plan: &Plan) -> TokenStream {
+    // `kkt = "eigen"` has sigma = 0, and no proximal term.
+    let prox = (plan.problem.settings.sigma > 0.0).then(|| quote!(SIGMA * self.u[k][j]));
+    let start = prox.map_or_else(|| quote!(-self.q[k][j]), |p| quote!(#p - self.q[k][j]));
     match plan.gain {
         None => quote! {
             for k in 0..HORIZON {
                 for j in 0..NU {
-                    self.ut[k][j] = SIGMA * self.u[k][j] - self.q[k][j]
-                        + rho * self.ctz[k][j] - self.cty[k][j];
+                    self.ut[k][j] = #start + rho * self.ctz[k][j] - self.cty[k][j];
                 }
             }
         },
@@ -121,7 +122,7 @@ fn right_hand_side(plan: &Plan) -> TokenStream {
             tt_mul(&mut w);
             for k in 0..HORIZON {
                 for j in 0..NU {
-                    self.ut[k][j] = SIGMA * self.u[k][j] - self.q[k][j] + w[k][j];
+                    self.ut[k][j] = #start + w[k][j];
                 }
             }
         },

@@ -1,5 +1,5 @@
-//! The KKT solve `K_rho x = b` with the precomputed factor of the current rung: one
-//! signature, two implementations (see [`Kkt`]).
+//! The KKT solve `K_rho x = b`: with the precomputed factor of the current rung, or through
+//! the eigenbasis for the current rho (see [`Kkt`]).
 
 use nalgebra::DMatrix;
 use proc_macro2::TokenStream;
@@ -26,6 +26,7 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
                 #sweeps
             }
         }
+        Kkt::Eigen => runtime::basis(&plan.problem.locations.r.file)?,
     })
 }
 
@@ -44,30 +45,63 @@ pub(super) fn call(plan: &Plan) -> TokenStream {
     match plan.kkt {
         Kkt::Unrolled => quote!(solve_kkt(rung, &mut self.ut);),
         Kkt::Packed => quote!(solve_kkt(&FACTORS[rung], &mut self.ut);),
+        Kkt::Eigen => quote!(solve_kkt(&self.shrink, &mut self.ut);),
     }
 }
 
-/// The factor table, where the factors are data rather than code.
-pub(super) fn table(plan: &Plan) -> Option<Table> {
-    (plan.kkt == Kkt::Packed).then(|| Table {
-        name: "FACTORS",
-        doc: "Cholesky factors of `2H + sigma I + rho_i C'C`, one per rung: lower triangle by \
-              columns, each column starting with the reciprocal of its diagonal entry.",
-        public: false,
-        ty: quote!([[Real; PACKED]; RUNGS]),
-        values: Values::Rows(plan.ladder.factors.iter().map(packed_factor).collect()),
-        bounds: false,
-    })
+/// The factor table, where the factors are data rather than code, or the basis and its
+/// eigenvalues.
+pub(super) fn tables(plan: &Plan) -> Vec<Table> {
+    match (plan.kkt, &plan.ladder.basis) {
+        (Kkt::Packed, _) => vec![Table {
+            name: "FACTORS",
+            doc: "Cholesky factors of `2H + sigma I + rho_i C'C`, one per rung: lower triangle by \
+                  columns, each column starting with the reciprocal of its diagonal entry.",
+            public: false,
+            ty: quote!([[Real; PACKED]; RUNGS]),
+            values: Values::Rows(plan.ladder.factors.iter().map(packed_factor).collect()),
+            bounds: false,
+        }],
+        (Kkt::Eigen, Some(basis)) => vec![
+            Table {
+                name: "BASIS",
+                doc: "The eigenbasis `V`, one column per row: `V'(2H + sigma I)V = I` and \
+                      `V'C'CV = D`, so `K_rho^-1 = V (I + rho D)^-1 V'` for every rho.",
+                public: false,
+                ty: quote!([[Real; NV]; NV]),
+                values: Values::Rows(
+                    basis
+                        .v
+                        .column_iter()
+                        .map(|c| c.iter().copied().collect())
+                        .collect(),
+                ),
+                bounds: false,
+            },
+            Table::vector(
+                "EIGENVALUES",
+                "The diagonal `D` of `V'C'CV`, one per column of [`BASIS`].",
+                quote!([Real; NV]),
+                basis.d.iter().copied().collect(),
+            ),
+        ],
+        _ => Vec::new(),
+    }
 }
 
-/// Numbers the factors take, as a table or inline in the code.
+/// Numbers the KKT solve takes, as tables or inline in the code.
 pub(super) fn factor_numbers(plan: &Plan) -> usize {
-    plan.ladder.len() * plan.ladder.packed_len()
+    plan.ladder.numbers(plan.condensed.n_vars)
 }
 
-/// Multiply-adds of the two sweeps.
+/// Multiply-adds of the KKT solve: two triangular sweeps, or two products with the basis and
+/// the diagonal between them.
 pub(super) fn macs(plan: &Plan) -> usize {
-    plan.condensed.n_vars * plan.condensed.n_vars
+    let n = plan.condensed.n_vars;
+    match plan.kkt {
+        Kkt::Unrolled | Kkt::Packed => n * n,
+        Kkt::Eigen => 2 * n * n + n,
+    }
 }
 
 /// The packed, column-major factor of one rung with reciprocal diagonal.
@@ -90,35 +124,55 @@ fn unrolled(plan: &Plan) -> TokenStream {
         let (k, j) = (Plan::int(i / nu), Plan::int(i % nu));
         quote!(b[#k][#j])
     };
-    let arms = plan.ladder.factors.iter().enumerate().map(|(r, f)| {
-        let r = Plan::int(r);
-        let mut body = TokenStream::new();
-        for j in 0..n {
-            let (bj, d) = (at(j), lits.real(1.0 / f[(j, j)]));
-            body.extend(quote!(#bj *= #d;));
-            for i in j + 1..n {
-                if f[(i, j)] != 0.0 {
-                    let (bi, lij) = (at(i), lits.real(f[(i, j)]));
-                    body.extend(quote!(#bi -= #lij * #bj;));
+    let arms = plan
+        .ladder
+        .factors
+        .iter()
+        .enumerate()
+        .map(|(r, f)| {
+            let r = Plan::int(r);
+            let mut body = TokenStream::new();
+            for j in 0..n {
+                let (bj, d) = (at(j), lits.real(1.0 / f[(j, j)]));
+                body.extend(quote!(#bj *= #d;));
+                for i in j + 1..n {
+                    if f[(i, j)] != 0.0 {
+                        let (bi, lij) = (at(i), lits.real(f[(i, j)]));
+                        body.extend(quote!(#bi -= #lij * #bj;));
+                    }
                 }
             }
-        }
-        for j in (0..n).rev() {
-            let terms = sparse_terms(lits, (j + 1..n).map(|i| (f[(i, j)], at(i))));
-            let (bj, d) = (at(j), lits.real(1.0 / f[(j, j)]));
-            if terms.is_empty() {
-                body.extend(quote!(#bj *= #d;));
-            } else {
-                let s = sum(terms);
-                body.extend(quote!(#bj = (#bj - (#s)) * #d;));
+            for j in (0..n).rev() {
+                let terms = sparse_terms(lits, (j + 1..n).map(|i| (f[(i, j)], at(i))));
+                let (bj, d) = (at(j), lits.real(1.0 / f[(j, j)]));
+                if terms.is_empty() {
+                    body.extend(quote!(#bj *= #d;));
+                } else {
+                    let s = sum(terms);
+                    body.extend(quote!(#bj = (#bj - (#s)) * #d;));
+                }
             }
-        }
-        quote!(#r => { #body })
-    });
-    quote! {
+            (r, body)
+        })
+        .collect::<Vec<_>>();
+    let doc = quote! {
         /// Solves `L L' x = b` in place for the factor of `rung`: the forward sweep `L y = b`
         /// column by column, then the backward sweep `L' x = y`, with the factors of all rungs
         /// written out as straight-line code (small problems only).
+    };
+    // One rung (fixed rho) needs no dispatch, and a `match` with one arm is a lint in the code
+    // users include.
+    if let [(_, body)] = arms.as_slice() {
+        return quote! {
+            #doc
+            fn solve_kkt(_rung: usize, b: &mut [[Real; NU]; HORIZON]) {
+                #body
+            }
+        };
+    }
+    let arms = arms.iter().map(|(r, body)| quote!(#r => { #body }));
+    quote! {
+        #doc
         fn solve_kkt(rung: usize, b: &mut [[Real; NU]; HORIZON]) {
             match rung {
                 #(#arms)*
@@ -144,6 +198,7 @@ mod tests {
                 pub const NV: usize = NU * HORIZON;
                 pub const PACKED: usize = NV * (NV + 1) / 2;
                 include!("runtime/sweeps.rs");
+                include!("runtime/dot.rs");
                 pub fn solve(l: &[Real; PACKED], b: &mut [[Real; NU]; HORIZON]) {
                     let b = b.as_flattened_mut();
                     forward_sweep(l, b);
@@ -184,5 +239,87 @@ mod tests {
         check!(odd, 1);
         check!(even, 2);
         check!(one, 3);
+    }
+
+    /// The eigenbasis solve of `runtime/basis.rs`, compiled as ordinary code over a basis and
+    /// eigenvalues made up by a `const fn` (any `V` and `D >= 0` will do for the products).
+    macro_rules! basis {
+        ($name:ident, $nu:expr, $horizon:expr) => {
+            mod $name {
+                #![allow(dead_code, reason = "only the solve is exercised")]
+                pub type Real = f64;
+                pub const NU: usize = $nu;
+                pub const HORIZON: usize = $horizon;
+                pub const NV: usize = NU * HORIZON;
+                const fn made_up() -> [[Real; NV]; NV] {
+                    let mut v = [[0.0; NV]; NV];
+                    let mut i = 0;
+                    while i < NV {
+                        let mut j = 0;
+                        while j < NV {
+                            v[i][j] = ((i * 7 + j * 3 + i * j) % 11) as Real / 11.0 - 0.4;
+                            j += 1;
+                        }
+                        i += 1;
+                    }
+                    v
+                }
+                const fn eigenvalues() -> [Real; NV] {
+                    let mut d = [0.0; NV];
+                    let mut i = 0;
+                    while i < NV {
+                        d[i] = (i % 4) as Real * 0.75;
+                        i += 1;
+                    }
+                    d
+                }
+                pub static BASIS: [[Real; NV]; NV] = made_up();
+                pub const EIGENVALUES: [Real; NV] = eigenvalues();
+                include!("runtime/basis.rs");
+                include!("runtime/dot.rs");
+                pub fn solve(rho: Real, b: &mut [[Real; NU]; HORIZON]) {
+                    solve_kkt(&shrink_for(rho), b);
+                }
+            }
+        };
+    }
+    basis!(basis_odd, 1, 7);
+    basis!(basis_even, 2, 5);
+    basis!(basis_one, 1, 1);
+
+    macro_rules! check_basis {
+        ($m:ident) => {{
+            let n = $m::NV;
+            // BASIS holds V by columns, one per row of the table.
+            let v = DMatrix::from_fn(n, n, |i, j| $m::BASIS[j][i]);
+            for rho in [1e-3, 0.7, 250.0] {
+                let middle = DMatrix::from_fn(n, n, |i, j| {
+                    if i == j {
+                        1.0 / (1.0 + rho * $m::EIGENVALUES[i])
+                    } else {
+                        0.0
+                    }
+                });
+                let mut b = [[0.0; $m::NU]; $m::HORIZON];
+                for (i, x) in b.as_flattened_mut().iter_mut().enumerate() {
+                    *x = 1.5 - i as f64 * 0.25;
+                }
+                let want = &v
+                    * middle
+                    * v.transpose()
+                    * nalgebra::DVector::from_column_slice(b.as_flattened());
+                $m::solve(rho, &mut b);
+                let got = nalgebra::DVector::from_column_slice(b.as_flattened());
+                let err = (got - &want).amax() / want.amax();
+                assert!(err < 1e-14, "{} at rho {rho}: {err}", stringify!($m));
+            }
+        }};
+    }
+
+    #[test]
+    fn the_basis_solve_is_v_times_the_shrunk_coordinates() {
+        check_basis!(basis_odd);
+        check_basis!(basis_even);
+        check_basis!(basis_one);
     }
 }

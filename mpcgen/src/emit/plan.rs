@@ -24,6 +24,8 @@ pub(super) enum Kkt {
     Unrolled,
     /// Loops over one packed factor table per rung.
     Packed,
+    /// Two products with the eigenbasis, one table for every rho (`kkt = "eigen"`).
+    Eigen,
 }
 
 /// The problem being emitted and the decisions taken about it.
@@ -40,7 +42,7 @@ pub(super) struct Plan<'a> {
     pub gain: Option<&'a DMatrix<f64>>,
     /// The relaxation `alpha`, when it is not 1.
     pub relaxation: Option<f64>,
-    /// Whether rho adapts (moves along the ladder).
+    /// Whether rho adapts (moves along the ladder, or continuously).
     pub adaptive: bool,
     /// Whether every input is bounded and some state is: then the box certificate applies.
     pub boxed: bool,
@@ -71,7 +73,9 @@ impl<'a> Plan<'a> {
                 Scalar::F64 => quote!(f64),
                 Scalar::F32 => quote!(f32),
             },
-            kkt: if condensed.n_vars <= UNROLL_MAX_VARIABLES {
+            kkt: if p.ladder.basis.is_some() {
+                Kkt::Eigen
+            } else if condensed.n_vars <= UNROLL_MAX_VARIABLES {
                 Kkt::Unrolled
             } else {
                 Kkt::Packed
@@ -84,7 +88,11 @@ impl<'a> Plan<'a> {
             kept: Kept {
                 states: condensed.kept_states.clone(),
             },
-            exact: p.ladder.exact.as_ref().map(|(l, _)| Exact::new(l)),
+            exact: p
+                .ladder
+                .exact
+                .as_ref()
+                .map(|f| Exact::new(f, condensed.n_vars, s.max_active as usize)),
         }
     }
 

@@ -17,11 +17,8 @@ use super::plan::{Kkt, Plan};
 use super::runtime;
 use super::state::{Field, Ty};
 use super::tables::{Table, Values};
+use crate::ladder::Finish;
 use crate::validate::Scalar;
-
-/// Most active rows the finish takes on: the Gram matrix is `MAX_ACTIVE^2` numbers and its
-/// columns `MAX_ACTIVE NV` in the solver (measured: BENCHMARKS.md, "The exact finish").
-const MAX_ACTIVE: usize = 24;
 
 /// Iterations the guess must stay the same before it is tried ahead of convergence.
 const STABLE_ITERATIONS: u32 = 3;
@@ -31,18 +28,23 @@ pub(super) const REPAIRS: usize = 16;
 
 /// What the plan knows about the finish.
 pub(super) struct Exact<'a> {
-    /// `L` with `L L' = 2H`.
-    pub factor: &'a DMatrix<f64>,
+    /// `L` with `L L' = 2H`, or `None` when the finish solves through the eigenbasis.
+    pub factor: Option<&'a DMatrix<f64>>,
     /// The bound on the active set, at most `NV` (more rows than variables are dependent).
     pub max_active: usize,
 }
 
 impl<'a> Exact<'a> {
-    /// The finish with the factor `L` of `2H`.
-    pub fn new(factor: &'a DMatrix<f64>) -> Self {
+    /// The finish the ladder stage prepared, for `n` variables and at most `max_active` rows
+    /// (`solver.max_active`).
+    pub fn new(finish: &'a Finish, n: usize, max_active: usize) -> Self {
+        let factor = match finish {
+            Finish::Factor(l, _) => Some(l),
+            Finish::Basis => None,
+        };
         Self {
             factor,
-            max_active: MAX_ACTIVE.min(factor.nrows()),
+            max_active: max_active.min(n),
         }
     }
 }
@@ -67,23 +69,24 @@ pub(super) fn fields(plan: &Plan) -> Vec<Field> {
     ]
 }
 
-/// `POLISH_FACTOR`, the packed `L` of `2H`.
+/// `POLISH_FACTOR`, the packed `L` of `2H` (none through the eigenbasis).
 pub(super) fn table(plan: &Plan) -> Option<Table> {
-    plan.exact.as_ref().map(|e| Table {
+    let factor = plan.exact.as_ref()?.factor?;
+    Some(Table {
         name: "POLISH_FACTOR",
         doc: "The Cholesky factor `L` of `2H` for the exact finish, packed as `FACTORS` are: \
               the lower triangle by columns, each column starting with the reciprocal of its \
               diagonal entry.",
         public: false,
         ty: quote!([Real; PACKED]),
-        values: Values::Long(super::kkt::packed_factor(e.factor)),
+        values: Values::Long(super::kkt::packed_factor(factor)),
         bounds: false,
     })
 }
 
 /// Numbers of [`table`].
 pub(super) fn numbers(plan: &Plan) -> usize {
-    plan.exact.as_ref().map_or(0, |_| plan.ladder.packed_len())
+    table(plan).map_or(0, |t| t.len())
 }
 
 /// The statements `solve` runs once the iterate is set up (with `warm` whether it is a warm
@@ -148,14 +151,21 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
             *v = 1.0;
         }
     };
-    let column = if plan.gain.is_some() {
-        quote! {
+    let half = |x: TokenStream| match exact.factor {
+        Some(_) => quote!(forward_sweep(&POLISH_FACTOR, #x.as_flattened_mut());),
+        None => quote!(to_basis(#x.as_flattened_mut());),
+    };
+    let half_column = half(quote!(column));
+    // M_A's column `L^-1 c_i` (or `V'c_i`); for an input row `V'e_i` is row i of V, read off
+    // the basis without a product.
+    let column = match (plan.gain.is_some(), exact.factor.is_some()) {
+        (true, _) => quote! {
             #unit
             ct_mul(&e, column);
             tt_mul(column);
-        }
-    } else {
-        quote! {
+            #half_column
+        },
+        (false, true) => quote! {
             if row < NV {
                 *column = [[0.0; NU]; HORIZON];
                 if let Some(v) = column.as_flattened_mut().get_mut(row) {
@@ -165,13 +175,57 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
                 #unit
                 ct_mul(&e, column);
             }
-        }
+            #half_column
+        },
+        (false, false) => quote! {
+            if row < NV {
+                for (c, v) in column.as_flattened_mut().iter_mut().zip(BASIS.iter()) {
+                    *c = v.get(row).copied().unwrap_or(0.0);
+                }
+            } else {
+                #unit
+                ct_mul(&e, column);
+                #half_column
+            }
+        },
     };
+    let inv_rho = super::penalty::inv_rho(plan);
     let algebra = runtime::exact(&plan.problem.locations.r.file)?;
+    let half = half(quote!(w));
+    let back = match exact.factor {
+        Some(_) => quote!(backward_sweep(&POLISH_FACTOR, w.as_flattened_mut());),
+        None => quote!(from_basis(w.as_flattened_mut());),
+    };
+    // w = L^-1 q (or V'q), then the multipliers, then U = -L^-T (w + M_A lambda).
+    let solve = quote! {
+        #half
+        for a in 0..k {
+            let row = set.rows[a];
+            let at = if set.upper[a] { self.hi.get(row) } else { self.lo.get(row) };
+            lambda[a] = -at.copied().unwrap_or(0.0) - dot(self.columns[a].as_flattened(), w.as_flattened());
+        }
+        solve_factored(&self.gram, &mut lambda, k);
+        for a in 0..k {
+            let ma = self.columns[a].as_flattened();
+            for (t, m) in w.as_flattened_mut().iter_mut().zip(ma) {
+                *t += *m * lambda[a];
+            }
+        }
+        #back
+    };
+    let (m_a, w_is, back_is) = match exact.factor {
+        Some(_) => ("L^-1 C_A'", "L^-1 q", "-L^-T"),
+        None => ("V'C_A'", "V'q", "-V"),
+    };
+    let solve_doc = super::literal::attrs(&format!(
+        "The equality-constrained QP on the rows of `set`: `(U, lambda)`, or `None` when its \
+         rows are (nearly) dependent. With `M_A = {m_a}` and `w = {w_is}`, the multipliers solve \
+         `(M_A' M_A) lambda = -b_A - M_A' w` and `U = {back_is} (w + M_A lambda)`."
+    ));
     // Unrolled KKT solves leave the packed sweeps to the finish.
     let sweeps = match plan.kkt {
         Kkt::Unrolled => super::kkt::packed_sweeps(plan)?,
-        Kkt::Packed => quote!(),
+        Kkt::Packed | Kkt::Eigen => quote!(),
     };
     Ok(quote! {
         /// Most rows the exact finish takes as active; a guess with more is not tried.
@@ -223,7 +277,7 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
         impl Solver {
             /// The active-set guess of the iterate (see [`side_of`]).
             fn guess(&self) -> (u64, Option<Active>) {
-                let inv_rho = INV_RHO[self.rung()];
+                let inv_rho = #inv_rho;
                 guess_by(|i| side_of(self.z[i], self.y[i] * inv_rho, self.lo[i], self.hi[i]))
             }
 
@@ -331,37 +385,24 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
                 None
             }
 
-            /// The equality-constrained QP on the rows of `set`: `(U, lambda)`, or `None` when
-            /// its rows are (nearly) dependent.
+            #solve_doc
             fn solve_on(&mut self, set: &Active) -> Option<([[Real; NU]; HORIZON], [Real; MAX_ACTIVE])> {
                 let k = set.len();
                 for (column, &row) in self.columns.iter_mut().zip(&set.rows).take(k) {
                     #column
-                    forward_sweep(&POLISH_FACTOR, column.as_flattened_mut());
                 }
-                // w = L^-1 q, then the multipliers, then U = -L^-T (w + M_A lambda).
-                let mut w = self.q;
-                forward_sweep(&POLISH_FACTOR, w.as_flattened_mut());
-                let mut lambda = [0.0; MAX_ACTIVE];
                 for a in 0..k {
                     let ma = self.columns[a].as_flattened();
                     for c in 0..=a {
                         self.gram[a][c] = dot(ma, self.columns[c].as_flattened());
                     }
-                    let row = set.rows[a];
-                    let at = if set.upper[a] { self.hi.get(row) } else { self.lo.get(row) };
-                    lambda[a] = -at.copied().unwrap_or(0.0) - dot(ma, w.as_flattened());
                 }
-                if !solve_gram(&mut self.gram, &mut lambda, k) {
+                if !factor_gram(&mut self.gram, k) {
                     return None;
                 }
-                for a in 0..k {
-                    let ma = self.columns[a].as_flattened();
-                    for (t, m) in w.as_flattened_mut().iter_mut().zip(ma) {
-                        *t += *m * lambda[a];
-                    }
-                }
-                backward_sweep(&POLISH_FACTOR, w.as_flattened_mut());
+                let mut w = self.q;
+                let mut lambda = [0.0; MAX_ACTIVE];
+                #solve
                 let mut u = [[0.0; NU]; HORIZON];
                 for (v, t) in u.as_flattened_mut().iter_mut().zip(w.as_flattened()) {
                     *v = -*t;
@@ -455,7 +496,11 @@ mod tests {
             b: &mut [Real; MAX_ACTIVE],
             k: usize,
         ) -> bool {
-            solve_gram(s, b, k)
+            let factored = factor_gram(s, k);
+            if factored {
+                solve_factored(s, b, k);
+            }
+            factored
         }
     }
 

@@ -11,9 +11,18 @@ pub(super) fn scalar(file: &str) -> Result<TokenStream, Error> {
     parse(include_str!("runtime/scalar.rs"), "scalar.rs", file)
 }
 
-/// The triangular sweeps with a packed factor.
+/// The triangular sweeps with a packed factor, and the dot products.
 pub(super) fn sweeps(file: &str) -> Result<TokenStream, Error> {
-    parse(include_str!("runtime/sweeps.rs"), "sweeps.rs", file)
+    let mut t = parse(include_str!("runtime/sweeps.rs"), "sweeps.rs", file)?;
+    t.extend(parse(include_str!("runtime/dot.rs"), "dot.rs", file)?);
+    Ok(t)
+}
+
+/// The products with the eigenbasis and the KKT solve through it, and the dot products.
+pub(super) fn basis(file: &str) -> Result<TokenStream, Error> {
+    let mut t = parse(include_str!("runtime/basis.rs"), "basis.rs", file)?;
+    t.extend(parse(include_str!("runtime/dot.rs"), "dot.rs", file)?);
+    Ok(t)
 }
 
 /// The exact finish's guess and small solve.

@@ -17,6 +17,10 @@ pub(super) enum Ty {
     State,
     /// `[Real; NU]`.
     Input,
+    /// `[Real; NV]`: one value per decision variable, flat.
+    Variables,
+    /// `Real`.
+    Real,
     /// The run-time `Settings`.
     Settings,
     /// `usize`.
@@ -36,6 +40,8 @@ impl Ty {
             Ty::Rows => quote!([Real; NC]),
             Ty::State => quote!([Real; NX]),
             Ty::Input => quote!([Real; NU]),
+            Ty::Variables => quote!([Real; NV]),
+            Ty::Real => quote!(Real),
             Ty::Settings => quote!(Settings),
             Ty::Index => quote!(usize),
             Ty::Flag => quote!(bool),
@@ -50,6 +56,8 @@ impl Ty {
             Ty::Rows => quote!([0.0; NC]),
             Ty::State => quote!([0.0; NX]),
             Ty::Input => quote!([0.0; NU]),
+            Ty::Variables => quote!([0.0; NV]),
+            Ty::Real => quote!(0.0),
             Ty::Settings => quote!(Settings::DEFAULT),
             Ty::Index => quote!(0),
             Ty::Flag => quote!(false),
@@ -68,6 +76,8 @@ impl Ty {
             Ty::Rows => (qp.n_rows() * real, real),
             Ty::State => (plan.problem.nx() * real, real),
             Ty::Input => (plan.problem.nu() * real, real),
+            Ty::Variables => (qp.n_vars * real, real),
+            Ty::Real => (real, real),
             Ty::Settings => settings,
             Ty::Index => (8, 8),
             Ty::Flag => (1, 1),
@@ -121,8 +131,8 @@ pub(super) fn fields(plan: &Plan) -> Vec<Field> {
         ]);
     }
     fields.extend(super::polish::fields(plan));
+    fields.extend(super::penalty::fields(plan.kkt == super::plan::Kkt::Eigen));
     fields.extend([
-        field("rung", Ty::Index, "The current rung of the rho ladder.").init(quote!(INITIAL_RUNG)).cold(),
         field("warm", Ty::Flag, "Whether the last solve ended `Solved`, so that a warm start may use it."),
     ]);
     fields
@@ -141,7 +151,7 @@ impl Field {
     }
 
     /// With `value` in `new()`.
-    fn init(self, value: TokenStream) -> Self {
+    pub(super) fn init(self, value: TokenStream) -> Self {
         Self {
             init: Some(value),
             ..self
@@ -149,7 +159,7 @@ impl Field {
     }
 
     /// Reset to its initial value by a cold start.
-    fn cold(self) -> Self {
+    pub(super) fn cold(self) -> Self {
         Self { cold: true, ..self }
     }
 

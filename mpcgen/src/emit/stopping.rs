@@ -10,7 +10,7 @@
 use proc_macro2::TokenStream;
 use quote::quote;
 
-use super::plan::Plan;
+use super::plan::{Kkt, Plan};
 
 /// Iterations of a solve under the paper's residual balancing, before it is damped (measured:
 /// BENCHMARKS.md, "Rho cycles").
@@ -19,28 +19,32 @@ const FREE_ITERATIONS: u32 = 50;
 /// `Solver::converged`, and with adaptive rho `Solver::adapt` and its constants.
 pub(super) fn items(plan: &Plan) -> TokenStream {
     let adapt = plan.adaptive.then(|| {
-        let (ladder, s) = (plan.ladder, &plan.problem.settings);
-        let steps_up = Plan::int(ladder.steps_up);
-        let steps_down = Plan::int(ladder.steps_down);
+        let s = &plan.problem.settings;
         let mu2 = plan.lits.real(s.mu * s.mu);
         let free_iterations = proc_macro2::Literal::u32_unsuffixed(FREE_ITERATIONS);
-        let (up_doc, down_doc) = (
-            super::literal::attrs(&format!(
-                "Rungs one raise moves up: rho times {:.4} (asked: tau_incr = {}).",
-                ladder.effective_tau_incr(),
-                s.tau_incr
-            )),
-            super::literal::attrs(&format!(
-                "Rungs one lowering moves down: rho divided by {:.4} (asked: tau_decr = {}).",
-                ladder.effective_tau_decr(),
-                s.tau_decr
-            )),
-        );
+        let (consts, bind, raise, lower) = super::penalty::moves(plan);
+        let doc = if plan.kkt == Kkt::Eigen {
+            quote! {
+                /// Residual balancing: a primal residual more than `mu` times the dual one
+                /// multiplies rho by `tau_incr`, the opposite divides it by `tau_decr`, within
+                /// `[RHO_MIN, RHO_MAX]`. Left alone it can alternate forever; so after
+                /// [`FREE_ITERATIONS`] rho moves by [`DAMPED_TAU`] either way, and the `k`-th
+                /// reversal from then on holds it for `2^k` iterations: a persistent imbalance
+                /// still moves it, a cycle turns into ever longer runs of fixed-rho ADMM, which
+                /// converges.
+            }
+        } else {
+            quote! {
+                /// Residual balancing: a primal residual more than `mu` times the dual one
+                /// raises rho, the opposite lowers it; the ends of the ladder clamp. Left alone
+                /// it can alternate between rungs forever; so after [`FREE_ITERATIONS`] rho moves
+                /// one rung at a time, and the `k`-th reversal from then on holds it for `2^k`
+                /// iterations: a persistent imbalance still moves it, a cycle turns into ever
+                /// longer runs of fixed-rho ADMM, which converges.
+            }
+        };
         quote! {
-            #up_doc
-            const STEPS_UP: usize = #steps_up;
-            #down_doc
-            const STEPS_DOWN: usize = #steps_down;
+            #consts
             /// `mu^2`: residual balancing compares squared norms.
             const MU2: Real = #mu2;
 
@@ -65,23 +69,18 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
             }
 
             impl Solver {
-                /// Residual balancing: a primal residual more than `mu` times the dual one
-                /// raises rho, the opposite lowers it; the ends of the ladder clamp. Left alone
-                /// it can alternate between rungs forever; so after [`FREE_ITERATIONS`] rho moves
-                /// one rung at a time, and the `k`-th reversal from then on holds it for `2^k`
-                /// iterations: a persistent imbalance still moves it, a cycle turns into ever
-                /// longer runs of fixed-rho ADMM, which converges.
+                #doc
                 fn adapt(&mut self, last: &Residuals, balancing: &mut Balancing, iteration: u32) {
                     if iteration < balancing.hold_until {
                         return;
                     }
                     let damped = iteration >= FREE_ITERATIONS;
-                    let (up, down) = if damped { (1, 1) } else { (STEPS_UP, STEPS_DOWN) };
+                    #bind
                     let step = if last.primal > MU2 * last.dual {
-                        self.rung = if self.rung + up < RUNGS { self.rung + up } else { RUNGS - 1 };
+                        #raise
                         1
                     } else if last.dual > MU2 * last.primal {
-                        self.rung = self.rung.saturating_sub(down);
+                        #lower
                         -1
                     } else {
                         0

@@ -31,7 +31,12 @@ pub(super) enum Values {
 }
 
 impl Table {
-    fn vector(name: &'static str, doc: &'static str, ty: TokenStream, v: Vec<f64>) -> Self {
+    pub(super) fn vector(
+        name: &'static str,
+        doc: &'static str,
+        ty: TokenStream,
+        v: Vec<f64>,
+    ) -> Self {
         Self {
             name,
             doc,
@@ -89,26 +94,12 @@ impl Table {
     }
 }
 
-/// The ladder's and the bounds' tables.
+/// The penalties' and the bounds' tables.
 pub(super) fn tables(plan: &Plan) -> Vec<Table> {
-    let (problem, qp, ladder) = (plan.problem, plan.condensed, plan.ladder);
+    let (problem, qp) = (plan.problem, plan.condensed);
     let kept = |b: &nalgebra::DVector<f64>| qp.kept_states.iter().map(|&i| b[i]).collect();
-    let mut tables = vec![
-        Table {
-            public: true,
-            ..Table::vector(
-                "RHO_LADDER",
-                "The penalties the solver can use, increasing.",
-                quote!([Real; RUNGS]),
-                ladder.rhos.clone(),
-            )
-        },
-        Table::vector(
-            "INV_RHO",
-            "`1 / RHO_LADDER[i]`, so the iteration multiplies instead of dividing.",
-            quote!([Real; RUNGS]),
-            ladder.rhos.iter().map(|r| 1.0 / r).collect(),
-        ),
+    let mut tables = super::penalty::tables(plan);
+    tables.extend([
         Table::bounds(
             "LO_INIT",
             "Lower bounds of the rows for x0 = 0: the input rows are final, the state rows are \
@@ -122,7 +113,7 @@ pub(super) fn tables(plan: &Plan) -> Vec<Table> {
             quote!([Real; NC]),
             qp.upper.iter().copied().collect(),
         ),
-    ];
+    ]);
     // Only the kept state rows read the per-state bounds.
     if qp.kept_states.is_empty() {
         return tables;

@@ -5,7 +5,7 @@ use std::ops::Range;
 
 use toml::Spanned;
 
-use super::{Ctx, MAX_RUNGS, Method, Settings};
+use super::{Ctx, Kkt, MAX_RUNGS, Method, Settings};
 use crate::spec::{LadderSpec, SolverSpec};
 
 /// A rule a real setting must satisfy; written so that NaN fails it.
@@ -65,6 +65,10 @@ const REALS: &[Real] = &[
     ("ladder.rho_max", |s| ladder(s)?.rho_max.as_ref(), Rule::Positive, |s| &mut s.rho_max),
 ];
 
+/// The range rho moves in under `kkt = "eigen"`, widened to include the initial rho (OSQP's
+/// bounds on its own rho).
+pub const EIGEN_RHO_RANGE: (f64, f64) = (1e-6, 1e6);
+
 /// The ladder through `rho`: the rungs `rho * 10^(k / steps_per_decade)` for the integers `k`
 /// whose rung lies in `[rho_min, rho_max]` (up to rounding), as the first such `k` and their
 /// number; `None` where they cannot be counted (no rung, or more than `usize::MAX`). Anchoring
@@ -106,6 +110,13 @@ pub(super) fn settings(cx: &mut Ctx, s: &SolverSpec) -> Option<Settings> {
     );
     ok &= integer(
         cx,
+        "max_active",
+        s.max_active.as_ref(),
+        super::MAX_VARIABLES as u32,
+        &mut out.max_active,
+    );
+    ok &= integer(
+        cx,
         "ladder.steps_per_decade",
         steps,
         20,
@@ -125,6 +136,23 @@ pub(super) fn settings(cx: &mut Ctx, s: &SolverSpec) -> Option<Settings> {
     }
     if let Some(f) = &s.feedback {
         out.feedback = *f.get_ref();
+    }
+    if let Some(k) = &s.kkt {
+        out.kkt = *k.get_ref();
+    }
+    if out.kkt == Kkt::Eigen {
+        // The basis diagonalises 2H + sigma I; with sigma = 0 its V V' is (2H)^-1, which the
+        // exact finish needs (a positive sigma would cost it refinement passes, 3x its time).
+        out.sigma = 0.0;
+        // Continuous rho needs no table per value, only a range that keeps `rho` and `1 / rho`
+        // far from overflow; it includes the initial rho, whatever that is.
+        (out.rho_min, out.rho_max) = match out.method {
+            Method::Adaptive => (
+                EIGEN_RHO_RANGE.0.min(out.rho),
+                EIGEN_RHO_RANGE.1.max(out.rho),
+            ),
+            Method::Fixed => (out.rho, out.rho),
+        };
     }
     (ok && ladder_is_sound(cx, s, &out)).then_some(out)
 }
@@ -159,6 +187,26 @@ fn ladder_is_sound(cx: &mut Ctx, s: &SolverSpec, out: &Settings) -> bool {
         .map(Spanned::span);
     let first =
         |spans: &[Option<Range<usize>>]| spans.iter().flatten().next().cloned().unwrap_or(0..0);
+    if out.kkt == Kkt::Eigen {
+        let mut ok = true;
+        if let Some(table) = &s.ladder {
+            cx.err(
+                table.span(),
+                "[solver.ladder] sets up the ladder of kkt = \"ladder\"; with kkt = \"eigen\" rho \
+                 is continuous and there is no ladder: remove the table",
+            );
+            ok = false;
+        }
+        if let Some(sigma) = &s.sigma {
+            cx.err(
+                sigma.span(),
+                "kkt = \"eigen\" takes no solver.sigma: its basis is that of 2H itself (H is \
+                 positive definite), so that the exact finish solves with it too; remove the key",
+            );
+            ok = false;
+        }
+        return ok;
+    }
     if out.rho_min >= out.rho_max {
         cx.err(
             first(&[span(rho_min), span(rho_max)]),

@@ -1,0 +1,153 @@
+//! The two KKT back ends agree on every fixture: each valid fixture is compiled with
+//! `kkt = "ladder"` and `kkt = "eigen"` (by `build.rs`), both solve the same seeded states at
+//! tight tolerances: both solve the same ones (a random state of a fixture may be infeasible),
+//! and there their first inputs must match.
+
+use mpcgen_tests::Lcg;
+
+/// Whether each back end solved, and both first inputs.
+type Answers = ((bool, bool), Vec<f64>, Vec<f64>);
+
+/// Both back ends of one fixture.
+pub struct Pair {
+    name: &'static str,
+    nx: usize,
+    f32: bool,
+    /// From `x0` at tolerance `eps`.
+    solve: fn(&[f64], f64) -> Option<Answers>,
+}
+
+// The glue widens f32 and f64 inputs alike.
+#[allow(clippy::useless_conversion)]
+mod pairs {
+    use super::Pair;
+    include!(concat!(env!("OUT_DIR"), "/backend_pairs.rs"));
+}
+use pairs::PAIRS;
+
+const STATES: usize = 10;
+
+#[test]
+fn both_back_ends_give_the_same_answer_on_every_fixture() {
+    assert_eq!(PAIRS.len(), mpcgen_tests::fixture_names().len());
+    let (mut worst, mut compared) = (0.0f64, 0);
+    for pair in PAIRS {
+        let mut rng = Lcg(17);
+        // f32 resolves the QP to about its polish tolerance; f64 to far below these.
+        let (eps, tol) = if pair.f32 { (1e-4, 2e-3) } else { (1e-8, 1e-6) };
+        for trial in 0..STATES {
+            let x0: Vec<f64> = (0..pair.nx).map(|_| rng.uniform(-0.8, 0.8)).collect();
+            let ((by_ladder, by_eigen), ladder, eigen) =
+                (pair.solve)(&x0, eps).expect("a finite state");
+            assert_eq!(by_ladder, by_eigen, "{} trial {trial}: solved?", pair.name);
+            if !by_ladder {
+                continue;
+            }
+            compared += 1;
+            for (a, b) in ladder.iter().zip(&eigen) {
+                let gap = (a - b).abs() / (1.0 + a.abs());
+                assert!(
+                    gap <= tol,
+                    "{} trial {trial}: ladder {ladder:?} against eigen {eigen:?}",
+                    pair.name
+                );
+                worst = worst.max(gap);
+            }
+        }
+    }
+    // Most of the states are feasible: the comparison is not vacuous.
+    assert!(compared >= PAIRS.len() * STATES / 2, "{compared} compared");
+    eprintln!(
+        "{} fixtures, {STATES} states each, {compared} solved by both: largest first-input gap \
+         {worst:e}",
+        PAIRS.len()
+    );
+}
+
+mod ladder_f32_lqr {
+    mpcgen_macros::mpc_solver!("../generated-example/feedback/quad_n40_f32_lqr.toml");
+}
+mod eigen_f32_lqr {
+    mpcgen_macros::mpc_solver!("../generated-example/eigen/quad_n40_f32_lqr.toml");
+}
+mod ladder_n40 {
+    mpcgen_macros::mpc_solver!("../generated-example/quad_n40.toml");
+}
+mod eigen_n40 {
+    mpcgen_macros::mpc_solver!("../generated-example/eigen/quad_n40.toml");
+}
+
+// The memory the eigenbasis is for: the quadcopter at N = 40 in f64 in an eighth of the
+// ladder's tables, and in f32 with `feedback = "lqr"` in 128 kB, tables and `Solver` together
+// (checked when this file compiles).
+const _: () = assert!(eigen_n40::TABLE_BYTES * 8 <= ladder_n40::TABLE_BYTES);
+const _: () = assert!(eigen_f32_lqr::TABLE_BYTES + eigen_f32_lqr::SOLVER_BYTES <= 128_000);
+
+/// The byte counts those checks rest on are the real sizes.
+#[test]
+fn the_eigenbasis_solvers_are_the_size_they_say() {
+    assert_eq!(
+        core::mem::size_of::<eigen_n40::Solver>(),
+        eigen_n40::SOLVER_BYTES
+    );
+    assert_eq!(
+        core::mem::size_of::<eigen_f32_lqr::Solver>(),
+        eigen_f32_lqr::SOLVER_BYTES
+    );
+    assert_eq!(
+        core::mem::size_of::<ladder_n40::Solver>(),
+        ladder_n40::SOLVER_BYTES
+    );
+}
+
+/// In f32 with `feedback = "lqr"` at N = 40, along closed loops from seeded states, the
+/// eigenbasis's first inputs are as close to the exact (f64) answer as the ladder's.
+#[test]
+fn in_f32_the_eigenbasis_is_as_accurate_as_the_ladder() {
+    let file = "../generated-example/feedback/quad_n40_f32_lqr.toml";
+    let source = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../generated-example/feedback/quad_n40_f32_lqr.toml"
+    ))
+    .unwrap();
+    let prepared = mpcgen::prepare(&source, file).unwrap();
+    let mut rng = Lcg(5);
+    let (mut worst_ladder, mut worst_eigen, mut polished) = (0.0f64, 0.0f64, 0);
+    for _ in 0..4 {
+        let mut x = mpcgen_tests::quadcopter_state(&mut rng);
+        let (mut ladder, mut eigen) = (ladder_f32_lqr::Solver::new(), eigen_f32_lqr::Solver::new());
+        for _ in 0..15 {
+            let exact = mpcgen_tests::reference_solution(
+                &prepared,
+                &x,
+                &mpcgen_tests::QUADCOPTER_X_REF,
+                &[0.0; 4],
+            )
+            .unwrap();
+            let x32 = x.map(|v| v as f32);
+            let (a, b) = (ladder.solve(&x32).unwrap(), eigen.solve(&x32).unwrap());
+            assert_eq!(a.status, ladder_f32_lqr::Status::Solved);
+            assert_eq!(b.status, eigen_f32_lqr::Status::Solved);
+            polished += usize::from(b.polished);
+            let error = |u: [f32; 4]| {
+                (0..4)
+                    .map(|j| (f64::from(u[j]) - exact[j]).abs())
+                    .fold(0.0, f64::max)
+            };
+            worst_ladder = worst_ladder.max(error(ladder.first_input()));
+            worst_eigen = worst_eigen.max(error(eigen.first_input()));
+            // Both fly the exact plan, so every step is the same QP for both.
+            let u: [f64; 4] = core::array::from_fn(|j| exact[j]);
+            x = ladder_f32_lqr::predict(&x32, &u.map(|v| v as f32)).map(f64::from);
+        }
+    }
+    eprintln!(
+        "f32, lqr, N = 40: worst first-input error {worst_ladder:e} (ladder), {worst_eigen:e} \
+         (eigen), {polished} of 60 polished by the eigenbasis"
+    );
+    assert_eq!(polished, 60);
+    assert!(
+        worst_eigen <= 2.0 * worst_ladder,
+        "{worst_eigen:e} against {worst_ladder:e}"
+    );
+}
