@@ -232,23 +232,49 @@ pub fn run(t: &Trajectory, mut make: impl FnMut() -> Box<dyn QpSolver>) -> Recor
             if !outcome.solved {
                 record.failed += 1;
             }
-            let error = solver
-                .first_input()
-                .iter()
-                .zip(u_exact)
-                .map(|(u, e)| (u - e).abs())
-                .fold(0.0, f64::max);
-            // A NaN input is the worst error there is, not one `max` would skip.
-            record.max_input_error = if error.is_nan() {
-                f64::INFINITY
-            } else {
-                record.max_input_error.max(error)
-            };
+            let error = first_input_error(&solver.first_input(), u_exact);
+            record.max_input_error = record.max_input_error.max(error);
         }
         record.micros.push(micros);
         record.iterations.push(iterations);
     }
     record
+}
+
+/// Time per iteration of `G` in its own closed loops from `starts` (`steps` each, cold, at
+/// tolerance `eps`, no exact finish): solve time over iterations, the fastest of three passes
+/// (the figure is a property of the code, the rest is noise), and the iterations of a pass.
+pub fn per_iteration<G: Generated>(starts: &[Vec<f64>], steps: usize, eps: f64) -> (f64, u64) {
+    let mut best = f64::INFINITY;
+    let mut iterations = 0;
+    for _ in 0..3 {
+        let (mut micros, mut its) = (0.0, 0u64);
+        for x0 in starts {
+            let mut solver = G::configured(Some((eps, eps)), false, false);
+            let mut x = x0.clone();
+            for _ in 0..steps {
+                let start = Instant::now();
+                let outcome = solver.solve(&x);
+                micros += start.elapsed().as_secs_f64() * 1e6;
+                its += u64::from(outcome.iterations);
+                x = G::predict(&x, &solver.first_input());
+            }
+        }
+        best = best.min(micros / its as f64);
+        iterations = its;
+    }
+    (best, iterations)
+}
+
+/// `|u0 - u0_exact|` in the max norm; infinite for a NaN input, the worst error there is (not
+/// one `max` would skip).
+pub fn first_input_error(u: &[f64], exact: &[f64]) -> f64 {
+    let error = u
+        .iter()
+        .zip(exact)
+        .map(|(u, e)| (u - e).abs())
+        .fold(0.0, f64::max);
+    if error.is_nan() { f64::INFINITY } else { error }
 }
 
 /// Order statistics of a sample.

@@ -18,13 +18,14 @@ use std::time::Instant;
 
 use mpcgen_bench::generated::{
     aadmm_n10, aadmm_n20, aadmm_n30, aadmm_n40, aadmm_n80, admm_n10, admm_n20, admm_n30, admm_n40,
-    eigen_n10, eigen_n20, eigen_n40, eigen_n80, lqr_n10, lqr_n20, lqr_n30, lqr_n40,
-    random_30x10_n10, relaxed_n10, relaxed_n20, relaxed_n30, relaxed_n40,
+    lqr_n10, lqr_n20, lqr_n30, lqr_n40, random_30x10_n10, relaxed_n10, relaxed_n20, relaxed_n30,
+    relaxed_n40,
 };
 use mpcgen_bench::plot;
 use mpcgen_bench::tiny::{Tiny, TinySettings};
 use mpcgen_bench::{
-    Clarabel, Generated, QpSolver, Record, Summary, Trajectory, prepared, quad_starts, run,
+    Clarabel, Generated, QpSolver, Record, Summary, Trajectory, per_iteration, prepared,
+    quad_starts, run,
 };
 
 const STEPS: usize = 50;
@@ -199,29 +200,11 @@ struct Scaling {
 
 fn scaling<G: Generated>(problem: &str, starts: &[Vec<f64>]) -> Scaling {
     let p = prepared::<G>();
-    let mut best = f64::INFINITY;
-    let mut iterations = 0;
-    // The fastest of three passes: the figure is a property of the code, the rest is noise.
-    for _ in 0..3 {
-        let (mut micros, mut its) = (0.0, 0u64);
-        for x0 in starts {
-            let mut solver = G::configured(Some((EPS, EPS)), false, false);
-            let mut x = x0.clone();
-            for _ in 0..STEPS {
-                let start = Instant::now();
-                let outcome = solver.solve(&x);
-                micros += start.elapsed().as_secs_f64() * 1e6;
-                its += u64::from(outcome.iterations);
-                x = G::predict(&x, &solver.first_input());
-            }
-        }
-        best = best.min(micros / its as f64);
-        iterations = its;
-    }
+    let (micros_per_iteration, iterations) = per_iteration::<G>(starts, STEPS, EPS);
     Scaling {
         problem: problem.into(),
         variables: p.condensed.n_vars,
-        micros_per_iteration: best,
+        micros_per_iteration,
         macs_per_iteration: G::MACS_PER_ITERATION,
         iterations,
     }
@@ -284,10 +267,6 @@ fn main() {
         scaling::<aadmm_n20::Solver>("quadcopter N = 20", &quad),
         scaling::<aadmm_n40::Solver>("quadcopter N = 40", &quad),
         scaling::<aadmm_n80::Solver>("quadcopter N = 80 (7 rungs)", &quad),
-        scaling::<eigen_n10::Solver>("quadcopter N = 10, kkt = eigen", &quad),
-        scaling::<eigen_n20::Solver>("quadcopter N = 20, kkt = eigen", &quad),
-        scaling::<eigen_n40::Solver>("quadcopter N = 40, kkt = eigen", &quad),
-        scaling::<eigen_n80::Solver>("quadcopter N = 80, kkt = eigen", &quad),
         scaling::<random_30x10_n10::Solver>("random nx = 30, nu = 10, N = 10", &random),
     ];
 

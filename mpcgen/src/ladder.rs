@@ -35,6 +35,10 @@ pub const MAX_FACTOR_RESIDUAL: f64 = 1e-12;
 /// cond 1.7e8), and past 1e-6 the basis leaves no digit for the tolerances.
 pub const MAX_BASIS_RESIDUAL: f64 = 1e-6;
 
+/// Residual of the eigenbasis above which `check` and the generated docs warn that its solves
+/// lose digits (the quadcopter at N = 40, cond(H) 1.7e8, has 7e-10).
+pub const WARN_BASIS_RESIDUAL: f64 = 1e-8;
+
 /// The rungs and their factors.
 #[derive(Debug, Clone)]
 pub struct Ladder {
@@ -293,10 +297,10 @@ fn basis(p: &Problem, c: &Condensed) -> Result<Basis, Error> {
     if !(worst <= MAX_BASIS_RESIDUAL) {
         return Err(p
             .locations
-            .sigma
+            .kkt
             .error(format!(
-                "the eigenbasis of kkt = \"eigen\" is inaccurate here (residual {worst:e}, cond(H) \
-                 {:.1e}); use kkt = \"ladder\", or feedback = \"lqr\" to condition H",
+                "the eigenbasis of kkt = \"eigen\" is inaccurate here (residual {worst:.1e}, \
+                 cond(H) {:.1e}); use kkt = \"ladder\", or feedback = \"lqr\" to condition H",
                 c.h_condition
             ))
             .into());

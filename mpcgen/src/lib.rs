@@ -9,7 +9,7 @@
 //! | parse | `spec.rs` ([`spec`]) | the file as written, with byte spans |
 //! | check | `validate.rs`, `validate/*.rs` ([`validate`]) | a [`Problem`] whose sizes and definiteness are guaranteed |
 //! | condense | `condense.rs` ([`condense`]) | `H`, `C'C` and the bounds of the QP in the inputs, or in `v` of `u = -Kx + v` ([`Condensed`]) |
-//! | precompute | `ladder.rs` ([`ladder`]) | the rho ladder, one Cholesky factor per rung and the exact finish's factor of `2H` ([`Ladder`]) |
+//! | precompute | `ladder.rs` ([`ladder`]) | the rho ladder, one Cholesky factor per rung and the exact finish's factor of `2H`, or the eigenbasis of `kkt = "eigen"` ([`Ladder`]) |
 //! | emit | `emit.rs`, `emit/*.rs` ([`emit`]) | the solver module as tokens, one file per part of the solver |
 //! | format | `format.rs` | the emitted file laid out for people ([`render`]) |
 //!
@@ -24,12 +24,13 @@
 //! | `emit/setup.rs` | `q` and the shifted bounds from x0 |
 //! | `emit/iteration.rs` | one ADMM iteration and its residuals |
 //! | `emit/stopping.rs` | the stopping test and rho adaptation |
+//! | `emit/penalty.rs` | rho as a rung of the ladder, or continuous with the eigenbasis |
 //! | `emit/certificate.rs` | the primal infeasibility certificates |
 //! | `emit/polish.rs` | the exact finish: the active-set guess, its equality solve, check and repair |
 //! | `emit/warm_start.rs` | the cold start and the warm start's shift |
 //! | `emit/products.rs` | `C` and `C'` through the dynamics recursion |
-//! | `emit/kkt.rs` | the KKT solve, unrolled or over packed factors |
-//! | `emit/runtime/*.rs` | the fixed helpers (sweeps, `sqrt`, `clamp`, the finish's small solve) as plain Rust files |
+//! | `emit/kkt.rs` | the KKT solve, unrolled, over packed factors, or through the eigenbasis |
+//! | `emit/runtime/*.rs` | the fixed helpers (sweeps, the basis products, dot products, `sqrt`, `clamp`, the finish's small solve) as plain Rust files |
 //! | `emit/model.rs` | `predict` and the sparse products with the model's matrices |
 //! | `emit/costs.rs`, `emit/docs.rs` | the multiply-add and byte counts; the `Solver` docs |
 //!

@@ -207,6 +207,8 @@ pub struct Locations {
     pub horizon: Location,
     /// `model.A` (its powers over the horizon make the condensed matrices).
     pub a: Location,
+    /// `solver.kkt`, else `cost.R` (the eigenbasis's accuracy rests on both).
+    pub kkt: Location,
 }
 
 struct Ctx<'a> {
@@ -300,6 +302,12 @@ pub fn validate(spec: &Spec, source: &str, file: &str) -> Result<Problem, Error>
         sigma: cx.loc(sigma_span(spec)),
         horizon: cx.loc(spec.horizon.span()),
         a: cx.loc(model.a.span()),
+        kkt: cx.loc(
+            spec.solver
+                .kkt
+                .as_ref()
+                .map_or_else(|| cost.r.span(), |k| k.span()),
+        ),
     };
     if !cx.found.is_empty() {
         return Err(Error::at_spans(file, source, cx.found));

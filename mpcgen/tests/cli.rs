@@ -56,6 +56,23 @@ fn check_compares_the_two_kkt_back_ends() {
 }
 
 #[test]
+fn check_warns_where_the_eigenbasis_loses_digits() {
+    let text = stdout(&mpcgen(&[
+        "check",
+        "tests/fixtures/trust/cart_pendulum_n30_eigen.toml",
+    ]));
+    assert!(
+        text.contains(
+            "warning           the eigenbasis reproduces V'(2H)V = I and V'C'CV = D only to \
+             4.8e-8 (cond(H) = 8.025e9)"
+        ),
+        "{text}"
+    );
+    // f64 itself resolves cond(H) = 8e9 at the default tolerances: the warning is the basis's.
+    assert!(!text.contains("beyond what f64 resolves"), "{text}");
+}
+
+#[test]
 fn check_warns_when_f32_cannot_resolve_the_qp() {
     let long = stdout(&mpcgen(&["check", "generated-example/quad_n40_f32.toml"]));
     assert!(

@@ -18,15 +18,18 @@ use mpcgen_bench::generated::{
     aadmm_n10, aadmm_n20, aadmm_n30, aadmm_n40, aadmm_n80, eigen_lqr_n40, eigen_n10, eigen_n20,
     eigen_n30, eigen_n40, eigen_n80, lqr_n40,
 };
-use mpcgen_bench::{Generated, Summary, Trajectory, prepared, quad_starts};
+use mpcgen_bench::{
+    Generated, Summary, Trajectory, first_input_error, per_iteration, prepared, quad_starts,
+};
 
 const STEPS: usize = 50;
 const RANDOM_STARTS: usize = 20;
 const ROUNDS: usize = 3;
 const EPS: f64 = 1e-4;
 
-/// One back end over every loop of `t`: per QP the fastest time over the rounds `times`
-/// holds, and the counts of the last round.
+/// One back end over every loop of a trajectory: per QP the fastest time of the rounds
+/// flown so far, and the counts of one round (the same in every round: the code is
+/// deterministic).
 #[derive(Default)]
 struct Loop {
     micros: Vec<f64>,
@@ -37,45 +40,30 @@ struct Loop {
     max_error: f64,
 }
 
+/// One round of `G` along every loop of `t`, into `best`.
 fn fly<G: Generated>(t: &Trajectory, best: &mut Loop) {
-    let mut i = 0;
-    let (mut iterations, mut max_iterations, mut unsolved, mut polished, mut max_error) =
-        (0, 0, 0, 0, 0.0f64);
+    let mut round = Loop::default();
     for (states, exact) in t.states.iter().zip(&t.exact) {
         let mut solver = G::configured(Some((EPS, EPS)), true, true);
         for (x, u_exact) in states.iter().zip(exact) {
             let start = Instant::now();
             let outcome = solver.solve(x);
-            let micros = start.elapsed().as_secs_f64() * 1e6;
-            match best.micros.get_mut(i) {
-                Some(m) => *m = m.min(micros),
-                None => best.micros.push(micros),
-            }
-            i += 1;
-            iterations += u64::from(outcome.iterations);
-            max_iterations = max_iterations.max(outcome.iterations);
-            unsolved += usize::from(!outcome.solved);
-            polished += usize::from(outcome.polished);
-            let error = solver
-                .first_input()
-                .iter()
-                .zip(u_exact)
-                .map(|(u, e)| (u - e).abs())
-                .fold(0.0, f64::max);
-            max_error = if error.is_nan() {
-                f64::INFINITY
-            } else {
-                max_error.max(error)
-            };
+            round.micros.push(start.elapsed().as_secs_f64() * 1e6);
+            round.iterations += u64::from(outcome.iterations);
+            round.max_iterations = round.max_iterations.max(outcome.iterations);
+            round.unsolved += usize::from(!outcome.solved);
+            round.polished += usize::from(outcome.polished);
+            round.max_error = round
+                .max_error
+                .max(first_input_error(&solver.first_input(), u_exact));
         }
     }
-    (
-        best.iterations,
-        best.max_iterations,
-        best.unsolved,
-        best.polished,
-        best.max_error,
-    ) = (iterations, max_iterations, unsolved, polished, max_error);
+    if !best.micros.is_empty() {
+        for (r, b) in round.micros.iter_mut().zip(&best.micros) {
+            *r = r.min(*b);
+        }
+    }
+    *best = round;
 }
 
 /// The ladder solver `L` and the eigenbasis one `E` of the same problem on its closed loops.
@@ -121,36 +109,12 @@ fn compare<L: Generated, E: Generated>(label: &str, md: &mut String) {
     eprintln!("{label}: {:.1} s", started.elapsed().as_secs_f64());
 }
 
-/// Time per iteration of one solver in its own closed loops (cold, eps 1e-4, no finish), the
-/// fastest of three passes, and its iterations.
-fn per_iteration<G: Generated>(starts: &[Vec<f64>]) -> (f64, u64) {
-    let mut best = f64::INFINITY;
-    let mut iterations = 0;
-    for _ in 0..3 {
-        let (mut micros, mut its) = (0.0, 0u64);
-        for x0 in starts {
-            let mut solver = G::configured(Some((EPS, EPS)), false, false);
-            let mut x = x0.clone();
-            for _ in 0..STEPS {
-                let start = Instant::now();
-                let outcome = solver.solve(&x);
-                micros += start.elapsed().as_secs_f64() * 1e6;
-                its += u64::from(outcome.iterations);
-                x = G::predict(&x, &solver.first_input());
-            }
-        }
-        best = best.min(micros / its as f64);
-        iterations = its;
-    }
-    (best, iterations)
-}
-
 /// One row of the scaling table for each back end of the same problem.
 fn scaling<L: Generated, E: Generated>(label: &str, md: &mut String) {
     let starts = quad_starts(RANDOM_STARTS);
     let n = prepared::<L>().condensed.n_vars;
-    let (lt, li) = per_iteration::<L>(&starts);
-    let (et, ei) = per_iteration::<E>(&starts);
+    let (lt, li) = per_iteration::<L>(&starts, STEPS, EPS);
+    let (et, ei) = per_iteration::<E>(&starts, STEPS, EPS);
     for (name, t, its, macs) in [
         ("ladder", lt, li, L::MACS_PER_ITERATION),
         ("eigen", et, ei, E::MACS_PER_ITERATION),

@@ -35,12 +35,31 @@ pub fn precision_warning(p: &Prepared) -> Option<String> {
     } else {
         ""
     };
-    (cond > limit).then(|| {
+    let beyond = (cond > limit).then(|| {
         format!(
             "cond(H) = {cond:.3e} is beyond what {name} resolves (limit {limit:.1e}): some solves \
              may stop at max_iter with inaccurate inputs{finish}; {cure}"
         )
-    })
+    });
+    // The basis's residuals are forward errors, about eps cond(H): past the warning level the
+    // KKT solves, and the finish with them, lose digits the tolerances may need.
+    let basis = p
+        .ladder
+        .basis
+        .as_ref()
+        .map(|b| b.identity_residual.max(b.diagonal_residual))
+        .filter(|&r| r > crate::ladder::WARN_BASIS_RESIDUAL)
+        .map(|r| {
+            format!(
+                "the eigenbasis reproduces V'(2H)V = I and V'C'CV = D only to {r:.1e} (cond(H) = \
+                 {cond:.3e}): its solves lose digits; kkt = \"ladder\" or feedback = \"lqr\" \
+                 keeps them"
+            )
+        });
+    match (beyond, basis) {
+        (Some(a), Some(b)) => Some(format!("{a}; {b}")),
+        (a, b) => a.or(b),
+    }
 }
 
 /// The `Solver` docs.
