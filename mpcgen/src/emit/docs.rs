@@ -166,11 +166,17 @@ fn method(plan: &Plan) -> String {
     } else {
         format!("ADMM with fixed rho = {}", s.rho)
     };
+    let sigma = if plan.kkt == Kkt::Eigen {
+        "sigma = 0 (kkt = \"eigen\": every KKT solve is `(2H + rho C'C)^-1 = V (I + rho \
+         D)^-1 V'` with one precomputed basis `V` for every rho)"
+            .to_owned()
+    } else {
+        format!("sigma = {:e}", s.sigma)
+    };
     format!(
-        "Method: {adapt}; alpha = {}, sigma = {:e}, {}. A warm start shifts the previous \
-         solution by one stage and keeps rho; after anything but `Solved` the next solve \
-         starts cold.",
-        s.alpha, s.sigma, plan.real
+        "Method: {adapt}; alpha = {}, {sigma}, {}. A warm start shifts the previous solution by \
+         one stage and keeps rho; after anything but `Solved` the next solve starts cold.",
+        s.alpha, plan.real
     )
 }
 

@@ -118,8 +118,19 @@ pub(crate) fn attrs(text: &str) -> proc_macro2::TokenStream {
     quote::quote!(#(#[doc = #lines])*)
 }
 
-/// Splits text into `///` lines of at most 88 characters (paragraphs kept), each with the
-/// leading space rustdoc expects.
+/// Whether `word` at the start of a doc line would open a Markdown block: `+`, `-`, `*`, `#`,
+/// `>` or a number followed by `.` or `)`.
+fn starts_a_block(word: &str) -> bool {
+    let number = word.trim_end_matches(['.', ')']);
+    matches!(word, "+" | "-" | "*" | ">")
+        || word.starts_with('#')
+        || (number.len() < word.len()
+            && !number.is_empty()
+            && number.bytes().all(|b| b.is_ascii_digit()))
+}
+
+/// Splits text into `///` lines of at most 88 characters (a few more where the next word
+/// must not start a line), paragraphs kept, each with the leading space rustdoc expects.
 fn doc_lines(text: &str) -> Vec<String> {
     let mut out = Vec::new();
     for (i, para) in text.split("\n\n").enumerate() {
@@ -128,7 +139,8 @@ fn doc_lines(text: &str) -> Vec<String> {
         }
         let mut line = String::new();
         for word in para.split_whitespace() {
-            if !line.is_empty() && line.len() + 1 + word.len() > 88 {
+            // A line must not start with what Markdown reads as a list item or a heading.
+            if !line.is_empty() && line.len() + 1 + word.len() > 88 && !starts_a_block(word) {
                 out.push(std::mem::take(&mut line));
             }
             line.push(' ');
@@ -142,6 +154,19 @@ fn doc_lines(text: &str) -> Vec<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn no_doc_line_starts_a_markdown_block() {
+        // Each of these words would land at the start of the second line.
+        for word in ["+", "-", "*", ">", "#", "1.", "2)"] {
+            let text = format!("{} {word} rest", "x".repeat(86));
+            let lines = doc_lines(&text);
+            assert_eq!(lines.len(), 2, "{word}: {lines:?}");
+            assert!(lines[0].ends_with(&format!(" {word}")), "{word}: {lines:?}");
+        }
+        let lines = doc_lines(&format!("{} word", "x".repeat(86)));
+        assert_eq!(lines, [format!(" {}", "x".repeat(86)), " word".to_owned()]);
+    }
 
     #[test]
     fn literals_round_trip_exactly() {
