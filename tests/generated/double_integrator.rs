@@ -929,25 +929,21 @@ mod solver {
                 }
                 forward_sweep(&POLISH_FACTOR, column.as_flattened_mut());
             }
+            let mut w = self.q;
+            forward_sweep(&POLISH_FACTOR, w.as_flattened_mut());
+            let mut lambda = [0.0; MAX_ACTIVE];
             for a in 0..k {
                 let ma = self.columns[a].as_flattened();
                 for c in 0..=a {
                     self.gram[a][c] = dot(ma, self.columns[c].as_flattened());
                 }
-            }
-            if !factor_gram(&mut self.gram, k) {
-                return None;
-            }
-            let mut w = self.q;
-            let mut lambda = [0.0; MAX_ACTIVE];
-            forward_sweep(&POLISH_FACTOR, w.as_flattened_mut());
-            for a in 0..k {
                 let row = set.rows[a];
                 let at = if set.upper[a] { self.hi.get(row) } else { self.lo.get(row) };
-                lambda[a] = -at.copied().unwrap_or(0.0)
-                    - dot(self.columns[a].as_flattened(), w.as_flattened());
+                lambda[a] = -at.copied().unwrap_or(0.0) - dot(ma, w.as_flattened());
             }
-            solve_factored(&self.gram, &mut lambda, k);
+            if !solve_gram(&mut self.gram, &mut lambda, k) {
+                return None;
+            }
             for a in 0..k {
                 let ma = self.columns[a].as_flattened();
                 for (t, m) in w.as_flattened_mut().iter_mut().zip(ma) {
@@ -1029,11 +1025,15 @@ mod solver {
         if z - lo < -w { -1 } else if hi - z < w { 1 } else { 0 }
     }
 
-    /// Factorises the leading `k x k` block of `s` (its lower triangle) in place, by Cholesky.
-    /// False, leaving `s` unusable, when a pivot falls to rounding level (16 machine epsilons of its
-    /// diagonal entry): the active rows are then dependent, and their multipliers not unique.
-    /// Nearly dependent rows pass; the check of the answer judges them.
-    fn factor_gram(s: &mut [[Real; MAX_ACTIVE]; MAX_ACTIVE], k: usize) -> bool {
+    /// Solves `S x = b` in place for the leading `k x k` block of `s` (its lower triangle), by
+    /// Cholesky in place. False, leaving `x` unusable, when a pivot falls to rounding level (16
+    /// machine epsilons of its diagonal entry): the active rows are then dependent, and their
+    /// multipliers not unique. Nearly dependent rows pass; the check of the answer judges them.
+    fn solve_gram(
+        s: &mut [[Real; MAX_ACTIVE]; MAX_ACTIVE],
+        b: &mut [Real; MAX_ACTIVE],
+        k: usize,
+    ) -> bool {
         let k = if k < MAX_ACTIVE { k } else { MAX_ACTIVE };
         for j in 0..k {
             let mut d = s[j][j];
@@ -1053,16 +1053,6 @@ mod solver {
                 s[i][j] = v / d;
             }
         }
-        true
-    }
-
-    /// Solves `S x = b` in place with the factor [`factor_gram`] left in `s`.
-    fn solve_factored(
-        s: &[[Real; MAX_ACTIVE]; MAX_ACTIVE],
-        b: &mut [Real; MAX_ACTIVE],
-        k: usize,
-    ) {
-        let k = if k < MAX_ACTIVE { k } else { MAX_ACTIVE };
         for j in 0..k {
             let mut v = b[j];
             for p in 0..j {
@@ -1077,6 +1067,7 @@ mod solver {
             }
             b[j] = v / s[j][j];
         }
+        true
     }
 
     /// Entries of one packed factor, `NV (NV + 1) / 2`.

@@ -196,23 +196,6 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
         Some(_) => quote!(backward_sweep(&POLISH_FACTOR, w.as_flattened_mut());),
         None => quote!(from_basis(w.as_flattened_mut());),
     };
-    // w = L^-1 q (or V'q), then the multipliers, then U = -L^-T (w + M_A lambda).
-    let solve = quote! {
-        #half
-        for a in 0..k {
-            let row = set.rows[a];
-            let at = if set.upper[a] { self.hi.get(row) } else { self.lo.get(row) };
-            lambda[a] = -at.copied().unwrap_or(0.0) - dot(self.columns[a].as_flattened(), w.as_flattened());
-        }
-        solve_factored(&self.gram, &mut lambda, k);
-        for a in 0..k {
-            let ma = self.columns[a].as_flattened();
-            for (t, m) in w.as_flattened_mut().iter_mut().zip(ma) {
-                *t += *m * lambda[a];
-            }
-        }
-        #back
-    };
     let (m_a, w_is, back_is) = match exact.factor {
         Some(_) => ("L^-1 C_A'", "L^-1 q", "-L^-T"),
         None => ("V'C_A'", "V'q", "-V"),
@@ -391,18 +374,29 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
                 for (column, &row) in self.columns.iter_mut().zip(&set.rows).take(k) {
                     #column
                 }
+                // w = L^-1 q (or V'q), then the multipliers, then U = -L^-T (w + M_A lambda).
+                let mut w = self.q;
+                #half
+                let mut lambda = [0.0; MAX_ACTIVE];
                 for a in 0..k {
                     let ma = self.columns[a].as_flattened();
                     for c in 0..=a {
                         self.gram[a][c] = dot(ma, self.columns[c].as_flattened());
                     }
+                    let row = set.rows[a];
+                    let at = if set.upper[a] { self.hi.get(row) } else { self.lo.get(row) };
+                    lambda[a] = -at.copied().unwrap_or(0.0) - dot(ma, w.as_flattened());
                 }
-                if !factor_gram(&mut self.gram, k) {
+                if !solve_gram(&mut self.gram, &mut lambda, k) {
                     return None;
                 }
-                let mut w = self.q;
-                let mut lambda = [0.0; MAX_ACTIVE];
-                #solve
+                for a in 0..k {
+                    let ma = self.columns[a].as_flattened();
+                    for (t, m) in w.as_flattened_mut().iter_mut().zip(ma) {
+                        *t += *m * lambda[a];
+                    }
+                }
+                #back
                 let mut u = [[0.0; NU]; HORIZON];
                 for (v, t) in u.as_flattened_mut().iter_mut().zip(w.as_flattened()) {
                     *v = -*t;
@@ -496,11 +490,7 @@ mod tests {
             b: &mut [Real; MAX_ACTIVE],
             k: usize,
         ) -> bool {
-            let factored = factor_gram(s, k);
-            if factored {
-                solve_factored(s, b, k);
-            }
-            factored
+            solve_gram(s, b, k)
         }
     }
 

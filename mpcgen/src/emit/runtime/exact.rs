@@ -16,11 +16,11 @@ fn side_of(z: Real, w: Real, lo: Real, hi: Real) -> i8 {
     }
 }
 
-/// Factorises the leading `k x k` block of `s` (its lower triangle) in place, by Cholesky.
-/// False, leaving `s` unusable, when a pivot falls to rounding level (16 machine epsilons of its
-/// diagonal entry): the active rows are then dependent, and their multipliers not unique.
-/// Nearly dependent rows pass; the check of the answer judges them.
-fn factor_gram(s: &mut [[Real; MAX_ACTIVE]; MAX_ACTIVE], k: usize) -> bool {
+/// Solves `S x = b` in place for the leading `k x k` block of `s` (its lower triangle), by
+/// Cholesky in place. False, leaving `x` unusable, when a pivot falls to rounding level (16
+/// machine epsilons of its diagonal entry): the active rows are then dependent, and their
+/// multipliers not unique. Nearly dependent rows pass; the check of the answer judges them.
+fn solve_gram(s: &mut [[Real; MAX_ACTIVE]; MAX_ACTIVE], b: &mut [Real; MAX_ACTIVE], k: usize) -> bool {
     let k = if k < MAX_ACTIVE { k } else { MAX_ACTIVE };
     for j in 0..k {
         let mut d = s[j][j];
@@ -40,12 +40,6 @@ fn factor_gram(s: &mut [[Real; MAX_ACTIVE]; MAX_ACTIVE], k: usize) -> bool {
             s[i][j] = v / d;
         }
     }
-    true
-}
-
-/// Solves `S x = b` in place with the factor [`factor_gram`] left in `s`.
-fn solve_factored(s: &[[Real; MAX_ACTIVE]; MAX_ACTIVE], b: &mut [Real; MAX_ACTIVE], k: usize) {
-    let k = if k < MAX_ACTIVE { k } else { MAX_ACTIVE };
     for j in 0..k {
         let mut v = b[j];
         for p in 0..j {
@@ -60,4 +54,5 @@ fn solve_factored(s: &[[Real; MAX_ACTIVE]; MAX_ACTIVE], b: &mut [Real; MAX_ACTIV
         }
         b[j] = v / s[j][j];
     }
+    true
 }
