@@ -1234,7 +1234,7 @@ mod solver {
     }
 
     impl Solver {
-        /// The iterate and the rung back to their values in [`Solver::new`].
+        /// The iterate and rho back to their values in [`Solver::new`].
         fn cold_start(&mut self) {
             self.u = [[0.0; NU]; HORIZON];
             self.ctz = [[0.0; NU]; HORIZON];
@@ -1246,7 +1246,7 @@ mod solver {
         }
 
         /// Warm start: every stage of `u` and `y` takes the next one's values, the last is
-        /// repeated; the rung is kept. The rest is in [`Solver::shifted_rows`].
+        /// repeated; rho is kept. The rest is in [`Solver::shifted_rows`].
         fn shift(&mut self) {
             self.u.copy_within(1.., 0);
             self.y.copy_within(NU..NV, 0);

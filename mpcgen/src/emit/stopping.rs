@@ -2,10 +2,10 @@
 //!
 //! The stopping test is Boyd et al.'s: `||r|| <= sqrt(NC) eps_abs + eps_rel max(||C U||, ||z||)`
 //! and `||s|| <= sqrt(NV) eps_abs + eps_rel ||C'y||`, on squared norms throughout with one square
-//! root per threshold. Residual balancing (adaptive rho) moves along the ladder: up when the
-//! primal residual exceeds `mu` times the dual one, down in the opposite case, and damped in a
-//! solve that runs long, so that it cannot cycle. Because the dual `y` is unscaled, nothing else
-//! changes with the rung.
+//! root per threshold. Residual balancing (adaptive rho) moves rho along the ladder, or by the
+//! exact factors with the eigenbasis ([`super::penalty`]): up when the primal residual exceeds
+//! `mu` times the dual one, down in the opposite case, and damped in a solve that runs long, so
+//! that it cannot cycle. Because the dual `y` is unscaled, nothing else changes with rho.
 
 use proc_macro2::TokenStream;
 use quote::quote;

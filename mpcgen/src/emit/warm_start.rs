@@ -11,13 +11,13 @@ pub(super) fn items(fields: &[Field]) -> TokenStream {
     let resets = state::cold_resets(fields);
     quote! {
         impl Solver {
-            /// The iterate and the rung back to their values in [`Solver::new`].
+            /// The iterate and rho back to their values in [`Solver::new`].
             fn cold_start(&mut self) {
                 #resets
             }
 
             /// Warm start: every stage of `u` and `y` takes the next one's values, the last is
-            /// repeated; the rung is kept. The rest is in [`Solver::shifted_rows`].
+            /// repeated; rho is kept. The rest is in [`Solver::shifted_rows`].
             fn shift(&mut self) {
                 self.u.copy_within(1.., 0);
                 self.y.copy_within(NU..NV, 0);
