@@ -94,7 +94,8 @@ fn main() {
 }
 
 /// Every valid fixture with `kkt = "ladder"` and `kkt = "eigen"`, and `PAIRS`: per fixture a
-/// function that solves both from a state at tight tolerances and returns both first inputs.
+/// function that solves both from a state at tight tolerances and returns both statuses and
+/// first inputs.
 fn backends(out_dir: &str) {
     let mut names: Vec<_> = std::fs::read_dir("fixtures")
         .unwrap()
@@ -122,8 +123,8 @@ fn backends(out_dir: &str) {
                  {{ let s = e.settings_mut(); s.eps_abs = eps as e{i}::Real; s.eps_rel = eps as e{i}::Real; s.max_iter = 100_000; }} \
                  let x: [l{i}::Real; l{i}::NX] = core::array::from_fn(|j| x0[j] as l{i}::Real); \
                  let (a, b) = (l.solve(&x).ok()?, e.solve(&x).ok()?); \
-                 let solved = (a.status == l{i}::Status::Solved, b.status == e{i}::Status::Solved); \
-                 Some((solved, l.first_input().iter().map(|&v| f64::from(v)).collect(), \
+                 let statuses = (format!(\"{{:?}}\", a.status), format!(\"{{:?}}\", b.status)); \
+                 Some((statuses, l.first_input().iter().map(|&v| f64::from(v)).collect(), \
                  e.first_input().iter().map(|&v| f64::from(v)).collect())) }} }},"
         )
         .unwrap();

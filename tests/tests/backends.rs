@@ -1,12 +1,12 @@
 //! The two KKT back ends agree on every fixture: each valid fixture is compiled with
 //! `kkt = "ladder"` and `kkt = "eigen"` (by `build.rs`), both solve the same seeded states at
-//! tight tolerances: both solve the same ones (a random state of a fixture may be infeasible),
-//! and there their first inputs must match.
+//! tight tolerances: both end with the same status (a random state of a fixture may be
+//! infeasible, which both must prove), and where they solve, their first inputs must match.
 
 use mpcgen_tests::Lcg;
 
-/// Whether each back end solved, and both first inputs.
-type Answers = ((bool, bool), Vec<f64>, Vec<f64>);
+/// Each back end's status (its `Debug` name), and both first inputs.
+type Answers = ((String, String), Vec<f64>, Vec<f64>);
 
 /// Both back ends of one fixture.
 pub struct Pair {
@@ -31,6 +31,7 @@ const STATES: usize = 10;
 fn both_back_ends_give_the_same_answer_on_every_fixture() {
     assert_eq!(PAIRS.len(), mpcgen_tests::fixture_names().len());
     let (mut worst, mut compared) = (0.0f64, 0);
+    let mut others = std::collections::BTreeMap::new();
     for pair in PAIRS {
         let mut rng = Lcg(17);
         // f32 resolves the QP to about its polish tolerance; f64 to far below these.
@@ -39,8 +40,9 @@ fn both_back_ends_give_the_same_answer_on_every_fixture() {
             let x0: Vec<f64> = (0..pair.nx).map(|_| rng.uniform(-0.8, 0.8)).collect();
             let ((by_ladder, by_eigen), ladder, eigen) =
                 (pair.solve)(&x0, eps).expect("a finite state");
-            assert_eq!(by_ladder, by_eigen, "{} trial {trial}: solved?", pair.name);
-            if !by_ladder {
+            assert_eq!(by_ladder, by_eigen, "{} trial {trial}", pair.name);
+            if by_ladder != "Solved" {
+                *others.entry(by_ladder).or_insert(0) += 1;
                 continue;
             }
             compared += 1;
@@ -58,8 +60,8 @@ fn both_back_ends_give_the_same_answer_on_every_fixture() {
     // Most of the states are feasible: the comparison is not vacuous.
     assert!(compared >= PAIRS.len() * STATES / 2, "{compared} compared");
     eprintln!(
-        "{} fixtures, {STATES} states each, {compared} solved by both: largest first-input gap \
-         {worst:e}",
+        "{} fixtures, {STATES} states each, {compared} solved by both (the others, the same by \
+         both: {others:?}): largest first-input gap {worst:e}",
         PAIRS.len()
     );
 }
