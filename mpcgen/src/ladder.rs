@@ -14,11 +14,11 @@
 //!
 //! For `method = "fixed"` the ladder has the single rung `rho` (no snapping).
 //!
-//! Under `kkt = "eigen"` one table serves every rho instead: with `L L' = 2H + sigma I` and the
-//! symmetric eigendecomposition `W D W' = L^-1 C'C L^-T`, the basis `V = L^-T W` satisfies
-//! `V'(2H + sigma I)V = I` and `V'C'CV = D`, so `K_rho^-1 = V (I + rho D)^-1 V'` for all
-//! rho > 0 ([`Basis`]). Both identities are checked here, as the factors are. There sigma is 0
-//! (H is positive definite), so that `V V' = (2H)^-1` also serves the exact finish.
+//! Under `kkt = "eigen"` one table serves every rho instead. There sigma is 0 (H is positive
+//! definite): with `L L' = 2H` and the symmetric eigendecomposition `W D W' = L^-1 C'C L^-T`,
+//! the basis `V = L^-T W` satisfies `V'(2H)V = I` and `V'C'CV = D`, so
+//! `K_rho^-1 = V (I + rho D)^-1 V'` for all rho > 0 ([`Basis`]), and `V V' = (2H)^-1` also
+//! serves the exact finish. Both identities are checked here, as the factors are.
 
 use nalgebra::{DMatrix, DVector};
 
@@ -29,9 +29,9 @@ use crate::validate::{Kkt, Method, Problem};
 /// Largest accepted relative factorisation residual `||K - LL'|| / ||K||`.
 pub const MAX_FACTOR_RESIDUAL: f64 = 1e-12;
 
-/// Largest accepted residual of the eigenbasis, `||V'(2H + sigma I)V - I||_F / sqrt(n)` and
+/// Largest accepted residual of the eigenbasis, `||V'(2H)V - I||_F / sqrt(n)` and
 /// `||V'C'CV - D||_F / ||D||_F`. Unlike a factor's, these are forward errors: computed in f64,
-/// they carry its rounding times about cond(2H + sigma I) (7e-10 on the quadcopter at N = 40,
+/// they carry its rounding times about cond(H) (7e-10 on the quadcopter at N = 40,
 /// cond 1.7e8), and past 1e-6 the basis leaves no digit for the tolerances.
 pub const MAX_BASIS_RESIDUAL: f64 = 1e-6;
 
@@ -76,18 +76,16 @@ pub enum Finish {
 /// The eigenbasis of `kkt = "eigen"`.
 #[derive(Debug, Clone)]
 pub struct Basis {
-    /// `V` (n x n), with `V'(2H + sigma I)V = I` and `V'C'CV = D`.
+    /// `V` (n x n), with `V'(2H)V = I` and `V'C'CV = D`.
     pub v: DMatrix<f64>,
     /// The diagonal of `D`, each entry `>= 0`.
     pub d: DVector<f64>,
-    /// The achieved `||V'(2H + sigma I)V - I||_F / sqrt(n)`.
+    /// The achieved `||V'(2H)V - I||_F / sqrt(n)`.
     pub identity_residual: f64,
     /// The achieved `||V'C'CV - D||_F / ||D||_F`.
     pub diagonal_residual: f64,
     /// The factors rho is raised and lowered by: exactly `tau_incr`, `tau_decr`.
     pub tau: (f64, f64),
-    /// The range rho moves in.
-    pub rho_range: (f64, f64),
 }
 
 impl Ladder {
@@ -259,16 +257,19 @@ fn finish_allowed(p: &Problem, c: &Condensed) -> bool {
     p.settings.polish && c.h_condition <= p.settings.precision_limit()
 }
 
-/// The eigenbasis `V`, `D` of `2H + sigma I` and `C'C`, checked.
+/// The eigenbasis `V`, `D` of `2H` and `C'C`, checked (sigma is 0 under `kkt = "eigen"`).
 fn basis(p: &Problem, c: &Condensed) -> Result<Basis, Error> {
     let s = &p.settings;
     let n = c.n_vars;
-    let m = &c.h * 2.0 + DMatrix::<f64>::identity(n, n) * s.sigma;
+    let m = &c.h * 2.0;
+    // Condensing proved H positive definite; a factor that still fails is H at rounding level.
     let Some(chol) = m.clone().cholesky() else {
         return Err(p
             .locations
-            .sigma
-            .error("2H + sigma I is not positive definite; increase solver.sigma")
+            .r
+            .error(
+                "2H has no Cholesky factor for the eigenbasis; make cost.R larger or better scaled",
+            )
             .into());
     };
     let l = chol.l();
@@ -311,7 +312,6 @@ fn basis(p: &Problem, c: &Condensed) -> Result<Basis, Error> {
         identity_residual,
         diagonal_residual,
         tau: (s.tau_incr, s.tau_decr),
-        rho_range: (s.rho_min, s.rho_max),
     })
 }
 
@@ -381,7 +381,6 @@ mod tests {
         for trial in 0..10 {
             let mut p = random_problem(&mut rng, trial);
             p.settings.kkt = Kkt::Eigen;
-            p.settings.sigma = 0.0;
             let c = crate::condense::condense(&p).unwrap();
             let l = build(&p, &c).unwrap();
             let b = l.basis.as_ref().unwrap();

@@ -65,12 +65,11 @@ impl Summary {
             feedback: problem.settings.feedback,
             kkt: problem.settings.kkt,
             rungs: ladder.len(),
-            rho_range: ladder
-                .basis
-                .as_ref()
-                .map_or((ladder.rhos[0], ladder.rhos[ladder.len() - 1]), |b| {
-                    b.rho_range
-                }),
+            // Validation sets the continuous rho's range in the settings.
+            rho_range: match problem.settings.kkt {
+                crate::validate::Kkt::Ladder => (ladder.rhos[0], ladder.rhos[ladder.len() - 1]),
+                crate::validate::Kkt::Eigen => (problem.settings.rho_min, problem.settings.rho_max),
+            },
             initial_rho: ladder.rhos[ladder.initial],
             effective_tau: (ladder.effective_tau_incr(), ladder.effective_tau_decr()),
             factor_bytes_f64: ladder.numbers(qp.n_vars) * 8,

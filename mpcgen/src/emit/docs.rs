@@ -136,12 +136,12 @@ fn formulation(plan: &Plan) -> String {
 
 fn method(plan: &Plan) -> String {
     let (s, ladder) = (&plan.problem.settings, plan.ladder);
-    let adapt = if let Some(b) = ladder.basis.as_ref().filter(|_| plan.adaptive) {
+    let adapt = if plan.adaptive && plan.kkt == Kkt::Eigen {
         format!(
             "adaptive ADMM (residual balancing, mu = {}) with a continuous rho: a raise \
              multiplies it by tau_incr = {}, a lowering divides it by tau_decr = {}, within \
              [{:e}, {:e}]; starts at rho = {}",
-            s.mu, s.tau_incr, s.tau_decr, b.rho_range.0, b.rho_range.1, s.rho
+            s.mu, s.tau_incr, s.tau_decr, s.rho_min, s.rho_max, s.rho
         )
     } else if plan.adaptive {
         format!(

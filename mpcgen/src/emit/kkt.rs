@@ -65,8 +65,8 @@ pub(super) fn tables(plan: &Plan) -> Vec<Table> {
         (Kkt::Eigen, Some(basis)) => vec![
             Table {
                 name: "BASIS",
-                doc: "The eigenbasis `V`, one column per row: `V'(2H + sigma I)V = I` and \
-                      `V'C'CV = D`, so `K_rho^-1 = V (I + rho D)^-1 V'` for every rho.",
+                doc: "The eigenbasis `V`, one column per row: `V'(2H)V = I` and `V'C'CV = D`, \
+                      so `K_rho^-1 = V (I + rho D)^-1 V'` for every rho.",
                 public: false,
                 ty: quote!([[Real; NV]; NV]),
                 values: Values::Rows(
