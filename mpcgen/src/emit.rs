@@ -67,6 +67,10 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
         products::items(&plan),
         kkt::items(&plan)?,
         runtime::scalar(&p.problem.locations.r.file)?,
+        match plan.soft {
+            Some(_) => runtime::soft(&p.problem.locations.r.file)?,
+            None => TokenStream::new(),
+        },
         model::items(&plan),
         tables::items(&plan, &tables),
     ];

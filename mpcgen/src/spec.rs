@@ -44,6 +44,9 @@ pub struct ModelSpec {
     /// Input matrix, `nx` rows of `nu` numbers.
     #[serde(rename = "B")]
     pub b: Spanned<MatrixSpec>,
+    /// Affine term `c` of `x_{k+1} = A x_k + B u_k + c`; absent means none (and no
+    /// `set_affine_term`).
+    pub c: Option<Spanned<Vec<Spanned<f64>>>>,
 }
 
 /// `[cost]`.
@@ -77,6 +80,10 @@ pub struct ConstraintsSpec {
     pub u_min: Option<Spanned<Vec<Spanned<f64>>>>,
     /// Upper input bounds, applied at stages 0..N.
     pub u_max: Option<Spanned<Vec<Spanned<f64>>>>,
+    /// Per state, the exact (L1) penalty weight on a violation of its bounds.
+    pub x_soft_l1: Option<Spanned<Vec<Spanned<f64>>>>,
+    /// Per state, the quadratic penalty weight on a violation of its bounds.
+    pub x_soft_l2: Option<Spanned<Vec<Spanned<f64>>>>,
 }
 
 /// `[solver]`; every key optional.

@@ -48,6 +48,9 @@ pub struct Summary {
     pub precision_warning: Option<String>,
     /// Whether the file asks for the exact finish (`solver.polish`).
     pub polish_requested: bool,
+    /// What the problem adds to the plain MPC problem (soft bounds, an affine term), one
+    /// `(label, text)` per line; empty for a plain problem.
+    pub extensions: Vec<(&'static str, String)>,
 }
 
 impl Summary {
@@ -79,8 +82,42 @@ impl Summary {
             costs: crate::emit::costs(p),
             precision_warning: crate::emit::precision_warning(p),
             polish_requested: problem.settings.polish,
+            extensions: extensions(p),
         }
     }
+}
+
+/// The lines of [`Summary::extensions`].
+fn extensions(p: &Prepared) -> Vec<(&'static str, String)> {
+    let (problem, qp) = (&p.problem, &p.condensed);
+    let mut out = Vec::new();
+    if let Some(c) = &problem.c {
+        let c: Vec<String> = c.iter().map(|x| format!("{x}")).collect();
+        out.push((
+            "affine term",
+            format!(
+                "c = [{}] in x+ = A x + B u + c (set_affine_term changes it at run time)",
+                c.join(", ")
+            ),
+        ));
+    }
+    if !problem.soft.is_empty() {
+        let soft: Vec<String> = (0..problem.nx())
+            .filter_map(|i| problem.soft[i].map(|(w1, w2)| format!("{i} (w1 = {w1}, w2 = {w2})")))
+            .collect();
+        let per_stage = problem.soft.iter().flatten().count();
+        out.push((
+            "soft bounds",
+            format!(
+                "states {}: {} of the {} state rows; no extra variables, {} bytes of weight tables",
+                soft.join(", "),
+                per_stage * problem.horizon,
+                qp.state_rows(),
+                2 * qp.kept_states.len() * p.problem.settings.scalar_bytes()
+            ),
+        ));
+    }
+    out
 }
 
 impl fmt::Display for Summary {
@@ -106,6 +143,9 @@ impl fmt::Display for Summary {
                     "v_k in u_k = u_ref - K (x_k - x_ref) + v_k, K the LQR gain (feedback = \"lqr\")",
             }
         )?;
+        for (label, text) in &self.extensions {
+            writeln!(f, "{label:<17} {text}")?;
+        }
         let (lo, hi) = (short(self.rho_range.0), short(self.rho_range.1));
         match self.kkt {
             crate::validate::Kkt::Ladder => writeln!(

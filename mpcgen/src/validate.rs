@@ -69,6 +69,13 @@ pub struct Problem {
     pub u_min: DVector<f64>,
     /// Input upper bounds (may be `+inf`).
     pub u_max: DVector<f64>,
+    /// The affine term `c` of the dynamics, when the file gives one (then the solver has
+    /// `set_affine_term`).
+    pub c: Option<DVector<f64>>,
+    /// Per state, the penalty weights `(w1, w2)` on a violation of its bounds, for the states
+    /// with a soft bound (a finite bound and a weight above zero); empty when every bound is
+    /// hard.
+    pub soft: Vec<Option<(f64, f64)>>,
     /// Solver settings with defaults filled in.
     pub settings: Settings,
     /// Places in the file that later stages may need to point at.
@@ -150,6 +157,14 @@ impl Settings {
     /// [`rungs`]).
     pub fn rungs(&self) -> Option<(i64, usize)> {
         rungs(self.steps_per_decade, self.rho, self.rho_min, self.rho_max)
+    }
+
+    /// Bytes of one number of the generated solver.
+    pub fn scalar_bytes(&self) -> usize {
+        match self.scalar {
+            Scalar::F32 => 4,
+            Scalar::F64 => 8,
+        }
     }
 
     /// The largest cond(H) the scalar type resolves at these tolerances: 1/eps in f32 (8.4e6),
@@ -275,6 +290,11 @@ pub fn validate(spec: &Spec, source: &str, file: &str) -> Result<Problem, Error>
     let c = &spec.constraints;
     let (x_min, x_max) = vectors::bounds(&mut cx, "constraints.x", &c.x_min, &c.x_max, nx, "state");
     let (u_min, u_max) = vectors::bounds(&mut cx, "constraints.u", &c.u_min, &c.u_max, nu, "input");
+    let affine = match &model.c {
+        Some(v) => vectors::finite(&mut cx, "model.c", v, nx, "state", "affine terms").map(Some),
+        None => Some(None),
+    };
+    let soft = vectors::soft(&mut cx, c, nx, x_min.as_ref().zip(x_max.as_ref()));
     let settings = settings::settings(&mut cx, &spec.solver);
     if let Some(s) = &settings {
         if s.scalar == Scalar::F32 {
@@ -330,6 +350,8 @@ pub fn validate(spec: &Spec, source: &str, file: &str) -> Result<Problem, Error>
             x_max: x_max?,
             u_min: u_min?,
             u_max: u_max?,
+            c: affine?,
+            soft: soft?,
             settings: settings?,
             locations,
         })

@@ -10,6 +10,7 @@ use mpcgen::Prepared;
 use nalgebra::{DMatrix, DVector};
 
 pub mod random;
+pub mod sparse;
 pub use random::{Lcg, quadcopter_starts, quadcopter_state};
 
 /// The state reference of `generated-example/quad.toml`: yaw 1 rad, everything else 0.
@@ -30,7 +31,7 @@ pub fn fixture_names() -> Vec<String> {
     names
 }
 
-fn csc(m: &DMatrix<f64>) -> CscMatrix<f64> {
+pub(crate) fn csc(m: &DMatrix<f64>) -> CscMatrix<f64> {
     let mut colptr = vec![0];
     let (mut rowval, mut nzval) = (Vec::new(), Vec::new());
     for j in 0..m.ncols() {

@@ -71,6 +71,14 @@ exercise!(relaxed_fixed_rho, "fixtures/relaxed_fixed_rho.toml");
 exercise!(dare_terminal, "fixtures/dare_terminal.toml");
 exercise!(references, "fixtures/references.toml");
 exercise!(double_integrator_lqr, "fixtures/double_integrator_lqr.toml");
+exercise!(
+    double_integrator_soft,
+    "fixtures/double_integrator_soft.toml"
+);
+exercise!(
+    double_integrator_affine,
+    "fixtures/double_integrator_affine.toml"
+);
 exercise!(quadcopter, "../generated-example/quad.toml");
 exercise!(
     quadcopter_eigen,

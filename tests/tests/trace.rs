@@ -97,6 +97,14 @@ fixture!(
     "fixtures/double_integrator_eigen.toml"
 );
 fixture!(double_integrator_lqr, "fixtures/double_integrator_lqr.toml");
+fixture!(
+    double_integrator_soft,
+    "fixtures/double_integrator_soft.toml"
+);
+fixture!(
+    double_integrator_affine,
+    "fixtures/double_integrator_affine.toml"
+);
 fixture!(oscillator, "fixtures/oscillator.toml");
 fixture!(references, "fixtures/references.toml");
 fixture!(relaxed_fixed_rho, "fixtures/relaxed_fixed_rho.toml");

@@ -108,6 +108,7 @@ pub(super) fn types(plan: &Plan) -> TokenStream {
         );
         quote!(#doc pub #name: #ty,)
     });
+    let (extra_errors, extra_messages) = extra_errors(plan);
     let defaults = table.iter().map(|(name, _, _, value)| {
         let name = format_ident!("{name}");
         quote!(#name: #value,)
@@ -191,6 +192,7 @@ pub(super) fn types(plan: &Plan) -> TokenStream {
             NonFiniteReference,
             /// The run-time settings are out of range (see [`Settings::is_valid`]).
             InvalidSettings,
+            #extra_errors
         }
 
         impl ::core::fmt::Display for SolveError {
@@ -199,6 +201,7 @@ pub(super) fn types(plan: &Plan) -> TokenStream {
                     SolveError::NonFiniteState => "the initial state is not finite",
                     SolveError::NonFiniteReference => "a reference is not finite",
                     SolveError::InvalidSettings => "the solver settings are out of range",
+                    #extra_messages
                 })
             }
         }
@@ -208,6 +211,21 @@ pub(super) fn types(plan: &Plan) -> TokenStream {
     }
 }
 
+/// The `SolveError` variants and their messages that only some problems have.
+fn extra_errors(plan: &Plan) -> (TokenStream, TokenStream) {
+    let mut variants = TokenStream::new();
+    let mut messages = TokenStream::new();
+    if plan.affine {
+        variants.extend(quote! {
+            /// The affine term set at run time has a NaN or infinite entry.
+            NonFiniteAffineTerm,
+        });
+        messages
+            .extend(quote!(SolveError::NonFiniteAffineTerm => "the affine term is not finite",));
+    }
+    (variants, messages)
+}
+
 /// `Solver`: its documentation, fields, `new` and the public methods.
 pub(super) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) -> TokenStream {
     let declarations = state::declarations(fields);
@@ -215,6 +233,13 @@ pub(super) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) -> TokenS
     let (balancing, adapt) = super::stopping::adapt_calls(plan);
     let rho = super::penalty::value(plan);
     let (polishing, polish) = super::polish::calls(plan);
+    let affine_check = plan.affine.then(|| {
+        quote! {
+            if !self.c.iter().all(|v| v.is_finite()) {
+                return Err(SolveError::NonFiniteAffineTerm);
+            }
+        }
+    });
     quote! {
         #doc
         #[derive(Clone, Debug)]
@@ -253,6 +278,7 @@ pub(super) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) -> TokenS
                 if !self.settings.is_valid() {
                     return Err(SolveError::InvalidSettings);
                 }
+                #affine_check
                 self.setup(x0);
                 let warm = self.settings.warm_start && self.warm;
                 if warm {
@@ -311,6 +337,18 @@ pub(super) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) -> TokenS
 /// The getters and setters, and the bookkeeping `solve` calls at its ends.
 pub(super) fn accessors(plan: &Plan) -> TokenStream {
     let penalty = super::penalty::methods(plan);
+    let affine = plan.affine.then(|| {
+        quote! {
+            /// Changes the affine term `c` of the dynamics `x+ = A x + B u + c` for the
+            /// following solves: the offset of a model linearised away from an equilibrium, or
+            /// a disturbance known in advance. A NaN or an infinity here makes the next solve
+            /// return [`SolveError::NonFiniteAffineTerm`].
+            #[inline]
+            pub fn set_affine_term(&mut self, c: &[Real; NX]) {
+                self.c = *c;
+            }
+        }
+    });
     quote! {
         impl Solver {
             /// The first input of the last solution: the one to apply now. Like
@@ -350,6 +388,8 @@ pub(super) fn accessors(plan: &Plan) -> TokenStream {
                 self.u_ref = *u_ref;
                 self.r2u = r2_mul(u_ref);
             }
+
+            #affine
 
             /// The run-time settings.
             #[inline]

@@ -14,6 +14,12 @@ use super::plan::Plan;
 /// `INFEASIBILITY_CHECK_EVERY`, `Solver::primal_infeasible` and, for bounded inputs,
 /// `Solver::infeasible_in_box`.
 pub(super) fn items(plan: &Plan) -> TokenStream {
+    // A soft row can always be met (at a price), so it takes no part in a certificate: its
+    // `dy` is projected to zero like that of a row with no bound.
+    let soft = plan
+        .soft
+        .as_ref()
+        .map(|_| quote!(|| soft_weights(i).0 < Real::INFINITY));
     let (x0, in_box, box_fn) = if plan.boxed {
         (
             quote!(x0),
@@ -39,7 +45,7 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
                 let (mut dy_max, mut support) = (0.0, 0.0);
                 for i in 0..NC {
                     let mut d = self.y[i] - y_old[i];
-                    if (d > 0.0 && self.hi[i] == Real::INFINITY) || (d < 0.0 && self.lo[i] == Real::NEG_INFINITY) {
+                    if (d > 0.0 && self.hi[i] == Real::INFINITY) || (d < 0.0 && self.lo[i] == Real::NEG_INFINITY) #soft {
                         d = 0.0;
                         projected = true;
                     }
@@ -77,13 +83,22 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
 
 /// The certificate for bounded inputs.
 fn box_certificate(plan: &Plan) -> TokenStream {
-    let rows = plan.kept.each(|row, state, s| {
+    let mut rows = plan.kept.each(|row, state, s| {
         quote! {
             let d = dy[#row];
             lam[#state] += d;
             support += support_of(d, X_LO[#s], X_HI[#s]);
         }
     });
+    // The affine term's share of the free response: `lam` here is the adjoint state of the
+    // stage, and the sum over the stages of `lam' c` is `(Psi' dy_x)' c`.
+    if plan.affine {
+        rows.extend(quote! {
+            for i in 0..NX {
+                least += lam[i] * self.c[i];
+            }
+        });
+    }
     let least = quote! {
         least += if g[j] > 0.0 { g[j] * LO_INIT[k * NU + j] } else { g[j] * HI_INIT[k * NU + j] };
     };

@@ -70,10 +70,9 @@ pub(super) fn solver_doc(plan: &Plan, p: &Prepared, costs: &Costs) -> proc_macro
             plan.problem.name.as_deref().unwrap_or("MPC problem")
         ),
         problem(plan),
-        formulation(plan),
-        method(plan),
-        memory(plan, costs),
     ];
+    text.extend(extensions(plan));
+    text.extend([formulation(plan), method(plan), memory(plan, costs)]);
     if let Some(w) = precision_warning(p) {
         text.push(format!("Precision: {w}."));
     }
@@ -110,6 +109,45 @@ fn problem(plan: &Plan) -> String {
         kept = kept.join(", "),
         cond = qp.h_condition,
     )
+}
+
+/// What the problem adds to the plain formulation below, a paragraph each.
+fn extensions(plan: &Plan) -> Vec<String> {
+    let mut out = Vec::new();
+    if plan.affine {
+        out.push(
+            "Affine dynamics: `x_(k+1) = A x_k + B u_k + c`, with `c` from the problem file \
+             until `set_affine_term` changes it. It shifts the free response (`Phi x0` below \
+             becomes `Phi x0 + Psi c`, `Psi` the stacked sums of powers of A), hence `q` and \
+             the state rows' bounds; `H`, `C` and the tables do not depend on it."
+                .to_owned(),
+        );
+    }
+    if let Some(soft) = &plan.soft {
+        let states: Vec<String> = plan
+            .condensed
+            .kept_states
+            .iter()
+            .zip(&soft.weights)
+            .filter_map(|(i, w)| w.map(|(w1, w2)| format!("state {i}: w1 = {w1}, w2 = {w2}")))
+            .collect();
+        let finish = if plan.exact.is_some() {
+            " The exact finish handles only answers that meet the soft bounds: where one is \
+             violated the solve ends with ADMM's answer (`polished` false)."
+        } else {
+            ""
+        };
+        out.push(format!(
+            "Soft state bounds ({}): a violation `e` of the bounds costs `w1 |e| + w2 e^2` at \
+             every stage instead of being forbidden, so these rows never make a QP infeasible \
+             and take no part in the infeasibility certificates. No variable is added: the z \
+             step of such a row is the minimiser of the penalty plus `rho/2 (z - v)^2`. With \
+             w1 above the multiplier the bound would have as a hard one, the answer is the \
+             hard problem's whenever that is feasible.{finish}",
+            states.join("; ")
+        ));
+    }
+    out
 }
 
 fn formulation(plan: &Plan) -> String {

@@ -19,6 +19,13 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
     let kkt = super::kkt::call(plan);
     let current = super::penalty::current(plan);
     let (relax_u, relax_row) = relaxation(plan);
+    let project = match plan.soft {
+        None => quote!(let znew = clamp(v, self.lo[i], self.hi[i]);),
+        Some(_) => quote! {
+            let (w1, w2x2) = soft_weights(i);
+            let znew = soft_clamp(v, self.lo[i], self.hi[i], w1, w2x2, rho);
+        },
+    };
     // The tolerances scale with ||C U|| and ||z|| of the QP in the inputs; in v the rows are
     // shifted by the open-loop rows of the free input, kept per solve in `offset`.
     let row_sizes = match plan.gain {
@@ -67,7 +74,7 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
                 for i in 0..NC {
                     #relax_row
                     let v = zr + inv_rho * self.y[i];
-                    let znew = clamp(v, self.lo[i], self.hi[i]);
+                    #project
                     self.y[i] += rho * (zr - znew);
                     self.z[i] = znew;
                     let r = self.cu[i] - znew;

@@ -140,9 +140,20 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
             false,
         )
     });
+    let predict_doc = if plan.affine {
+        super::literal::attrs(
+            "One step of the model's linear part, `A x + B u`, without the affine term `c` \
+             (which the `Solver` keeps: add it for the full step); the model's zero entries are \
+             left out.",
+        )
+    } else {
+        quote! {
+            /// One step of the model, `A x + B u` (for simulation, observers, or checking a
+            /// plan); the model's zero entries are left out.
+        }
+    };
     quote! {
-        /// One step of the model, `A x + B u` (for simulation, observers, or checking a
-        /// plan); the model's zero entries are left out.
+        #predict_doc
         #[inline(always)]
         pub fn predict(x: &[Real; NX], u: &[Real; NU]) -> [Real; NX] {
             [#(#steps),*]

@@ -52,6 +52,11 @@ pub(super) struct Plan<'a> {
     pub kept: Kept,
     /// The exact finish, with `polish` on.
     pub exact: Option<Exact<'a>>,
+    /// The soft state bounds, when some state has one.
+    pub soft: Option<Soft>,
+    /// Whether the dynamics have an affine term `c` (the file's `model.c`): the solver keeps
+    /// one, which `set_affine_term` changes.
+    pub affine: bool,
 }
 
 impl<'a> Plan<'a> {
@@ -93,12 +98,33 @@ impl<'a> Plan<'a> {
                 .exact
                 .as_ref()
                 .map(|f| Exact::new(f, condensed.n_vars, s.max_active as usize)),
+            affine: problem.c.is_some(),
+            soft: (!problem.soft.is_empty()).then(|| Soft {
+                weights: condensed
+                    .kept_states
+                    .iter()
+                    .map(|&i| problem.soft[i])
+                    .collect(),
+            }),
         }
     }
 
     /// An unsuffixed integer literal.
     pub fn int(n: usize) -> Literal {
         Literal::usize_unsuffixed(n)
+    }
+
+    /// `x += c` after a step of the model, where the dynamics have an affine term.
+    pub fn add_affine(&self, x: TokenStream) -> TokenStream {
+        if self.affine {
+            quote! {
+                for i in 0..NX {
+                    #x[i] += self.c[i];
+                }
+            }
+        } else {
+            quote!()
+        }
     }
 
     /// The name of the product with `2 P`: that of `2 Q` when `P = Q`.
@@ -145,5 +171,21 @@ impl Kept {
                 f(&row, &Plan::int(i), &Plan::int(s))
             })
             .collect()
+    }
+}
+
+/// The penalty weights of the kept states' rows, in the order of [`Kept`].
+pub(super) struct Soft {
+    /// Per kept state `(w1, w2)` if its bounds are soft, `None` if hard.
+    pub weights: Vec<Option<(f64, f64)>>,
+}
+
+impl Soft {
+    /// `SOFT_L1` and `SOFT_L2` per kept state: `w1` (infinite for a hard bound) and `2 w2`.
+    pub fn tables(&self) -> (Vec<f64>, Vec<f64>) {
+        self.weights
+            .iter()
+            .map(|w| w.map_or((f64::INFINITY, 0.0), |(w1, w2)| (w1, 2.0 * w2)))
+            .unzip()
     }
 }

@@ -189,6 +189,18 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
             }
         },
     };
+    // A soft row's multiplier is the slope of its penalty: at most w1 while the bound holds.
+    // Past it the answer violates the bound, which a finish on equality rows cannot give;
+    // ADMM's own answer stands.
+    let soft_check = plan.soft.as_ref().map(|_| {
+        quote! {
+            for a in 0..k {
+                if abs(lambda[a]) > soft_weights(set.rows[a]).0 * (1.0 + POLISH_TOL) {
+                    return None;
+                }
+            }
+        }
+    });
     let inv_rho = super::penalty::inv_rho(plan);
     let algebra = runtime::exact(&plan.problem.locations.r.file)?;
     let half = half(quote!(w));
@@ -295,6 +307,7 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
                     let mut cu = [0.0; NC];
                     c_mul(&u, &mut cu);
                     let k = set.len();
+                    #soft_check
                     let mut largest: Real = 0.0;
                     for &l in lambda.iter().take(k) {
                         largest = if abs(l) > largest { abs(l) } else { largest };

@@ -22,6 +22,7 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
     let ct_pass = adjoint_pass(plan, &ct_rows, &quote!(out[k][j] = g[j] + v[k * NU + j];));
     // The open loop and the closed loop side by side: the input of stage k in `c_mul`, the
     // product's doc, `T'`, and the plan's inputs.
+    let affine = plan.add_affine(quote!(x));
     let (input, c_doc, closed_loop, planned) = match plan.gain {
         None => (
             quote!(let uk = u[k];),
@@ -57,6 +58,7 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
                             stage[j] += fb[j] + self.feedforward[j];
                         }
                         x = predict(&x, stage);
+                        #affine
                     }
                     plan
                 }

@@ -25,6 +25,11 @@ pub(super) fn basis(file: &str) -> Result<TokenStream, Error> {
     Ok(t)
 }
 
+/// The z step of soft rows.
+pub(super) fn soft(file: &str) -> Result<TokenStream, Error> {
+    parse(include_str!("runtime/soft.rs"), "soft.rs", file)
+}
+
 /// The exact finish's guess and small solve.
 pub(super) fn exact(file: &str) -> Result<TokenStream, Error> {
     parse(include_str!("runtime/exact.rs"), "exact.rs", file)
@@ -57,6 +62,21 @@ mod tests {
         }
         pub fn box_support(d: Real, lo: Real, hi: Real) -> Real {
             support_of(d, lo, hi)
+        }
+    }
+    mod soft_helpers {
+        #![allow(dead_code, reason = "each test uses part of the helpers")]
+        pub type Real = f64;
+        const NV: usize = 2;
+        const NS: usize = 2;
+        const SOFT_L1: [Real; NS] = [Real::INFINITY, 1.0];
+        const SOFT_L2: [Real; NS] = [0.0, 4.0];
+        include!("runtime/soft.rs");
+        pub fn step(v: Real, lo: Real, hi: Real, w1: Real, w2x2: Real, rho: Real) -> Real {
+            soft_clamp(v, lo, hi, w1, w2x2, rho)
+        }
+        pub fn weights(i: usize) -> (Real, Real) {
+            soft_weights(i)
         }
     }
     mod f32_helpers {
@@ -115,11 +135,43 @@ mod tests {
     }
 
     #[test]
+    fn the_soft_z_step_minimises_penalty_plus_proximal_term() {
+        use soft_helpers::{step, weights};
+        let (lo, hi, rho) = (-1.0, 1.0, 2.0);
+        // Inside: unchanged. A hard row (w1 infinite) is the clamp.
+        assert_eq!(step(0.5, lo, hi, 1.0, 4.0, rho), 0.5);
+        assert_eq!(step(3.0, lo, hi, f64::INFINITY, 0.0, rho), 1.0);
+        assert_eq!(step(-3.0, lo, hi, f64::INFINITY, 0.0, rho), -1.0);
+        // Excess 2 past hi: rho * 2 = 4 > w1 = 1, so (4 - 1) / (2 + 4) = 0.5 of it stays.
+        assert_eq!(step(3.0, lo, hi, 1.0, 4.0, rho), 1.5);
+        assert_eq!(step(-3.0, lo, hi, 1.0, 4.0, rho), -1.5);
+        // A small excess the exact penalty absorbs whole.
+        assert_eq!(step(1.2, lo, hi, 1.0, 4.0, rho), 1.0);
+        // Against a brute-force minimiser of w1 |e| + w2 e^2 + rho / 2 (z - v)^2.
+        for v in [-4.0, -1.3, 0.0, 1.1, 2.5, 7.0] {
+            let cost = |z: f64| {
+                let e = (z - hi).max(lo - z).max(0.0);
+                e + 2.0 * e * e + rho / 2.0 * (z - v) * (z - v)
+            };
+            let z = step(v, lo, hi, 1.0, 4.0, rho);
+            for dz in [-1e-3, 1e-3] {
+                assert!(cost(z) <= cost(z + dz), "v = {v}: z = {z}");
+            }
+        }
+        assert!(step(f64::NAN, lo, hi, 1.0, 4.0, rho).is_nan());
+        // Input rows are hard; state rows take their state's weights, stage after stage.
+        assert_eq!(weights(1), (f64::INFINITY, 0.0));
+        assert_eq!(weights(2), (f64::INFINITY, 0.0));
+        assert_eq!(weights(5), (1.0, 4.0));
+    }
+
+    #[test]
     fn runtime_files_parse_as_items() {
         for tokens in [
             super::scalar("t.toml"),
             super::sweeps("t.toml"),
             super::exact("t.toml"),
+            super::soft("t.toml"),
         ] {
             syn::parse2::<syn::File>(tokens.unwrap()).unwrap();
         }

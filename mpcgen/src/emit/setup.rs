@@ -21,6 +21,7 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
     };
     // Open loop and feedback side by side: what starts the pass, what each stage adds, the
     // kept rows' offsets, and the last step to v.
+    let (affine_f, affine_o) = (plan.add_affine(quote!(xf)), plan.add_affine(quote!(xo)));
     let (start, stage, offset, to_v) = match plan.gain {
         None => (
             quote!(),
@@ -29,6 +30,7 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
                     self.q[k][j] = -self.r2u[j];
                 }
                 xf = a_mul(&xf);
+                #affine_f
             },
             None,
             quote!(),
@@ -54,7 +56,9 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
                     self.offset[k * NU + j] = uf[j];
                 }
                 xf = predict(&xf, &uf);
+                #affine_f
                 xo = a_mul(&xo);
+                #affine_o
             },
             Some(()),
             quote!(tt_mul(&mut self.q);),

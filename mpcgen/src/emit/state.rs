@@ -124,6 +124,10 @@ pub(super) fn fields(plan: &Plan) -> Vec<Field> {
         field("lo", Ty::Rows, "Lower bounds of the rows for this solve's x0.").init(quote!(LO_INIT)),
         field("hi", Ty::Rows, "Upper bounds of the rows for this solve's x0.").init(quote!(HI_INIT)),
     ];
+    if let Some(c) = &problem.c {
+        let c = lits.list(c.iter().copied());
+        fields.push(field("c", Ty::State, "The affine term `c` of the dynamics, kept up to date by `set_affine_term`.").init(quote!([#c])));
+    }
     if plan.gain.is_some() {
         fields.extend([
             field("offset", Ty::Rows, "`C U_free`: the open-loop rows of the free input, by which this form's rows differ from those of the QP in the inputs."),

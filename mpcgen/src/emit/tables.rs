@@ -132,6 +132,25 @@ pub(super) fn tables(plan: &Plan) -> Vec<Table> {
             kept(&problem.x_max),
         ),
     ]);
+    if let Some(soft) = &plan.soft {
+        let (l1, l2) = soft.tables();
+        tables.extend([
+            Table::bounds(
+                "SOFT_L1",
+                "Exact penalty weight `w1` on a violation of each kept state's bounds; infinite \
+                 where they are hard.",
+                quote!([Real; NS]),
+                l1,
+            ),
+            Table::vector(
+                "SOFT_L2",
+                "Twice the quadratic penalty weight `w2` on a violation of each kept state's \
+                 bounds; 0 where they are hard.",
+                quote!([Real; NS]),
+                l2,
+            ),
+        ]);
+    }
     tables
 }
 

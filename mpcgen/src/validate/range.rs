@@ -57,6 +57,9 @@ pub(super) fn check_range(cx: &mut Ctx, spec: &Spec) {
         &c.x_max,
         &c.u_min,
         &c.u_max,
+        &model.c,
+        &c.x_soft_l1,
+        &c.x_soft_l2,
     ];
     for v in vectors.into_iter().flatten() {
         values.extend(v.get_ref().iter().cloned());

@@ -45,16 +45,28 @@ pub(super) fn reference(
     dim: Option<usize>,
     what: &str,
 ) -> Option<DVector<f64>> {
-    let Some(v) = v else {
-        return dim.map(DVector::zeros);
-    };
+    match v {
+        None => dim.map(DVector::zeros),
+        Some(v) => finite(cx, name, v, dim, what, "references"),
+    }
+}
+
+/// `dim` finite entries, `kind` naming them in the message for one that is not.
+pub(super) fn finite(
+    cx: &mut Ctx,
+    name: &str,
+    v: &Spanned<Vec<Spanned<f64>>>,
+    dim: Option<usize>,
+    what: &str,
+    kind: &str,
+) -> Option<DVector<f64>> {
     let values = numbers(cx, name, v, dim, what)?;
     let mut ok = true;
     for (i, x) in v.get_ref().iter().enumerate() {
         if x.get_ref().is_infinite() {
             cx.err(
                 x.span(),
-                format!("{name}[{i}] is {}; references must be finite", x.get_ref()),
+                format!("{name}[{i}] is {}; {kind} must be finite", x.get_ref()),
             );
             ok = false;
         }
@@ -124,4 +136,67 @@ pub(super) fn bounds(
         return (None, None);
     }
     (l.map(DVector::from_vec), h.map(DVector::from_vec))
+}
+
+/// The soft-bound weights `constraints.x_soft_l1` and `x_soft_l2`: `dim` finite entries, none
+/// negative, and none above zero on a state with no finite bound (a weight there would do
+/// nothing). Per state `Some((w1, w2))` when either is above zero; empty when both keys are
+/// absent or all zero.
+pub(super) fn soft(
+    cx: &mut Ctx,
+    c: &crate::spec::ConstraintsSpec,
+    dim: Option<usize>,
+    bounds: Option<(&DVector<f64>, &DVector<f64>)>,
+) -> Option<Vec<Option<(f64, f64)>>> {
+    let keys = [
+        ("constraints.x_soft_l1", &c.x_soft_l1),
+        ("constraints.x_soft_l2", &c.x_soft_l2),
+    ];
+    let mut weights = Vec::new();
+    for (name, v) in keys {
+        let Some(v) = v else {
+            weights.push(dim.map(|n| vec![0.0; n]));
+            continue;
+        };
+        let values = numbers(cx, name, v, dim, "state");
+        let mut ok = values.is_some();
+        for (i, x) in v.get_ref().iter().enumerate() {
+            let w = *x.get_ref();
+            let unbounded = bounds.is_some_and(|(lo, hi)| {
+                lo.get(i).is_some_and(|l| l.is_infinite())
+                    && hi.get(i).is_some_and(|h| h.is_infinite())
+            });
+            let problem = if !w.is_finite() || w < 0.0 {
+                Some(format!(
+                    "{name}[{i}] is {w}; a penalty weight must be finite and at least 0"
+                ))
+            } else if !(2.0 * w <= f64::MAX) {
+                Some(format!(
+                    "{name}[{i}] is {w:e}: the solver works with twice it, which overflows f64"
+                ))
+            } else if w > 0.0 && unbounded {
+                Some(format!(
+                    "{name}[{i}] is {w}, but state {i} has no finite bound to soften; give it \
+                     constraints.x_min or x_max, or set the weight to 0"
+                ))
+            } else {
+                None
+            };
+            if let Some(msg) = problem {
+                cx.err(x.span(), msg);
+                ok = false;
+            }
+        }
+        weights.push(values.filter(|_| ok));
+    }
+    let (l1, l2) = (weights[0].take()?, weights[1].take()?);
+    if l1.iter().chain(&l2).all(|&w| w == 0.0) {
+        return Some(Vec::new());
+    }
+    Some(
+        l1.into_iter()
+            .zip(l2)
+            .map(|(w1, w2)| (w1 > 0.0 || w2 > 0.0).then_some((w1, w2)))
+            .collect(),
+    )
 }

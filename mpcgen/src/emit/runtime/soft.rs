@@ -1,0 +1,33 @@
+// The z step of rows with a soft bound, copied verbatim into every solver that has one. Plain
+// Rust over the generated module's `Real`, `NV`, `NS`, `SOFT_L1` and `SOFT_L2`, compiled and
+// checked by mpcgen's own tests (`emit::runtime::tests`).
+
+/// The z step of a row with bounds `[lo, hi]` whose violation costs `w1 |e| + w2 e^2`, given
+/// `v = zr + y / rho` and `w2x2 = 2 w2`: the minimiser of that penalty plus
+/// `rho / 2 (z - v)^2`. Inside the bounds it is `v`; outside, the bound plus what is left of
+/// the excess once the exact penalty `w1` has pulled it back, shrunk by the quadratic one. An
+/// infinite `w1` is a hard bound (the plain clamp). NaN passes through, as in `clamp`.
+#[inline(always)]
+fn soft_clamp(v: Real, lo: Real, hi: Real, w1: Real, w2x2: Real, rho: Real) -> Real {
+    if v > hi {
+        let excess = (rho * (v - hi) - w1) / (rho + w2x2);
+        if excess > 0.0 { hi + excess } else { hi }
+    } else if v < lo {
+        let excess = (rho * (lo - v) - w1) / (rho + w2x2);
+        if excess > 0.0 { lo - excess } else { lo }
+    } else {
+        v
+    }
+}
+
+/// `(w1, 2 w2)` of constraint row `i`: the input rows are hard (`w1` infinite), a state row
+/// has its state's weights.
+#[inline(always)]
+fn soft_weights(i: usize) -> (Real, Real) {
+    if i < NV {
+        (Real::INFINITY, 0.0)
+    } else {
+        let s = (i - NV) % NS;
+        (SOFT_L1[s], SOFT_L2[s])
+    }
+}

@@ -1,0 +1,249 @@
+//! Soft state bounds and affine dynamics against the problem as written (states and inputs as
+//! variables, a slack per soft row) solved by Clarabel: the plan's cost within 1e-6 relative
+//! and its first input within 1e-5, from seeded states, at tight tolerances.
+
+use mpcgen_tests::Lcg;
+use mpcgen_tests::sparse::{self, Data};
+use nalgebra::DVector;
+
+mod soft {
+    mpcgen_macros::mpc_solver!("fixtures/double_integrator_soft.toml");
+}
+mod soft_f32 {
+    mpcgen_macros::mpc_solver!("fixtures/extensions/soft_f32.toml");
+}
+mod soft_exact {
+    mpcgen_macros::mpc_solver!("fixtures/extensions/soft_exact_penalty.toml");
+}
+mod hard {
+    mpcgen_macros::mpc_solver!("fixtures/double_integrator.toml");
+}
+mod affine_lqr {
+    mpcgen_macros::mpc_solver!("fixtures/double_integrator_affine.toml");
+}
+mod affine_soft {
+    mpcgen_macros::mpc_solver!("fixtures/extensions/affine_soft_open_loop.toml");
+}
+
+/// The validated problem of a fixture.
+fn problem(file: &str) -> mpcgen::validate::Problem {
+    let path = format!("{}/{file}", env!("CARGO_MANIFEST_DIR"));
+    mpcgen::prepare(&std::fs::read_to_string(path).unwrap(), file)
+        .unwrap()
+        .problem
+}
+
+/// Seeded double-integrator states; speeds up to 1.6 leave the speed limit of 1 out of reach
+/// in the first steps, so that the hard problem is infeasible from some of them.
+fn states(seed: u64, count: usize) -> Vec<[f64; 2]> {
+    let mut rng = Lcg(seed);
+    (0..count)
+        .map(|_| [rng.uniform(-1.0, 1.0), rng.uniform(-1.6, 1.6)])
+        .collect()
+}
+
+/// A solve from `x0`: the status's name and the stacked inputs, in f64.
+type Solve<'a> = dyn FnMut(&[f64; 2]) -> (String, Vec<f64>) + 'a;
+
+macro_rules! tight {
+    ($m:ident, $eps:expr) => {{
+        let mut s = $m::Solver::new();
+        let st = s.settings_mut();
+        st.eps_abs = $eps;
+        st.eps_rel = $eps;
+        st.max_iter = 100_000;
+        s
+    }};
+}
+
+macro_rules! solve_fn {
+    ($m:ident, $s:expr) => {
+        |x0: &[f64; 2]| {
+            let x = x0.map(|v| v as $m::Real);
+            let info = $s.solve(&x).unwrap();
+            let inputs = $s
+                .inputs()
+                .as_flattened()
+                .iter()
+                .map(|&v| f64::from(v))
+                .collect();
+            (format!("{:?}", info.status), inputs)
+        }
+    };
+}
+
+/// Solves from every state and compares with the sparse reference under `data`; every solve
+/// must end `Solved`. Returns the worst relative cost error and first-input error.
+fn against_reference(
+    p: &mpcgen::validate::Problem,
+    data: &Data,
+    xs: &[[f64; 2]],
+    solve: &mut Solve,
+) -> (f64, f64) {
+    let (mut worst_cost, mut worst_input) = (0.0f64, 0.0f64);
+    for x0 in xs {
+        let (status, ours) = solve(x0);
+        assert_eq!(status, "Solved", "from {x0:?}");
+        let exact = sparse::solve(p, data, x0).expect("clarabel solves the soft problem");
+        let (a, b) = (
+            sparse::cost(p, data, x0, &ours),
+            sparse::cost(p, data, x0, &exact),
+        );
+        let rel = (a - b).abs() / b.abs().max(1e-9);
+        let du = (0..p.nu())
+            .map(|j| (ours[j] - exact[j]).abs())
+            .fold(0.0, f64::max);
+        let hard = sparse::hard_violation(p, data, x0, &ours);
+        assert!(
+            hard <= 1e-6,
+            "from {x0:?}: a hard bound is violated by {hard:e}"
+        );
+        worst_cost = worst_cost.max(rel);
+        worst_input = worst_input.max(du);
+    }
+    (worst_cost, worst_input)
+}
+
+#[test]
+fn soft_bounds_match_the_problem_with_slacks() {
+    let p = problem("fixtures/double_integrator_soft.toml");
+    let xs = states(11, 30);
+    let mut s = tight!(soft, 1e-9);
+    let (cost, input) = against_reference(&p, &Data::of(&p), &xs, &mut solve_fn!(soft, s));
+    eprintln!(
+        "soft, f64: worst cost error {cost:e}, first input {input:e} over {} states",
+        xs.len()
+    );
+    assert!(cost <= 1e-6 && input <= 1e-5, "{cost:e}, {input:e}");
+
+    let p = problem("fixtures/extensions/soft_f32.toml");
+    let mut s = tight!(soft_f32, 1e-6);
+    let (cost, input) = against_reference(&p, &Data::of(&p), &xs, &mut solve_fn!(soft_f32, s));
+    eprintln!("soft, f32: worst cost error {cost:e}, first input {input:e}");
+    assert!(cost <= 1e-6 && input <= 1e-5, "{cost:e}, {input:e}");
+}
+
+#[test]
+fn a_soft_bound_never_makes_the_qp_infeasible() {
+    let (mut infeasible, mut violated) = (0, 0.0f64);
+    let p = problem("fixtures/double_integrator_soft.toml");
+    let mut s = soft::Solver::new();
+    let mut h = hard::Solver::new();
+    for x0 in states(12, 40) {
+        let info = s.solve(&x0).unwrap();
+        assert_eq!(info.status, soft::Status::Solved, "from {x0:?}");
+        let hard_status = h.solve(&x0).unwrap().status;
+        if hard_status == hard::Status::PrimalInfeasible {
+            infeasible += 1;
+            let xs = sparse::simulate(&p, &Data::of(&p), &x0, s.inputs().as_flattened());
+            violated = violated.max(xs.iter().map(|x| x[1].abs() - 1.0).fold(0.0, f64::max));
+        }
+    }
+    eprintln!(
+        "{infeasible} of 40 states infeasible with the hard limit, all solved soft (worst speed excess {violated:.3})"
+    );
+    assert!(
+        infeasible >= 5,
+        "the states should test the certificate: {infeasible}"
+    );
+    assert!(violated > 0.0);
+}
+
+#[test]
+fn an_exact_penalty_gives_the_hard_answer_where_that_is_feasible() {
+    let (mut s, mut h) = (tight!(soft_exact, 1e-10), tight!(hard, 1e-10));
+    let (mut compared, mut worst) = (0, 0.0f64);
+    for x0 in states(13, 40) {
+        let hi = h.solve(&x0).unwrap();
+        if hi.status != hard::Status::Solved {
+            continue;
+        }
+        assert_eq!(s.solve(&x0).unwrap().status, soft_exact::Status::Solved);
+        worst = worst.max((s.first_input()[0] - h.first_input()[0]).abs());
+        compared += 1;
+    }
+    eprintln!("exact penalty: {compared} feasible states, worst first-input difference {worst:e}");
+    assert!(compared >= 20);
+    assert!(worst <= 1e-6, "{worst:e}");
+}
+
+#[test]
+fn affine_dynamics_match_the_problem_as_written() {
+    // With feedback (the closed-loop prediction carries c) and in the open-loop form with soft
+    // bounds; then with c changed at run time.
+    let p = problem("fixtures/double_integrator_affine.toml");
+    let xs: Vec<[f64; 2]> = states(14, 25)
+        .into_iter()
+        .map(|[x, v]| [x, 0.6 * v])
+        .collect();
+    let mut s = tight!(affine_lqr, 1e-9);
+    let (cost, input) = against_reference(&p, &Data::of(&p), &xs, &mut solve_fn!(affine_lqr, s));
+    eprintln!("affine, lqr: worst cost error {cost:e}, first input {input:e}");
+    assert!(cost <= 1e-6 && input <= 1e-5, "{cost:e}, {input:e}");
+
+    let mut data = Data::of(&p);
+    data.c = DVector::from_column_slice(&[0.02, 0.04]);
+    s.set_affine_term(&[0.02, 0.04]);
+    let (cost, input) = against_reference(&p, &data, &xs, &mut solve_fn!(affine_lqr, s));
+    eprintln!("affine, lqr, c set at run time: worst cost error {cost:e}, first input {input:e}");
+    assert!(cost <= 1e-6 && input <= 1e-5, "{cost:e}, {input:e}");
+
+    let p = problem("fixtures/extensions/affine_soft_open_loop.toml");
+    let mut s = tight!(affine_soft, 1e-9);
+    let (cost, input) = against_reference(&p, &Data::of(&p), &xs, &mut solve_fn!(affine_soft, s));
+    eprintln!("affine and soft, open loop: worst cost error {cost:e}, first input {input:e}");
+    assert!(cost <= 1e-6 && input <= 1e-5, "{cost:e}, {input:e}");
+}
+
+#[test]
+fn an_affine_push_beyond_the_inputs_is_certified_infeasible() {
+    // c adds 0.5 to the speed each step, the force at most 0.2: the speed limit must break
+    // within a few steps from rest. The box certificate has to count c to see it.
+    let p = problem("fixtures/double_integrator_affine.toml");
+    let mut data = Data::of(&p);
+    data.c = DVector::from_column_slice(&[0.0, 0.5]);
+    let mut s = affine_lqr::Solver::new();
+    s.set_affine_term(&[0.0, 0.5]);
+    for x0 in [[0.0, 0.0], [0.5, -0.5], [-0.3, 0.2]] {
+        assert!(
+            sparse::solve(&p, &data, &x0).is_none(),
+            "clarabel solved {x0:?}"
+        );
+        let info = s.solve(&x0).unwrap();
+        assert_eq!(
+            info.status,
+            affine_lqr::Status::PrimalInfeasible,
+            "from {x0:?}: {info:?}"
+        );
+    }
+}
+
+#[test]
+fn a_push_that_makes_a_state_feasible_is_counted_by_the_certificate() {
+    // From a speed of 1.2 to 1.32 the limit of 1 is out of reach without c, but c = -0.15 per
+    // step brings it back within the force: feasible, and no certificate may say otherwise.
+    let p = problem("fixtures/double_integrator_affine.toml");
+    let mut data = Data::of(&p);
+    data.c = DVector::from_column_slice(&[0.0, -0.15]);
+    let mut s = tight!(affine_lqr, 1e-9);
+    // Without the finish ADMM itself must get there, certificate checks on the way included.
+    s.settings_mut().polish = false;
+    s.set_affine_term(&[0.0, -0.15]);
+    let xs: Vec<[f64; 2]> = (0..9)
+        .map(|i| [0.1 * i as f64 - 0.4, 1.2 + 0.015 * i as f64])
+        .collect();
+    let (cost, input) = against_reference(&p, &data, &xs, &mut solve_fn!(affine_lqr, s));
+    assert!(cost <= 1e-6 && input <= 1e-5, "{cost:e}, {input:e}");
+}
+
+#[test]
+fn a_non_finite_affine_term_is_refused() {
+    let mut s = affine_lqr::Solver::new();
+    s.set_affine_term(&[f64::NAN, 0.0]);
+    assert_eq!(
+        s.solve(&[0.0, 0.0]),
+        Err(affine_lqr::SolveError::NonFiniteAffineTerm)
+    );
+    s.set_affine_term(&[0.0, 0.0]);
+    assert!(s.solve(&[0.0, 0.0]).is_ok());
+}
