@@ -125,7 +125,7 @@ fn soft_bounds_match_the_problem_with_slacks() {
 
 #[test]
 fn a_soft_bound_never_makes_the_qp_infeasible() {
-    let (mut infeasible, mut violated) = (0, 0.0f64);
+    let (mut infeasible, mut violated, mut polished) = (0, 0.0f64, 0);
     let p = problem("fixtures/double_integrator_soft.toml");
     let mut s = soft::Solver::new();
     let mut h = hard::Solver::new();
@@ -135,13 +135,17 @@ fn a_soft_bound_never_makes_the_qp_infeasible() {
         let hard_status = h.solve(&x0).unwrap().status;
         if hard_status == hard::Status::PrimalInfeasible {
             infeasible += 1;
+            polished += usize::from(info.polished);
             let xs = sparse::simulate(&p, &Data::of(&p), &x0, s.inputs().as_flattened());
             violated = violated.max(xs.iter().map(|x| x[1].abs() - 1.0).fold(0.0, f64::max));
         }
     }
     eprintln!(
-        "{infeasible} of 40 states infeasible with the hard limit, all solved soft (worst speed excess {violated:.3})"
+        "{infeasible} of 40 states infeasible with the hard limit, all solved soft (worst speed \
+         excess {violated:.3}), {polished} of those by the exact finish"
     );
+    // The finish takes soft rows beyond their bounds as well.
+    assert!(polished > 0);
     assert!(
         infeasible >= 5,
         "the states should test the certificate: {infeasible}"

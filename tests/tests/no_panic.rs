@@ -19,6 +19,10 @@ mod eigen_solver {
     // The eigenbasis KKT back end (continuous rho, the finish through the basis).
     mpcgen_macros::mpc_solver!("../generated-example/eigen/quad.toml");
 }
+mod soft_solver {
+    // Soft bounds: their z step, and the finish with rows beyond their bounds.
+    mpcgen_macros::mpc_solver!("../generated-example/soft/quad_soft_altitude.toml");
+}
 mod small {
     // Straight-line triangular solves (few variables) instead of table loops.
     mpcgen_macros::mpc_solver!("fixtures/oscillator.toml");
@@ -77,6 +81,7 @@ proven!(f64_checked, f64_solver);
 proven!(f32_checked, f32_solver);
 proven!(f32_lqr_checked, f32_lqr_solver);
 proven!(eigen_checked, eigen_solver);
+proven!(soft_checked, soft_solver);
 proven!(small_checked, small);
 
 #[test]

@@ -132,8 +132,8 @@ fn extensions(plan: &Plan) -> Vec<String> {
             .filter_map(|(i, w)| w.map(|(w1, w2)| format!("state {i}: w1 = {w1}, w2 = {w2}")))
             .collect();
         let finish = if plan.exact.is_some() {
-            " The exact finish handles only answers that meet the soft bounds: where one is \
-             violated the solve ends with ADMM's answer (`polished` false)."
+            " The exact finish takes a soft row either at its bound (its multiplier within \
+             w1) or beyond it, where the multiplier is the penalty's slope `w1 + 2 w2 e`."
         } else {
             ""
         };

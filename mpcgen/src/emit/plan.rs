@@ -93,11 +93,10 @@ impl<'a> Plan<'a> {
             kept: Kept {
                 states: condensed.kept_states.clone(),
             },
-            exact: p
-                .ladder
-                .exact
-                .as_ref()
-                .map(|f| Exact::new(f, condensed.n_vars, s.max_active as usize)),
+            exact: p.ladder.exact.as_ref().map(|f| {
+                let soft = problem.horizon * problem.soft.iter().flatten().count();
+                Exact::new(f, condensed.n_vars, soft, s.max_active as usize)
+            }),
             affine: problem.c.is_some(),
             soft: (!problem.soft.is_empty()).then(|| Soft {
                 weights: condensed

@@ -30,21 +30,22 @@ pub(super) const REPAIRS: usize = 16;
 pub(super) struct Exact<'a> {
     /// `L` with `L L' = 2H`, or `None` when the finish solves through the eigenbasis.
     pub factor: Option<&'a DMatrix<f64>>,
-    /// The bound on the active set, at most `NV` (more rows than variables are dependent).
+    /// The bound on the active set, at most `NV` plus the soft rows (more equality rows than
+    /// variables are dependent; a soft row beyond its bound is no equality row).
     pub max_active: usize,
 }
 
 impl<'a> Exact<'a> {
-    /// The finish the ladder stage prepared, for `n` variables and at most `max_active` rows
-    /// (`solver.max_active`).
-    pub fn new(finish: &'a Finish, n: usize, max_active: usize) -> Self {
+    /// The finish the ladder stage prepared, for `n` variables, `soft` soft rows and at most
+    /// `max_active` rows (`solver.max_active`).
+    pub fn new(finish: &'a Finish, n: usize, soft: usize, max_active: usize) -> Self {
         let factor = match finish {
             Finish::Factor(l, _) => Some(l),
             Finish::Basis => None,
         };
         Self {
             factor,
-            max_active: max_active.min(n),
+            max_active: max_active.min(n + soft),
         }
     }
 }
@@ -134,6 +135,130 @@ pub(super) fn calls(plan: &Plan) -> (TokenStream, TokenStream) {
     )
 }
 
+/// What the finish does differently where some bounds are soft, as code spliced into
+/// `polish` and `solve_on` (nothing without soft bounds).
+///
+/// A soft row of the guess is either at its bound, an equality row whose multiplier must stay
+/// within `w1` (the slope of the penalty there), or beyond it (`beyond`), where its multiplier
+/// is the penalty's slope `+-(w1 + 2 w2 e)` at the violation `e`: the `w1` part is a known force
+/// `+-w1 c_i`, folded into `q`, and the rest `mu = +-2 w2 e` solves the row
+/// `c_i'U = b_i + mu / (2 w2)`, which adds `1 / (2 w2)` to its diagonal of the small system
+/// (with `w2 = 0`, `mu = 0` and the row drops out). A row at its bound whose multiplier exceeds
+/// `w1` goes beyond; a row beyond whose violation turns negative comes back, each a repair.
+#[derive(Default)]
+struct SoftFinish {
+    beyond_init: TokenStream,
+    beyond_param: TokenStream,
+    beyond_arg: TokenStream,
+    modes: TokenStream,
+    skip_beyond: TokenStream,
+    z_row: TokenStream,
+    fold: TokenStream,
+    compliance: TokenStream,
+    total: TokenStream,
+}
+
+fn soft_finish(plan: &Plan) -> SoftFinish {
+    if plan.soft.is_none() {
+        return SoftFinish {
+            z_row: quote!(clamp(cu[i], self.lo[i], self.hi[i])),
+            ..SoftFinish::default()
+        };
+    }
+    let beyond_of = quote!(beyond.get(row).copied().unwrap_or(false));
+    SoftFinish {
+        // A violated soft row's multiplier is above w1 (the z step makes it so), a hard row's
+        // w1 is infinite.
+        beyond_init: quote! {
+            let mut beyond = [false; NC];
+            for (i, b) in beyond.iter_mut().enumerate() {
+                *b = abs(self.y[i]) > soft_weights(i).0;
+            }
+        },
+        beyond_param: quote!(, beyond: &[bool; NC]),
+        beyond_arg: quote!(, &beyond),
+        modes: quote! {
+            let mut switched = false;
+            for a in 0..k {
+                let row = set.rows[a];
+                let w1 = soft_weights(row).0;
+                let (Some(&c), Some(&lo), Some(&hi), Some(b)) =
+                    (cu.get(row), self.lo.get(row), self.hi.get(row), beyond.get_mut(row))
+                else {
+                    return None;
+                };
+                if !(w1 < Real::INFINITY) {
+                    continue;
+                }
+                let excess = if set.upper[a] { c - hi } else { lo - c };
+                if *b && excess < -POLISH_TOL * (1.0 + abs(c)) {
+                    *b = false;
+                    switched = true;
+                } else if !*b && abs(lambda[a]) > w1 * (1.0 + POLISH_TOL) {
+                    *b = true;
+                    switched = true;
+                }
+            }
+            if switched {
+                continue;
+            }
+        },
+        skip_beyond: quote! {
+            if #beyond_of {
+                continue;
+            }
+        },
+        z_row: quote! {
+            if beyond[i] && set.contains(i) {
+                cu[i]
+            } else {
+                clamp(cu[i], self.lo[i], self.hi[i])
+            }
+        },
+        fold: quote! {
+            for a in 0..k {
+                let row = set.rows[a];
+                if #beyond_of {
+                    let w1 = soft_weights(row).0;
+                    let force = if set.upper[a] { w1 } else { -w1 };
+                    for (t, m) in w.as_flattened_mut().iter_mut().zip(self.columns[a].as_flattened()) {
+                        *t += force * *m;
+                    }
+                }
+            }
+        },
+        compliance: quote! {
+            for a in 0..k {
+                let row = set.rows[a];
+                if #beyond_of {
+                    let w2x2 = soft_weights(row).1;
+                    if w2x2 > 0.0 {
+                        self.gram[a][a] += 1.0 / w2x2;
+                    } else {
+                        for c in 0..a {
+                            self.gram[a][c] = 0.0;
+                        }
+                        for b in a + 1..k {
+                            self.gram[b][a] = 0.0;
+                        }
+                        self.gram[a][a] = 1.0;
+                        lambda[a] = 0.0;
+                    }
+                }
+            }
+        },
+        total: quote! {
+            for a in 0..k {
+                let row = set.rows[a];
+                if #beyond_of {
+                    let w1 = soft_weights(row).0;
+                    lambda[a] += if set.upper[a] { w1 } else { -w1 };
+                }
+            }
+        },
+    }
+}
+
 /// The constants, the schedule and `Solver::polish`.
 pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
     let Some(exact) = &plan.exact else {
@@ -189,18 +314,17 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
             }
         },
     };
-    // A soft row's multiplier is the slope of its penalty: at most w1 while the bound holds.
-    // Past it the answer violates the bound, which a finish on equality rows cannot give;
-    // ADMM's own answer stands.
-    let soft_check = plan.soft.as_ref().map(|_| {
-        quote! {
-            for a in 0..k {
-                if abs(lambda[a]) > soft_weights(set.rows[a]).0 * (1.0 + POLISH_TOL) {
-                    return None;
-                }
-            }
-        }
-    });
+    let SoftFinish {
+        beyond_init,
+        beyond_param,
+        beyond_arg,
+        modes,
+        skip_beyond,
+        z_row,
+        fold,
+        compliance,
+        total,
+    } = soft_finish(plan);
     let inv_rho = super::penalty::inv_rho(plan);
     let algebra = runtime::exact(&plan.problem.locations.r.file)?;
     let half = half(quote!(w));
@@ -302,12 +426,13 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
             /// has more than [`MAX_ACTIVE`] or dependent rows. Stationarity
             /// `2H U + q + C'y = 0` holds by construction.
             fn polish(&mut self, mut set: Active) -> Option<Real> {
+                #beyond_init
                 for _ in 0..=POLISH_REPAIRS {
-                    let (u, lambda) = self.solve_on(&set)?;
+                    let (u, lambda) = self.solve_on(&set #beyond_arg)?;
                     let mut cu = [0.0; NC];
                     c_mul(&u, &mut cu);
                     let k = set.len();
-                    #soft_check
+                    #modes
                     let mut largest: Real = 0.0;
                     for &l in lambda.iter().take(k) {
                         largest = if abs(l) > largest { abs(l) } else { largest };
@@ -324,6 +449,7 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
                     // Active rows at their bounds (else the multipliers are not the answer's).
                     for a in 0..k {
                         let row = set.rows[a];
+                        #skip_beyond
                         let (Some(&c), Some(&lo), Some(&hi)) =
                             (cu.get(row), self.lo.get(row), self.hi.get(row))
                         else {
@@ -337,7 +463,7 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
                     let (mut primal, mut worst_row, mut joining) = (0.0, 0.0, NC);
                     let mut z = [0.0; NC];
                     for i in 0..NC {
-                        z[i] = clamp(cu[i], self.lo[i], self.hi[i]);
+                        z[i] = #z_row;
                         let r = cu[i] - z[i];
                         if r.is_nan() {
                             return None;
@@ -382,7 +508,7 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
             }
 
             #solve_doc
-            fn solve_on(&mut self, set: &Active) -> Option<([[Real; NU]; HORIZON], [Real; MAX_ACTIVE])> {
+            fn solve_on(&mut self, set: &Active #beyond_param) -> Option<([[Real; NU]; HORIZON], [Real; MAX_ACTIVE])> {
                 let k = set.len();
                 for (column, &row) in self.columns.iter_mut().zip(&set.rows).take(k) {
                     #column
@@ -390,6 +516,7 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
                 // w = L^-1 q (or V'q), then the multipliers, then U = -L^-T (w + M_A lambda).
                 let mut w = self.q;
                 #half
+                #fold
                 let mut lambda = [0.0; MAX_ACTIVE];
                 for a in 0..k {
                     let ma = self.columns[a].as_flattened();
@@ -400,6 +527,7 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
                     let at = if set.upper[a] { self.hi.get(row) } else { self.lo.get(row) };
                     lambda[a] = -at.copied().unwrap_or(0.0) - dot(ma, w.as_flattened());
                 }
+                #compliance
                 if !solve_gram(&mut self.gram, &mut lambda, k) {
                     return None;
                 }
@@ -414,6 +542,7 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
                 for (v, t) in u.as_flattened_mut().iter_mut().zip(w.as_flattened()) {
                     *v = -*t;
                 }
+                #total
                 Some((u, lambda))
             }
         }
