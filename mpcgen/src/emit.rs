@@ -12,6 +12,7 @@ mod api;
 mod certificate;
 mod consts;
 mod costs;
+mod data;
 mod docs;
 mod iteration;
 mod kkt;
@@ -67,6 +68,7 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
         products::items(&plan),
         kkt::items(&plan)?,
         runtime::scalar(&p.problem.locations.r.file)?,
+        data::helpers(&plan),
         match plan.soft {
             Some(_) => runtime::soft(&p.problem.locations.r.file)?,
             None => TokenStream::new(),

@@ -32,6 +32,21 @@ pub struct Spec {
     /// `[solver]`: ADMM settings.
     #[serde(default)]
     pub solver: SolverSpec,
+    /// `[runtime]`: which data beyond `x0` and the references the solver takes at run time.
+    #[serde(default)]
+    pub runtime: RuntimeSpec,
+}
+
+/// `[runtime]`; every key optional, false by default (each costs memory or time).
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RuntimeSpec {
+    /// References per stage: `set_state_reference_trajectory`, `set_input_reference_trajectory`.
+    pub trajectories: Option<bool>,
+    /// Bounds set at run time: `set_input_bounds`, `set_state_bounds`.
+    pub bounds: Option<bool>,
+    /// `predicted_states()`: the states the last plan leads to.
+    pub predicted_states: Option<bool>,
 }
 
 /// `[model]`.

@@ -101,6 +101,22 @@ fn extensions(p: &Prepared) -> Vec<(&'static str, String)> {
             ),
         ));
     }
+    let runtime = problem.runtime;
+    let names = [
+        (runtime.trajectories, "reference trajectories"),
+        (runtime.bounds, "bounds"),
+        (runtime.predicted_states, "predicted states"),
+    ];
+    let data: Vec<&str> = names.iter().filter(|n| n.0).map(|n| n.1).collect();
+    if !data.is_empty() {
+        let mut plain = p.clone();
+        plain.problem.runtime = crate::validate::Runtime::default();
+        let extra = crate::emit::costs(p).solver_bytes - crate::emit::costs(&plain).solver_bytes;
+        out.push((
+            "run-time data",
+            format!("{}: {extra} bytes per Solver", data.join(", ")),
+        ));
+    }
     if !problem.soft.is_empty() {
         let soft: Vec<String> = (0..problem.nx())
             .filter_map(|i| problem.soft[i].map(|(w1, w2)| format!("{i} (w1 = {w1}, w2 = {w2})")))

@@ -78,6 +78,8 @@ pub struct Problem {
     pub soft: Vec<Option<(f64, f64)>>,
     /// Solver settings with defaults filled in.
     pub settings: Settings,
+    /// The run-time data the solver takes (`[runtime]`).
+    pub runtime: Runtime,
     /// Places in the file that later stages may need to point at.
     pub locations: Locations,
 }
@@ -91,6 +93,18 @@ impl Problem {
     pub fn nu(&self) -> usize {
         self.b.ncols()
     }
+}
+
+/// `[runtime]` with its defaults: which setters and getters beyond the basic ones the solver
+/// has.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Runtime {
+    /// References per stage (`set_state_reference_trajectory`, `set_input_reference_trajectory`).
+    pub trajectories: bool,
+    /// Bounds changeable at run time (`set_input_bounds`, `set_state_bounds`).
+    pub bounds: bool,
+    /// `predicted_states()`.
+    pub predicted_states: bool,
 }
 
 /// The origin of the terminal weight.
@@ -353,6 +367,11 @@ pub fn validate(spec: &Spec, source: &str, file: &str) -> Result<Problem, Error>
             c: affine?,
             soft: soft?,
             settings: settings?,
+            runtime: Runtime {
+                trajectories: spec.runtime.trajectories.unwrap_or(false),
+                bounds: spec.runtime.bounds.unwrap_or(false),
+                predicted_states: spec.runtime.predicted_states.unwrap_or(false),
+            },
             locations,
         })
     };

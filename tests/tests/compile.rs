@@ -79,6 +79,10 @@ exercise!(
     double_integrator_affine,
     "fixtures/double_integrator_affine.toml"
 );
+exercise!(
+    double_integrator_runtime,
+    "fixtures/double_integrator_runtime.toml"
+);
 exercise!(quadcopter, "../generated-example/quad.toml");
 exercise!(
     quadcopter_eigen,

@@ -105,6 +105,10 @@ fixture!(
     double_integrator_affine,
     "fixtures/double_integrator_affine.toml"
 );
+fixture!(
+    double_integrator_runtime,
+    "fixtures/double_integrator_runtime.toml"
+);
 fixture!(oscillator, "fixtures/oscillator.toml");
 fixture!(references, "fixtures/references.toml");
 fixture!(relaxed_fixed_rho, "fixtures/relaxed_fixed_rho.toml");

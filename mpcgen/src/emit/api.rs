@@ -213,8 +213,7 @@ pub(super) fn types(plan: &Plan) -> TokenStream {
 
 /// The `SolveError` variants and their messages that only some problems have.
 fn extra_errors(plan: &Plan) -> (TokenStream, TokenStream) {
-    let mut variants = TokenStream::new();
-    let mut messages = TokenStream::new();
+    let (mut variants, mut messages) = super::data::errors(plan);
     if plan.affine {
         variants.extend(quote! {
             /// The affine term set at run time has a NaN or infinite entry.
@@ -233,6 +232,8 @@ pub(super) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) -> TokenS
     let (balancing, adapt) = super::stopping::adapt_calls(plan);
     let rho = super::penalty::value(plan);
     let (polishing, polish) = super::polish::calls(plan);
+    let references_finite = super::data::references_finite(plan);
+    let keep_state = super::data::keep_state(plan);
     let affine_check = plan.affine.then(|| {
         quote! {
             if !self.c.iter().all(|v| v.is_finite()) {
@@ -272,7 +273,7 @@ pub(super) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) -> TokenS
                 if !x0.iter().all(|v| v.is_finite()) {
                     return Err(SolveError::NonFiniteState);
                 }
-                if !self.x_ref.iter().chain(self.u_ref.iter()).all(|v| v.is_finite()) {
+                if !#references_finite {
                     return Err(SolveError::NonFiniteReference);
                 }
                 if !self.settings.is_valid() {
@@ -320,6 +321,7 @@ pub(super) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) -> TokenS
                 if !self.publish(x0) {
                     status = Status::NonFinite;
                 }
+                #keep_state
                 self.warm = status == Status::Solved;
                 Ok(Info {
                     status,
@@ -337,6 +339,13 @@ pub(super) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) -> TokenS
 /// The getters and setters, and the bookkeeping `solve` calls at its ends.
 pub(super) fn accessors(plan: &Plan) -> TokenStream {
     let penalty = super::penalty::methods(plan);
+    let data = super::data::methods(plan);
+    let super::data::Access {
+        u_ref,
+        input_lo,
+        input_hi,
+        ..
+    } = super::data::Access::of(plan);
     let affine = plan.affine.then(|| {
         quote! {
             /// Changes the affine term `c` of the dynamics `x+ = A x + B u + c` for the
@@ -376,18 +385,7 @@ pub(super) fn accessors(plan: &Plan) -> TokenStream {
                 &self.y
             }
 
-            /// Changes the state reference for the following solves.
-            #[inline]
-            pub fn set_state_reference(&mut self, x_ref: &[Real; NX]) {
-                self.x_ref = *x_ref;
-            }
-
-            /// Changes the input reference for the following solves.
-            #[inline]
-            pub fn set_input_reference(&mut self, u_ref: &[Real; NU]) {
-                self.u_ref = *u_ref;
-                self.r2u = r2_mul(u_ref);
-            }
+            #data
 
             #affine
 
@@ -409,8 +407,8 @@ pub(super) fn accessors(plan: &Plan) -> TokenStream {
                 let finite = plan.as_flattened().iter().all(|v| v.is_finite());
                 for k in 0..HORIZON {
                     for j in 0..NU {
-                        let v = if finite { plan[k][j] } else { self.u_ref[j] };
-                        self.out[k][j] = clamp(v, LO_INIT[k * NU + j], HI_INIT[k * NU + j]);
+                        let v = if finite { plan[k][j] } else { #u_ref[j] };
+                        self.out[k][j] = clamp(v, #input_lo, #input_hi);
                     }
                 }
                 finite

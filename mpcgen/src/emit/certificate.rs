@@ -84,10 +84,14 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
 /// The certificate for bounded inputs.
 fn box_certificate(plan: &Plan) -> TokenStream {
     let mut rows = plan.kept.each(|row, state, s| {
+        let (lo, hi) = (
+            super::data::Access::state_lo(plan, s),
+            super::data::Access::state_hi(plan, s),
+        );
         quote! {
             let d = dy[#row];
             lam[#state] += d;
-            support += support_of(d, X_LO[#s], X_HI[#s]);
+            support += support_of(d, #lo, #hi);
         }
     });
     // The affine term's share of the free response: `lam` here is the adjoint state of the
@@ -99,8 +103,11 @@ fn box_certificate(plan: &Plan) -> TokenStream {
             }
         });
     }
+    let super::data::Access {
+        input_lo, input_hi, ..
+    } = super::data::Access::of(plan);
     let least = quote! {
-        least += if g[j] > 0.0 { g[j] * LO_INIT[k * NU + j] } else { g[j] * HI_INIT[k * NU + j] };
+        least += if g[j] > 0.0 { g[j] * #input_lo } else { g[j] * #input_hi };
     };
     let pass = super::products::adjoint_pass(plan, &rows, &least);
     quote! {

@@ -123,6 +123,27 @@ fn extensions(plan: &Plan) -> Vec<String> {
                 .to_owned(),
         );
     }
+    let runtime = plan.problem.runtime;
+    let mut data = Vec::new();
+    if runtime.trajectories {
+        data.push(
+            "references per stage (`set_state_reference_trajectory` for `x_1 .. x_N`, \
+             `set_input_reference_trajectory` for `u_0 .. u_(N-1)`; `X_ref` and `U_ref` below \
+             are then stacked per stage)",
+        );
+    }
+    if runtime.bounds {
+        data.push(
+            "bounds set at run time (`set_input_bounds`, `set_state_bounds`; a state without \
+             a row, its bounds infinite in the problem file, cannot be given finite ones)",
+        );
+    }
+    if runtime.predicted_states {
+        data.push("the predicted states of each plan (`predicted_states`)");
+    }
+    if !data.is_empty() {
+        out.push(format!("Run-time data: {}.", data.join("; ")));
+    }
     if let Some(soft) = &plan.soft {
         let states: Vec<String> = plan
             .condensed

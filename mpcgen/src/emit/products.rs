@@ -23,6 +23,12 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
     // The open loop and the closed loop side by side: the input of stage k in `c_mul`, the
     // product's doc, `T'`, and the plan's inputs.
     let affine = plan.add_affine(quote!(x));
+    let feedforward = super::data::Access::of(plan).feedforward;
+    let stage_loop = if plan.problem.runtime.trajectories {
+        quote!((k, stage) in plan.iter_mut().enumerate())
+    } else {
+        quote!(stage in plan.iter_mut())
+    };
     let (input, c_doc, closed_loop, planned) = match plan.gain {
         None => (
             quote!(let uk = u[k];),
@@ -52,10 +58,10 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
                 fn planned_inputs(&self, x0: &[Real; NX]) -> [[Real; NU]; HORIZON] {
                     let mut plan = self.u;
                     let mut x = *x0;
-                    for stage in plan.iter_mut() {
+                    for #stage_loop {
                         let fb = nk_mul(&x);
                         for j in 0..NU {
-                            stage[j] += fb[j] + self.feedforward[j];
+                            stage[j] += fb[j] + #feedforward[j];
                         }
                         x = predict(&x, stage);
                         #affine

@@ -22,12 +22,46 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
     // Open loop and feedback side by side: what starts the pass, what each stage adds, the
     // kept rows' offsets, and the last step to v.
     let (affine_f, affine_o) = (plan.add_affine(quote!(xf)), plan.add_affine(quote!(xo)));
+    let super::data::Access {
+        x_ref,
+        r2u,
+        feedforward,
+        input_lo,
+        input_hi,
+        ..
+    } = super::data::Access::of(plan);
+    // Bounds set at run time: the open loop's input rows too are this solve's.
+    let input_rows = plan.problem.runtime.bounds.then(|| {
+        quote! {
+            self.lo[k * NU + j] = #input_lo;
+            self.hi[k * NU + j] = #input_hi;
+        }
+    });
+    // With references per stage each stage has its feedforward; `x_0`'s reference is `x_1`'s.
+    let feedforward_pass = if plan.problem.runtime.trajectories {
+        quote! {
+            for k in 0..HORIZON {
+                let kr = nk_mul(&self.x_ref[if k > 0 { k - 1 } else { 0 }]);
+                for j in 0..NU {
+                    self.feedforward[k][j] = self.u_ref[k][j] - kr[j];
+                }
+            }
+        }
+    } else {
+        quote! {
+            let kr = nk_mul(&self.x_ref);
+            for j in 0..NU {
+                self.feedforward[j] = self.u_ref[j] - kr[j];
+            }
+        }
+    };
     let (start, stage, offset, to_v) = match plan.gain {
         None => (
             quote!(),
             quote! {
                 for j in 0..NU {
-                    self.q[k][j] = -self.r2u[j];
+                    self.q[k][j] = -#r2u[j];
+                    #input_rows
                 }
                 xf = a_mul(&xf);
                 #affine_f
@@ -37,22 +71,19 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
         ),
         Some(_) => (
             quote! {
-                let kr = nk_mul(&self.x_ref);
-                for j in 0..NU {
-                    self.feedforward[j] = self.u_ref[j] - kr[j];
-                }
+                #feedforward_pass
                 let mut xo = *x0;
             },
             quote! {
                 let mut uf = nk_mul(&xf);
                 for j in 0..NU {
-                    uf[j] += self.feedforward[j];
+                    uf[j] += #feedforward[j];
                 }
                 let r = r2_mul(&uf);
                 for j in 0..NU {
-                    self.lo[k * NU + j] = LO_INIT[k * NU + j] - uf[j];
-                    self.hi[k * NU + j] = HI_INIT[k * NU + j] - uf[j];
-                    self.q[k][j] = r[j] - self.r2u[j];
+                    self.lo[k * NU + j] = #input_lo - uf[j];
+                    self.hi[k * NU + j] = #input_hi - uf[j];
+                    self.q[k][j] = r[j] - #r2u[j];
                     self.offset[k * NU + j] = uf[j];
                 }
                 xf = predict(&xf, &uf);
@@ -66,9 +97,13 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
     };
     let rows = plan.kept.each(|row, state, s| {
         let offset = offset.map(|()| quote!(self.offset[#row] = xf[#state] - xo[#state];));
+        let (lo, hi) = (
+            super::data::Access::state_lo(plan, s),
+            super::data::Access::state_hi(plan, s),
+        );
         quote! {
-            self.lo[#row] = X_LO[#s] - xf[#state];
-            self.hi[#row] = X_HI[#s] - xf[#state];
+            self.lo[#row] = #lo - xf[#state];
+            self.hi[#row] = #hi - xf[#state];
             #offset
         }
     });
@@ -97,7 +132,7 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
                     #stage
                     let mut d = [0.0; NX];
                     for i in 0..NX {
-                        d[i] = xf[i] - self.x_ref[i];
+                        d[i] = xf[i] - #x_ref[i];
                     }
                     #stage_weight
                     #base

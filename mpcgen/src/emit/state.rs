@@ -15,6 +15,10 @@ pub(super) enum Ty {
     Rows,
     /// `[Real; NX]`.
     State,
+    /// `[[Real; NX]; HORIZON]`: one state per stage.
+    StateStages,
+    /// `[Real; NS]`: one value per kept state.
+    Kept,
     /// `[Real; NU]`.
     Input,
     /// `[Real; NV]`: one value per decision variable, flat.
@@ -39,6 +43,8 @@ impl Ty {
             Ty::Stages => quote!([[Real; NU]; HORIZON]),
             Ty::Rows => quote!([Real; NC]),
             Ty::State => quote!([Real; NX]),
+            Ty::StateStages => quote!([[Real; NX]; HORIZON]),
+            Ty::Kept => quote!([Real; NS]),
             Ty::Input => quote!([Real; NU]),
             Ty::Variables => quote!([Real; NV]),
             Ty::Real => quote!(Real),
@@ -55,6 +61,8 @@ impl Ty {
             Ty::Stages => quote!([[0.0; NU]; HORIZON]),
             Ty::Rows => quote!([0.0; NC]),
             Ty::State => quote!([0.0; NX]),
+            Ty::StateStages => quote!([[0.0; NX]; HORIZON]),
+            Ty::Kept => quote!([0.0; NS]),
             Ty::Input => quote!([0.0; NU]),
             Ty::Variables => quote!([0.0; NV]),
             Ty::Real => quote!(0.0),
@@ -75,6 +83,8 @@ impl Ty {
             Ty::Stages => (qp.n_vars * real, real),
             Ty::Rows => (qp.n_rows() * real, real),
             Ty::State => (plan.problem.nx() * real, real),
+            Ty::StateStages => (plan.problem.horizon * plan.problem.nx() * real, real),
+            Ty::Kept => (qp.kept_states.len() * real, real),
             Ty::Input => (plan.problem.nu() * real, real),
             Ty::Variables => (qp.n_vars * real, real),
             Ty::Real => (real, real),
@@ -102,15 +112,10 @@ pub(super) struct Field {
 #[rustfmt::skip]
 pub(super) fn fields(plan: &Plan) -> Vec<Field> {
     let (problem, lits) = (plan.problem, &plan.lits);
-    let x_ref = lits.list(problem.x_ref.iter().copied());
-    let u_ref = lits.list(problem.u_ref.iter().copied());
-    let r2u = lits.list((&problem.r * 2.0 * &problem.u_ref).iter().copied());
     let field = Field::new;
-    let mut fields = vec![
-        field("settings", Ty::Settings, "The run-time settings."),
-        field("x_ref", Ty::State, "The state reference.").init(quote!([#x_ref])),
-        field("u_ref", Ty::Input, "The input reference.").init(quote!([#u_ref])),
-        field("r2u", Ty::Input, "`2 R u_ref`, kept up to date by `set_input_reference`.").init(quote!([#r2u])),
+    let mut fields = vec![field("settings", Ty::Settings, "The run-time settings.")];
+    fields.extend(super::data::reference_fields(plan));
+    fields.extend([
         field("u", Ty::Stages, "The decision variable `U` (or `V` with feedback).").cold(),
         field("out", Ty::Stages, "The last solve's inputs within their bounds: what `inputs` returns."),
         field("ut", Ty::Stages, "`U~`, the KKT solution of the iteration (its right-hand side before)."),
@@ -123,7 +128,7 @@ pub(super) fn fields(plan: &Plan) -> Vec<Field> {
         field("zt", Ty::Rows, "`z~ = C U~`."),
         field("lo", Ty::Rows, "Lower bounds of the rows for this solve's x0.").init(quote!(LO_INIT)),
         field("hi", Ty::Rows, "Upper bounds of the rows for this solve's x0.").init(quote!(HI_INIT)),
-    ];
+    ]);
     if let Some(c) = &problem.c {
         let c = lits.list(c.iter().copied());
         fields.push(field("c", Ty::State, "The affine term `c` of the dynamics, kept up to date by `set_affine_term`.").init(quote!([#c])));
@@ -131,11 +136,12 @@ pub(super) fn fields(plan: &Plan) -> Vec<Field> {
     if plan.gain.is_some() {
         fields.extend([
             field("offset", Ty::Rows, "`C U_free`: the open-loop rows of the free input, by which this form's rows differ from those of the QP in the inputs."),
-            field("feedforward", Ty::Input, "`u_ref + K x_ref`, the input the feedback adds to `v_k - K x_k`."),
+            super::data::feedforward_field(plan),
         ]);
     }
     fields.extend(super::polish::fields(plan));
     fields.extend(super::penalty::fields(plan.kkt == super::plan::Kkt::Eigen));
+    fields.extend(super::data::other_fields(plan));
     fields.extend([
         field("warm", Ty::Flag, "Whether the last solve ended `Solved`, so that a warm start may use it."),
     ]);
