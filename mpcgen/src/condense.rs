@@ -56,17 +56,20 @@ pub struct Condensed {
     pub upper: DVector<f64>,
     /// Condition number of `H` (ratio of its extreme eigenvalues).
     pub h_condition: f64,
+    /// Rows of the input rates `u_k - u_(k-1)`, after the state rows: `n` when the file
+    /// bounds a rate, else 0.
+    pub rate_rows: usize,
 }
 
 impl Condensed {
-    /// Number of constraint rows `m = n + m_x`.
+    /// Number of constraint rows `m = n + m_x + m_r`.
     pub fn n_rows(&self) -> usize {
         self.lower.len()
     }
 
     /// Number of state rows kept, `m_x = N * kept_states.len()`.
     pub fn state_rows(&self) -> usize {
-        self.n_rows() - self.n_vars
+        self.n_rows() - self.n_vars - self.rate_rows
     }
 }
 
@@ -94,6 +97,14 @@ pub fn condense(p: &Problem) -> Result<Condensed, Error> {
         ],
     );
     let (lower, upper) = bound_vectors(p, &kept_states);
+    let (mut h, mut ctc) = (h, ctc);
+    let rates = rate_map(p);
+    if let Some(r_delta) = &p.r_delta {
+        h += rates.transpose() * block_diagonal(r_delta, p.horizon) * &rates;
+    }
+    if p.rate_rows() {
+        ctc += rates.transpose() * &rates;
+    }
 
     if h.iter().chain(ctc.iter()).any(|x| !x.is_finite()) {
         return Err(p
@@ -120,7 +131,46 @@ pub fn condense(p: &Problem) -> Result<Condensed, Error> {
         lower,
         upper,
         h_condition: hi / lo,
+        rate_rows: if p.rate_rows() { p.nu() * p.horizon } else { 0 },
     })
+}
+
+/// `D T`: the input rates `u_k - u_(k-1)` (with `u_(-1) = 0`) of the decision variable, for
+/// x0 = 0. `T` maps `V` to the inputs (the identity without feedback); it is `n x n`, small
+/// next to the recursions' work, so it is formed by simulation.
+fn rate_map(p: &Problem) -> DMatrix<f64> {
+    let (nu, horizon) = (p.nu(), p.horizon);
+    let n = nu * horizon;
+    let mut t = DMatrix::<f64>::identity(n, n);
+    if let Some(gain) = &p.gain {
+        let a_k = &p.a - &p.b * gain;
+        for j in 0..horizon {
+            // The response to v_j = I: x_(j+1) = B, then the closed loop.
+            let mut x = p.b.clone();
+            for k in j + 1..horizon {
+                t.view_mut((k * nu, j * nu), (nu, nu))
+                    .copy_from(&(-(gain * &x)));
+                x = &a_k * &x;
+            }
+        }
+    }
+    let mut rates = t.clone();
+    for k in 1..horizon {
+        let previous = t.rows((k - 1) * nu, nu).into_owned();
+        let mut rows = rates.rows_mut(k * nu, nu);
+        rows -= previous;
+    }
+    rates
+}
+
+/// `blkdiag(w, ..., w)` with `stages` blocks.
+fn block_diagonal(w: &DMatrix<f64>, stages: usize) -> DMatrix<f64> {
+    let d = w.nrows();
+    let mut out = DMatrix::zeros(d * stages, d * stages);
+    for k in 0..stages {
+        out.view_mut((k * d, k * d), (d, d)).copy_from(w);
+    }
+    out
 }
 
 /// The weights of one quadratic form `sum_k x_k' W_k x_k + u_k' R u_k` of the prediction
@@ -200,7 +250,8 @@ fn kept_states(p: &Problem) -> Vec<usize> {
 /// states' at every stage.
 fn bound_vectors(p: &Problem, kept: &[usize]) -> (DVector<f64>, DVector<f64>) {
     let (nu, horizon) = (p.nu(), p.horizon);
-    let rows = nu * horizon + kept.len() * horizon;
+    let rates = if p.rate_rows() { nu * horizon } else { 0 };
+    let rows = nu * horizon + kept.len() * horizon + rates;
     let (mut lower, mut upper) = (DVector::zeros(rows), DVector::zeros(rows));
     for k in 0..horizon {
         for j in 0..nu {
@@ -211,6 +262,13 @@ fn bound_vectors(p: &Problem, kept: &[usize]) -> (DVector<f64>, DVector<f64>) {
             let row = nu * horizon + k * kept.len() + s;
             lower[row] = p.x_min[i];
             upper[row] = p.x_max[i];
+        }
+        if rates > 0 {
+            for j in 0..nu {
+                let row = nu * horizon + kept.len() * horizon + k * nu + j;
+                lower[row] = p.du_min[j];
+                upper[row] = p.du_max[j];
+            }
         }
     }
     (lower, upper)
@@ -244,6 +302,10 @@ pub struct DenseQp {
     pub lower: DVector<f64>,
     /// Upper bounds of `C V` for x0 = 0 (m).
     pub upper: DVector<f64>,
+    /// `q`'s part from the previous input `u_(-1)` (n x nu), through `R_delta`.
+    pub q_from_u_prev: DMatrix<f64>,
+    /// The rows' shift by `u_(-1)` (m x nu): the first rate rows, `u_0 - u_(-1)`.
+    pub rows_from_u_prev: DMatrix<f64>,
 }
 
 impl DenseQp {
@@ -295,10 +357,30 @@ impl DenseQp {
 
         let gt_qbar = gamma.transpose() * &qbar;
         let tt_rbar = t.transpose() * &rbar;
-        let h = &gt_qbar * &gamma + &tt_rbar * &t;
+        // The rates u_k - u_(k-1) of U = S x0 + T V, u_(-1) apart: D T and D S.
+        let difference = |m: &DMatrix<f64>| {
+            let mut d = m.clone();
+            for k in 1..horizon {
+                let previous = m.rows((k - 1) * nu, nu).into_owned();
+                let mut rows = d.rows_mut(k * nu, nu);
+                rows -= previous;
+            }
+            d
+        };
+        let (dt, ds) = (difference(&t), difference(&s));
+        let mut first = DMatrix::zeros(n_vars, nu);
+        first.view_mut((0, 0), (nu, nu)).fill_with_identity();
+        let mut h = &gt_qbar * &gamma + &tt_rbar * &t;
+        let mut q_from_x0 = (&gt_qbar * &phi + &tt_rbar * &s) * 2.0;
+        let mut q_from_u_prev = DMatrix::zeros(n_vars, nu);
+        if let Some(r_delta) = &p.r_delta {
+            let dtt_rd = dt.transpose() * block_diagonal(r_delta, horizon);
+            h += &dtt_rd * &dt;
+            q_from_x0 += &dtt_rd * &ds * 2.0;
+            q_from_u_prev = &dtt_rd * &first * -2.0;
+        }
         let h = (&h + h.transpose()) * 0.5;
 
-        let q_from_x0 = (&gt_qbar * &phi + &tt_rbar * &s) * 2.0;
         let stack_x =
             DMatrix::from_fn(nx * horizon, nx, |r, c| if r % nx == c { 1.0 } else { 0.0 });
         let stack_u = DMatrix::from_fn(n_vars, nu, |r, c| if r % nu == c { 1.0 } else { 0.0 });
@@ -307,6 +389,7 @@ impl DenseQp {
 
         let kept = kept_states(p);
         let (lower, upper) = bound_vectors(p, &kept);
+        let mut rows_from_u_prev = DMatrix::zeros(lower.len(), nu);
         let mut c = DMatrix::zeros(lower.len(), n_vars);
         c.view_mut((0, 0), (n_vars, n_vars)).copy_from(&t);
         let mut free = DMatrix::zeros(lower.len(), nx);
@@ -317,6 +400,14 @@ impl DenseQp {
                 c.row_mut(row).copy_from(&gamma.row(k * nx + i));
                 free.row_mut(row).copy_from(&phi.row(k * nx + i));
             }
+        }
+        if p.rate_rows() {
+            let base = n_vars + kept.len() * horizon;
+            c.rows_mut(base, n_vars).copy_from(&dt);
+            free.rows_mut(base, n_vars).copy_from(&ds);
+            rows_from_u_prev
+                .view_mut((base, 0), (nu, nu))
+                .copy_from(&-DMatrix::<f64>::identity(nu, nu));
         }
         Self {
             n_vars,
@@ -330,10 +421,12 @@ impl DenseQp {
             q_from_u_ref,
             lower,
             upper,
+            q_from_u_prev,
+            rows_from_u_prev,
         }
     }
 
-    /// Number of constraint rows `m = n + m_x`.
+    /// Number of constraint rows `m = n + m_x + m_r`.
     pub fn n_rows(&self) -> usize {
         self.c.nrows()
     }
@@ -466,6 +559,78 @@ mod tests {
             );
             assert_eq!((&c.lower, &c.upper), (&dense.lower, &dense.upper));
             assert_eq!(c.h, c.h.transpose());
+        }
+    }
+
+    #[test]
+    fn rate_rows_and_weights_match_the_dense_products_and_a_simulation() {
+        let mut rng = Lcg(9);
+        for trial in 0..12 {
+            let mut p = random_problem(&mut rng, trial);
+            let nu = p.nu();
+            p.r_delta = Some(DMatrix::from_fn(nu, nu, |i, j| {
+                if i == j { 0.5 + i as f64 } else { 0.0 }
+            }));
+            p.du_min = DVector::from_element(nu, -0.3);
+            p.du_max = DVector::from_element(nu, f64::INFINITY);
+            let (c, dense) = (condense(&p).unwrap(), DenseQp::new(&p));
+            let close = |a: &DMatrix<f64>, b: &DMatrix<f64>| (a - b).amax() <= 1e-12 * b.amax();
+            assert!(close(&c.h, &dense.h), "trial {trial}: H");
+            assert!(
+                close(&c.ctc, &(dense.c.transpose() * &dense.c)),
+                "trial {trial}: C'C"
+            );
+            assert_eq!((&c.lower, &c.upper), (&dense.lower, &dense.upper));
+            assert_eq!(c.rate_rows, nu * p.horizon);
+            // The rate rows of C V plus the free response's, with u_(-1), are the simulated
+            // inputs' differences.
+            let x0 = DVector::from_fn(p.nx(), |_, _| rng.uniform(-1.0, 1.0));
+            let v = DVector::from_fn(c.n_vars, |_, _| rng.uniform(-1.0, 1.0));
+            let u_prev = DVector::from_fn(nu, |_, _| rng.uniform(-1.0, 1.0));
+            let (u, _) = simulate(&p, &x0, &v);
+            let rows = &dense.c * &v + &dense.free * &x0 + &dense.rows_from_u_prev * &u_prev;
+            let base = c.n_vars + c.state_rows();
+            for k in 0..p.horizon {
+                for j in 0..nu {
+                    let before = if k > 0 {
+                        u[(k - 1) * nu + j]
+                    } else {
+                        u_prev[j]
+                    };
+                    let rate = u[k * nu + j] - before;
+                    assert!(
+                        (rows[base + k * nu + j] - rate).abs() < 1e-9,
+                        "trial {trial}"
+                    );
+                }
+            }
+            // The cost with the rate term: its quadratic model agrees with a simulation.
+            let r_delta = p.r_delta.clone().unwrap();
+            let cost = |v: &DVector<f64>| {
+                let (u, _) = simulate(&p, &x0, v);
+                let zero = DVector::zeros(p.nx());
+                let mut total = simulated_cost(&p, &x0, &u, &zero, &DVector::zeros(nu));
+                for k in 0..p.horizon {
+                    let now = u.rows(k * nu, nu).into_owned();
+                    let before = if k > 0 {
+                        u.rows((k - 1) * nu, nu).into_owned()
+                    } else {
+                        u_prev.clone()
+                    };
+                    let d = now - before;
+                    total += d.dot(&(&r_delta * &d));
+                }
+                total
+            };
+            let q = dense.linear_term(&x0, &DVector::zeros(p.nx()), &DVector::zeros(nu))
+                + &dense.q_from_u_prev * &u_prev;
+            let constant = cost(&DVector::zeros(c.n_vars));
+            let model = v.dot(&(&c.h * &v)) + q.dot(&v) + constant;
+            let truth = cost(&v);
+            assert!(
+                (model - truth).abs() <= 1e-9 * truth.abs().max(1.0),
+                "trial {trial}: {model} vs {truth}"
+            );
         }
     }
 

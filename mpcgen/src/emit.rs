@@ -64,7 +64,7 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
         stopping::items(&plan),
         certificate::items(&plan),
         polish::items(&plan)?,
-        warm_start::items(&fields),
+        warm_start::items(&plan, &fields),
         products::items(&plan),
         kkt::items(&plan)?,
         runtime::scalar(&p.problem.locations.r.file)?,

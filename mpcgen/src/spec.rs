@@ -81,6 +81,9 @@ pub struct CostSpec {
     pub x_ref: Option<Spanned<Vec<Spanned<f64>>>>,
     /// Input reference (default zero).
     pub u_ref: Option<Spanned<Vec<Spanned<f64>>>>,
+    /// Weight on the input rates `u_k - u_(k-1)` (diagonal list or full matrix; default none).
+    #[serde(rename = "R_delta")]
+    pub r_delta: Option<Spanned<MatrixSpec>>,
 }
 
 /// `[constraints]`; an absent key means unbounded.
@@ -95,6 +98,10 @@ pub struct ConstraintsSpec {
     pub u_min: Option<Spanned<Vec<Spanned<f64>>>>,
     /// Upper input bounds, applied at stages 0..N.
     pub u_max: Option<Spanned<Vec<Spanned<f64>>>>,
+    /// Lower bounds on the input rates `u_k - u_(k-1)`, k = 0..N-1.
+    pub du_min: Option<Spanned<Vec<Spanned<f64>>>>,
+    /// Upper bounds on the input rates.
+    pub du_max: Option<Spanned<Vec<Spanned<f64>>>>,
     /// Per state, the exact (L1) penalty weight on a violation of its bounds.
     pub x_soft_l1: Option<Spanned<Vec<Spanned<f64>>>>,
     /// Per state, the quadratic penalty weight on a violation of its bounds.

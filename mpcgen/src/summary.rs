@@ -117,6 +117,25 @@ fn extensions(p: &Prepared) -> Vec<(&'static str, String)> {
             format!("{}: {extra} bytes per Solver", data.join(", ")),
         ));
     }
+    if problem.r_delta.is_some() || problem.rate_rows() {
+        let mut what = Vec::new();
+        if problem.rate_rows() {
+            what.push(format!(
+                "du_min/du_max on u_k - u_(k-1): {} rows after the state rows",
+                qp.rate_rows
+            ));
+        }
+        if problem.r_delta.is_some() {
+            what.push("R_delta weighs them in the cost (H and q)".to_owned());
+        }
+        out.push((
+            "input rates",
+            format!(
+                "{}; u_(-1) is the last solve's first input, or set_previous_input",
+                what.join("; ")
+            ),
+        ));
+    }
     if !problem.soft.is_empty() {
         let soft: Vec<String> = (0..problem.nx())
             .filter_map(|i| problem.soft[i].map(|(w1, w2)| format!("{i} (w1 = {w1}, w2 = {w2})")))
@@ -145,9 +164,15 @@ impl fmt::Display for Summary {
         writeln!(f, "inputs (nu)       {}", self.nu)?;
         writeln!(f, "horizon (N)       {}", self.horizon)?;
         writeln!(f, "variables         {}", self.n_vars)?;
+        let rates = self.constraint_rows - self.n_vars - self.state_rows;
+        let rates = if rates > 0 {
+            format!(" + {rates} rate rows")
+        } else {
+            String::new()
+        };
         writeln!(
             f,
-            "constraint rows   {} ({} input rows + {} state rows)",
+            "constraint rows   {} ({} input rows + {} state rows{rates})",
             self.constraint_rows, self.n_vars, self.state_rows
         )?;
         writeln!(

@@ -69,6 +69,12 @@ pub struct Problem {
     pub u_min: DVector<f64>,
     /// Input upper bounds (may be `+inf`).
     pub u_max: DVector<f64>,
+    /// The weight on the input rates `u_k - u_(k-1)` (`cost.R_delta`), symmetric PSD.
+    pub r_delta: Option<DMatrix<f64>>,
+    /// Lower bounds on the input rates (may be `-inf`).
+    pub du_min: DVector<f64>,
+    /// Upper bounds on the input rates (may be `+inf`).
+    pub du_max: DVector<f64>,
     /// The affine term `c` of the dynamics, when the file gives one (then the solver has
     /// `set_affine_term`).
     pub c: Option<DVector<f64>>,
@@ -92,6 +98,13 @@ impl Problem {
     /// Number of inputs.
     pub fn nu(&self) -> usize {
         self.b.ncols()
+    }
+    /// Whether the input rates have rows in the QP: a finite `du_min` or `du_max`.
+    pub fn rate_rows(&self) -> bool {
+        self.du_min
+            .iter()
+            .chain(self.du_max.iter())
+            .any(|b| b.is_finite())
     }
 }
 
@@ -304,6 +317,20 @@ pub fn validate(spec: &Spec, source: &str, file: &str) -> Result<Problem, Error>
     let c = &spec.constraints;
     let (x_min, x_max) = vectors::bounds(&mut cx, "constraints.x", &c.x_min, &c.x_max, nx, "state");
     let (u_min, u_max) = vectors::bounds(&mut cx, "constraints.u", &c.u_min, &c.u_max, nu, "input");
+    let (du_min, du_max) =
+        vectors::bounds(&mut cx, "constraints.du", &c.du_min, &c.du_max, nu, "input");
+    let r_delta = match &cost.r_delta {
+        Some(m) => matrix::weight(
+            &mut cx,
+            "cost.R_delta",
+            m,
+            nu,
+            "input",
+            matrix::Definite::Semi,
+        )
+        .map(Some),
+        None => Some(None),
+    };
     let affine = match &model.c {
         Some(v) => vectors::finite(&mut cx, "model.c", v, nx, "state", "affine terms").map(Some),
         None => Some(None),
@@ -321,6 +348,11 @@ pub fn validate(spec: &Spec, source: &str, file: &str) -> Result<Problem, Error>
             ("cost.Q", cost.q.span(), q.as_ref()),
             ("cost.R", cost.r.span(), r.as_ref()),
             ("cost.P", p_span, given_p),
+            (
+                "cost.R_delta",
+                cost.r_delta.as_ref().map_or(0..0, Spanned::span),
+                r_delta.as_ref().and_then(Option::as_ref),
+            ),
         ];
         range::check_weights(&mut cx, s.scalar, weights);
     }
@@ -364,6 +396,9 @@ pub fn validate(spec: &Spec, source: &str, file: &str) -> Result<Problem, Error>
             x_max: x_max?,
             u_min: u_min?,
             u_max: u_max?,
+            r_delta: r_delta?,
+            du_min: du_min?,
+            du_max: du_max?,
             c: affine?,
             soft: soft?,
             settings: settings?,

@@ -20,6 +20,8 @@ pub struct Data {
     pub u_ref: Vec<DVector<f64>>,
     /// The affine term `c`.
     pub c: DVector<f64>,
+    /// The previous input `u_(-1)` of the rates.
+    pub u_prev: DVector<f64>,
 }
 
 impl Data {
@@ -29,6 +31,7 @@ impl Data {
             x_ref: vec![p.x_ref.clone(); p.horizon],
             u_ref: vec![p.u_ref.clone(); p.horizon],
             c: p.c.clone().unwrap_or_else(|| DVector::zeros(p.nx())),
+            u_prev: DVector::zeros(p.nu()),
         }
     }
 }
@@ -46,15 +49,24 @@ pub fn simulate(p: &Problem, data: &Data, x0: &[f64], u: &[f64]) -> Vec<DVector<
 }
 
 /// The cost the solver minimises, of the stacked inputs `u` from `x0`, by simulation: the
-/// state terms of `x_1 .. x_N` (that of `x_0` is a constant), the input terms and the soft
-/// bounds' penalties.
+/// state terms of `x_1 .. x_N` (that of `x_0` is a constant), the input and rate terms and the
+/// soft bounds' penalties.
 pub fn cost(p: &Problem, data: &Data, x0: &[f64], u: &[f64]) -> f64 {
     let xs = simulate(p, data, x0, u);
     let mut total = 0.0;
     for k in 0..p.horizon {
         let uk = DVector::from_column_slice(&u[k * p.nu()..(k + 1) * p.nu()]);
-        let du = uk - &data.u_ref[k];
+        let du = &uk - &data.u_ref[k];
         total += du.dot(&(&p.r * &du));
+        if let Some(r_delta) = &p.r_delta {
+            let before = if k > 0 {
+                DVector::from_column_slice(&u[(k - 1) * p.nu()..k * p.nu()])
+            } else {
+                data.u_prev.clone()
+            };
+            let rate = uk - before;
+            total += rate.dot(&(r_delta * &rate));
+        }
         let dx = &xs[k] - &data.x_ref[k];
         let w = if k + 1 == p.horizon { &p.p } else { &p.q };
         total += dx.dot(&(w * &dx));
@@ -68,13 +80,24 @@ pub fn cost(p: &Problem, data: &Data, x0: &[f64], u: &[f64]) -> f64 {
     total
 }
 
-/// The largest violation of a hard bound by the inputs `u` or the states they lead to.
+/// The largest violation of a hard bound by the inputs `u`, their rates or the states they
+/// lead to.
 pub fn hard_violation(p: &Problem, data: &Data, x0: &[f64], u: &[f64]) -> f64 {
     let outside = |v: f64, lo: f64, hi: f64| (lo - v).max(v - hi).max(0.0);
     let mut worst = 0.0f64;
     for (k, x) in simulate(p, data, x0, u).iter().enumerate() {
         for j in 0..p.nu() {
             worst = worst.max(outside(u[k * p.nu() + j], p.u_min[j], p.u_max[j]));
+            let before = if k > 0 {
+                u[(k - 1) * p.nu() + j]
+            } else {
+                data.u_prev[j]
+            };
+            worst = worst.max(outside(
+                u[k * p.nu() + j] - before,
+                p.du_min[j],
+                p.du_max[j],
+            ));
         }
         for i in (0..p.nx()).filter(|&i| p.soft.get(i).is_none_or(Option::is_none)) {
             worst = worst.max(outside(x[i], p.x_min[i], p.x_max[i]));
@@ -111,6 +134,25 @@ pub fn solve(p: &Problem, data: &Data, x0: &[f64]) -> Option<Vec<f64>> {
             lin[u_at(k, a)] = r_ref[a];
             for b in 0..nu {
                 hess[(u_at(k, a), u_at(k, b))] = 2.0 * p.r[(a, b)];
+            }
+        }
+        // (u_k - u_(k-1))' R_delta (u_k - u_(k-1)), u_(-1) given.
+        if let Some(rd) = &p.r_delta {
+            for a in 0..nu {
+                for b in 0..nu {
+                    hess[(u_at(k, a), u_at(k, b))] += 2.0 * rd[(a, b)];
+                    if k > 0 {
+                        hess[(u_at(k - 1, a), u_at(k - 1, b))] += 2.0 * rd[(a, b)];
+                        hess[(u_at(k, a), u_at(k - 1, b))] -= 2.0 * rd[(a, b)];
+                        hess[(u_at(k - 1, a), u_at(k, b))] -= 2.0 * rd[(a, b)];
+                    }
+                }
+            }
+            if k == 0 {
+                let g = rd * &data.u_prev * -2.0;
+                for a in 0..nu {
+                    lin[u_at(0, a)] += g[a];
+                }
             }
         }
         for a in 0..nx {
@@ -154,6 +196,18 @@ pub fn solve(p: &Problem, data: &Data, x0: &[f64]) -> Option<Vec<f64>> {
             }
             if p.u_min[j].is_finite() {
                 rows.push((vec![(u_at(k, j), -1.0)], -p.u_min[j]));
+            }
+            let (rate, shift) = if k > 0 {
+                (vec![(u_at(k, j), 1.0), (u_at(k - 1, j), -1.0)], 0.0)
+            } else {
+                (vec![(u_at(k, j), 1.0)], data.u_prev[j])
+            };
+            if p.du_max[j].is_finite() {
+                rows.push((rate.clone(), p.du_max[j] + shift));
+            }
+            if p.du_min[j].is_finite() {
+                let negated = rate.iter().map(|&(c, v)| (c, -v)).collect();
+                rows.push((negated, -(p.du_min[j] + shift)));
             }
         }
         for i in 0..nx {

@@ -83,6 +83,10 @@ exercise!(
     double_integrator_runtime,
     "fixtures/double_integrator_runtime.toml"
 );
+exercise!(
+    double_integrator_rates,
+    "fixtures/double_integrator_rates.toml"
+);
 exercise!(quadcopter, "../generated-example/quad.toml");
 exercise!(
     quadcopter_eigen,

@@ -1,6 +1,7 @@
-//! Soft state bounds and affine dynamics against the problem as written (states and inputs as
-//! variables, a slack per soft row) solved by Clarabel: the plan's cost within 1e-6 relative
-//! and its first input within 1e-5, from seeded states, at tight tolerances.
+//! Soft state bounds, affine dynamics and input rates against the problem as written (states
+//! and inputs as variables, a slack per soft row, the rate rows explicit) solved by Clarabel:
+//! the plan's cost within 1e-6 relative and its first input within 1e-5, from seeded states,
+//! at tight tolerances.
 
 use mpcgen_tests::Lcg;
 use mpcgen_tests::sparse::{self, Data};
@@ -20,6 +21,15 @@ mod hard {
 }
 mod affine_lqr {
     mpcgen_macros::mpc_solver!("fixtures/double_integrator_affine.toml");
+}
+mod rates {
+    mpcgen_macros::mpc_solver!("fixtures/double_integrator_rates.toml");
+}
+mod rates_lqr {
+    mpcgen_macros::mpc_solver!("fixtures/extensions/rates_lqr_soft.toml");
+}
+mod rates_cost {
+    mpcgen_macros::mpc_solver!("fixtures/extensions/rates_cost_only.toml");
 }
 mod affine_soft {
     mpcgen_macros::mpc_solver!("fixtures/extensions/affine_soft_open_loop.toml");
@@ -250,4 +260,79 @@ fn a_non_finite_affine_term_is_refused() {
     );
     s.set_affine_term(&[0.0, 0.0]);
     assert!(s.solve(&[0.0, 0.0]).is_ok());
+}
+
+/// Solves from seeded states, each with a seeded previous input set by `set_previous_input`,
+/// and compares with the sparse reference given the same `u_(-1)`. A previous input far from
+/// where the state needs it can make the rate limit unmeetable: then the solve must not say
+/// `Solved`.
+macro_rules! rates_against_reference {
+    ($m:ident, $file:literal, $seed:expr) => {{
+        let p = problem($file);
+        let mut s = tight!($m, 1e-9);
+        let mut rng = Lcg($seed);
+        let (mut worst_cost, mut worst_input, mut compared) = (0.0f64, 0.0f64, 0);
+        for x0 in states($seed, 30).into_iter().map(|[x, v]| [x, 0.7 * v]) {
+            let u_prev = [rng.uniform(-2.0, 2.0)];
+            s.set_previous_input(&u_prev);
+            let info = s.solve(&x0).unwrap();
+            let mut data = Data::of(&p);
+            data.u_prev = DVector::from_column_slice(&u_prev);
+            let Some(exact) = sparse::solve(&p, &data, &x0) else {
+                assert_ne!(info.status, $m::Status::Solved, "from {x0:?}, u_prev {u_prev:?}: clarabel finds no plan");
+                continue;
+            };
+            assert_eq!(info.status, $m::Status::Solved, "from {x0:?}");
+            compared += 1;
+            let ours = s.inputs().as_flattened().to_vec();
+            let (a, b) = (sparse::cost(&p, &data, &x0, &ours), sparse::cost(&p, &data, &x0, &exact));
+            worst_cost = worst_cost.max((a - b).abs() / b.abs().max(1e-9));
+            worst_input = worst_input.max((ours[0] - exact[0]).abs());
+            let hard = sparse::hard_violation(&p, &data, &x0, &ours);
+            assert!(hard <= 1e-6, "from {x0:?}: a hard bound or rate is violated by {hard:e}");
+        }
+        eprintln!("{}: {compared} of 30 states feasible, worst cost error {worst_cost:e}, first input {worst_input:e}", $file);
+        assert!(compared >= 20, "{compared}");
+        assert!(worst_cost <= 1e-6 && worst_input <= 1e-5, "{worst_cost:e}, {worst_input:e}");
+    }};
+}
+
+#[test]
+fn rate_limits_and_weights_match_the_problem_as_written() {
+    rates_against_reference!(rates, "fixtures/double_integrator_rates.toml", 31);
+    rates_against_reference!(rates_lqr, "fixtures/extensions/rates_lqr_soft.toml", 32);
+    rates_against_reference!(rates_cost, "fixtures/extensions/rates_cost_only.toml", 33);
+}
+
+#[test]
+fn the_previous_input_defaults_to_the_last_first_input() {
+    let p = problem("fixtures/double_integrator_rates.toml");
+    let mut s = tight!(rates, 1e-9);
+    s.solve(&[0.9, -0.5]).unwrap();
+    let applied = s.first_input();
+    assert!(
+        applied[0].abs() > 0.1,
+        "the first plan should move: {applied:?}"
+    );
+    let x1 = rates::predict(&[0.9, -0.5], &applied);
+    assert_eq!(s.solve(&x1).unwrap().status, rates::Status::Solved);
+    let mut data = Data::of(&p);
+    data.u_prev = DVector::from_column_slice(&applied);
+    let exact = sparse::solve(&p, &data, &x1).unwrap();
+    assert!((s.first_input()[0] - exact[0]).abs() <= 1e-5);
+    // Along a closed loop the applied inputs keep the rate limit.
+    let (mut x, mut before, mut worst) = ([0.9, 0.8], [0.0], 0.0f64);
+    let mut s = rates::Solver::new();
+    for _ in 0..40 {
+        let info = s.solve(&x).unwrap();
+        assert_eq!(info.status, rates::Status::Solved);
+        let u = s.first_input();
+        worst = worst.max((u[0] - before[0]).abs());
+        before = u;
+        x = rates::predict(&x, &u);
+    }
+    // The published plan is projected on the rate bounds too, from u_(-1) on.
+    assert!(worst <= 0.5 + 1e-12, "largest applied rate {worst}");
+    s.set_previous_input(&[f64::NAN]);
+    assert_eq!(s.solve(&x), Err(rates::SolveError::NonFinitePreviousInput));
 }

@@ -23,6 +23,13 @@ mod soft_solver {
     // Soft bounds: their z step, and the finish with rows beyond their bounds.
     mpcgen_macros::mpc_solver!("../generated-example/soft/quad_soft_altitude.toml");
 }
+mod rates_solver {
+    // Rate rows and weights, run-time data (trajectories, bounds, predicted states).
+    mpcgen_macros::mpc_solver!("fixtures/double_integrator_rates.toml");
+}
+mod runtime_solver {
+    mpcgen_macros::mpc_solver!("fixtures/extensions/runtime_lqr.toml");
+}
 mod small {
     // Straight-line triangular solves (few variables) instead of table loops.
     mpcgen_macros::mpc_solver!("fixtures/oscillator.toml");
@@ -82,7 +89,42 @@ proven!(f32_checked, f32_solver);
 proven!(f32_lqr_checked, f32_lqr_solver);
 proven!(eigen_checked, eigen_solver);
 proven!(soft_checked, soft_solver);
+proven!(rates_checked, rates_solver);
+proven!(runtime_checked, runtime_solver);
 proven!(small_checked, small);
+
+/// The setters and getters that only some solvers have: run-time data, the previous input and
+/// the affine term.
+mod extensions_checked {
+    use no_panic::no_panic;
+
+    use super::rates_solver as r;
+    use super::runtime_solver as d;
+
+    #[no_panic]
+    pub fn bounds(
+        s: &mut d::Solver,
+        lo: &[f64; 1],
+        hi: &[f64; 1],
+        xl: &[f64; 2],
+        xh: &[f64; 2],
+    ) -> bool {
+        s.set_input_bounds(lo, hi).is_ok() && s.set_state_bounds(xl, xh).is_ok()
+    }
+    #[no_panic]
+    pub fn trajectories(s: &mut d::Solver, x: &[[f64; 2]; d::HORIZON], u: &[[f64; 1]; d::HORIZON]) {
+        s.set_state_reference_trajectory(x);
+        s.set_input_reference_trajectory(u);
+    }
+    #[no_panic]
+    pub fn predicted(s: &d::Solver) -> [[f64; 2]; d::HORIZON] {
+        s.predicted_states()
+    }
+    #[no_panic]
+    pub fn previous(s: &mut r::Solver, u: &[f64; 1]) {
+        s.set_previous_input(u);
+    }
+}
 
 #[test]
 fn checked_wrappers_run() {
@@ -99,6 +141,20 @@ fn checked_wrappers_run() {
     assert!(!f64_checked::solve(&mut plain, &x).unwrap().polished);
     assert_eq!(f64_checked::first_input(&s), f64_checked::inputs(&s)[0]);
     let _ = (f64_checked::duals(&s), f64_checked::step(&x, &[0.0; 4]));
+    let mut d = runtime_checked::new();
+    assert!(extensions_checked::bounds(
+        &mut d,
+        &[-1.0],
+        &[1.0],
+        &[f64::NEG_INFINITY, -0.5],
+        &[f64::INFINITY, 0.5]
+    ));
+    extensions_checked::trajectories(&mut d, &[[0.1, 0.0]; 3], &[[0.0]; 3]);
+    assert!(runtime_checked::solve(&mut d, &[0.2, 0.1]).is_ok());
+    let _ = extensions_checked::predicted(&d);
+    let mut r = rates_checked::new();
+    extensions_checked::previous(&mut r, &[0.5]);
+    assert!(rates_checked::solve(&mut r, &[0.2, 0.1]).is_ok());
     assert!(f64_checked::solve(&mut s, &[f64::NAN; 12]).is_err());
 
     let mut s = eigen_checked::new();

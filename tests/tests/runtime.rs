@@ -220,6 +220,7 @@ fn a_moving_reference_gives_the_exact_plan_and_its_predicted_states() {
                 .map(|r| DVector::from_column_slice(r))
                 .collect(),
             c: p.c.clone().unwrap(),
+            u_prev: DVector::zeros(1),
         };
         let exact = sparse::solve(&p, &data, &x0).expect("clarabel solves the tracking problem");
         let (a, b) = (

@@ -109,6 +109,10 @@ fixture!(
     double_integrator_runtime,
     "fixtures/double_integrator_runtime.toml"
 );
+fixture!(
+    double_integrator_rates,
+    "fixtures/double_integrator_rates.toml"
+);
 fixture!(oscillator, "fixtures/oscillator.toml");
 fixture!(references, "fixtures/references.toml");
 fixture!(relaxed_fixed_rho, "fixtures/relaxed_fixed_rho.toml");

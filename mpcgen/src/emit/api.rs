@@ -214,6 +214,15 @@ pub(super) fn types(plan: &Plan) -> TokenStream {
 /// The `SolveError` variants and their messages that only some problems have.
 fn extra_errors(plan: &Plan) -> (TokenStream, TokenStream) {
     let (mut variants, mut messages) = super::data::errors(plan);
+    if plan.previous_input() {
+        variants.extend(quote! {
+            /// The previous input set at run time has a NaN or infinite entry.
+            NonFinitePreviousInput,
+        });
+        messages.extend(
+            quote!(SolveError::NonFinitePreviousInput => "the previous input is not finite",),
+        );
+    }
     if plan.affine {
         variants.extend(quote! {
             /// The affine term set at run time has a NaN or infinite entry.
@@ -234,6 +243,16 @@ pub(super) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) -> TokenS
     let (polishing, polish) = super::polish::calls(plan);
     let references_finite = super::data::references_finite(plan);
     let keep_state = super::data::keep_state(plan);
+    let previous_check = plan.previous_input().then(|| {
+        quote! {
+            if !self.u_prev.iter().all(|v| v.is_finite()) {
+                return Err(SolveError::NonFinitePreviousInput);
+            }
+        }
+    });
+    let keep_previous = plan
+        .previous_input()
+        .then(|| quote!(self.u_prev = self.out[0];));
     let affine_check = plan.affine.then(|| {
         quote! {
             if !self.c.iter().all(|v| v.is_finite()) {
@@ -280,6 +299,7 @@ pub(super) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) -> TokenS
                     return Err(SolveError::InvalidSettings);
                 }
                 #affine_check
+                #previous_check
                 self.setup(x0);
                 let warm = self.settings.warm_start && self.warm;
                 if warm {
@@ -322,6 +342,7 @@ pub(super) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) -> TokenS
                     status = Status::NonFinite;
                 }
                 #keep_state
+                #keep_previous
                 self.warm = status == Status::Solved;
                 Ok(Info {
                     status,
@@ -346,6 +367,48 @@ pub(super) fn accessors(plan: &Plan) -> TokenStream {
         input_hi,
         ..
     } = super::data::Access::of(plan);
+    let publish_loop = if plan.rate_rows {
+        // Stage by stage, within the input bounds and the rate bounds from the input just
+        // published (u_(-1) first); where the two do not meet (a u_(-1) far outside the input
+        // bounds), the input bounds win.
+        quote! {
+            let mut before = self.u_prev;
+            for k in 0..HORIZON {
+                for j in 0..NU {
+                    let v = if finite { plan[k][j] } else { #u_ref[j] };
+                    let (mut lo, mut hi) = (#input_lo, #input_hi);
+                    let (from, to) = (before[j] + LO_INIT[RATE_BASE + j], before[j] + HI_INIT[RATE_BASE + j]);
+                    if from <= hi && to >= lo {
+                        lo = if from > lo { from } else { lo };
+                        hi = if to < hi { to } else { hi };
+                    }
+                    self.out[k][j] = clamp(v, lo, hi);
+                }
+                before = self.out[k];
+            }
+        }
+    } else {
+        quote! {
+            for k in 0..HORIZON {
+                for j in 0..NU {
+                    let v = if finite { plan[k][j] } else { #u_ref[j] };
+                    self.out[k][j] = clamp(v, #input_lo, #input_hi);
+                }
+            }
+        }
+    };
+    let previous = plan.previous_input().then(|| {
+        quote! {
+            /// Sets the previous input `u_(-1)`, from which the next solve measures the first
+            /// rate `u_0 - u_(-1)`: the input the actuator really holds. Without a call it is
+            /// the last solve's first input (0 before the first solve). A NaN or an infinity
+            /// here makes the next solve return [`SolveError::NonFinitePreviousInput`].
+            #[inline]
+            pub fn set_previous_input(&mut self, u: &[Real; NU]) {
+                self.u_prev = *u;
+            }
+        }
+    });
     let affine = plan.affine.then(|| {
         quote! {
             /// Changes the affine term `c` of the dynamics `x+ = A x + B u + c` for the
@@ -388,6 +451,7 @@ pub(super) fn accessors(plan: &Plan) -> TokenStream {
             #data
 
             #affine
+            #previous
 
             /// The run-time settings.
             #[inline]
@@ -405,12 +469,7 @@ pub(super) fn accessors(plan: &Plan) -> TokenStream {
             fn publish(&mut self, x0: &[Real; NX]) -> bool {
                 let plan = self.planned_inputs(x0);
                 let finite = plan.as_flattened().iter().all(|v| v.is_finite());
-                for k in 0..HORIZON {
-                    for j in 0..NU {
-                        let v = if finite { plan[k][j] } else { #u_ref[j] };
-                        self.out[k][j] = clamp(v, #input_lo, #input_hi);
-                    }
-                }
+                #publish_loop
                 finite
             }
         }

@@ -23,6 +23,13 @@ pub(super) fn sizes(plan: &Plan, costs: &Costs) -> TokenStream {
             const SIGMA: Real = #sigma;
         }
     });
+    let rate_base = plan.rate_rows.then(|| {
+        quote! {
+            /// The first rate row: the rows of `u_k - u_(k-1)` follow the state rows, `NU` per
+            /// stage (`u_(-1)` being the previous input, which shifts the first stage's bounds).
+            const RATE_BASE: usize = NV + HORIZON * NS;
+        }
+    });
     let sqrt_nc = lits.real((qp.n_rows() as f64).sqrt());
     let sqrt_nv = lits.real((qp.n_vars as f64).sqrt());
     let real_doc = format!(" The scalar type of this solver ({}).", plan.real);
@@ -53,6 +60,7 @@ pub(super) fn sizes(plan: &Plan, costs: &Costs) -> TokenStream {
         pub const MACS_PER_ITERATION: usize = #macs;
         #initial
         #sigma
+        #rate_base
         /// `sqrt(NC)`: the absolute part of the primal tolerance scales with it.
         const SQRT_NC: Real = #sqrt_nc;
         /// `sqrt(NV)`: the absolute part of the dual tolerance scales with it.

@@ -123,6 +123,26 @@ fn extensions(plan: &Plan) -> Vec<String> {
                 .to_owned(),
         );
     }
+    if plan.previous_input() {
+        let rows = if plan.rate_rows {
+            "Rate limits: `du_min <= u_k - u_(k-1) <= du_max` for k = 0..N-1 are constraint rows \
+             after the state rows (`NU` per stage from `RATE_BASE`, in `constraint_duals` too), \
+             so `C` and the KKT tables include them; the published inputs are projected on \
+             them stage by stage, from `u_(-1)`, as on the input bounds. "
+        } else {
+            ""
+        };
+        let cost = if plan.rate_cost {
+            "The cost adds `(u_k - u_(k-1))' R_delta (u_k - u_(k-1))` for k = 0..N-1: \
+             `D' Rbar_delta D` in `H` and a `u_(-1)` term in `q`. "
+        } else {
+            ""
+        };
+        out.push(format!(
+            "Input rates: {rows}{cost}`u_(-1)` is the last solve's first input (0 before the \
+             first), unless `set_previous_input` gave the one the actuator holds."
+        ));
+    }
     let runtime = plan.problem.runtime;
     let mut data = Vec::new();
     if runtime.trajectories {

@@ -152,6 +152,14 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
             /// plan); the model's zero entries are left out.
         }
     };
+    let rd2 = problem.r_delta.as_ref().map(|rd| {
+        product(
+            "rd2_mul",
+            "`2 R_delta v` (the rate weight's terms of q).",
+            &(rd * 2.0),
+            false,
+        )
+    });
     quote! {
         #predict_doc
         #[inline(always)]
@@ -166,5 +174,6 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
         #r2
         #q2
         #p2
+        #rd2
     }
 }

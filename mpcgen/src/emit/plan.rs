@@ -54,6 +54,10 @@ pub(super) struct Plan<'a> {
     pub exact: Option<Exact<'a>>,
     /// The soft state bounds, when some state has one.
     pub soft: Option<Soft>,
+    /// Whether the input rates have rows (`du_min`, `du_max`), after the state rows.
+    pub rate_rows: bool,
+    /// Whether the cost weighs the input rates (`R_delta`).
+    pub rate_cost: bool,
     /// Whether the dynamics have an affine term `c` (the file's `model.c`): the solver keeps
     /// one, which `set_affine_term` changes.
     pub affine: bool,
@@ -98,6 +102,8 @@ impl<'a> Plan<'a> {
                 Exact::new(f, condensed.n_vars, soft, s.max_active as usize)
             }),
             affine: problem.c.is_some(),
+            rate_rows: condensed.rate_rows > 0,
+            rate_cost: problem.r_delta.is_some(),
             soft: (!problem.soft.is_empty()).then(|| Soft {
                 weights: condensed
                     .kept_states
@@ -111,6 +117,11 @@ impl<'a> Plan<'a> {
     /// An unsuffixed integer literal.
     pub fn int(n: usize) -> Literal {
         Literal::usize_unsuffixed(n)
+    }
+
+    /// Whether the solver keeps the previous input `u_(-1)`: for rate rows or a rate cost.
+    pub fn previous_input(&self) -> bool {
+        self.rate_rows || self.rate_cost
     }
 
     /// `x += c` after a step of the model, where the dynamics have an affine term.

@@ -19,7 +19,26 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
     let ct_rows = plan
         .kept
         .each(|row, state, _| quote!(lam[#state] += v[#row];));
-    let ct_pass = adjoint_pass(plan, &ct_rows, &quote!(out[k][j] = g[j] + v[k * NU + j];));
+    // Rate row k adds to input k and takes from input k - 1.
+    let per_input = if plan.rate_rows {
+        quote! {
+            let next = if k + 1 < HORIZON { v[RATE_BASE + (k + 1) * NU + j] } else { 0.0 };
+            out[k][j] = g[j] + v[k * NU + j] + v[RATE_BASE + k * NU + j] - next;
+        }
+    } else {
+        quote!(out[k][j] = g[j] + v[k * NU + j];)
+    };
+    let ct_pass = adjoint_pass(plan, &ct_rows, &per_input);
+    let c_rates = plan.rate_rows.then(|| {
+        quote! {
+            for k in 0..HORIZON {
+                for j in 0..NU {
+                    let before = if k > 0 { out[(k - 1) * NU + j] } else { 0.0 };
+                    out[RATE_BASE + k * NU + j] = out[k * NU + j] - before;
+                }
+            }
+        }
+    });
     // The open loop and the closed loop side by side: the input of stage k in `c_mul`, the
     // product's doc, `T'`, and the plan's inputs.
     let affine = plan.add_affine(quote!(x));
@@ -85,6 +104,7 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
                 #base
                 #c_rows
             }
+            #c_rates
         }
 
         /// `C' v` with `C = [I; Gamma_f]` of the QP in the inputs: the adjoint recursion over

@@ -69,6 +69,7 @@ mod tests {
         pub type Real = f64;
         const NV: usize = 2;
         const NS: usize = 2;
+        const HORIZON: usize = 2;
         const SOFT_L1: [Real; NS] = [Real::INFINITY, 1.0];
         const SOFT_L2: [Real; NS] = [0.0, 4.0];
         include!("runtime/soft.rs");
@@ -163,6 +164,8 @@ mod tests {
         assert_eq!(weights(1), (f64::INFINITY, 0.0));
         assert_eq!(weights(2), (f64::INFINITY, 0.0));
         assert_eq!(weights(5), (1.0, 4.0));
+        // Rows past the state rows (the rates) are hard.
+        assert_eq!(weights(6), (f64::INFINITY, 0.0));
     }
 
     #[test]

@@ -107,6 +107,7 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
             #offset
         }
     });
+    let rates = rates(plan);
     let doc = match plan.gain {
         None => {
             "`q` and the bounds of this solve's QP, from one forward pass of the free response \
@@ -138,6 +139,7 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
                     #base
                     #rows
                 }
+                #rates
                 let mut lam = [0.0; NX];
                 for k in (0..HORIZON).rev() {
                     lam = at_mul(&lam);
@@ -150,6 +152,80 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
                     }
                 }
                 #to_v
+            }
+        }
+    }
+}
+
+/// The input rates' share of the setup: the rate rows' bounds, shifted by the rates of the free
+/// input (`u_(-1)` before the first stage), and `R_delta`'s gradient of those rates in `q`.
+fn rates(plan: &Plan) -> TokenStream {
+    if !plan.previous_input() {
+        return quote!();
+    }
+    match plan.gain {
+        // The free input is zero: only the first rate, `u_0 - u_(-1)`, moves.
+        None => {
+            let rows = plan.rate_rows.then(|| {
+                quote! {
+                    for j in 0..NU {
+                        self.lo[RATE_BASE + j] = LO_INIT[RATE_BASE + j] + self.u_prev[j];
+                        self.hi[RATE_BASE + j] = HI_INIT[RATE_BASE + j] + self.u_prev[j];
+                    }
+                }
+            });
+            let cost = plan.rate_cost.then(|| {
+                quote! {
+                    let g = rd2_mul(&self.u_prev);
+                    for j in 0..NU {
+                        self.q[0][j] -= g[j];
+                    }
+                }
+            });
+            quote!(#rows #cost)
+        }
+        // The free input of stage k is in `offset`; its rates shift the rows and enter q.
+        Some(_) => {
+            let rows = plan.rate_rows.then(|| {
+                quote! {
+                    for k in 0..HORIZON {
+                        for j in 0..NU {
+                            let row = RATE_BASE + k * NU + j;
+                            self.lo[row] = LO_INIT[row] - rates[k][j];
+                            self.hi[row] = HI_INIT[row] - rates[k][j];
+                            self.offset[row] = rates[k][j] + if k == 0 { self.u_prev[j] } else { 0.0 };
+                        }
+                    }
+                }
+            });
+            let cost = plan.rate_cost.then(|| {
+                quote! {
+                    for k in 0..HORIZON {
+                        let mut d = rates[k];
+                        if k + 1 < HORIZON {
+                            for j in 0..NU {
+                                d[j] -= rates[k + 1][j];
+                            }
+                        }
+                        let g = rd2_mul(&d);
+                        for j in 0..NU {
+                            self.q[k][j] += g[j];
+                        }
+                    }
+                }
+            });
+            quote! {
+                let mut rates = [[0.0; NU]; HORIZON];
+                let mut before = self.u_prev;
+                for k in 0..HORIZON {
+                    for j in 0..NU {
+                        let now = self.offset[k * NU + j];
+                        rates[k][j] = now - before[j];
+                        before[j] = now;
+                    }
+                }
+                #rows
+                #cost
             }
         }
     }

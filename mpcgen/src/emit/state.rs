@@ -133,6 +133,9 @@ pub(super) fn fields(plan: &Plan) -> Vec<Field> {
         let c = lits.list(c.iter().copied());
         fields.push(field("c", Ty::State, "The affine term `c` of the dynamics, kept up to date by `set_affine_term`.").init(quote!([#c])));
     }
+    if plan.previous_input() {
+        fields.push(field("u_prev", Ty::Input, "The previous input `u_(-1)` of the rates: the last solve's first input, unless `set_previous_input` set it since."));
+    }
     if plan.gain.is_some() {
         fields.extend([
             field("offset", Ty::Rows, "`C U_free`: the open-loop rows of the free input, by which this form's rows differ from those of the QP in the inputs."),

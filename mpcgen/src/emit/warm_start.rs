@@ -7,8 +7,17 @@ use quote::quote;
 use super::state::{self, Field};
 
 /// `Solver::cold_start`, `Solver::shift` and `Solver::shifted_rows`.
-pub(super) fn items(fields: &[Field]) -> TokenStream {
+pub(super) fn items(plan: &super::plan::Plan, fields: &[Field]) -> TokenStream {
     let resets = state::cold_resets(fields);
+    // The rate rows follow the state rows: each block shifts by its own stage.
+    let shift_rows = if plan.rate_rows {
+        quote! {
+            self.y.copy_within(NV + NS..RATE_BASE, NV);
+            self.y.copy_within(RATE_BASE + NU.., RATE_BASE);
+        }
+    } else {
+        quote!(self.y.copy_within(NV + NS.., NV);)
+    };
     quote! {
         impl Solver {
             /// The iterate and rho back to their values in [`Solver::new`].
@@ -21,7 +30,7 @@ pub(super) fn items(fields: &[Field]) -> TokenStream {
             fn shift(&mut self) {
                 self.u.copy_within(1.., 0);
                 self.y.copy_within(NU..NV, 0);
-                self.y.copy_within(NV + NS.., NV);
+                #shift_rows
             }
 
             /// The rest of a warm start, which the iteration needs and a first exact finish

@@ -15,7 +15,7 @@ pub(super) type Weight<'a> = (&'a str, Range<usize>, Option<&'a DMatrix<f64>>);
 
 /// Reports every weight, given as `(key, its span, its matrix)`, whose double (which the solver
 /// computes with) overflows `scalar`.
-pub(super) fn check_weights(cx: &mut Ctx, scalar: Scalar, weights: [Weight; 3]) {
+pub(super) fn check_weights(cx: &mut Ctx, scalar: Scalar, weights: [Weight; 4]) {
     let (max, name) = match scalar {
         Scalar::F64 => (f64::MAX, "f64"),
         Scalar::F32 => (f64::from(f32::MAX), "f32"),
@@ -46,7 +46,8 @@ pub(super) fn check_range(cx: &mut Ctx, spec: &Spec) {
         TerminalSpec::Keyword(_) => None,
     });
     let matrices = [&model.a, &model.b, &cost.q, &cost.r].map(|m| (m.get_ref(), m.span()));
-    for (m, span) in matrices.into_iter().chain(terminal) {
+    let rate = cost.r_delta.as_ref().map(|m| (m.get_ref(), m.span()));
+    for (m, span) in matrices.into_iter().chain(terminal).chain(rate) {
         matrix_entries(m, span, &mut values);
     }
     let c = &spec.constraints;
@@ -58,6 +59,8 @@ pub(super) fn check_range(cx: &mut Ctx, spec: &Spec) {
         &c.u_min,
         &c.u_max,
         &model.c,
+        &c.du_min,
+        &c.du_max,
         &c.x_soft_l1,
         &c.x_soft_l2,
     ];

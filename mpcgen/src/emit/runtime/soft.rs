@@ -20,12 +20,12 @@ fn soft_clamp(v: Real, lo: Real, hi: Real, w1: Real, w2x2: Real, rho: Real) -> R
     }
 }
 
-/// `(w1, 2 w2)` of constraint row `i`: the input rows are hard (`w1` infinite), a state row
-/// has its state's weights.
+/// `(w1, 2 w2)` of constraint row `i`: the input rows (and the rate rows after the state rows)
+/// are hard (`w1` infinite), a state row has its state's weights.
 #[inline(always)]
 #[allow(clippy::modulo_one, reason = "one kept state per stage is a valid problem")]
 fn soft_weights(i: usize) -> (Real, Real) {
-    if i < NV {
+    if !(NV..NV + HORIZON * NS).contains(&i) {
         (Real::INFINITY, 0.0)
     } else {
         let s = (i - NV) % NS;
