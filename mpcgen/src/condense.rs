@@ -59,6 +59,9 @@ pub struct Condensed {
     /// Rows of the input rates `u_k - u_(k-1)`, after the state rows: `n` when the file
     /// bounds a rate, else 0.
     pub rate_rows: usize,
+    /// Rows of the output constraints `E x_k`, k = 1..N, after the rate rows: `N` times the
+    /// rows of `E`.
+    pub output_rows: usize,
 }
 
 impl Condensed {
@@ -69,7 +72,7 @@ impl Condensed {
 
     /// Number of state rows kept, `m_x = N * kept_states.len()`.
     pub fn state_rows(&self) -> usize {
-        self.n_rows() - self.n_vars - self.rate_rows
+        self.n_rows() - self.n_vars - self.rate_rows - self.output_rows
     }
 }
 
@@ -77,9 +80,13 @@ impl Condensed {
 pub fn condense(p: &Problem) -> Result<Condensed, Error> {
     let kept_states = kept_states(p);
     // The state rows select the kept states at stages 1..N, the input rows are u itself.
-    let select = DMatrix::from_fn(p.nx(), p.nx(), |r, c| {
+    // The output rows add E'E to the weight of every stage's state.
+    let mut select = DMatrix::from_fn(p.nx(), p.nx(), |r, c| {
         f64::from(u8::from(r == c && kept_states.contains(&r)))
     });
+    if let Some((e, _, _)) = &p.outputs {
+        select += e.transpose() * e;
+    }
     let identity = DMatrix::identity(p.nu(), p.nu());
     let [h, ctc] = grams(
         p,
@@ -132,6 +139,10 @@ pub fn condense(p: &Problem) -> Result<Condensed, Error> {
         upper,
         h_condition: hi / lo,
         rate_rows: if p.rate_rows() { p.nu() * p.horizon } else { 0 },
+        output_rows: p
+            .outputs
+            .as_ref()
+            .map_or(0, |(e, _, _)| e.nrows() * p.horizon),
     })
 }
 
@@ -251,7 +262,8 @@ fn kept_states(p: &Problem) -> Vec<usize> {
 fn bound_vectors(p: &Problem, kept: &[usize]) -> (DVector<f64>, DVector<f64>) {
     let (nu, horizon) = (p.nu(), p.horizon);
     let rates = if p.rate_rows() { nu * horizon } else { 0 };
-    let rows = nu * horizon + kept.len() * horizon + rates;
+    let outputs = p.outputs.as_ref().map_or(0, |(e, _, _)| e.nrows());
+    let rows = nu * horizon + kept.len() * horizon + rates + outputs * horizon;
     let (mut lower, mut upper) = (DVector::zeros(rows), DVector::zeros(rows));
     for k in 0..horizon {
         for j in 0..nu {
@@ -268,6 +280,13 @@ fn bound_vectors(p: &Problem, kept: &[usize]) -> (DVector<f64>, DVector<f64>) {
                 let row = nu * horizon + kept.len() * horizon + k * nu + j;
                 lower[row] = p.du_min[j];
                 upper[row] = p.du_max[j];
+            }
+        }
+        if let Some((_, e_min, e_max)) = &p.outputs {
+            for r in 0..outputs {
+                let row = nu * horizon + kept.len() * horizon + rates + k * outputs + r;
+                lower[row] = e_min[r];
+                upper[row] = e_max[r];
             }
         }
     }
@@ -399,6 +418,16 @@ impl DenseQp {
                 let row = n_vars + k * kept.len() + s;
                 c.row_mut(row).copy_from(&gamma.row(k * nx + i));
                 free.row_mut(row).copy_from(&phi.row(k * nx + i));
+            }
+        }
+        if let Some((e, _, _)) = &p.outputs {
+            let rates = if p.rate_rows() { n_vars } else { 0 };
+            let base = n_vars + kept.len() * horizon + rates;
+            let ne = e.nrows();
+            for k in 0..horizon {
+                let (g, f) = (gamma.rows(k * nx, nx), phi.rows(k * nx, nx));
+                c.rows_mut(base + k * ne, ne).copy_from(&(e * g));
+                free.rows_mut(base + k * ne, ne).copy_from(&(e * f));
             }
         }
         if p.rate_rows() {
@@ -631,6 +660,41 @@ mod tests {
                 (model - truth).abs() <= 1e-9 * truth.abs().max(1.0),
                 "trial {trial}: {model} vs {truth}"
             );
+        }
+    }
+
+    #[test]
+    fn output_rows_match_the_dense_products_and_a_simulation() {
+        let mut rng = Lcg(17);
+        for trial in 0..12 {
+            let mut p = random_problem(&mut rng, trial);
+            let e = DMatrix::from_fn(2, p.nx(), |_, _| rng.uniform(-1.0, 1.0));
+            p.outputs = Some((
+                e.clone(),
+                DVector::from_element(2, -1.0),
+                DVector::from_element(2, 2.0),
+            ));
+            let (c, dense) = (condense(&p).unwrap(), DenseQp::new(&p));
+            let close = |a: &DMatrix<f64>, b: &DMatrix<f64>| (a - b).amax() <= 1e-12 * b.amax();
+            assert!(
+                close(&c.ctc, &(dense.c.transpose() * &dense.c)),
+                "trial {trial}: C'C"
+            );
+            assert_eq!((&c.lower, &c.upper), (&dense.lower, &dense.upper));
+            let x0 = DVector::from_fn(p.nx(), |_, _| rng.uniform(-1.0, 1.0));
+            let v = DVector::from_fn(c.n_vars, |_, _| rng.uniform(-1.0, 1.0));
+            let (_, xs) = simulate(&p, &x0, &v);
+            let rows = &dense.c * &v + &dense.free * &x0;
+            let base = c.n_rows() - c.output_rows;
+            for k in 0..p.horizon {
+                let y = &e * xs.rows(k * p.nx(), p.nx());
+                for r in 0..2 {
+                    assert!(
+                        (rows[base + k * 2 + r] - y[r]).abs() < 1e-9,
+                        "trial {trial}"
+                    );
+                }
+            }
         }
     }
 

@@ -98,6 +98,13 @@ pub struct ConstraintsSpec {
     pub u_min: Option<Spanned<Vec<Spanned<f64>>>>,
     /// Upper input bounds, applied at stages 0..N.
     pub u_max: Option<Spanned<Vec<Spanned<f64>>>>,
+    /// Output matrix `E` of the output constraints `e_min <= E x_k <= e_max`, k = 1..N.
+    #[serde(rename = "E")]
+    pub e: Option<Spanned<MatrixSpec>>,
+    /// Lower bounds of the outputs.
+    pub e_min: Option<Spanned<Vec<Spanned<f64>>>>,
+    /// Upper bounds of the outputs.
+    pub e_max: Option<Spanned<Vec<Spanned<f64>>>>,
     /// Lower bounds on the input rates `u_k - u_(k-1)`, k = 0..N-1.
     pub du_min: Option<Spanned<Vec<Spanned<f64>>>>,
     /// Upper bounds on the input rates.

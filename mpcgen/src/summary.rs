@@ -21,6 +21,10 @@ pub struct Summary {
     pub constraint_rows: usize,
     /// Of those, state rows.
     pub state_rows: usize,
+    /// Of those, rate rows (`du_min`, `du_max`).
+    pub rate_rows: usize,
+    /// Of those, output rows (`E`).
+    pub output_rows: usize,
     /// The decision variable of the condensed QP.
     pub feedback: crate::validate::Feedback,
     /// How the KKT system is solved.
@@ -65,6 +69,8 @@ impl Summary {
             n_vars: qp.n_vars,
             constraint_rows: qp.n_rows(),
             state_rows: qp.state_rows(),
+            rate_rows: qp.rate_rows,
+            output_rows: qp.output_rows,
             feedback: problem.settings.feedback,
             kkt: problem.settings.kkt,
             rungs: ladder.len(),
@@ -136,6 +142,16 @@ fn extensions(p: &Prepared) -> Vec<(&'static str, String)> {
             ),
         ));
     }
+    if let Some((e, _, _)) = &problem.outputs {
+        out.push((
+            "output rows",
+            format!(
+                "e_min <= E x_k <= e_max, {} per stage: {} rows after the rate rows",
+                e.nrows(),
+                qp.output_rows
+            ),
+        ));
+    }
     if !problem.soft.is_empty() {
         let soft: Vec<String> = (0..problem.nx())
             .filter_map(|i| problem.soft[i].map(|(w1, w2)| format!("{i} (w1 = {w1}, w2 = {w2})")))
@@ -164,15 +180,15 @@ impl fmt::Display for Summary {
         writeln!(f, "inputs (nu)       {}", self.nu)?;
         writeln!(f, "horizon (N)       {}", self.horizon)?;
         writeln!(f, "variables         {}", self.n_vars)?;
-        let rates = self.constraint_rows - self.n_vars - self.state_rows;
-        let rates = if rates > 0 {
-            format!(" + {rates} rate rows")
-        } else {
-            String::new()
-        };
+        let mut more = String::new();
+        for (rows, what) in [(self.rate_rows, "rate"), (self.output_rows, "output")] {
+            if rows > 0 {
+                more += &format!(" + {rows} {what} rows");
+            }
+        }
         writeln!(
             f,
-            "constraint rows   {} ({} input rows + {} state rows{rates})",
+            "constraint rows   {} ({} input rows + {} state rows{more})",
             self.constraint_rows, self.n_vars, self.state_rows
         )?;
         writeln!(

@@ -71,6 +71,8 @@ pub struct Problem {
     pub u_max: DVector<f64>,
     /// The weight on the input rates `u_k - u_(k-1)` (`cost.R_delta`), symmetric PSD.
     pub r_delta: Option<DMatrix<f64>>,
+    /// The output constraints `e_min <= E x_k <= e_max` (k = 1..N), if any.
+    pub outputs: Option<Outputs>,
     /// Lower bounds on the input rates (may be `-inf`).
     pub du_min: DVector<f64>,
     /// Upper bounds on the input rates (may be `+inf`).
@@ -107,6 +109,10 @@ impl Problem {
             .any(|b| b.is_finite())
     }
 }
+
+/// `(E, e_min, e_max)` of the output constraints: `E` with `nx` columns and no zero row, the
+/// bounds one entry per row of `E`.
+pub type Outputs = (DMatrix<f64>, DVector<f64>, DVector<f64>);
 
 /// `[runtime]` with its defaults: which setters and getters beyond the basic ones the solver
 /// has.
@@ -317,6 +323,7 @@ pub fn validate(spec: &Spec, source: &str, file: &str) -> Result<Problem, Error>
     let c = &spec.constraints;
     let (x_min, x_max) = vectors::bounds(&mut cx, "constraints.x", &c.x_min, &c.x_max, nx, "state");
     let (u_min, u_max) = vectors::bounds(&mut cx, "constraints.u", &c.u_min, &c.u_max, nu, "input");
+    let outputs = outputs(&mut cx, c, nx);
     let (du_min, du_max) =
         vectors::bounds(&mut cx, "constraints.du", &c.du_min, &c.du_max, nu, "input");
     let r_delta = match &cost.r_delta {
@@ -396,6 +403,7 @@ pub fn validate(spec: &Spec, source: &str, file: &str) -> Result<Problem, Error>
             x_max: x_max?,
             u_min: u_min?,
             u_max: u_max?,
+            outputs: outputs?,
             r_delta: r_delta?,
             du_min: du_min?,
             du_max: du_max?,
@@ -545,4 +553,63 @@ fn check_horizon(cx: &mut Ctx, h: &Spanned<i64>, nu: Option<usize>) -> Option<us
         return None;
     }
     Some(n)
+}
+
+/// `constraints.E`, `e_min` and `e_max`: `E` with `nx` columns and no zero row (its row would
+/// bound nothing), bounds of one entry per row, and at least one of them given.
+fn outputs(
+    cx: &mut Ctx,
+    c: &crate::spec::ConstraintsSpec,
+    nx: Option<usize>,
+) -> Option<Option<Outputs>> {
+    let Some(spec) = &c.e else {
+        for (name, v) in [("e_min", &c.e_min), ("e_max", &c.e_max)] {
+            if let Some(v) = v {
+                cx.err(
+                    v.span(),
+                    format!("constraints.{name} bounds outputs, but there is no constraints.E"),
+                );
+            }
+        }
+        return (c.e_min.is_none() && c.e_max.is_none()).then_some(None);
+    };
+    let e = matrix::matrix(cx, "constraints.E", spec, false)?;
+    let mut ok = true;
+    if let Some(nx) = nx
+        && e.ncols() != nx
+    {
+        cx.err(
+            spec.span(),
+            format!(
+                "constraints.E has {} but the model has {}",
+                count(e.ncols(), "column"),
+                count(nx, "state")
+            ),
+        );
+        ok = false;
+    }
+    if let Some(r) = (0..e.nrows()).find(|&r| e.row(r).iter().all(|&x| x == 0.0)) {
+        cx.err(
+            spec.span(),
+            format!("constraints.E row {r} is zero: it bounds no state; remove it"),
+        );
+        ok = false;
+    }
+    if c.e_min.is_none() && c.e_max.is_none() {
+        cx.err(
+            spec.span(),
+            "constraints.E needs e_min or e_max (or both): without them it bounds nothing",
+        );
+        ok = false;
+    }
+    let (lo, hi) = vectors::bounds(
+        cx,
+        "constraints.e",
+        &c.e_min,
+        &c.e_max,
+        Some(e.nrows()),
+        "output row",
+    );
+    let (lo, hi) = (lo?, hi?);
+    ok.then_some(Some((e, lo, hi)))
 }

@@ -102,6 +102,12 @@ pub fn hard_violation(p: &Problem, data: &Data, x0: &[f64], u: &[f64]) -> f64 {
         for i in (0..p.nx()).filter(|&i| p.soft.get(i).is_none_or(Option::is_none)) {
             worst = worst.max(outside(x[i], p.x_min[i], p.x_max[i]));
         }
+        if let Some((e, e_min, e_max)) = &p.outputs {
+            let y = e * x;
+            for r in 0..e.nrows() {
+                worst = worst.max(outside(y[r], e_min[r], e_max[r]));
+            }
+        }
     }
     worst
 }
@@ -227,6 +233,17 @@ pub fn solve(p: &Problem, data: &Data, x0: &[f64]) -> Option<Vec<f64>> {
             }
             if let Some(t) = slack {
                 rows.push((vec![(t, -1.0)], 0.0));
+            }
+        }
+        if let Some((e, e_min, e_max)) = &p.outputs {
+            for r in 0..e.nrows() {
+                let row: Vec<(usize, f64)> = (0..nx).map(|i| (x_at(k, i), e[(r, i)])).collect();
+                if e_max[r].is_finite() {
+                    rows.push((row.clone(), e_max[r]));
+                }
+                if e_min[r].is_finite() {
+                    rows.push((row.iter().map(|&(c, v)| (c, -v)).collect(), -e_min[r]));
+                }
             }
         }
     }

@@ -87,6 +87,10 @@ exercise!(
     double_integrator_rates,
     "fixtures/double_integrator_rates.toml"
 );
+exercise!(
+    double_integrator_outputs,
+    "fixtures/double_integrator_outputs.toml"
+);
 exercise!(quadcopter, "../generated-example/quad.toml");
 exercise!(
     quadcopter_eigen,

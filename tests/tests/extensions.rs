@@ -1,4 +1,4 @@
-//! Soft state bounds, affine dynamics and input rates against the problem as written (states
+//! Soft state bounds, affine dynamics, input rates and output constraints against the problem as written (states
 //! and inputs as variables, a slack per soft row, the rate rows explicit) solved by Clarabel:
 //! the plan's cost within 1e-6 relative and its first input within 1e-5, from seeded states,
 //! at tight tolerances.
@@ -30,6 +30,12 @@ mod rates_lqr {
 }
 mod rates_cost {
     mpcgen_macros::mpc_solver!("fixtures/extensions/rates_cost_only.toml");
+}
+mod outputs {
+    mpcgen_macros::mpc_solver!("fixtures/double_integrator_outputs.toml");
+}
+mod outputs_all {
+    mpcgen_macros::mpc_solver!("fixtures/extensions/outputs_everything.toml");
 }
 mod affine_soft {
     mpcgen_macros::mpc_solver!("fixtures/extensions/affine_soft_open_loop.toml");
@@ -267,12 +273,15 @@ fn a_non_finite_affine_term_is_refused() {
 /// where the state needs it can make the rate limit unmeetable: then the solve must not say
 /// `Solved`.
 macro_rules! rates_against_reference {
-    ($m:ident, $file:literal, $seed:expr) => {{
+    ($m:ident, $file:literal, $seed:expr) => {
+        rates_against_reference!($m, $file, $seed, 1.0)
+    };
+    ($m:ident, $file:literal, $seed:expr, $position:expr) => {{
         let p = problem($file);
         let mut s = tight!($m, 1e-9);
         let mut rng = Lcg($seed);
         let (mut worst_cost, mut worst_input, mut compared) = (0.0f64, 0.0f64, 0);
-        for x0 in states($seed, 30).into_iter().map(|[x, v]| [x, 0.7 * v]) {
+        for x0 in states($seed, 30).into_iter().map(|[x, v]| [$position * x, 0.7 * v]) {
             let u_prev = [rng.uniform(-2.0, 2.0)];
             s.set_previous_input(&u_prev);
             let info = s.solve(&x0).unwrap();
@@ -335,4 +344,56 @@ fn the_previous_input_defaults_to_the_last_first_input() {
     assert!(worst <= 0.5 + 1e-12, "largest applied rate {worst}");
     s.set_previous_input(&[f64::NAN]);
     assert_eq!(s.solve(&x), Err(rates::SolveError::NonFinitePreviousInput));
+}
+
+#[test]
+fn output_constraints_match_the_problem_as_written() {
+    // Positions within the output bound's reach, so that most states are feasible.
+    rates_against_reference!(
+        outputs_all,
+        "fixtures/extensions/outputs_everything.toml",
+        41,
+        0.4
+    );
+    // Without rates the previous input plays no part. A reference beyond the output bound
+    // makes the plans lean on it.
+    let p = problem("fixtures/double_integrator_outputs.toml");
+    let mut s = tight!(outputs, 1e-9);
+    s.set_state_reference(&[1.2, 0.0]);
+    let (mut compared, mut active) = (0, 0);
+    let (mut worst_cost, mut worst_input) = (0.0f64, 0.0f64);
+    for x0 in states(42, 30).into_iter().map(|[x, v]| [0.6 * x, 0.6 * v]) {
+        let info = s.solve(&x0).unwrap();
+        let mut data = Data::of(&p);
+        data.x_ref = vec![DVector::from_column_slice(&[1.2, 0.0]); p.horizon];
+        let Some(exact) = sparse::solve(&p, &data, &x0) else {
+            assert_ne!(info.status, outputs::Status::Solved, "from {x0:?}");
+            continue;
+        };
+        assert_eq!(info.status, outputs::Status::Solved, "from {x0:?}");
+        compared += 1;
+        let ours = s.inputs().as_flattened().to_vec();
+        let (a, b) = (
+            sparse::cost(&p, &data, &x0, &ours),
+            sparse::cost(&p, &data, &x0, &exact),
+        );
+        worst_cost = worst_cost.max((a - b).abs() / b.abs().max(1e-9));
+        worst_input = worst_input.max((ours[0] - exact[0]).abs());
+        assert!(sparse::hard_violation(&p, &data, &x0, &ours) <= 1e-6);
+        // Some plans must lean on the output bound for the test to mean anything.
+        let duals = s.constraint_duals();
+        active += usize::from(
+            duals[outputs::NC - outputs::HORIZON * outputs::NE..]
+                .iter()
+                .any(|y| y.abs() > 1e-6),
+        );
+    }
+    eprintln!(
+        "outputs: {compared} feasible, {active} at the output bound, worst cost error {worst_cost:e}, first input {worst_input:e}"
+    );
+    assert!(compared >= 20 && active >= 5, "{compared}, {active}");
+    assert!(
+        worst_cost <= 1e-6 && worst_input <= 1e-5,
+        "{worst_cost:e}, {worst_input:e}"
+    );
 }

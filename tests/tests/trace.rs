@@ -113,6 +113,10 @@ fixture!(
     double_integrator_rates,
     "fixtures/double_integrator_rates.toml"
 );
+fixture!(
+    double_integrator_outputs,
+    "fixtures/double_integrator_outputs.toml"
+);
 fixture!(oscillator, "fixtures/oscillator.toml");
 fixture!(references, "fixtures/references.toml");
 fixture!(relaxed_fixed_rho, "fixtures/relaxed_fixed_rho.toml");

@@ -30,6 +30,16 @@ pub(super) fn sizes(plan: &Plan, costs: &Costs) -> TokenStream {
             const RATE_BASE: usize = NV + HORIZON * NS;
         }
     });
+    let outputs = plan.outputs.map(|e| {
+        let ne = int(e.nrows());
+        let base = int(qp.n_rows() - qp.output_rows);
+        quote! {
+            /// Output rows per stage: the rows of `E` in `e_min <= E x_k <= e_max`.
+            pub const NE: usize = #ne;
+            /// The first output row: the rows of `E x_k` come last, `NE` per stage.
+            const OUTPUT_BASE: usize = #base;
+        }
+    });
     let sqrt_nc = lits.real((qp.n_rows() as f64).sqrt());
     let sqrt_nv = lits.real((qp.n_vars as f64).sqrt());
     let real_doc = format!(" The scalar type of this solver ({}).", plan.real);
@@ -61,6 +71,7 @@ pub(super) fn sizes(plan: &Plan, costs: &Costs) -> TokenStream {
         #initial
         #sigma
         #rate_base
+        #outputs
         /// `sqrt(NC)`: the absolute part of the primal tolerance scales with it.
         const SQRT_NC: Real = #sqrt_nc;
         /// `sqrt(NV)`: the absolute part of the dual tolerance scales with it.

@@ -143,6 +143,14 @@ fn extensions(plan: &Plan) -> Vec<String> {
              first), unless `set_previous_input` gave the one the actuator holds."
         ));
     }
+    if let Some(e) = plan.outputs {
+        out.push(format!(
+            "Output constraints: `e_min <= E x_k <= e_max` for k = 1..N, {} rows per stage \
+             (`NE`) after the rate rows, from `OUTPUT_BASE` (in `constraint_duals` too): rows \
+             `E Gamma` of `C`, shifted by `E` times the free response like the state rows.",
+            e.nrows()
+        ));
+    }
     let runtime = plan.problem.runtime;
     let mut data = Vec::new();
     if runtime.trajectories {

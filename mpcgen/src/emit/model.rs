@@ -160,6 +160,11 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
             false,
         )
     });
+    let outputs = plan.outputs.map(|e| {
+        let e_mul = product("e_mul", "`E v` (the output rows).", e, false);
+        let et_mul = product("et_mul", "`E' v` (adjoint of the output rows).", e, true);
+        quote!(#e_mul #et_mul)
+    });
     quote! {
         #predict_doc
         #[inline(always)]
@@ -175,5 +180,6 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
         #q2
         #p2
         #rd2
+        #outputs
     }
 }

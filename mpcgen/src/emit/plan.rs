@@ -58,6 +58,8 @@ pub(super) struct Plan<'a> {
     pub rate_rows: bool,
     /// Whether the cost weighs the input rates (`R_delta`).
     pub rate_cost: bool,
+    /// The output matrix `E` of the output rows, after the rate rows.
+    pub outputs: Option<&'a DMatrix<f64>>,
     /// Whether the dynamics have an affine term `c` (the file's `model.c`): the solver keeps
     /// one, which `set_affine_term` changes.
     pub affine: bool,
@@ -104,6 +106,7 @@ impl<'a> Plan<'a> {
             affine: problem.c.is_some(),
             rate_rows: condensed.rate_rows > 0,
             rate_cost: problem.r_delta.is_some(),
+            outputs: problem.outputs.as_ref().map(|(e, _, _)| e),
             soft: (!problem.soft.is_empty()).then(|| Soft {
                 weights: condensed
                     .kept_states

@@ -16,9 +16,28 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
     let c_rows = plan
         .kept
         .each(|row, state, _| quote!(out[#row] = x[#state];));
-    let ct_rows = plan
+    let mut ct_rows = plan
         .kept
         .each(|row, state, _| quote!(lam[#state] += v[#row];));
+    let mut c_outputs = TokenStream::new();
+    if plan.outputs.is_some() {
+        c_outputs = quote! {
+            let e = e_mul(&x);
+            for r in 0..NE {
+                out[OUTPUT_BASE + k * NE + r] = e[r];
+            }
+        };
+        ct_rows.extend(quote! {
+            let mut w = [0.0; NE];
+            for r in 0..NE {
+                w[r] = v[OUTPUT_BASE + k * NE + r];
+            }
+            let back = et_mul(&w);
+            for i in 0..NX {
+                lam[i] += back[i];
+            }
+        });
+    }
     // Rate row k adds to input k and takes from input k - 1.
     let per_input = if plan.rate_rows {
         quote! {
@@ -103,6 +122,7 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
                 }
                 #base
                 #c_rows
+                #c_outputs
             }
             #c_rates
         }

@@ -108,6 +108,30 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
         }
     });
     let rates = rates(plan);
+    // The output rows of stage k: `E x_k` of the free response shifts their bounds; with
+    // feedback `E (xf - xo)` is their offset.
+    let outputs = plan.outputs.map(|_| {
+        let offset = offset.map(|()| {
+            quote! {
+                let mut d = [0.0; NX];
+                for i in 0..NX {
+                    d[i] = xf[i] - xo[i];
+                }
+                let eo = e_mul(&d);
+            }
+        });
+        let offset_row = offset.as_ref().map(|_| quote!(self.offset[row] = eo[r];));
+        quote! {
+            let e = e_mul(&xf);
+            #offset
+            for r in 0..NE {
+                let row = OUTPUT_BASE + k * NE + r;
+                self.lo[row] = LO_INIT[row] - e[r];
+                self.hi[row] = HI_INIT[row] - e[r];
+                #offset_row
+            }
+        }
+    });
     let doc = match plan.gain {
         None => {
             "`q` and the bounds of this solve's QP, from one forward pass of the free response \
@@ -138,6 +162,7 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
                     #stage_weight
                     #base
                     #rows
+                    #outputs
                 }
                 #rates
                 let mut lam = [0.0; NX];

@@ -10,13 +10,21 @@ use super::state::{self, Field};
 pub(super) fn items(plan: &super::plan::Plan, fields: &[Field]) -> TokenStream {
     let resets = state::cold_resets(fields);
     // The rate rows follow the state rows: each block shifts by its own stage.
-    let shift_rows = if plan.rate_rows {
-        quote! {
+    let shift_rows = match (plan.rate_rows, plan.outputs.is_some()) {
+        (false, false) => quote!(self.y.copy_within(NV + NS.., NV);),
+        (true, false) => quote! {
             self.y.copy_within(NV + NS..RATE_BASE, NV);
             self.y.copy_within(RATE_BASE + NU.., RATE_BASE);
-        }
-    } else {
-        quote!(self.y.copy_within(NV + NS.., NV);)
+        },
+        (false, true) => quote! {
+            self.y.copy_within(NV + NS..OUTPUT_BASE, NV);
+            self.y.copy_within(OUTPUT_BASE + NE.., OUTPUT_BASE);
+        },
+        (true, true) => quote! {
+            self.y.copy_within(NV + NS..RATE_BASE, NV);
+            self.y.copy_within(RATE_BASE + NU..OUTPUT_BASE, RATE_BASE);
+            self.y.copy_within(OUTPUT_BASE + NE.., OUTPUT_BASE);
+        },
     };
     quote! {
         impl Solver {

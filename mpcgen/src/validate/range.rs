@@ -47,7 +47,13 @@ pub(super) fn check_range(cx: &mut Ctx, spec: &Spec) {
     });
     let matrices = [&model.a, &model.b, &cost.q, &cost.r].map(|m| (m.get_ref(), m.span()));
     let rate = cost.r_delta.as_ref().map(|m| (m.get_ref(), m.span()));
-    for (m, span) in matrices.into_iter().chain(terminal).chain(rate) {
+    let output = spec.constraints.e.as_ref().map(|m| (m.get_ref(), m.span()));
+    for (m, span) in matrices
+        .into_iter()
+        .chain(terminal)
+        .chain(rate)
+        .chain(output)
+    {
         matrix_entries(m, span, &mut values);
     }
     let c = &spec.constraints;
@@ -61,6 +67,8 @@ pub(super) fn check_range(cx: &mut Ctx, spec: &Spec) {
         &model.c,
         &c.du_min,
         &c.du_max,
+        &c.e_min,
+        &c.e_max,
         &c.x_soft_l1,
         &c.x_soft_l2,
     ];
