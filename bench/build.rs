@@ -46,6 +46,34 @@ const METHODS: [(&str, &str); 6] = [
 
 const HORIZONS: [usize; 4] = [10, 20, 30, 40];
 
+/// (name, the keys added to the quadcopter): each problem-file feature alone.
+const FEATURES: [(&str, &str); 7] = [
+    ("plain", ""),
+    (
+        "soft",
+        "[constraints]\nx_soft_l1 = [0.0, 0.0, 0.0, 0.0, 0.0, 2e3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]\n\
+         x_soft_l2 = [0.0, 0.0, 0.0, 0.0, 0.0, 1e2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]\n",
+    ),
+    (
+        "affine",
+        "[model]\nc = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -0.01]\n",
+    ),
+    (
+        "rates",
+        "[constraints]\ndu_min = [-0.3, -0.3, -0.3, -0.3]\ndu_max = [0.3, 0.3, 0.3, 0.3]\n",
+    ),
+    ("rate_cost", "[cost]\nR_delta = [0.1, 0.1, 0.1, 0.1]\n"),
+    (
+        "outputs",
+        "[constraints]\nE = [[0.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]]\n\
+         e_min = [-2.0]\ne_max = [2.0]\n",
+    ),
+    (
+        "runtime",
+        "[runtime]\ntrajectories = true\nbounds = true\npredicted_states = true\n",
+    ),
+];
+
 /// The quadcopter text with this horizon and these `[solver]` (and ladder) keys.
 fn quad_variant(base: &toml::Table, horizon: usize, solver: &str) -> String {
     let mut t = base.clone();
@@ -119,6 +147,29 @@ fn main() {
         quad_variant(&base, 80, &format!("{eigen}{TABLE_1}")),
     ));
     variants.push(("random_30x10_n10".into(), random_system(30, 10, 10)));
+    // The problem-file features, one at a time on a-ADMM at N = 10 and 40, for their cost in
+    // bytes and time per iteration (the `features` program).
+    for n in [10, 40] {
+        for (feature, extra) in FEATURES {
+            let mut t: toml::Table = quad_variant(&base, n, aadmm).parse().unwrap();
+            let more: toml::Table = extra.parse().unwrap();
+            for (table, keys) in more {
+                let toml::Value::Table(keys) = keys else {
+                    unreachable!("FEATURES holds tables")
+                };
+                let entry = t
+                    .entry(table)
+                    .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+                if let toml::Value::Table(entry) = entry {
+                    entry.extend(keys);
+                }
+            }
+            variants.push((
+                format!("feature_{feature}_n{n}"),
+                toml::to_string(&t).unwrap(),
+            ));
+        }
+    }
 
     let mut code = String::new();
     for (module, toml) in &variants {

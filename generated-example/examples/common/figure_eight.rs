@@ -28,10 +28,16 @@ fn reference(t: f64) -> [f64; 12] {
 /// What the flight did.
 pub struct Flight {
     /// The (x, y) position at each step, from the start.
-    #[allow(dead_code, reason = "the drawing reads them, the printing example does not")]
+    #[allow(
+        dead_code,
+        reason = "the drawing reads them, the printing example does not"
+    )]
     pub position: Vec<[f64; 2]>,
     /// The reference (x, y) at each step.
-    #[allow(dead_code, reason = "the drawing reads them, the printing example does not")]
+    #[allow(
+        dead_code,
+        reason = "the drawing reads them, the printing example does not"
+    )]
     pub reference: Vec<[f64; 2]>,
     /// The largest change of a rotor thrust between two steps (the limit is 0.3).
     pub worst_rate: f64,
