@@ -90,7 +90,61 @@ fn main() {
     .unwrap();
     let path = std::path::Path::new(&out_dir).join("random_problems.rs");
     std::fs::write(path, out).unwrap();
+    extended(&out_dir);
     backends(&out_dir);
+}
+
+/// Problems compiled in with the problem file's other features (soft bounds, rates, outputs,
+/// an affine term, run-time data), each with both back ends.
+const EXTENDED: usize = 16;
+
+/// `EXTENDED` cases of `random::extended_problem` into `extended_problems.rs`: per case the
+/// TOML and a function that solves from x0 = 0 at tolerance `eps` and returns the status's
+/// name and the stacked inputs.
+fn extended(out_dir: &str) {
+    let mut rng = random::Lcg(SEED ^ 0xe7e0);
+    let (mut out, mut cases, mut made) = (String::new(), String::new(), 0);
+    while made < EXTENDED {
+        let toml = random::extended_problem(&mut rng);
+        let Some(ladder) = module(
+            &format!("x{made}"),
+            &toml,
+            &format!("Extended problem {made}."),
+        ) else {
+            continue;
+        };
+        let eigen_toml = with_kkt(&toml, "eigen");
+        let Some(eigen) = module(
+            &format!("y{made}"),
+            &eigen_toml,
+            &format!("Extended problem {made}, kkt = \"eigen\"."),
+        ) else {
+            continue;
+        };
+        out.push_str(&ladder);
+        out.push_str(&eigen);
+        for (m, text) in [
+            (format!("x{made}"), &toml),
+            (format!("y{made}"), &eigen_toml),
+        ] {
+            writeln!(
+                cases,
+                "    ExtendedCase {{ toml: {text:?}, solve: |eps| {{ \
+                     let mut s = {m}::Solver::new(); \
+                     let st = s.settings_mut(); st.eps_abs = eps; st.eps_rel = eps; st.max_iter = 200_000; \
+                     let info = s.solve(&[0.0; {m}::NX]).ok()?; \
+                     Some((format!(\"{{:?}}\", info.status), s.inputs().as_flattened().to_vec())) }} }},"
+            )
+            .unwrap();
+        }
+        made += 1;
+    }
+    writeln!(out, "/// Every extended problem, each with the ladder then the eigenbasis.\npub static EXTENDED_CASES: &[ExtendedCase] = &[\n{cases}];").unwrap();
+    std::fs::write(
+        std::path::Path::new(out_dir).join("extended_problems.rs"),
+        out,
+    )
+    .unwrap();
 }
 
 /// Every valid fixture with `kkt = "ladder"` and `kkt = "eigen"`, and `PAIRS`: per fixture a

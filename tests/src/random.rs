@@ -172,3 +172,92 @@ pub fn problem(rng: &mut Lcg) -> String {
         list(&u_max),
     )
 }
+
+/// A random problem of [`problem`] with the problem file's other features drawn on top: an
+/// affine term (half the draws), a rate weight and rate bounds (each 40%), soft bounds on
+/// about half the bounded states, output constraints (30%) and run-time data (30%). Each
+/// bound keeps 0 inside, but the affine term can push the free response out of reach, so
+/// some draws are infeasible.
+pub fn extended_problem(rng: &mut Lcg) -> String {
+    let mut toml = problem(rng);
+    let values = |line: &str| -> Vec<f64> {
+        let start = toml.find(line).map(|i| i + line.len()).unwrap_or(0);
+        let end = toml[start..].find(']').map_or(start, |j| start + j);
+        toml[start..end]
+            .split(", ")
+            .map(|v| match v.trim() {
+                "inf" => f64::INFINITY,
+                "-inf" => f64::NEG_INFINITY,
+                v => v.parse().unwrap_or(0.0),
+            })
+            .collect()
+    };
+    let (x_min, x_max) = (values("\nx_min = ["), values("\nx_max = ["));
+    let (nx, nu) = (x_min.len(), values("\nu_min = [").len());
+    let mut model = String::new();
+    if rng.next_f64() < 0.5 {
+        let c: Vec<f64> = (0..nx).map(|_| rng.uniform(-0.05, 0.05)).collect();
+        model += &format!("c = {}\n", list(&c));
+    }
+    let mut cost = String::new();
+    if rng.next_f64() < 0.4 {
+        let w: Vec<f64> = (0..nu).map(|_| rng.uniform(0.01, 1.0)).collect();
+        cost += &format!("R_delta = {}\n", list(&w));
+    }
+    let mut constraints = String::new();
+    if rng.next_f64() < 0.4 {
+        let lo: Vec<f64> = (0..nu).map(|_| -rng.uniform(0.3, 2.0)).collect();
+        let hi: Vec<f64> = (0..nu).map(|_| rng.uniform(0.3, 2.0)).collect();
+        constraints += &format!("du_min = {}\ndu_max = {}\n", list(&lo), list(&hi));
+    }
+    let soft: Vec<(f64, f64)> = (0..nx)
+        .map(|i| {
+            let bounded = x_min[i].is_finite() || x_max[i].is_finite();
+            if bounded && rng.next_f64() < 0.5 {
+                let w1 = if rng.next_f64() < 0.3 {
+                    0.0
+                } else {
+                    rng.uniform(0.1, 10.0)
+                };
+                let w2 = if w1 > 0.0 && rng.next_f64() < 0.3 {
+                    0.0
+                } else {
+                    rng.uniform(0.1, 10.0)
+                };
+                (w1, w2)
+            } else {
+                (0.0, 0.0)
+            }
+        })
+        .collect();
+    if soft.iter().any(|&(a, b)| a > 0.0 || b > 0.0) {
+        let (l1, l2): (Vec<f64>, Vec<f64>) = soft.into_iter().unzip();
+        constraints += &format!("x_soft_l1 = {}\nx_soft_l2 = {}\n", list(&l1), list(&l2));
+    }
+    if rng.next_f64() < 0.3 {
+        let ne = rng.int(1, 2);
+        let e: Vec<Vec<f64>> = (0..ne)
+            .map(|_| (0..nx).map(|_| rng.uniform(-1.0, 1.0)).collect())
+            .collect();
+        let lo: Vec<f64> = (0..ne).map(|_| -rng.uniform(1.0, 3.0)).collect();
+        let hi: Vec<f64> = (0..ne).map(|_| rng.uniform(1.0, 3.0)).collect();
+        constraints += &format!(
+            "E = {}\ne_min = {}\ne_max = {}\n",
+            rows(&e),
+            list(&lo),
+            list(&hi)
+        );
+    }
+    let runtime = if rng.next_f64() < 0.3 {
+        "[runtime]\ntrajectories = true\nbounds = true\npredicted_states = true\n"
+    } else {
+        ""
+    };
+    toml = toml.replacen("\n[cost]\n", &format!("\n{model}[cost]\n"), 1);
+    toml = toml.replacen(
+        "\n[constraints]\n",
+        &format!("\n{cost}[constraints]\n{constraints}"),
+        1,
+    );
+    toml + runtime
+}

@@ -22,6 +22,14 @@ pub struct Case {
 
 include!(concat!(env!("OUT_DIR"), "/random_problems.rs"));
 
+/// One compiled random problem with the problem file's other features.
+pub struct ExtendedCase {
+    toml: &'static str,
+    solve: fn(f64) -> Option<(String, Vec<f64>)>,
+}
+
+include!(concat!(env!("OUT_DIR"), "/extended_problems.rs"));
+
 const EPS: f64 = 1e-7;
 /// Objective: relative error against Clarabel (absolute below an objective of 1).
 const OBJECTIVE_TOL: f64 = 1e-4;
@@ -122,4 +130,67 @@ fn random_problems_match_clarabel_and_satisfy_kkt() {
         worst.2,
         total_iterations
     );
+}
+
+/// The random problems with soft bounds, rates, outputs, an affine term and run-time data
+/// drawn on top, both back ends, against the problem as written in Clarabel: where it has a
+/// solution, the plan's cost within 1e-6 relative and the first input within 1e-5; where it
+/// has none, no `Solved`.
+#[test]
+fn random_problems_with_every_feature_match_the_problem_as_written() {
+    for key in [
+        "\nc = ",
+        "R_delta",
+        "du_min",
+        "x_soft_l1",
+        "\nE = ",
+        "[runtime]",
+        "\"lqr\"",
+    ] {
+        let drawn = EXTENDED_CASES
+            .iter()
+            .filter(|c| c.toml.contains(key))
+            .count();
+        assert!(drawn >= 2, "{key} drawn {drawn} times");
+    }
+    let (mut compared, mut infeasible) = (0, 0);
+    let (mut worst_cost, mut worst_input) = (0.0f64, 0.0f64);
+    for (k, case) in EXTENDED_CASES.iter().enumerate() {
+        let ctx = format!("extended case {k}:\n{}", case.toml);
+        let p = mpcgen::prepare(case.toml, "random.toml").unwrap().problem;
+        let data = mpcgen_tests::sparse::Data::of(&p);
+        let x0 = vec![0.0; p.nx()];
+        let (status, ours) = (case.solve)(1e-9).expect("finite state");
+        let Some(exact) = mpcgen_tests::sparse::solve(&p, &data, &x0) else {
+            assert_ne!(status, "Solved", "{ctx}\nclarabel finds no plan");
+            infeasible += 1;
+            continue;
+        };
+        assert_eq!(status, "Solved", "{ctx}");
+        let (a, b) = (
+            mpcgen_tests::sparse::cost(&p, &data, &x0, &ours),
+            mpcgen_tests::sparse::cost(&p, &data, &x0, &exact),
+        );
+        let cost = (a - b).abs() / b.abs().max(1.0);
+        let input = (0..p.nu())
+            .map(|j| (ours[j] - exact[j]).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            cost <= 1e-6 && input <= 1e-5,
+            "{ctx}\ncost {cost:e}, first input {input:e}"
+        );
+        assert!(
+            mpcgen_tests::sparse::hard_violation(&p, &data, &x0, &ours) <= 1e-6,
+            "{ctx}"
+        );
+        worst_cost = worst_cost.max(cost);
+        worst_input = worst_input.max(input);
+        compared += 1;
+    }
+    eprintln!(
+        "{} extended random solvers: {compared} compared, {infeasible} infeasible; worst cost \
+         error {worst_cost:e}, first input {worst_input:e}",
+        EXTENDED_CASES.len()
+    );
+    assert!(compared >= EXTENDED_CASES.len() / 2, "{compared}");
 }
