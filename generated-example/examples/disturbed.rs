@@ -97,8 +97,7 @@ fn main() {
     let row = |label: &str, f: &dyn Fn(&Flights) -> String| {
         println!("{label:<34}{:>14}{:>14}", f(&hard), f(&soft));
     };
-    row("altitude bound", &|_| String::new());
-    println!("{:<34}{:>14}{:>14}", "", "hard", "soft");
+    println!("{:<34}{:>14}{:>14}", "altitude bound", "hard", "soft");
     row("solves", &|f| {
         (f.solved + f.infeasible + f.unfinished).to_string()
     });
