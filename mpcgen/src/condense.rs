@@ -653,14 +653,24 @@ mod tests {
             };
             let q = dense.linear_term(&x0, &DVector::zeros(p.nx()), &DVector::zeros(nu))
                 + &dense.q_from_u_prev * &u_prev;
-            let constant = cost(&DVector::zeros(c.n_vars));
-            let model = v.dot(&(&c.h * &v)) + q.dot(&v) + constant;
-            let truth = cost(&v);
-            assert!(
-                (model - truth).abs() <= 1e-9 * truth.abs().max(1.0),
-                "trial {trial}: {model} vs {truth}"
-            );
+            assert_quadratic_model(&c.h, &q, cost, &v, trial);
         }
+    }
+
+    /// `V'HV + q'V + cost(0)` is `cost(V)` at `v` (the constant is the cost at V = 0).
+    fn assert_quadratic_model(
+        h: &DMatrix<f64>,
+        q: &DVector<f64>,
+        cost: impl Fn(&DVector<f64>) -> f64,
+        v: &DVector<f64>,
+        trial: usize,
+    ) {
+        let model = v.dot(&(h * v)) + q.dot(v) + cost(&DVector::zeros(v.len()));
+        let truth = cost(v);
+        assert!(
+            (model - truth).abs() <= 1e-9 * truth.abs().max(1.0),
+            "trial {trial}: {model} vs {truth}"
+        );
     }
 
     #[test]
@@ -729,17 +739,9 @@ mod tests {
             let q = c.linear_term(&x0, &x_ref, &u_ref);
             let at =
                 |v: &DVector<f64>| simulated_cost(&p, &x0, &simulate(&p, &x0, v).0, &x_ref, &u_ref);
-            // The constant is the cost at V = 0; then the quadratic model must agree everywhere.
-            let zero = DVector::zeros(c.n_vars);
-            let constant = at(&zero);
             for _ in 0..5 {
                 let v = DVector::from_fn(c.n_vars, |_, _| rng.uniform(-2.0, 2.0));
-                let model = v.dot(&(&c.h * &v)) + q.dot(&v) + constant;
-                let truth = at(&v);
-                assert!(
-                    (model - truth).abs() <= 1e-9 * truth.abs().max(1.0),
-                    "trial {trial}: {model} vs {truth}"
-                );
+                assert_quadratic_model(&c.h, &q, at, &v, trial);
             }
         }
     }
