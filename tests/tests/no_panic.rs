@@ -126,6 +126,23 @@ mod extensions_checked {
     }
 }
 
+/// Calls every wrapper of a `proven!` module once (a wrapper that is never called might not
+/// be linked, and then not proven), from the state `x`.
+macro_rules! run_all {
+    ($checked:ident, $m:ident, $x:expr) => {{
+        let mut s = $checked::new();
+        $checked::settings(&mut s, true, 1000);
+        $checked::references(&mut s, &[0.0; $m::NX], &[0.0; $m::NU]);
+        $checked::polish(&mut s, true);
+        assert_eq!(
+            $checked::solve(&mut s, &$x).unwrap().status,
+            $m::Status::Solved
+        );
+        assert_eq!($checked::first_input(&s), $checked::inputs(&s)[0]);
+        let _ = ($checked::duals(&s), $checked::step(&$x, &[0.0; $m::NU]));
+    }};
+}
+
 #[test]
 fn checked_wrappers_run() {
     // The proofs are at link time; running them shows the wrappers are the real thing.
@@ -141,6 +158,9 @@ fn checked_wrappers_run() {
     assert!(!f64_checked::solve(&mut plain, &x).unwrap().polished);
     assert_eq!(f64_checked::first_input(&s), f64_checked::inputs(&s)[0]);
     let _ = (f64_checked::duals(&s), f64_checked::step(&x, &[0.0; 4]));
+    run_all!(soft_checked, soft_solver, x);
+    run_all!(rates_checked, rates_solver, [0.2, 0.1]);
+    run_all!(runtime_checked, runtime_solver, [0.2, 0.1]);
     let mut d = runtime_checked::new();
     assert!(extensions_checked::bounds(
         &mut d,
@@ -172,6 +192,7 @@ fn checked_wrappers_run() {
     );
 
     let mut s = f32_checked::new();
+    f32_checked::polish(&mut s, true);
     f32_checked::settings(&mut s, false, 1000);
     let x32 = x.map(|v| v as f32);
     assert_eq!(
@@ -187,6 +208,7 @@ fn checked_wrappers_run() {
     let _ = f32_checked::step(&x32, &[0.0; 4]);
 
     let mut s = f32_lqr_checked::new();
+    f32_lqr_checked::polish(&mut s, true);
     f32_lqr_checked::settings(&mut s, true, 1000);
     f32_lqr_checked::references(&mut s, &[0.0; 12], &[0.0; 4]);
     assert_eq!(
@@ -203,6 +225,7 @@ fn checked_wrappers_run() {
     );
 
     let mut s = small_checked::new();
+    small_checked::polish(&mut s, true);
     small_checked::settings(&mut s, true, 1000);
     small_checked::references(&mut s, &[0.0; 2], &[0.0]);
     assert_eq!(
