@@ -37,6 +37,9 @@ mod outputs {
 mod outputs_all {
     mpcgen_macros::mpc_solver!("fixtures/extensions/outputs_everything.toml");
 }
+mod everything_f32 {
+    mpcgen_macros::mpc_solver!("fixtures/extensions/everything_f32.toml");
+}
 mod affine_soft {
     mpcgen_macros::mpc_solver!("fixtures/extensions/affine_soft_open_loop.toml");
 }
@@ -274,17 +277,17 @@ fn a_non_finite_affine_term_is_refused() {
 /// `Solved`.
 macro_rules! rates_against_reference {
     ($m:ident, $file:literal, $seed:expr) => {
-        rates_against_reference!($m, $file, $seed, 1.0)
+        rates_against_reference!($m, $file, $seed, 1.0, 1e-9)
     };
-    ($m:ident, $file:literal, $seed:expr, $position:expr) => {{
+    ($m:ident, $file:literal, $seed:expr, $position:expr, $eps:expr) => {{
         let p = problem($file);
-        let mut s = tight!($m, 1e-9);
+        let mut s = tight!($m, $eps);
         let mut rng = Lcg($seed);
         let (mut worst_cost, mut worst_input, mut compared) = (0.0f64, 0.0f64, 0);
         for x0 in states($seed, 30).into_iter().map(|[x, v]| [$position * x, 0.7 * v]) {
             let u_prev = [rng.uniform(-2.0, 2.0)];
-            s.set_previous_input(&u_prev);
-            let info = s.solve(&x0).unwrap();
+            s.set_previous_input(&u_prev.map(|v| v as $m::Real));
+            let info = s.solve(&x0.map(|v| v as $m::Real)).unwrap();
             let mut data = Data::of(&p);
             data.u_prev = DVector::from_column_slice(&u_prev);
             let Some(exact) = sparse::solve(&p, &data, &x0) else {
@@ -293,12 +296,13 @@ macro_rules! rates_against_reference {
             };
             assert_eq!(info.status, $m::Status::Solved, "from {x0:?}");
             compared += 1;
-            let ours = s.inputs().as_flattened().to_vec();
+            let ours: Vec<f64> = s.inputs().as_flattened().iter().map(|&v| f64::from(v)).collect();
             let (a, b) = (sparse::cost(&p, &data, &x0, &ours), sparse::cost(&p, &data, &x0, &exact));
             worst_cost = worst_cost.max((a - b).abs() / b.abs().max(1e-9));
             worst_input = worst_input.max((ours[0] - exact[0]).abs());
             let hard = sparse::hard_violation(&p, &data, &x0, &ours);
-            assert!(hard <= 1e-6, "from {x0:?}: a hard bound or rate is violated by {hard:e}");
+            let tol = if core::mem::size_of::<$m::Real>() == 4 { 1e-5 } else { 1e-6 };
+            assert!(hard <= tol, "from {x0:?}: a hard bound or rate is violated by {hard:e}");
         }
         eprintln!("{}: {compared} of 30 states feasible, worst cost error {worst_cost:e}, first input {worst_input:e}", $file);
         assert!(compared >= 20, "{compared}");
@@ -353,7 +357,16 @@ fn output_constraints_match_the_problem_as_written() {
         outputs_all,
         "fixtures/extensions/outputs_everything.toml",
         41,
-        0.4
+        0.4,
+        1e-9
+    );
+    // The same in f32, which resolves this small QP to the same tolerances.
+    rates_against_reference!(
+        everything_f32,
+        "fixtures/extensions/everything_f32.toml",
+        41,
+        0.4,
+        1e-6
     );
     // Without rates the previous input plays no part. A reference beyond the output bound
     // makes the plans lean on it.
