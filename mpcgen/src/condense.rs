@@ -574,19 +574,26 @@ mod tests {
         assert!(gains.contains(&true) && gains.contains(&false));
     }
 
+    /// `condense`'s recursions and the written-out `DenseQp` of `p`, checked to agree on `H`,
+    /// `C'C` and the bounds.
+    fn recursions_against_dense(p: &Problem, trial: usize) -> (Condensed, DenseQp) {
+        let (c, dense) = (condense(p).unwrap(), DenseQp::new(p));
+        let close = |a: &DMatrix<f64>, b: &DMatrix<f64>| (a - b).amax() <= 1e-12 * b.amax();
+        assert!(close(&c.h, &dense.h), "trial {trial}: H");
+        assert!(
+            close(&c.ctc, &(dense.c.transpose() * &dense.c)),
+            "trial {trial}: C'C"
+        );
+        assert_eq!((&c.lower, &c.upper), (&dense.lower, &dense.upper));
+        (c, dense)
+    }
+
     #[test]
     fn recursions_match_the_dense_products() {
         let mut rng = Lcg(3);
         for trial in 0..20 {
             let p = random_problem(&mut rng, trial);
-            let (c, dense) = (condense(&p).unwrap(), DenseQp::new(&p));
-            let close = |a: &DMatrix<f64>, b: &DMatrix<f64>| (a - b).amax() <= 1e-12 * b.amax();
-            assert!(close(&c.h, &dense.h), "trial {trial}: H");
-            assert!(
-                close(&c.ctc, &(dense.c.transpose() * &dense.c)),
-                "trial {trial}: C'C"
-            );
-            assert_eq!((&c.lower, &c.upper), (&dense.lower, &dense.upper));
+            let (c, _) = recursions_against_dense(&p, trial);
             assert_eq!(c.h, c.h.transpose());
         }
     }
@@ -602,14 +609,7 @@ mod tests {
             }));
             p.du_min = DVector::from_element(nu, -0.3);
             p.du_max = DVector::from_element(nu, f64::INFINITY);
-            let (c, dense) = (condense(&p).unwrap(), DenseQp::new(&p));
-            let close = |a: &DMatrix<f64>, b: &DMatrix<f64>| (a - b).amax() <= 1e-12 * b.amax();
-            assert!(close(&c.h, &dense.h), "trial {trial}: H");
-            assert!(
-                close(&c.ctc, &(dense.c.transpose() * &dense.c)),
-                "trial {trial}: C'C"
-            );
-            assert_eq!((&c.lower, &c.upper), (&dense.lower, &dense.upper));
+            let (c, dense) = recursions_against_dense(&p, trial);
             assert_eq!(c.rate_rows, nu * p.horizon);
             // The rate rows of C V plus the free response's, with u_(-1), are the simulated
             // inputs' differences.
@@ -684,13 +684,7 @@ mod tests {
                 DVector::from_element(2, -1.0),
                 DVector::from_element(2, 2.0),
             ));
-            let (c, dense) = (condense(&p).unwrap(), DenseQp::new(&p));
-            let close = |a: &DMatrix<f64>, b: &DMatrix<f64>| (a - b).amax() <= 1e-12 * b.amax();
-            assert!(
-                close(&c.ctc, &(dense.c.transpose() * &dense.c)),
-                "trial {trial}: C'C"
-            );
-            assert_eq!((&c.lower, &c.upper), (&dense.lower, &dense.upper));
+            let (c, dense) = recursions_against_dense(&p, trial);
             let x0 = DVector::from_fn(p.nx(), |_, _| rng.uniform(-1.0, 1.0));
             let v = DVector::from_fn(c.n_vars, |_, _| rng.uniform(-1.0, 1.0));
             let (_, xs) = simulate(&p, &x0, &v);
