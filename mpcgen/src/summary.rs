@@ -61,6 +61,7 @@ impl Summary {
     /// Summarises a prepared problem.
     pub fn of(p: &Prepared) -> Self {
         let (problem, qp, ladder) = (&p.problem, &p.condensed, &p.ladder);
+        let costs = crate::emit::costs(p);
         Self {
             name: problem.name.clone(),
             nx: problem.nx(),
@@ -85,16 +86,16 @@ impl Summary {
             factor_bytes_f32: ladder.numbers(qp.n_vars) * 4,
             h_condition: qp.h_condition,
             worst_factor_residual: ladder.worst_residual(),
-            costs: crate::emit::costs(p),
+            costs,
             precision_warning: crate::emit::precision_warning(p),
             polish_requested: problem.settings.polish,
-            extensions: extensions(p),
+            extensions: extensions(p, &costs),
         }
     }
 }
 
 /// The lines of [`Summary::extensions`].
-fn extensions(p: &Prepared) -> Vec<(&'static str, String)> {
+fn extensions(p: &Prepared, costs: &crate::emit::Costs) -> Vec<(&'static str, String)> {
     let (problem, qp) = (&p.problem, &p.condensed);
     let mut out = Vec::new();
     if let Some(c) = &problem.c {
@@ -117,7 +118,7 @@ fn extensions(p: &Prepared) -> Vec<(&'static str, String)> {
     if !data.is_empty() {
         let mut plain = p.clone();
         plain.problem.runtime = crate::validate::Runtime::default();
-        let extra = crate::emit::costs(p).solver_bytes - crate::emit::costs(&plain).solver_bytes;
+        let extra = costs.solver_bytes - crate::emit::costs(&plain).solver_bytes;
         out.push((
             "run-time data",
             format!("{}: {extra} bytes per Solver", data.join(", ")),

@@ -84,10 +84,7 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
 /// The certificate for bounded inputs.
 fn box_certificate(plan: &Plan) -> TokenStream {
     let mut rows = plan.kept.each(|row, state, s| {
-        let (lo, hi) = (
-            super::data::Access::state_lo(plan, s),
-            super::data::Access::state_hi(plan, s),
-        );
+        let (lo, hi) = super::data::Access::state_bounds(plan, s);
         quote! {
             let d = dy[#row];
             lam[#state] += d;

@@ -11,7 +11,7 @@ use super::plan::Plan;
 use super::state::{Field, Ty};
 
 /// How the other sections read the references and the bounds, as expressions that may use the
-/// stage `k`, the input `j` of the stage, and (for `state_lo`, `state_hi`) a kept state's `s`.
+/// stage `k` and the input `j` of the stage (the kept states' bounds: [`Access::state_bounds`]).
 pub(super) struct Access {
     /// The state reference of the stage's state, indexed by `[i]`.
     pub x_ref: TokenStream,
@@ -60,21 +60,12 @@ impl Access {
         }
     }
 
-    /// The lower bound of the kept state `s` (a literal index).
-    pub fn state_lo(plan: &Plan, s: &proc_macro2::Literal) -> TokenStream {
+    /// `(lower, upper)` bound of the kept state `s` (a literal index).
+    pub fn state_bounds(plan: &Plan, s: &proc_macro2::Literal) -> (TokenStream, TokenStream) {
         if plan.problem.runtime.bounds {
-            quote!(self.x_lo[#s])
+            (quote!(self.x_lo[#s]), quote!(self.x_hi[#s]))
         } else {
-            quote!(X_LO[#s])
-        }
-    }
-
-    /// The upper bound of the kept state `s`.
-    pub fn state_hi(plan: &Plan, s: &proc_macro2::Literal) -> TokenStream {
-        if plan.problem.runtime.bounds {
-            quote!(self.x_hi[#s])
-        } else {
-            quote!(X_HI[#s])
+            (quote!(X_LO[#s]), quote!(X_HI[#s]))
         }
     }
 }

@@ -97,10 +97,7 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
     };
     let rows = plan.kept.each(|row, state, s| {
         let offset = offset.map(|()| quote!(self.offset[#row] = xf[#state] - xo[#state];));
-        let (lo, hi) = (
-            super::data::Access::state_lo(plan, s),
-            super::data::Access::state_hi(plan, s),
-        );
+        let (lo, hi) = super::data::Access::state_bounds(plan, s);
         quote! {
             self.lo[#row] = #lo - xf[#state];
             self.hi[#row] = #hi - xf[#state];

@@ -9,23 +9,23 @@ use super::state::{self, Field};
 /// `Solver::cold_start`, `Solver::shift` and `Solver::shifted_rows`.
 pub(super) fn items(plan: &super::plan::Plan, fields: &[Field]) -> TokenStream {
     let resets = state::cold_resets(fields);
-    // The rate rows follow the state rows: each block shifts by its own stage.
-    let shift_rows = match (plan.rate_rows, plan.outputs.is_some()) {
-        (false, false) => quote!(self.y.copy_within(NV + NS.., NV);),
-        (true, false) => quote! {
-            self.y.copy_within(NV + NS..RATE_BASE, NV);
-            self.y.copy_within(RATE_BASE + NU.., RATE_BASE);
-        },
-        (false, true) => quote! {
-            self.y.copy_within(NV + NS..OUTPUT_BASE, NV);
-            self.y.copy_within(OUTPUT_BASE + NE.., OUTPUT_BASE);
-        },
-        (true, true) => quote! {
-            self.y.copy_within(NV + NS..RATE_BASE, NV);
-            self.y.copy_within(RATE_BASE + NU..OUTPUT_BASE, RATE_BASE);
-            self.y.copy_within(OUTPUT_BASE + NE.., OUTPUT_BASE);
-        },
-    };
+    // The row blocks after the input rows, each `(first row, rows per stage)`: the state rows,
+    // then the rate and the output rows where there are; each shifts by its own stage.
+    let mut blocks = vec![(quote!(NV), quote!(NS))];
+    if plan.rate_rows {
+        blocks.push((quote!(RATE_BASE), quote!(NU)));
+    }
+    if plan.outputs.is_some() {
+        blocks.push((quote!(OUTPUT_BASE), quote!(NE)));
+    }
+    let shift_rows: TokenStream = blocks
+        .iter()
+        .enumerate()
+        .map(|(b, (first, stride))| {
+            let end = blocks.get(b + 1).map(|(next, _)| next);
+            quote!(self.y.copy_within(#first + #stride..#end, #first);)
+        })
+        .collect();
     quote! {
         impl Solver {
             /// The iterate and rho back to their values in [`Solver::new`].
