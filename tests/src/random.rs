@@ -91,6 +91,18 @@ fn gram(rng: &mut Lcg, n: usize, shift: f64) -> Vec<Vec<f64>> {
 /// every bound keeping 0 strictly inside so that x0 = 0 with U = 0 is feasible; random
 /// references; for about 30% the LQR prestabilisation (`feedback = "lqr"`).
 pub fn problem(rng: &mut Lcg) -> String {
+    draw(rng).text
+}
+
+/// A problem of [`problem`], with the bounds it drew (for the extensions drawn on top).
+struct Drawn {
+    text: String,
+    x_min: Vec<f64>,
+    x_max: Vec<f64>,
+    nu: usize,
+}
+
+fn draw(rng: &mut Lcg) -> Drawn {
     let nx = rng.int(1, 8);
     let nu = rng.int(1, 4);
     let horizon = rng.int(1, 15.min(60 / nu));
@@ -159,7 +171,7 @@ pub fn problem(rng: &mut Lcg) -> String {
     let u_ref: Vec<f64> = (0..nu).map(|_| rng.uniform(-0.3, 0.3)).collect();
     // Drawn last, so that adding it did not change the problems drawn before.
     let feedback = if rng.next_f64() < 0.3 { "lqr" } else { "none" };
-    format!(
+    let text = format!(
         "horizon = {horizon}\n[model]\nA = {}\nB = {}\n[cost]\nQ = {q}\nR = {r}\n{p}x_ref = {}\nu_ref = {}\n\
          [constraints]\nx_min = {}\nx_max = {}\nu_min = {}\nu_max = {}\n[solver]\nfeedback = \"{feedback}\"\n",
         rows(&a),
@@ -170,7 +182,13 @@ pub fn problem(rng: &mut Lcg) -> String {
         list(&x_max),
         list(&u_min),
         list(&u_max),
-    )
+    );
+    Drawn {
+        text,
+        x_min,
+        x_max,
+        nu,
+    }
 }
 
 /// A random problem of [`problem`] with the problem file's other features drawn on top: an
@@ -179,21 +197,13 @@ pub fn problem(rng: &mut Lcg) -> String {
 /// bound keeps 0 inside, but the affine term can push the free response out of reach, so
 /// some draws are infeasible.
 pub fn extended_problem(rng: &mut Lcg) -> String {
-    let mut toml = problem(rng);
-    let values = |line: &str| -> Vec<f64> {
-        let start = toml.find(line).map(|i| i + line.len()).unwrap_or(0);
-        let end = toml[start..].find(']').map_or(start, |j| start + j);
-        toml[start..end]
-            .split(", ")
-            .map(|v| match v.trim() {
-                "inf" => f64::INFINITY,
-                "-inf" => f64::NEG_INFINITY,
-                v => v.parse().unwrap_or(0.0),
-            })
-            .collect()
-    };
-    let (x_min, x_max) = (values("\nx_min = ["), values("\nx_max = ["));
-    let (nx, nu) = (x_min.len(), values("\nu_min = [").len());
+    let Drawn {
+        text: mut toml,
+        x_min,
+        x_max,
+        nu,
+    } = draw(rng);
+    let nx = x_min.len();
     let mut model = String::new();
     if rng.next_f64() < 0.5 {
         let c: Vec<f64> = (0..nx).map(|_| rng.uniform(-0.05, 0.05)).collect();
