@@ -39,7 +39,7 @@ mod solver {
 
     /// Bytes of a [`Solver`] on a 64-bit target (checked against `core::mem::size_of` by
     /// mpcgen's tests).
-    pub const SOLVER_BYTES: usize = 656;
+    pub const SOLVER_BYTES: usize = 736;
 
     /// Multiply-adds per ADMM iteration (approximate for the vector work).
     pub const MACS_PER_ITERATION: usize = 105;
@@ -195,19 +195,19 @@ mod solver {
     /// solution by one stage and keeps rho; after anything but `Solved` the next solve starts
     /// cold.
     ///
-    /// Memory: 1312 bytes of constant tables (18 factors of 6 entries inline in the code), 656
+    /// Memory: 1312 bytes of constant tables (18 factors of 6 entries inline in the code), 736
     /// bytes for a `Solver`.
     ///
     /// Work per iteration: about 105 multiply-adds (9 in the two triangular sweeps, 3 x 15 in
     /// the products with C and C' through the dynamics recursion).
     ///
     /// Exact finish (see [`Info::polished`]): the factor of 2H, 48 of the table bytes, and a
-    /// workspace for up to 3 active rows, 144 of the `Solver`'s bytes. One attempt costs about
-    /// 24 multiply-adds plus 23 per active row; a guess that fails is repaired up to 16 times,
+    /// workspace for up to 4 active rows, 224 of the `Solver`'s bytes. One attempt costs about
+    /// 24 multiply-adds plus 25 per active row; a guess that fails is repaired up to 16 times,
     /// one row at a time.
     ///
-    /// KKT back ends: `kkt = "ladder"` (this solver): 1312 bytes of tables, 656 bytes per
-    /// `Solver`, 105 multiply-adds per iteration; `kkt = "eigen"`: 208 bytes of tables, 680
+    /// KKT back ends: `kkt = "ladder"` (this solver): 1312 bytes of tables, 736 bytes per
+    /// `Solver`, 105 multiply-adds per iteration; `kkt = "eigen"`: 208 bytes of tables, 760
     /// bytes per `Solver`, 117 multiply-adds per iteration.
     #[derive(Clone, Debug)]
     pub struct Solver {
@@ -749,7 +749,7 @@ mod solver {
     }
 
     /// Most rows the exact finish takes as active; a guess with more is not tried.
-    const MAX_ACTIVE: usize = 3;
+    const MAX_ACTIVE: usize = 4;
 
     /// Relative tolerance of the exact finish's KKT check.
     const POLISH_TOL: Real = 1e-9;
@@ -820,14 +820,30 @@ mod solver {
         /// which then replaces `U`, `z` and `y` (`C'z` and `C'y` are left to the next
         /// solve's start, which sets them anyway). A guess whose answer misses a bound by
         /// more than `POLISH_TOL` relative, or has a multiplier of the wrong sign, is
-        /// repaired up to [`POLISH_REPAIRS`] times, one row at a time: the row whose
-        /// multiplier is most of the wrong sign leaves the set, else the row furthest
-        /// outside its bounds joins it. `None`, changing nothing, when no set passes, or one
-        /// has more than [`MAX_ACTIVE`] or dependent rows. Stationarity
+        /// repaired up to [`POLISH_REPAIRS`] times, one row at a time: while a multiplier
+        /// has the wrong sign, the row most so leaves the set; then, as in a dual active-set
+        /// method (Goldfarb and Idnani's), the row furthest outside its bounds joins, and
+        /// on the way to its bound the first multiplier to reach its limit stops the step
+        /// and its row leaves ([`partial_step`], [`Solver::make_room`]), so the multipliers
+        /// keep their signs and the set does not cycle. `None`, changing nothing, when no
+        /// set passes or one would have more than [`MAX_ACTIVE`] rows. Stationarity
         /// `2H U + q + C'y = 0` holds by construction.
         fn polish(&mut self, mut set: Active) -> Option<Real> {
+            let mut path: Option<[Real; MAX_ACTIVE]> = None;
             for _ in 0..=POLISH_REPAIRS {
-                let (u, lambda) = self.solve_on(&set)?;
+                let (u, lambda) = match self.solve_on(&set) {
+                    Ok(answer) => answer,
+                    Err(dependent) => {
+                        (set, path) = self.make_room(set, dependent, path.take())?;
+                        continue;
+                    }
+                };
+                if let Some(mu) = path.take() {
+                    path = partial_step(&mut set, &mu, &lambda);
+                    if path.is_some() {
+                        continue;
+                    }
+                }
                 let mut cu = [0.0; NC];
                 c_mul(&u, &mut cu);
                 let k = set.len();
@@ -870,25 +886,18 @@ mod solver {
                         (worst_row, joining) = (excess, i);
                     }
                 }
-                let changed = leaving < k || joining < NC;
-                let mut next = Active::EMPTY;
                 if leaving < k {
-                    for a in 0..k {
-                        if a != leaving {
-                            next.push(set.rows[a], set.upper[a]);
-                        }
-                    }
+                    set = set.without(leaving);
                 } else if joining < NC {
-                    next = set;
                     let upper = cu
                         .get(joining)
                         .zip(self.hi.get(joining))
                         .is_some_and(|(c, h)| c > h);
-                    if set.contains(joining) || !next.push(joining, upper) {
+                    if set.contains(joining) || !set.push(joining, upper) {
                         return None;
                     }
-                }
-                if !changed {
+                    path = Some(lambda);
+                } else {
                     let mut y = [0.0; NC];
                     for (&row, &l) in set.rows.iter().zip(&lambda).take(k) {
                         if let Some(v) = y.get_mut(row) {
@@ -901,18 +910,64 @@ mod solver {
                     self.y = y;
                     return Some(primal);
                 }
-                set = next;
             }
             None
         }
 
-        /// The equality-constrained QP on the rows of `set`: `(U, lambda)`, or `None` when its
-        /// rows are (nearly) dependent. With `M_A = L^-1 C_A'` and `w = L^-1 q`, the multipliers
-        /// solve `(M_A' M_A) lambda = -b_A - M_A' w` and `U = -L^-T (w + M_A lambda)`.
+        /// Room for row `j` of `set`, which depends on the rows before it (so the small
+        /// system is singular), and the multipliers on the way. When `j` is joining, at
+        /// the multipliers `path`, the step of a dual active-set method without a primal
+        /// part: its multiplier grows, the others move along the dependence
+        /// `c_j = sum_p alpha_p c_p` so that stationarity still holds, and the first to
+        /// reach its bound's limit (zero, or a soft row's `w1`) gives way. With no such
+        /// row the rows cannot all hold, and the finish gives up (`None`). Otherwise row
+        /// `j` adds nothing the others do not say, and leaves.
+        fn make_room(
+            &self,
+            set: Active,
+            j: usize,
+            path: Option<[Real; MAX_ACTIVE]>,
+        ) -> Option<(Active, Option<[Real; MAX_ACTIVE]>)> {
+            let Some(mut mu) = path.filter(|_| j + 1 == set.len()) else {
+                return Some((set.without(j), None));
+            };
+            let j = if j < MAX_ACTIVE { j } else { MAX_ACTIVE };
+            let alpha = dependence(&self.gram, j);
+            let mut big: Real = 0.0;
+            for &x in alpha.iter().take(j) {
+                big = if abs(x) > big { abs(x) } else { big };
+            }
+            let side = |upper: bool| if upper { 1.0 } else { -1.0 };
+            let joined = side(set.upper.get(j).copied().unwrap_or(false));
+            let (mut step, mut blocking) = (Real::INFINITY, j);
+            for p in 0..j {
+                let (r, m) = (
+                    joined * side(set.upper[p]) * alpha[p],
+                    side(set.upper[p]) * mu[p],
+                );
+                if r > POLISH_TOL * big && m / r < step {
+                    (step, blocking) = (m / r, p);
+                }
+            }
+            if blocking == j {
+                return None;
+            }
+            for p in 0..j {
+                mu[p] -= step * joined * alpha[p];
+            }
+            if let Some(m) = mu.get_mut(j) {
+                *m += joined * step;
+            }
+            Some((set.without(blocking), Some(without_entry(&mu, blocking))))
+        }
+
+        /// The equality-constrained QP on the rows of `set`: `(U, lambda)`, or `Err(a)` when its
+        /// row `a` depends on the rows before it. With `M_A = L^-1 C_A'` and `w = L^-1 q`, the
+        /// multipliers solve `(M_A' M_A) lambda = -b_A - M_A' w` and `U = -L^-T (w + M_A lambda)`.
         fn solve_on(
             &mut self,
             set: &Active,
-        ) -> Option<([[Real; NU]; HORIZON], [Real; MAX_ACTIVE])> {
+        ) -> Result<([[Real; NU]; HORIZON], [Real; MAX_ACTIVE]), usize> {
             let k = set.len();
             for (column, &row) in self.columns.iter_mut().zip(&set.rows).take(k) {
                 if row < NV {
@@ -941,9 +996,7 @@ mod solver {
                 let at = if set.upper[a] { self.hi.get(row) } else { self.lo.get(row) };
                 lambda[a] = -at.copied().unwrap_or(0.0) - dot(ma, w.as_flattened());
             }
-            if !solve_gram(&mut self.gram, &mut lambda, k) {
-                return None;
-            }
+            solve_gram(&mut self.gram, &mut lambda, k)?;
             for a in 0..k {
                 let ma = self.columns[a].as_flattened();
                 for (t, m) in w.as_flattened_mut().iter_mut().zip(ma) {
@@ -955,8 +1008,60 @@ mod solver {
             for (v, t) in u.as_flattened_mut().iter_mut().zip(w.as_flattened()) {
                 *v = -*t;
             }
-            Some((u, lambda))
+            Ok((u, lambda))
         }
+    }
+
+    /// The step of a joining row (the last of `set`) from the multipliers `mu`, all of
+    /// the right sign, toward `lambda`, the answer with the row at its bound: the first
+    /// multiplier to reach its limit on the way (zero, or a soft row's `w1`) stops it
+    /// there, its row leaves the set (or goes beyond its bound), and the multipliers at
+    /// that point are returned to go on from. `None` when nothing stops it: `lambda`
+    /// holds.
+    fn partial_step(
+        set: &mut Active,
+        mu: &[Real; MAX_ACTIVE],
+        lambda: &[Real; MAX_ACTIVE],
+    ) -> Option<[Real; MAX_ACTIVE]> {
+        let k = set.len();
+        let mut largest: Real = 0.0;
+        for &l in lambda.iter().take(k) {
+            largest = if abs(l) > largest { abs(l) } else { largest };
+        }
+        let floor = POLISH_TOL * (1.0 + largest);
+        let (mut step, mut blocking): (Real, usize) = (1.0, k);
+        for a in 0..k.saturating_sub(1) {
+            let side = if set.upper[a] { 1.0 } else { -1.0 };
+            let (from, to) = (side * mu[a], side * lambda[a]);
+            if to < -floor {
+                let t = if from > 0.0 { from / (from - to) } else { 0.0 };
+                if t < step {
+                    (step, blocking) = (t, a);
+                }
+            }
+        }
+        if blocking >= k {
+            return None;
+        }
+        let mut at = [0.0; MAX_ACTIVE];
+        for a in 0..k {
+            at[a] = mu[a] + step * (lambda[a] - mu[a]);
+        }
+        *set = set.without(blocking);
+        Some(without_entry(&at, blocking))
+    }
+
+    /// `x` without its entry `a`, the later ones moved up (as [`Active::without`] moves
+    /// the rows).
+    fn without_entry(x: &[Real; MAX_ACTIVE], a: usize) -> [Real; MAX_ACTIVE] {
+        let mut rest = [0.0; MAX_ACTIVE];
+        for (r, (_, &v)) in rest
+            .iter_mut()
+            .zip(x.iter().enumerate().filter(|&(b, _)| b != a))
+        {
+            *r = v;
+        }
+        rest
     }
 
     /// The rows `side` puts at a bound (`1` upper, `-1` lower), `None` when they are more
@@ -1012,6 +1117,17 @@ mod solver {
             }
         }
 
+        /// The set without its `a`-th row.
+        fn without(&self, a: usize) -> Active {
+            let mut rest = Active::EMPTY;
+            for b in 0..self.len() {
+                if b != a {
+                    rest.push(self.rows[b], self.upper[b]);
+                }
+            }
+            rest
+        }
+
         /// Whether `row` is in the set.
         fn contains(&self, row: usize) -> bool {
             self.rows.iter().take(self.len()).any(|&r| r == row)
@@ -1026,14 +1142,15 @@ mod solver {
     }
 
     /// Solves `S x = b` in place for the leading `k x k` block of `s` (its lower triangle), by
-    /// Cholesky in place. False, leaving `x` unusable, when a pivot falls to rounding level (16
-    /// machine epsilons of its diagonal entry): the active rows are then dependent, and their
-    /// multipliers not unique. Nearly dependent rows pass; the check of the answer judges them.
+    /// Cholesky in place. `Err(j)`, leaving `x` unusable, when pivot `j` falls to rounding level
+    /// (16 machine epsilons of its diagonal entry): active row `j` is then a combination of the
+    /// rows before it, and its multiplier is not determined. Nearly dependent rows pass; the
+    /// check of the answer judges them.
     fn solve_gram(
         s: &mut [[Real; MAX_ACTIVE]; MAX_ACTIVE],
         b: &mut [Real; MAX_ACTIVE],
         k: usize,
-    ) -> bool {
+    ) -> Result<(), usize> {
         let k = if k < MAX_ACTIVE { k } else { MAX_ACTIVE };
         for j in 0..k {
             let mut d = s[j][j];
@@ -1041,7 +1158,7 @@ mod solver {
                 d -= s[j][p] * s[j][p];
             }
             if !(d > 16.0 * Real::EPSILON * s[j][j]) {
-                return false;
+                return Err(j);
             }
             let d = sqrt(d);
             s[j][j] = d;
@@ -1067,7 +1184,27 @@ mod solver {
             }
             b[j] = v / s[j][j];
         }
-        true
+        Ok(())
+    }
+
+    /// After [`solve_gram`] refused pivot `j`, the coefficients `alpha` of the dependence
+    /// `m_j = sum_(p < j) alpha_p m_p` of its column on the columns before it: the factor of the
+    /// leading `j x j` block is complete, and row `j` of it holds `L_j^-1 M_j' m_j`, so
+    /// `alpha = L_j^-T` of that. Entries from `j` on are zero.
+    fn dependence(s: &[[Real; MAX_ACTIVE]; MAX_ACTIVE], j: usize) -> [Real; MAX_ACTIVE] {
+        let mut alpha = [0.0; MAX_ACTIVE];
+        let Some(row) = s.get(j) else {
+            return alpha;
+        };
+        let j = if j < MAX_ACTIVE { j } else { MAX_ACTIVE };
+        for p in (0..j).rev() {
+            let mut v = row[p];
+            for q in p + 1..j {
+                v -= s[q][p] * alpha[q];
+            }
+            alpha[p] = v / s[p][p];
+        }
+        alpha
     }
 
     /// Entries of one packed factor, `NV (NV + 1) / 2`.

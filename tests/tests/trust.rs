@@ -239,12 +239,12 @@ mod cart {
 
 /// Case 5 at N = 20, the cart bound active: of 50 seeded states, 18 of the feasible QPs ended
 /// at `MaxIterations` (about 0.8 ms each against a 20 µs median), and with max_iter = 20000 one
-/// was `Solved` 0.13 N off the exact first input. What must hold: no QP `Solved` unless every
-/// input is within 1e-6 of the exact answer, none `Solved` when infeasible, every `Solved` one
-/// here polished, and the QPs that stay unsolved few (17 of 37 feasible at this commit, all
-/// with the cart at its bound for many stages and the force saturated: see BENCHMARKS.md).
+/// was `Solved` 0.13 N off the exact first input. What must hold: every feasible QP `Solved`
+/// with every input within 1e-6 of the exact answer, none `Solved` when infeasible, and every
+/// one polished: ADMM alone crawls here (some QPs not solved in 100,000 iterations), and it is
+/// the finish's dual active-set steps that reach the answer from ADMM's guess.
 #[test]
-fn the_cart_pendulum_is_never_solved_wrong() {
+fn the_cart_pendulum_is_solved_exactly() {
     use mpcgen_tests::{Accuracy, ClarabelQp};
     let p = cart_pendulum(20, "").unwrap();
     let (x_ref, u_ref) = (p.problem.x_ref.as_slice(), p.problem.u_ref.as_slice());
@@ -293,7 +293,7 @@ fn the_cart_pendulum_is_never_solved_wrong() {
     );
     assert!(feasible >= 30, "{feasible} feasible");
     assert!(
-        solved >= 20 && at_bound >= 1,
-        "{solved} solved, {at_bound} at the bound"
+        solved == feasible && at_bound >= 10,
+        "{solved} of {feasible} solved, {at_bound} at the bound"
     );
 }

@@ -53,6 +53,8 @@ pub struct PolishCosts {
     pub workspace_bytes: usize,
     /// The most active rows it takes on.
     pub max_active: usize,
+    /// Repairs of a guess that fails before it gives up.
+    pub repairs: usize,
     /// Multiply-adds of one equality solve on an empty active set: the two sweeps and the
     /// product with `C` that checks the answer.
     pub base_macs: usize,
@@ -105,6 +107,7 @@ impl Costs {
                     table_bytes: polish::numbers(plan) * real,
                     workspace_bytes: (k * n + k * k) * real,
                     max_active: k,
+                    repairs: e.repairs,
                     base_macs: sweep_macs + product_macs + closed_loop,
                     row_macs: product_macs + closed_loop + column + n * k / 2,
                 }

@@ -3,7 +3,6 @@
 
 use super::costs::Costs;
 use super::plan::{Kkt, Plan};
-use super::polish::REPAIRS;
 use crate::Prepared;
 use crate::validate::{Feedback, Scalar, Terminal, count};
 
@@ -302,9 +301,9 @@ fn memory(plan: &Plan, costs: &Costs) -> String {
         format!(
             "\n\nExact finish (see [`Info::polished`]): {table} and a workspace for up to {} \
              active rows, {} of the `Solver`'s bytes. One attempt costs about {} multiply-adds \
-             plus {} per active row; a guess that fails is repaired up to {REPAIRS} times, one \
-             row at a time.",
-            p.max_active, p.workspace_bytes, p.base_macs, p.row_macs
+             plus {} per active row; a guess that fails is repaired up to {} times, one row at \
+             a time.",
+            p.max_active, p.workspace_bytes, p.base_macs, p.row_macs, p.repairs
         )
     });
     let kkt = if plan.kkt == Kkt::Eigen {

@@ -23,16 +23,21 @@ use crate::validate::Scalar;
 /// Iterations the guess must stay the same before it is tried ahead of convergence.
 const STABLE_ITERATIONS: u32 = 3;
 
-/// Repairs of one guess (measured: BENCHMARKS.md, "The exact finish").
-pub(super) const REPAIRS: usize = 16;
+/// Repairs of one guess per row the active set can hold: a walk from a poor guess changes
+/// each row about twice, and measured on the cart-pendulum (BENCHMARKS.md, "The exact finish"),
+/// 4 per row reached every answer where 2 or 3 did not.
+const REPAIRS_PER_ROW: usize = 4;
 
 /// What the plan knows about the finish.
 pub(super) struct Exact<'a> {
     /// `L` with `L L' = 2H`, or `None` when the finish solves through the eigenbasis.
     pub factor: Option<&'a DMatrix<f64>>,
-    /// The bound on the active set, at most `NV` plus the soft rows (more equality rows than
-    /// variables are dependent; a soft row beyond its bound is no equality row).
+    /// The bound on the active set, at most `NV` plus the soft rows, plus one: more equality
+    /// rows than variables are dependent (a soft row beyond its bound is no equality row), and
+    /// the one more is room for a row to join a full set and, found dependent, make room.
     pub max_active: usize,
+    /// Repairs of one guess.
+    pub repairs: usize,
 }
 
 impl<'a> Exact<'a> {
@@ -43,9 +48,11 @@ impl<'a> Exact<'a> {
             Finish::Factor(l, _) => Some(l),
             Finish::Basis => None,
         };
+        let max_active = max_active.min(n + soft + 1);
         Self {
             factor,
-            max_active: max_active.min(n + soft),
+            max_active,
+            repairs: REPAIRS_PER_ROW * max_active,
         }
     }
 }
@@ -136,22 +143,46 @@ pub(super) fn calls(plan: &Plan) -> (TokenStream, TokenStream) {
 }
 
 /// What the finish does differently where some bounds are soft, as code spliced into
-/// `polish` and `solve_on` (nothing without soft bounds).
+/// `polish`, `make_room` and `solve_on` (nothing without soft bounds).
 ///
 /// A soft row of the guess is either at its bound, an equality row whose multiplier must stay
 /// within `w1` (the slope of the penalty there), or beyond it (`beyond`), where its multiplier
 /// is the penalty's slope `+-(w1 + 2 w2 e)` at the violation `e`: the `w1` part is a known force
 /// `+-w1 c_i`, folded into `q`, and the rest `mu = +-2 w2 e` solves the row
 /// `c_i'U = b_i + mu / (2 w2)`, which adds `1 / (2 w2)` to its diagonal of the small system
-/// (with `w2 = 0`, `mu = 0` and the row drops out). A row at its bound whose multiplier exceeds
-/// `w1` goes beyond; a row beyond whose violation turns negative comes back, each a repair.
+/// (with `w2 = 0`, `mu = 0` and the row drops out). With the violation as a slack `s >= 0`,
+/// these are the states of an active set over `(U, s)`: a row at its bound whose multiplier
+/// exceeds `w1` is the slack's bound with a multiplier of the wrong sign, and goes beyond; a
+/// row beyond whose violation turns negative is the slack's bound violated, and comes back.
+/// So each competes with the other repairs on the same measure, one change per repair.
 #[derive(Default)]
 struct SoftFinish {
     beyond_init: TokenStream,
     beyond_param: TokenStream,
     beyond_arg: TokenStream,
-    modes: TokenStream,
-    skip_beyond: TokenStream,
+    beyond_mut_param: TokenStream,
+    beyond_mut_arg: TokenStream,
+    /// `let mut switch = false;`: whether the chosen repair is a soft row's change of state.
+    switch_init: TokenStream,
+    /// A plain repair chosen after a switch undoes the flag.
+    unswitch: TokenStream,
+    /// In the sign loop: a soft row at its bound whose multiplier exceeds `w1`.
+    over: TokenStream,
+    /// After the primal loop: a soft row beyond its bound that is within it.
+    come_back: TokenStream,
+    /// The switches that replace the plain leave, join and room (see [`or_switch`]).
+    leave_switch: TokenStream,
+    join_switch: TokenStream,
+    room_switch: TokenStream,
+    /// In `make_room`'s ratio test: a soft row's multiplier reaching `w1` also blocks.
+    block: TokenStream,
+    /// The same in `partial_step`'s.
+    over_path: TokenStream,
+    stop_switch: TokenStream,
+    /// Whether the loop over the set skips row `set.rows[a]` (one beyond its bound).
+    beyond_a: TokenStream,
+    /// The same in `make_room`'s loop over `p`.
+    beyond_p: TokenStream,
     z_row: TokenStream,
     fold: TokenStream,
     compliance: TokenStream,
@@ -177,37 +208,71 @@ fn soft_finish(plan: &Plan) -> SoftFinish {
         },
         beyond_param: quote!(, beyond: &[bool; NC]),
         beyond_arg: quote!(, &beyond),
-        modes: quote! {
-            let mut switched = false;
+        beyond_mut_param: quote!(, beyond: &mut [bool; NC]),
+        beyond_mut_arg: quote!(, &mut beyond),
+        switch_init: quote!(let mut switch = false;),
+        unswitch: quote!(switch = false;),
+        over: quote! {
+            let over = -wrong - soft_weights(set.rows[a]).0;
+            if over > worst_sign {
+                (worst_sign, leaving, switch) = (over, a, true);
+            }
+        },
+        come_back: quote! {
             for a in 0..k {
                 let row = set.rows[a];
-                let w1 = soft_weights(row).0;
-                let (Some(&c), Some(&lo), Some(&hi), Some(b)) =
-                    (cu.get(row), self.lo.get(row), self.hi.get(row), beyond.get_mut(row))
-                else {
-                    return None;
-                };
-                if !(w1 < Real::INFINITY) {
-                    continue;
-                }
-                let excess = if set.upper[a] { c - hi } else { lo - c };
-                if *b && excess < -POLISH_TOL * (1.0 + abs(c)) {
-                    *b = false;
-                    switched = true;
-                } else if !*b && abs(lambda[a]) > w1 * (1.0 + POLISH_TOL) {
-                    *b = true;
-                    switched = true;
+                if #beyond_of {
+                    let (Some(&c), Some(&lo), Some(&hi)) =
+                        (cu.get(row), self.lo.get(row), self.hi.get(row))
+                    else {
+                        return None;
+                    };
+                    let within = (if set.upper[a] { hi - c } else { c - lo }) - POLISH_TOL * (1.0 + abs(c));
+                    if within > worst_row {
+                        (worst_row, joining, switch) = (within, row, true);
+                    }
                 }
             }
-            if switched {
-                continue;
+        },
+        leave_switch: quote! {
+            if let Some(b) = set.rows.get(leaving).and_then(|&row| beyond.get_mut(row)) {
+                *b = true;
             }
         },
-        skip_beyond: quote! {
-            if #beyond_of {
-                continue;
+        join_switch: quote! {
+            if let Some(b) = beyond.get_mut(joining) {
+                *b = false;
             }
         },
+        room_switch: quote! {
+            if let Some(b) = set.rows.get(blocking).and_then(|&row| beyond.get_mut(row)) {
+                *b = true;
+            }
+            Some((set, Some(mu)))
+        },
+        over_path: quote! {
+            let w1 = soft_weights(set.rows[a]).0;
+            if to > w1 + floor {
+                let t = if from < w1 { (w1 - from) / (to - from) } else { 0.0 };
+                if t < step {
+                    (step, blocking, switch) = (t, a, true);
+                }
+            }
+        },
+        stop_switch: quote! {
+            if let Some(b) = set.rows.get(blocking).and_then(|&row| beyond.get_mut(row)) {
+                *b = true;
+            }
+            Some(at)
+        },
+        block: quote! {
+            let w1 = soft_weights(set.rows[p]).0;
+            if -r > POLISH_TOL * big && (w1 - m) / -r < step {
+                (step, blocking, switch) = ((w1 - m) / -r, p, true);
+            }
+        },
+        beyond_a: quote!(beyond.get(set.rows[a]).copied().unwrap_or(false)),
+        beyond_p: quote!(beyond.get(set.rows[p]).copied().unwrap_or(false)),
         z_row: quote! {
             if beyond[i] && set.contains(i) {
                 cu[i]
@@ -259,6 +324,29 @@ fn soft_finish(plan: &Plan) -> SoftFinish {
     }
 }
 
+/// `plain`, or where some bounds are soft, `switch` when the chosen repair is a soft row's
+/// change of state.
+fn or_switch(switch: &TokenStream, plain: TokenStream) -> TokenStream {
+    if switch.is_empty() {
+        plain
+    } else {
+        quote!(if switch { #switch } else { #plain })
+    }
+}
+
+/// `continue` when `beyond` holds (nothing without soft bounds).
+fn skip_if(beyond: &TokenStream) -> TokenStream {
+    if beyond.is_empty() {
+        quote!()
+    } else {
+        quote! {
+            if #beyond {
+                continue;
+            }
+        }
+    }
+}
+
 /// The constants, the schedule and `Solver::polish`.
 pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
     let Some(exact) = &plan.exact else {
@@ -266,7 +354,7 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
     };
     let max_active = Plan::int(exact.max_active);
     let tol = plan.lits.real(tolerance(plan.problem.settings.scalar));
-    let repairs = Plan::int(REPAIRS);
+    let repairs = Plan::int(exact.repairs);
     let stable = proc_macro2::Literal::u32_unsuffixed(STABLE_ITERATIONS);
     // The row's `c_i = C' e_i` in the decision variable: an input row is a unit vector, unless
     // the feedback mixes the stages.
@@ -318,13 +406,51 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
         beyond_init,
         beyond_param,
         beyond_arg,
-        modes,
-        skip_beyond,
+        beyond_mut_param,
+        beyond_mut_arg,
+        switch_init,
+        unswitch,
+        over,
+        come_back,
+        leave_switch,
+        join_switch,
+        room_switch,
+        block,
+        over_path,
+        stop_switch,
+        beyond_a,
+        beyond_p,
         z_row,
         fold,
         compliance,
         total,
     } = soft_finish(plan);
+    let (skip_a, skip_p) = (skip_if(&beyond_a), skip_if(&beyond_p));
+    let leave = or_switch(&leave_switch, quote!(set = set.without(leaving);));
+    let join = or_switch(
+        &join_switch,
+        quote! {
+            let upper = cu.get(joining).zip(self.hi.get(joining)).is_some_and(|(c, h)| c > h);
+            if set.contains(joining) || !set.push(joining, upper) {
+                return None;
+            }
+            path = Some(lambda);
+        },
+    );
+    let room = or_switch(
+        &room_switch,
+        quote!(Some((
+            set.without(blocking),
+            Some(without_entry(&mu, blocking))
+        ))),
+    );
+    let stop = or_switch(
+        &stop_switch,
+        quote! {
+            *set = set.without(blocking);
+            Some(without_entry(&at, blocking))
+        },
+    );
     let inv_rho = super::penalty::inv_rho(plan);
     let algebra = runtime::exact(&plan.problem.locations.r.file)?;
     let half = half(quote!(w));
@@ -337,8 +463,8 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
         None => ("V'C_A'", "V'q", "-V"),
     };
     let solve_doc = super::literal::attrs(&format!(
-        "The equality-constrained QP on the rows of `set`: `(U, lambda)`, or `None` when its \
-         rows are (nearly) dependent. With `M_A = {m_a}` and `w = {w_is}`, the multipliers solve \
+        "The equality-constrained QP on the rows of `set`: `(U, lambda)`, or `Err(a)` when \
+         its row `a` depends on the rows before it. With `M_A = {m_a}` and `w = {w_is}`, the multipliers solve \
          `(M_A' M_A) lambda = -b_A - M_A' w` and `U = {back_is} (w + M_A lambda)`."
     ));
     // Unrolled KKT solves leave the packed sweeps to the finish.
@@ -420,19 +546,36 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
             /// which then replaces `U`, `z` and `y` (`C'z` and `C'y` are left to the next
             /// solve's start, which sets them anyway). A guess whose answer misses a bound by
             /// more than `POLISH_TOL` relative, or has a multiplier of the wrong sign, is
-            /// repaired up to [`POLISH_REPAIRS`] times, one row at a time: the row whose
-            /// multiplier is most of the wrong sign leaves the set, else the row furthest
-            /// outside its bounds joins it. `None`, changing nothing, when no set passes, or one
-            /// has more than [`MAX_ACTIVE`] or dependent rows. Stationarity
+            /// repaired up to [`POLISH_REPAIRS`] times, one row at a time: while a multiplier
+            /// has the wrong sign, the row most so leaves the set; then, as in a dual active-set
+            /// method (Goldfarb and Idnani's), the row furthest outside its bounds joins, and
+            /// on the way to its bound the first multiplier to reach its limit stops the step
+            /// and its row leaves ([`partial_step`], [`Solver::make_room`]), so the multipliers
+            /// keep their signs and the set does not cycle. `None`, changing nothing, when no
+            /// set passes or one would have more than [`MAX_ACTIVE`] rows. Stationarity
             /// `2H U + q + C'y = 0` holds by construction.
             fn polish(&mut self, mut set: Active) -> Option<Real> {
                 #beyond_init
+                // While a row joins: the multipliers at the point reached on the way from the
+                // answer without it (all of the right sign) to the answer with it.
+                let mut path: Option<[Real; MAX_ACTIVE]> = None;
                 for _ in 0..=POLISH_REPAIRS {
-                    let (u, lambda) = self.solve_on(&set #beyond_arg)?;
+                    let (u, lambda) = match self.solve_on(&set #beyond_arg) {
+                        Ok(answer) => answer,
+                        Err(dependent) => {
+                            (set, path) = self.make_room(set, dependent, path.take() #beyond_mut_arg)?;
+                            continue;
+                        }
+                    };
+                    if let Some(mu) = path.take() {
+                        path = partial_step(&mut set, &mu, &lambda #beyond_mut_arg);
+                        if path.is_some() {
+                            continue;
+                        }
+                    }
                     let mut cu = [0.0; NC];
                     c_mul(&u, &mut cu);
                     let k = set.len();
-                    #modes
                     let mut largest: Real = 0.0;
                     for &l in lambda.iter().take(k) {
                         largest = if abs(l) > largest { abs(l) } else { largest };
@@ -440,16 +583,20 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
                     // One change per repair: the multiplier most of the wrong sign leaves, else
                     // the row most outside its bounds joins.
                     let (mut worst_sign, mut leaving) = (POLISH_TOL * (1.0 + largest), k);
+                    #switch_init
                     for a in 0..k {
+                        #skip_a
                         let wrong = if set.upper[a] { -lambda[a] } else { lambda[a] };
                         if wrong > worst_sign {
                             (worst_sign, leaving) = (wrong, a);
+                            #unswitch
                         }
+                        #over
                     }
                     // Active rows at their bounds (else the multipliers are not the answer's).
                     for a in 0..k {
+                        #skip_a
                         let row = set.rows[a];
-                        #skip_beyond
                         let (Some(&c), Some(&lo), Some(&hi)) =
                             (cu.get(row), self.lo.get(row), self.hi.get(row))
                         else {
@@ -474,22 +621,12 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
                             (worst_row, joining) = (excess, i);
                         }
                     }
-                    let changed = leaving < k || joining < NC;
-                    let mut next = Active::EMPTY;
+                    #come_back
                     if leaving < k {
-                        for a in 0..k {
-                            if a != leaving {
-                                next.push(set.rows[a], set.upper[a]);
-                            }
-                        }
+                        #leave
                     } else if joining < NC {
-                        next = set;
-                        let upper = cu.get(joining).zip(self.hi.get(joining)).is_some_and(|(c, h)| c > h);
-                        if set.contains(joining) || !next.push(joining, upper) {
-                            return None;
-                        }
-                    }
-                    if !changed {
+                        #join
+                    } else {
                         let mut y = [0.0; NC];
                         for (&row, &l) in set.rows.iter().zip(&lambda).take(k) {
                             if let Some(v) = y.get_mut(row) {
@@ -502,13 +639,57 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
                         self.y = y;
                         return Some(primal);
                     }
-                    set = next;
                 }
                 None
             }
 
+            /// Room for row `j` of `set`, which depends on the rows before it (so the small
+            /// system is singular), and the multipliers on the way. When `j` is joining, at
+            /// the multipliers `path`, the step of a dual active-set method without a primal
+            /// part: its multiplier grows, the others move along the dependence
+            /// `c_j = sum_p alpha_p c_p` so that stationarity still holds, and the first to
+            /// reach its bound's limit (zero, or a soft row's `w1`) gives way. With no such
+            /// row the rows cannot all hold, and the finish gives up (`None`). Otherwise row
+            /// `j` adds nothing the others do not say, and leaves.
+            fn make_room(&self, set: Active, j: usize, path: Option<[Real; MAX_ACTIVE]> #beyond_mut_param) -> Option<(Active, Option<[Real; MAX_ACTIVE]>)> {
+                let Some(mut mu) = path.filter(|_| j + 1 == set.len()) else {
+                    return Some((set.without(j), None));
+                };
+                let j = if j < MAX_ACTIVE { j } else { MAX_ACTIVE };
+                let alpha = dependence(&self.gram, j);
+                let mut big: Real = 0.0;
+                for &x in alpha.iter().take(j) {
+                    big = if abs(x) > big { abs(x) } else { big };
+                }
+                // Multipliers and rows signed so that each bound is `n_p'U <= b_p`, `mu_p >= 0`.
+                let side = |upper: bool| if upper { 1.0 } else { -1.0 };
+                let joined = side(set.upper.get(j).copied().unwrap_or(false));
+                let (mut step, mut blocking) = (Real::INFINITY, j);
+                #switch_init
+                for p in 0..j {
+                    #skip_p
+                    let (r, m) = (joined * side(set.upper[p]) * alpha[p], side(set.upper[p]) * mu[p]);
+                    if r > POLISH_TOL * big && m / r < step {
+                        (step, blocking) = (m / r, p);
+                        #unswitch
+                    }
+                    #block
+                }
+                if blocking == j {
+                    return None;
+                }
+                for p in 0..j {
+                    #skip_p
+                    mu[p] -= step * joined * alpha[p];
+                }
+                if let Some(m) = mu.get_mut(j) {
+                    *m += joined * step;
+                }
+                #room
+            }
+
             #solve_doc
-            fn solve_on(&mut self, set: &Active #beyond_param) -> Option<([[Real; NU]; HORIZON], [Real; MAX_ACTIVE])> {
+            fn solve_on(&mut self, set: &Active #beyond_param) -> Result<([[Real; NU]; HORIZON], [Real; MAX_ACTIVE]), usize> {
                 let k = set.len();
                 for (column, &row) in self.columns.iter_mut().zip(&set.rows).take(k) {
                     #column
@@ -528,9 +709,7 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
                     lambda[a] = -at.copied().unwrap_or(0.0) - dot(ma, w.as_flattened());
                 }
                 #compliance
-                if !solve_gram(&mut self.gram, &mut lambda, k) {
-                    return None;
-                }
+                solve_gram(&mut self.gram, &mut lambda, k)?;
                 for a in 0..k {
                     let ma = self.columns[a].as_flattened();
                     for (t, m) in w.as_flattened_mut().iter_mut().zip(ma) {
@@ -543,8 +722,56 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
                     *v = -*t;
                 }
                 #total
-                Some((u, lambda))
+                Ok((u, lambda))
             }
+        }
+
+        /// The step of a joining row (the last of `set`) from the multipliers `mu`, all of
+        /// the right sign, toward `lambda`, the answer with the row at its bound: the first
+        /// multiplier to reach its limit on the way (zero, or a soft row's `w1`) stops it
+        /// there, its row leaves the set (or goes beyond its bound), and the multipliers at
+        /// that point are returned to go on from. `None` when nothing stops it: `lambda`
+        /// holds.
+        fn partial_step(set: &mut Active, mu: &[Real; MAX_ACTIVE], lambda: &[Real; MAX_ACTIVE] #beyond_mut_param) -> Option<[Real; MAX_ACTIVE]> {
+            let k = set.len();
+            let mut largest: Real = 0.0;
+            for &l in lambda.iter().take(k) {
+                largest = if abs(l) > largest { abs(l) } else { largest };
+            }
+            let floor = POLISH_TOL * (1.0 + largest);
+            let (mut step, mut blocking): (Real, usize) = (1.0, k);
+            #switch_init
+            for a in 0..k.saturating_sub(1) {
+                #skip_a
+                let side = if set.upper[a] { 1.0 } else { -1.0 };
+                let (from, to) = (side * mu[a], side * lambda[a]);
+                if to < -floor {
+                    let t = if from > 0.0 { from / (from - to) } else { 0.0 };
+                    if t < step {
+                        (step, blocking) = (t, a);
+                        #unswitch
+                    }
+                }
+                #over_path
+            }
+            if blocking >= k {
+                return None;
+            }
+            let mut at = [0.0; MAX_ACTIVE];
+            for a in 0..k {
+                at[a] = mu[a] + step * (lambda[a] - mu[a]);
+            }
+            #stop
+        }
+
+        /// `x` without its entry `a`, the later ones moved up (as [`Active::without`] moves
+        /// the rows).
+        fn without_entry(x: &[Real; MAX_ACTIVE], a: usize) -> [Real; MAX_ACTIVE] {
+            let mut rest = [0.0; MAX_ACTIVE];
+            for (r, (_, &v)) in rest.iter_mut().zip(x.iter().enumerate().filter(|&(b, _)| b != a)) {
+                *r = v;
+            }
+            rest
         }
 
         /// The rows `side` puts at a bound (`1` upper, `-1` lower), `None` when they are more
@@ -601,6 +828,17 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
                 }
             }
 
+            /// The set without its `a`-th row.
+            fn without(&self, a: usize) -> Active {
+                let mut rest = Active::EMPTY;
+                for b in 0..self.len() {
+                    if b != a {
+                        rest.push(self.rows[b], self.upper[b]);
+                    }
+                }
+                rest
+            }
+
             /// Whether `row` is in the set.
             fn contains(&self, row: usize) -> bool {
                 self.rows.iter().take(self.len()).any(|&r| r == row)
@@ -631,8 +869,11 @@ mod tests {
             s: &mut [[Real; MAX_ACTIVE]; MAX_ACTIVE],
             b: &mut [Real; MAX_ACTIVE],
             k: usize,
-        ) -> bool {
+        ) -> Result<(), usize> {
             solve_gram(s, b, k)
+        }
+        pub fn dependence_of(s: &[[Real; MAX_ACTIVE]; MAX_ACTIVE], j: usize) -> [Real; MAX_ACTIVE] {
+            dependence(s, j)
         }
     }
 
@@ -661,7 +902,7 @@ mod tests {
     }
 
     #[test]
-    fn the_small_system_is_solved_and_dependent_rows_are_refused() {
+    fn the_small_system_is_solved_and_a_dependent_row_is_named_with_its_dependence() {
         let mut rng = crate::testing::Lcg(7);
         let m = DMatrix::from_fn(3, 3, |_, _| rng.uniform(-1.0, 1.0));
         let s = &m * m.transpose() + DMatrix::identity(3, 3);
@@ -672,7 +913,7 @@ mod tests {
             }
         }
         let mut b = [1.0, -2.0, 0.5, 99.0];
-        assert!(algebra::gram(&mut gram, &mut b, 3));
+        assert_eq!(algebra::gram(&mut gram, &mut b, 3), Ok(()));
         let want = s
             .cholesky()
             .unwrap()
@@ -681,14 +922,30 @@ mod tests {
             assert!((b[i] - want[i]).abs() < 1e-12);
         }
         assert_eq!(b[3], 99.0, "rows past k untouched");
-        // Two equal rows: M_A' M_A is singular.
+        // Columns e1, e2, e1 + e2: M_A' M_A is singular, and the third row is the one that
+        // depends on those before it.
         let mut gram = [
-            [1.0, 1.0, 0.0, 0.0],
-            [1.0, 1.0, 0.0, 0.0],
-            [0.0; 4],
+            [1.0, 0.0, 1.0, 0.0],
+            [0.0, 1.0, 1.0, 0.0],
+            [1.0, 1.0, 2.0, 0.0],
             [0.0; 4],
         ];
-        assert!(!algebra::gram(&mut gram, &mut [1.0; 4], 2));
+        assert_eq!(algebra::gram(&mut gram, &mut [1.0; 4], 3), Err(2));
+        assert_eq!(algebra::dependence_of(&gram, 2), [1.0, 1.0, 0.0, 0.0]);
+        // A dependence on a scaled, non-orthogonal pair: m = (1, 0), (1, 2), 3 (1, 0) - (1, 2).
+        let cols = [[1.0, 0.0], [1.0, 2.0], [2.0, -2.0]];
+        let mut gram = [[0.0; 4]; 4];
+        for i in 0..3 {
+            for j in 0..3 {
+                gram[i][j] = cols[i][0] * cols[j][0] + cols[i][1] * cols[j][1];
+            }
+        }
+        assert_eq!(algebra::gram(&mut gram, &mut [1.0; 4], 3), Err(2));
+        let alpha = algebra::dependence_of(&gram, 2);
+        assert!(
+            (alpha[0] - 3.0).abs() < 1e-12 && (alpha[1] + 1.0).abs() < 1e-12,
+            "{alpha:?}"
+        );
     }
 
     #[test]
@@ -721,14 +978,16 @@ mod tests {
         let (c_on, c_off) = (crate::emit::costs(&p_on), crate::emit::costs(&p_off));
         let finish = c_on.polish.unwrap();
         assert!(c_off.polish.is_none());
-        // 5 variables: a factor of 15 numbers; 5 columns of 5 and a 5 x 5 system.
+        // 5 variables: a factor of 15 numbers; room for 6 rows (a full set and one that
+        // joins it): 6 columns of 5 and a 6 x 6 system; 4 repairs per row.
         assert_eq!(
             (
                 finish.table_bytes,
                 finish.workspace_bytes,
-                finish.max_active
+                finish.max_active,
+                finish.repairs
             ),
-            (120, 400, 5)
+            (120, 528, 6, 24)
         );
         assert_eq!(c_on.table_bytes - c_off.table_bytes, finish.table_bytes);
         assert!(c_on.solver_bytes >= c_off.solver_bytes + finish.workspace_bytes);

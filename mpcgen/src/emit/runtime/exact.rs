@@ -17,10 +17,11 @@ fn side_of(z: Real, w: Real, lo: Real, hi: Real) -> i8 {
 }
 
 /// Solves `S x = b` in place for the leading `k x k` block of `s` (its lower triangle), by
-/// Cholesky in place. False, leaving `x` unusable, when a pivot falls to rounding level (16
-/// machine epsilons of its diagonal entry): the active rows are then dependent, and their
-/// multipliers not unique. Nearly dependent rows pass; the check of the answer judges them.
-fn solve_gram(s: &mut [[Real; MAX_ACTIVE]; MAX_ACTIVE], b: &mut [Real; MAX_ACTIVE], k: usize) -> bool {
+/// Cholesky in place. `Err(j)`, leaving `x` unusable, when pivot `j` falls to rounding level
+/// (16 machine epsilons of its diagonal entry): active row `j` is then a combination of the
+/// rows before it, and its multiplier is not determined. Nearly dependent rows pass; the
+/// check of the answer judges them.
+fn solve_gram(s: &mut [[Real; MAX_ACTIVE]; MAX_ACTIVE], b: &mut [Real; MAX_ACTIVE], k: usize) -> Result<(), usize> {
     let k = if k < MAX_ACTIVE { k } else { MAX_ACTIVE };
     for j in 0..k {
         let mut d = s[j][j];
@@ -28,7 +29,7 @@ fn solve_gram(s: &mut [[Real; MAX_ACTIVE]; MAX_ACTIVE], b: &mut [Real; MAX_ACTIV
             d -= s[j][p] * s[j][p];
         }
         if !(d > 16.0 * Real::EPSILON * s[j][j]) {
-            return false;
+            return Err(j);
         }
         let d = sqrt(d);
         s[j][j] = d;
@@ -54,5 +55,25 @@ fn solve_gram(s: &mut [[Real; MAX_ACTIVE]; MAX_ACTIVE], b: &mut [Real; MAX_ACTIV
         }
         b[j] = v / s[j][j];
     }
-    true
+    Ok(())
+}
+
+/// After [`solve_gram`] refused pivot `j`, the coefficients `alpha` of the dependence
+/// `m_j = sum_(p < j) alpha_p m_p` of its column on the columns before it: the factor of the
+/// leading `j x j` block is complete, and row `j` of it holds `L_j^-1 M_j' m_j`, so
+/// `alpha = L_j^-T` of that. Entries from `j` on are zero.
+fn dependence(s: &[[Real; MAX_ACTIVE]; MAX_ACTIVE], j: usize) -> [Real; MAX_ACTIVE] {
+    let mut alpha = [0.0; MAX_ACTIVE];
+    let Some(row) = s.get(j) else {
+        return alpha;
+    };
+    let j = if j < MAX_ACTIVE { j } else { MAX_ACTIVE };
+    for p in (0..j).rev() {
+        let mut v = row[p];
+        for q in p + 1..j {
+            v -= s[q][p] * alpha[q];
+        }
+        alpha[p] = v / s[p][p];
+    }
+    alpha
 }
