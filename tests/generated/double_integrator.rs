@@ -39,7 +39,7 @@ mod solver {
 
     /// Bytes of a [`Solver`] on a 64-bit target (checked against `core::mem::size_of` by
     /// mpcgen's tests).
-    pub const SOLVER_BYTES: usize = 736;
+    pub const SOLVER_BYTES: usize = 768;
 
     /// Multiply-adds per ADMM iteration (approximate for the vector work).
     pub const MACS_PER_ITERATION: usize = 105;
@@ -195,19 +195,19 @@ mod solver {
     /// solution by one stage and keeps rho; after anything but `Solved` the next solve starts
     /// cold.
     ///
-    /// Memory: 1312 bytes of constant tables (18 factors of 6 entries inline in the code), 736
+    /// Memory: 1312 bytes of constant tables (18 factors of 6 entries inline in the code), 768
     /// bytes for a `Solver`.
     ///
     /// Work per iteration: about 105 multiply-adds (9 in the two triangular sweeps, 3 x 15 in
     /// the products with C and C' through the dynamics recursion).
     ///
     /// Exact finish (see [`Info::polished`]): the factor of 2H, 48 of the table bytes, and a
-    /// workspace for up to 4 active rows, 224 of the `Solver`'s bytes. One attempt costs about
+    /// workspace for up to 4 active rows, 256 of the `Solver`'s bytes. One attempt costs about
     /// 24 multiply-adds plus 25 per active row; a guess that fails is repaired up to 16 times,
     /// one row at a time.
     ///
-    /// KKT back ends: `kkt = "ladder"` (this solver): 1312 bytes of tables, 736 bytes per
-    /// `Solver`, 105 multiply-adds per iteration; `kkt = "eigen"`: 208 bytes of tables, 760
+    /// KKT back ends: `kkt = "ladder"` (this solver): 1312 bytes of tables, 768 bytes per
+    /// `Solver`, 105 multiply-adds per iteration; `kkt = "eigen"`: 208 bytes of tables, 792
     /// bytes per `Solver`, 117 multiply-adds per iteration.
     #[derive(Clone, Debug)]
     pub struct Solver {
@@ -247,6 +247,9 @@ mod solver {
         columns: [[[Real; NU]; HORIZON]; MAX_ACTIVE],
         /// The exact finish's `M_A' M_A`, factorised in place.
         gram: [[Real; MAX_ACTIVE]; MAX_ACTIVE],
+        /// The row of each of `columns` (`NC` for none): a column depends on its row alone, so it
+        /// is kept from one repair, and one solve, to the next.
+        column_rows: [usize; MAX_ACTIVE],
         /// The current rung of the rho ladder.
         rung: usize,
         /// Whether the last solve ended `Solved`, so that a warm start may use it.
@@ -282,6 +285,7 @@ mod solver {
                 hi: HI_INIT,
                 columns: [[[0.0; NU]; HORIZON]; MAX_ACTIVE],
                 gram: [[0.0; MAX_ACTIVE]; MAX_ACTIVE],
+                column_rows: [NC; MAX_ACTIVE],
                 rung: INITIAL_RUNG,
                 warm: false,
             }
@@ -969,7 +973,19 @@ mod solver {
             set: &Active,
         ) -> Result<([[Real; NU]; HORIZON], [Real; MAX_ACTIVE]), usize> {
             let k = set.len();
-            for (column, &row) in self.columns.iter_mut().zip(&set.rows).take(k) {
+            for a in 0..k {
+                let row = set.rows[a];
+                if self.column_rows[a] == row {
+                    continue;
+                }
+                if let Some(b) = (a + 1..MAX_ACTIVE)
+                    .find(|&b| self.column_rows[b] == row)
+                {
+                    self.columns.swap(a, b);
+                    self.column_rows.swap(a, b);
+                    continue;
+                }
+                let column = &mut self.columns[a];
                 if row < NV {
                     *column = [[0.0; NU]; HORIZON];
                     if let Some(v) = column.as_flattened_mut().get_mut(row) {
@@ -983,6 +999,7 @@ mod solver {
                     ct_mul(&e, column);
                 }
                 forward_sweep(&POLISH_FACTOR, column.as_flattened_mut());
+                self.column_rows[a] = row;
             }
             let mut w = self.q;
             forward_sweep(&POLISH_FACTOR, w.as_flattened_mut());

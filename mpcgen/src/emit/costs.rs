@@ -105,7 +105,7 @@ impl Costs {
                 let column = if e.factor.is_some() { n * n / 2 } else { n * n };
                 PolishCosts {
                     table_bytes: polish::numbers(plan) * real,
-                    workspace_bytes: (k * n + k * k) * real,
+                    workspace_bytes: (k * n + k * k) * real + k * 8,
                     max_active: k,
                     repairs: e.repairs,
                     base_macs: sweep_macs + product_macs + closed_loop,

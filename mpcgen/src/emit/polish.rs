@@ -74,6 +74,7 @@ pub(super) fn fields(plan: &Plan) -> Vec<Field> {
     vec![
         Field::new("columns", Ty::Columns, "The exact finish's columns `L^-1 c_i` of the active rows."),
         Field::new("gram", Ty::Gram, "The exact finish's `M_A' M_A`, factorised in place."),
+        Field::new("column_rows", Ty::ColumnRows, "The row of each of `columns` (`NC` for none): a column depends on its row alone, so it is kept from one repair, and one solve, to the next."),
     ]
 }
 
@@ -691,8 +692,20 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
             #solve_doc
             fn solve_on(&mut self, set: &Active #beyond_param) -> Result<([[Real; NU]; HORIZON], [Real; MAX_ACTIVE]), usize> {
                 let k = set.len();
-                for (column, &row) in self.columns.iter_mut().zip(&set.rows).take(k) {
+                for a in 0..k {
+                    let row = set.rows[a];
+                    if self.column_rows[a] == row {
+                        continue;
+                    }
+                    // The rows before `a` have their columns in place, so a kept one is later.
+                    if let Some(b) = (a + 1..MAX_ACTIVE).find(|&b| self.column_rows[b] == row) {
+                        self.columns.swap(a, b);
+                        self.column_rows.swap(a, b);
+                        continue;
+                    }
+                    let column = &mut self.columns[a];
                     #column
+                    self.column_rows[a] = row;
                 }
                 // w = L^-1 q (or V'q), then the multipliers, then U = -L^-T (w + M_A lambda).
                 let mut w = self.q;
@@ -979,7 +992,7 @@ mod tests {
         let finish = c_on.polish.unwrap();
         assert!(c_off.polish.is_none());
         // 5 variables: a factor of 15 numbers; room for 6 rows (a full set and one that
-        // joins it): 6 columns of 5 and a 6 x 6 system; 4 repairs per row.
+        // joins it): 6 columns of 5, a 6 x 6 system and the 6 columns' rows; 4 repairs per row.
         assert_eq!(
             (
                 finish.table_bytes,
@@ -987,7 +1000,7 @@ mod tests {
                 finish.max_active,
                 finish.repairs
             ),
-            (120, 528, 6, 24)
+            (120, 576, 6, 24)
         );
         assert_eq!(c_on.table_bytes - c_off.table_bytes, finish.table_bytes);
         assert!(c_on.solver_bytes >= c_off.solver_bytes + finish.workspace_bytes);

@@ -35,6 +35,8 @@ pub(super) enum Ty {
     Columns,
     /// `[[Real; MAX_ACTIVE]; MAX_ACTIVE]`: the exact finish's small system.
     Gram,
+    /// `[usize; MAX_ACTIVE]`: the row of each of the finish's columns, `NC` for none.
+    ColumnRows,
 }
 
 impl Ty {
@@ -53,6 +55,7 @@ impl Ty {
             Ty::Flag => quote!(bool),
             Ty::Columns => quote!([[[Real; NU]; HORIZON]; MAX_ACTIVE]),
             Ty::Gram => quote!([[Real; MAX_ACTIVE]; MAX_ACTIVE]),
+            Ty::ColumnRows => quote!([usize; MAX_ACTIVE]),
         }
     }
 
@@ -71,6 +74,7 @@ impl Ty {
             Ty::Flag => quote!(false),
             Ty::Columns => quote!([[[0.0; NU]; HORIZON]; MAX_ACTIVE]),
             Ty::Gram => quote!([[0.0; MAX_ACTIVE]; MAX_ACTIVE]),
+            Ty::ColumnRows => quote!([NC; MAX_ACTIVE]),
         }
     }
 
@@ -93,6 +97,7 @@ impl Ty {
             Ty::Flag => (1, 1),
             Ty::Columns => (active * qp.n_vars * real, real),
             Ty::Gram => (active * active * real, real),
+            Ty::ColumnRows => (active * 8, 8),
         }
     }
 }
