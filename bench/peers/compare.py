@@ -1,7 +1,7 @@
 """The table of mpcgen against DAQP and qpOASES on the same QPs: python3 compare.py DIR RESULTS.
 
-Reads DIR/{mpcgen,daqp,qpoases}_nN.txt and the exact first inputs in DIR/qp_nN.txt, and
-writes RESULTS/peers.md and RESULTS/peers.csv: per horizon and solver the median, p95 and max
+Reads DIR/{mpcgen,daqp,qpoases}_nN.txt (and the turns run.sh kept, DIR/*_nN.txt.turnK: each
+QP's best time over them counts) and the exact first inputs in DIR/qp_nN.txt, and writes RESULTS/peers.md and RESULTS/peers.csv: per horizon and solver the median, p95 and max
 time per QP, the worst first-input error, the share of QPs whose first input is within 1e-6 of
 the exact one, and mpcgen's time ratios to DAQP's own solve_time.
 """
@@ -30,9 +30,18 @@ def exact_inputs(path):
     return np.array([[float(v) for v in lines[at + 4 * k + 3].split()] for k in range(qps)])
 
 
+def read_rows(path):
+    return np.array([[float(v) for v in line.split()] for line in path.read_text().splitlines()])
+
+
 def results(path):
-    rows = np.array([[float(v) for v in line.split()] for line in path.read_text().splitlines()])
-    return rows[:, 0], rows[:, 1:]
+    """Per QP the best time over the turns run.sh kept beside `path` (PATH.turnK), and the
+    first inputs (the same in every turn)."""
+    rows = read_rows(path)
+    micros = rows[:, 0]
+    for turn in sorted(path.parent.glob(path.name + ".turn*")):
+        micros = np.minimum(micros, read_rows(turn)[:, 0])
+    return micros, rows[:, 1:]
 
 
 def main():

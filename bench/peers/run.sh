@@ -15,8 +15,17 @@ fi
 prefix=$("$here/.venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/cmeel.prefix
 c++ -O2 -std=c++17 -I"$prefix/include" "$here/qpoases_solve.cpp" -L"$prefix/lib" -lqpOASES \
   -Wl,-rpath,"$prefix/lib" -o "$out/qpoases_solve"
-cargo run --release -p mpcgen-bench --bin peers -- "$out"
-"$here/.venv/bin/python" "$here/daqp_solve.py" "$out"
+# mpcgen and DAQP take turns, three times: the machine's speed drifts by tens of percent over
+# minutes, and a ratio of two solvers timed minutes apart measured that drift. compare.py keeps
+# each QP's best time over the turns (each turn is itself a best of three rounds).
+rm -f "$out"/*.txt.turn*
+for turn in 1 2 3; do
+  cargo run --release -p mpcgen-bench --bin peers -- "$out"
+  "$here/.venv/bin/python" "$here/daqp_solve.py" "$out"
+  for f in "$out"/mpcgen_n*.txt "$out"/mpcgen_nopolish_n*.txt "$out"/daqp_n*.txt "$out"/daqp_internal_n*.txt; do
+    cp "$f" "$f.turn$turn"
+  done
+done
 "$out/qpoases_solve" "$out"
 "$here/.venv/bin/python" "$here/compare.py" "$out" bench/results
 cargo run --release -p mpcgen-bench --bin peers -- plot "$out" bench/results
