@@ -23,9 +23,9 @@ use crate::validate::Scalar;
 /// Iterations the guess must stay the same before it is tried ahead of convergence.
 const STABLE_ITERATIONS: u32 = 3;
 
-/// Repairs of one guess per row the active set can hold: a walk from a poor guess changes
-/// each row about twice, and measured on the cart-pendulum (BENCHMARKS.md, "The exact finish"),
-/// 4 per row reached every answer where 2 or 3 did not.
+/// Repairs of one guess per row the active set can hold. On the cart-pendulum (21 rows;
+/// BENCHMARKS.md, "The exact finish") the longest walk from ADMM's guess took 82 repairs, and
+/// 32, 48 and 64 repairs reached 23, 30 and 34 of its 37 answers, 84 all of them.
 const REPAIRS_PER_ROW: usize = 4;
 
 /// What the plan knows about the finish.
