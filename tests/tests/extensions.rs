@@ -238,6 +238,9 @@ fn an_affine_push_beyond_the_inputs_is_certified_infeasible() {
             affine_lqr::Status::PrimalInfeasible,
             "from {x0:?}: {info:?}"
         );
+        // The box certificate sees it at the first check (every 10 iterations) only if it
+        // counts c; without c it is left to Banjac's test, which needed the second.
+        assert!(info.iterations <= 10, "from {x0:?}: {info:?}");
     }
 }
 
