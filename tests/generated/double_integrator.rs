@@ -842,20 +842,17 @@ mod solver {
                         continue;
                     }
                 };
+                let k = set.len();
+                let floor = POLISH_TOL * (1.0 + max_abs(lambda.iter().take(k)));
                 if let Some(mu) = path.take() {
-                    path = partial_step(&mut set, &mu, &lambda);
+                    path = partial_step(&mut set, &mu, &lambda, floor);
                     if path.is_some() {
                         continue;
                     }
                 }
                 let mut cu = [0.0; NC];
                 c_mul(&u, &mut cu);
-                let k = set.len();
-                let mut largest: Real = 0.0;
-                for &l in lambda.iter().take(k) {
-                    largest = if abs(l) > largest { abs(l) } else { largest };
-                }
-                let (mut worst_sign, mut leaving) = (POLISH_TOL * (1.0 + largest), k);
+                let (mut worst_sign, mut leaving) = (floor, k);
                 for a in 0..k {
                     let wrong = if set.upper[a] { -lambda[a] } else { lambda[a] };
                     if wrong > worst_sign {
@@ -937,10 +934,7 @@ mod solver {
             };
             let j = if j < MAX_ACTIVE { j } else { MAX_ACTIVE };
             let alpha = dependence(&self.gram, j);
-            let mut big: Real = 0.0;
-            for &x in alpha.iter().take(j) {
-                big = if abs(x) > big { abs(x) } else { big };
-            }
+            let big = max_abs(alpha.iter().take(j));
             let side = |upper: bool| if upper { 1.0 } else { -1.0 };
             let joined = side(set.upper.get(j).copied().unwrap_or(false));
             let (mut step, mut blocking) = (Real::INFINITY, j);
@@ -1034,18 +1028,14 @@ mod solver {
     /// multiplier to reach its limit on the way (zero, or a soft row's `w1`) stops it
     /// there, its row leaves the set (or goes beyond its bound), and the multipliers at
     /// that point are returned to go on from. `None` when nothing stops it: `lambda`
-    /// holds.
+    /// holds. A multiplier of the wrong sign by less than `floor` counts as zero.
     fn partial_step(
         set: &mut Active,
         mu: &[Real; MAX_ACTIVE],
         lambda: &[Real; MAX_ACTIVE],
+        floor: Real,
     ) -> Option<[Real; MAX_ACTIVE]> {
         let k = set.len();
-        let mut largest: Real = 0.0;
-        for &l in lambda.iter().take(k) {
-            largest = if abs(l) > largest { abs(l) } else { largest };
-        }
-        let floor = POLISH_TOL * (1.0 + largest);
         let (mut step, mut blocking): (Real, usize) = (1.0, k);
         for a in 0..k.saturating_sub(1) {
             let side = if set.upper[a] { 1.0 } else { -1.0 };
@@ -1068,10 +1058,13 @@ mod solver {
         Some(without_entry(&at, blocking))
     }
 
-    /// `x` without its entry `a`, the later ones moved up (as [`Active::without`] moves
-    /// the rows).
-    fn without_entry(x: &[Real; MAX_ACTIVE], a: usize) -> [Real; MAX_ACTIVE] {
-        let mut rest = [0.0; MAX_ACTIVE];
+    /// `x` without its entry `a`, the later ones moved up: the rows of an [`Active`] set
+    /// and the multipliers that go with them.
+    fn without_entry<T: Copy + Default>(
+        x: &[T; MAX_ACTIVE],
+        a: usize,
+    ) -> [T; MAX_ACTIVE] {
+        let mut rest = [T::default(); MAX_ACTIVE];
         for (r, (_, &v)) in rest
             .iter_mut()
             .zip(x.iter().enumerate().filter(|&(b, _)| b != a))
@@ -1136,13 +1129,12 @@ mod solver {
 
         /// The set without its `a`-th row.
         fn without(&self, a: usize) -> Active {
-            let mut rest = Active::EMPTY;
-            for b in 0..self.len() {
-                if b != a {
-                    rest.push(self.rows[b], self.upper[b]);
-                }
+            let k = self.len();
+            Active {
+                rows: without_entry(&self.rows, a),
+                upper: without_entry(&self.upper, a),
+                k: if a < k { k - 1 } else { k },
             }
-            rest
         }
 
         /// Whether `row` is in the set.
@@ -1156,6 +1148,15 @@ mod solver {
     /// active, as `z - lo` or `hi - z` is then infinite.
     fn side_of(z: Real, w: Real, lo: Real, hi: Real) -> i8 {
         if z - lo < -w { -1 } else if hi - z < w { 1 } else { 0 }
+    }
+
+    /// The largest magnitude among `x` (0 for none).
+    fn max_abs<'a>(x: impl IntoIterator<Item = &'a Real>) -> Real {
+        let mut largest: Real = 0.0;
+        for &v in x {
+            largest = if abs(v) > largest { abs(v) } else { largest };
+        }
+        largest
     }
 
     /// Solves `S x = b` in place for the leading `k x k` block of `s` (its lower triangle), by

@@ -180,10 +180,6 @@ struct SoftFinish {
     /// The same in `partial_step`'s.
     over_path: TokenStream,
     stop_switch: TokenStream,
-    /// Whether the loop over the set skips row `set.rows[a]` (one beyond its bound).
-    beyond_a: TokenStream,
-    /// The same in `make_room`'s loop over `p`.
-    beyond_p: TokenStream,
     z_row: TokenStream,
     fold: TokenStream,
     compliance: TokenStream,
@@ -272,8 +268,6 @@ fn soft_finish(plan: &Plan) -> SoftFinish {
                 (step, blocking, switch) = ((w1 - m) / -r, p, true);
             }
         },
-        beyond_a: quote!(beyond.get(set.rows[a]).copied().unwrap_or(false)),
-        beyond_p: quote!(beyond.get(set.rows[p]).copied().unwrap_or(false)),
         z_row: quote! {
             if beyond[i] && set.contains(i) {
                 cu[i]
@@ -332,19 +326,6 @@ fn or_switch(switch: &TokenStream, plain: TokenStream) -> TokenStream {
         plain
     } else {
         quote!(if switch { #switch } else { #plain })
-    }
-}
-
-/// `continue` when `beyond` holds (nothing without soft bounds).
-fn skip_if(beyond: &TokenStream) -> TokenStream {
-    if beyond.is_empty() {
-        quote!()
-    } else {
-        quote! {
-            if #beyond {
-                continue;
-            }
-        }
     }
 }
 
@@ -419,14 +400,21 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
         block,
         over_path,
         stop_switch,
-        beyond_a,
-        beyond_p,
         z_row,
         fold,
         compliance,
         total,
     } = soft_finish(plan);
-    let (skip_a, skip_p) = (skip_if(&beyond_a), skip_if(&beyond_p));
+    // A loop over the set skips the `index`-th row when it is beyond its bound.
+    let skip = |index: TokenStream| match plan.soft {
+        Some(_) => quote! {
+            if beyond.get(set.rows[#index]).copied().unwrap_or(false) {
+                continue;
+            }
+        },
+        None => quote!(),
+    };
+    let (skip_a, skip_p) = (skip(quote!(a)), skip(quote!(p)));
     let leave = or_switch(&leave_switch, quote!(set = set.without(leaving);));
     let join = or_switch(
         &join_switch,
@@ -568,22 +556,20 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
                             continue;
                         }
                     };
+                    let k = set.len();
+                    // Multipliers of the wrong sign by less than this count as zero.
+                    let floor = POLISH_TOL * (1.0 + max_abs(lambda.iter().take(k)));
                     if let Some(mu) = path.take() {
-                        path = partial_step(&mut set, &mu, &lambda #beyond_mut_arg);
+                        path = partial_step(&mut set, &mu, &lambda, floor #beyond_mut_arg);
                         if path.is_some() {
                             continue;
                         }
                     }
                     let mut cu = [0.0; NC];
                     c_mul(&u, &mut cu);
-                    let k = set.len();
-                    let mut largest: Real = 0.0;
-                    for &l in lambda.iter().take(k) {
-                        largest = if abs(l) > largest { abs(l) } else { largest };
-                    }
                     // One change per repair: the multiplier most of the wrong sign leaves, else
                     // the row most outside its bounds joins.
-                    let (mut worst_sign, mut leaving) = (POLISH_TOL * (1.0 + largest), k);
+                    let (mut worst_sign, mut leaving) = (floor, k);
                     #switch_init
                     for a in 0..k {
                         #skip_a
@@ -658,10 +644,7 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
                 };
                 let j = if j < MAX_ACTIVE { j } else { MAX_ACTIVE };
                 let alpha = dependence(&self.gram, j);
-                let mut big: Real = 0.0;
-                for &x in alpha.iter().take(j) {
-                    big = if abs(x) > big { abs(x) } else { big };
-                }
+                let big = max_abs(alpha.iter().take(j));
                 // Multipliers and rows signed so that each bound is `n_p'U <= b_p`, `mu_p >= 0`.
                 let side = |upper: bool| if upper { 1.0 } else { -1.0 };
                 let joined = side(set.upper.get(j).copied().unwrap_or(false));
@@ -744,14 +727,9 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
         /// multiplier to reach its limit on the way (zero, or a soft row's `w1`) stops it
         /// there, its row leaves the set (or goes beyond its bound), and the multipliers at
         /// that point are returned to go on from. `None` when nothing stops it: `lambda`
-        /// holds.
-        fn partial_step(set: &mut Active, mu: &[Real; MAX_ACTIVE], lambda: &[Real; MAX_ACTIVE] #beyond_mut_param) -> Option<[Real; MAX_ACTIVE]> {
+        /// holds. A multiplier of the wrong sign by less than `floor` counts as zero.
+        fn partial_step(set: &mut Active, mu: &[Real; MAX_ACTIVE], lambda: &[Real; MAX_ACTIVE], floor: Real #beyond_mut_param) -> Option<[Real; MAX_ACTIVE]> {
             let k = set.len();
-            let mut largest: Real = 0.0;
-            for &l in lambda.iter().take(k) {
-                largest = if abs(l) > largest { abs(l) } else { largest };
-            }
-            let floor = POLISH_TOL * (1.0 + largest);
             let (mut step, mut blocking): (Real, usize) = (1.0, k);
             #switch_init
             for a in 0..k.saturating_sub(1) {
@@ -777,10 +755,10 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
             #stop
         }
 
-        /// `x` without its entry `a`, the later ones moved up (as [`Active::without`] moves
-        /// the rows).
-        fn without_entry(x: &[Real; MAX_ACTIVE], a: usize) -> [Real; MAX_ACTIVE] {
-            let mut rest = [0.0; MAX_ACTIVE];
+        /// `x` without its entry `a`, the later ones moved up: the rows of an [`Active`] set
+        /// and the multipliers that go with them.
+        fn without_entry<T: Copy + Default>(x: &[T; MAX_ACTIVE], a: usize) -> [T; MAX_ACTIVE] {
+            let mut rest = [T::default(); MAX_ACTIVE];
             for (r, (_, &v)) in rest.iter_mut().zip(x.iter().enumerate().filter(|&(b, _)| b != a)) {
                 *r = v;
             }
@@ -843,13 +821,12 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
 
             /// The set without its `a`-th row.
             fn without(&self, a: usize) -> Active {
-                let mut rest = Active::EMPTY;
-                for b in 0..self.len() {
-                    if b != a {
-                        rest.push(self.rows[b], self.upper[b]);
-                    }
+                let k = self.len();
+                Active {
+                    rows: without_entry(&self.rows, a),
+                    upper: without_entry(&self.upper, a),
+                    k: if a < k { k - 1 } else { k },
                 }
-                rest
             }
 
             /// Whether `row` is in the set.

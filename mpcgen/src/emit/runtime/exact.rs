@@ -16,6 +16,15 @@ fn side_of(z: Real, w: Real, lo: Real, hi: Real) -> i8 {
     }
 }
 
+/// The largest magnitude among `x` (0 for none).
+fn max_abs<'a>(x: impl IntoIterator<Item = &'a Real>) -> Real {
+    let mut largest: Real = 0.0;
+    for &v in x {
+        largest = if abs(v) > largest { abs(v) } else { largest };
+    }
+    largest
+}
+
 /// Solves `S x = b` in place for the leading `k x k` block of `s` (its lower triangle), by
 /// Cholesky in place. `Err(j)`, leaving `x` unusable, when pivot `j` falls to rounding level
 /// (16 machine epsilons of its diagonal entry): active row `j` is then a combination of the
