@@ -53,7 +53,7 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
     let fields = state::fields(&plan);
     let mut tables = tables::tables(&plan);
     tables.extend(kkt::tables(&plan));
-    tables.extend(polish::table(&plan));
+    tables.extend(polish::tables(&plan));
     let sections = [
         consts::sizes(&plan, &costs),
         api::types(&plan),

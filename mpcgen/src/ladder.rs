@@ -29,6 +29,18 @@ use crate::validate::{Kkt, Method, Problem};
 /// Largest accepted relative factorisation residual `||K - LL'|| / ||K||`.
 pub const MAX_FACTOR_RESIDUAL: f64 = 1e-12;
 
+/// Largest cond(H) at which the ladder's exact finish takes the answer without active rows
+/// from a dense `(2H)^-1` rather than two sweeps with its factor (see [`dense_inverse`]). The
+/// product errs by about cond(H) machine epsilons: on the quadcopter at N = 40 (cond 1.7e8)
+/// its worst first input was 5.7e-8 off, the sweeps' 4.9e-9.
+pub const MAX_INVERSE_CONDITION: f64 = 1e8;
+
+/// Most variables for which the exact finish keeps a dense `(2H)^-1`. The product beats the
+/// two dependent sweeps while its table sits in the L1 data cache: on the benchmark machine
+/// (48 KiB) a warm quadcopter solve took 0.83 µs instead of 0.96 at 40 variables (12.8 kB of
+/// inverse), and 2.85 µs instead of 2.44 at 80 (51 kB).
+pub const MAX_INVERSE_VARIABLES: usize = 48;
+
 /// Largest accepted residual of the eigenbasis, `||V'(2H)V - I||_F / sqrt(n)` and
 /// `||V'C'CV - D||_F / ||D||_F`. Unlike a factor's, these are forward errors: computed in f64,
 /// they carry its rounding times about cond(H) (7e-10 on the quadcopter at N = 40,
@@ -67,8 +79,18 @@ pub struct Ladder {
 /// What the exact finish solves its equality-constrained QPs with.
 #[derive(Debug, Clone)]
 pub enum Finish {
-    /// The factor `L` of `2H` and its achieved `||2H - LL'||_F / ||2H||_F`.
-    Factor(DMatrix<f64>, f64),
+    /// The factor `L` of `2H`, for the active rows' columns, and where [`dense_inverse`]
+    /// allows, the inverse `(2H)^-1`, for the answer without active rows, which a dense
+    /// product gives faster than two dependent sweeps (most warm solves end there).
+    Factor {
+        /// `L`, with its achieved `||2H - LL'||_F / ||2H||_F`.
+        l: DMatrix<f64>,
+        /// `(2H)^-1`, with its achieved `||2H (2H)^-1 - I||_F / sqrt(n)`, a forward error like
+        /// the eigenbasis's (checked against [`MAX_BASIS_RESIDUAL`]).
+        inverse: Option<DMatrix<f64>>,
+        /// The larger of the two residuals.
+        residual: f64,
+    },
     /// The eigenbasis, whose `V V'` is `(2H)^-1` (`sigma` is 0 under `kkt = "eigen"`).
     Basis,
 }
@@ -133,7 +155,7 @@ impl Ladder {
             .iter()
             .flat_map(|b| [b.identity_residual, b.diagonal_residual]);
         let finish = self.exact.iter().filter_map(|f| match f {
-            Finish::Factor(_, r) => Some(*r),
+            Finish::Factor { residual, .. } => Some(*residual),
             Finish::Basis => None,
         });
         self.residuals
@@ -212,22 +234,7 @@ pub fn build(p: &Problem, c: &Condensed) -> Result<Ladder, Error> {
         residuals.push(residual);
     }
     let exact = if finish_allowed(p, c) {
-        let h2 = &c.h * 2.0;
-        let l = h2.clone().cholesky().map(|c| c.l());
-        let residual = l.as_ref().map_or(f64::INFINITY, |l| {
-            (&h2 - l * l.transpose()).norm() / h2.norm()
-        });
-        let Some(l) = l.filter(|_| residual <= MAX_FACTOR_RESIDUAL) else {
-            return Err(p
-                .locations
-                .r
-                .error(format!(
-                    "the exact finish needs the Cholesky factor of 2H, which is too inaccurate here \
-                     (relative residual {residual:e}); set solver.polish = false"
-                ))
-                .into());
-        };
-        Some(Finish::Factor(l, residual))
+        Some(finish_factor(p, c)?)
     } else {
         None
     };
@@ -249,6 +256,55 @@ pub fn build(p: &Problem, c: &Condensed) -> Result<Ladder, Error> {
         exact,
         basis: None,
     })
+}
+
+/// The exact finish's `L` and `(2H)^-1`, checked.
+fn finish_factor(p: &Problem, c: &Condensed) -> Result<Finish, Error> {
+    let h2 = &c.h * 2.0;
+    let n = c.n_vars;
+    let refuse = |what: &str, residual: f64| -> Error {
+        p.locations
+            .r
+            .error(format!(
+                "the exact finish needs {what} of 2H, which is too inaccurate here \
+                 (relative residual {residual:e}); set solver.polish = false"
+            ))
+            .into()
+    };
+    let Some(chol) = h2.clone().cholesky() else {
+        return Err(refuse("the Cholesky factor", f64::INFINITY));
+    };
+    let l = chol.l();
+    let factor_residual = (&h2 - &l * l.transpose()).norm() / h2.norm();
+    if !(factor_residual <= MAX_FACTOR_RESIDUAL) {
+        return Err(refuse("the Cholesky factor", factor_residual));
+    }
+    if !dense_inverse(c) {
+        return Ok(Finish::Factor {
+            l,
+            inverse: None,
+            residual: factor_residual,
+        });
+    }
+    // Made exactly symmetric, so that its rows are its columns.
+    let inverse = chol.inverse();
+    let inverse = (&inverse + inverse.transpose()) * 0.5;
+    let inverse_residual =
+        (&h2 * &inverse - DMatrix::<f64>::identity(n, n)).norm() / (n as f64).sqrt();
+    if !(inverse_residual <= MAX_BASIS_RESIDUAL) {
+        return Err(refuse("the inverse", inverse_residual));
+    }
+    Ok(Finish::Factor {
+        l,
+        inverse: Some(inverse),
+        residual: factor_residual.max(inverse_residual),
+    })
+}
+
+/// Whether the ladder's exact finish keeps `(2H)^-1` beside its factor: with at most
+/// [`MAX_INVERSE_VARIABLES`] variables and cond(H) at most [`MAX_INVERSE_CONDITION`].
+pub fn dense_inverse(c: &Condensed) -> bool {
+    c.n_vars <= MAX_INVERSE_VARIABLES && c.h_condition <= MAX_INVERSE_CONDITION
 }
 
 /// Whether the exact finish is generated: asked for, and cond(H) within what the scalar type

@@ -259,9 +259,18 @@ impl fmt::Display for Summary {
             )?,
             Some(p) => writeln!(
                 f,
-                "exact finish      on: factor of 2H {} bytes, workspace {} bytes (up to {} active \
+                "exact finish      on: {} of 2H {} bytes, workspace {} bytes (up to {} active \
                  rows), ~{} multiply-adds per attempt + {} per active row",
-                p.table_bytes, p.workspace_bytes, p.max_active, p.base_macs, p.row_macs
+                if p.inverse {
+                    "factor and inverse"
+                } else {
+                    "factor"
+                },
+                p.table_bytes,
+                p.workspace_bytes,
+                p.max_active,
+                p.base_macs,
+                p.row_macs
             )?,
             None if self.polish_requested => writeln!(
                 f,

@@ -31,9 +31,17 @@ fn check_summarises_the_quadcopter() {
         "variables         40",
         "constraint rows   70 (40 input rows + 30 state rows)",
         "ladder            18 rungs, rho 1.508e-3 .. 7e2, starts at rho = 0.7",
+        // 40 variables: the finish keeps (2H)^-1 (12,800 bytes) beside its factor (6,560).
+        "exact finish      on: factor and inverse of 2H 19360 bytes",
     ] {
         assert!(text.contains(line), "missing {line:?} in\n{text}");
     }
+    // 80 variables: the inverse would leave the L1 cache, and the sweeps are faster.
+    let n20 = stdout(&mpcgen(&["check", "generated-example/quad_n20.toml"]));
+    assert!(
+        n20.contains("exact finish      on: factor of 2H 25920 bytes"),
+        "{n20}"
+    );
 }
 
 #[test]

@@ -35,7 +35,7 @@ mod solver {
 
     /// Bytes of this module's constant tables (the factors counted whether they are a
     /// table or inline in the code).
-    pub const TABLE_BYTES: usize = 1312;
+    pub const TABLE_BYTES: usize = 1384;
 
     /// Bytes of a [`Solver`] on a 64-bit target (checked against `core::mem::size_of` by
     /// mpcgen's tests).
@@ -195,18 +195,18 @@ mod solver {
     /// solution by one stage and keeps rho; after anything but `Solved` the next solve starts
     /// cold.
     ///
-    /// Memory: 1312 bytes of constant tables (18 factors of 6 entries inline in the code), 768
+    /// Memory: 1384 bytes of constant tables (18 factors of 6 entries inline in the code), 768
     /// bytes for a `Solver`.
     ///
     /// Work per iteration: about 105 multiply-adds (9 in the two triangular sweeps, 3 x 15 in
     /// the products with C and C' through the dynamics recursion).
     ///
-    /// Exact finish (see [`Info::polished`]): the factor of 2H, 48 of the table bytes, and a
-    /// workspace for up to 4 active rows, 256 of the `Solver`'s bytes. One attempt costs about
-    /// 24 multiply-adds plus 25 per active row; a guess that fails is repaired up to 16 times,
-    /// one row at a time.
+    /// Exact finish (see [`Info::polished`]): the factor and inverse of 2H, 120 of the table
+    /// bytes, and a workspace for up to 4 active rows, 256 of the `Solver`'s bytes. One
+    /// attempt costs about 24 multiply-adds plus 25 per active row; a guess that fails is
+    /// repaired up to 16 times, one row at a time.
     ///
-    /// KKT back ends: `kkt = "ladder"` (this solver): 1312 bytes of tables, 768 bytes per
+    /// KKT back ends: `kkt = "ladder"` (this solver): 1384 bytes of tables, 768 bytes per
     /// `Solver`, 105 multiply-adds per iteration; `kkt = "eigen"`: 208 bytes of tables, 792
     /// bytes per `Solver`, 117 multiply-adds per iteration.
     #[derive(Clone, Debug)]
@@ -995,6 +995,14 @@ mod solver {
                 forward_sweep(&POLISH_FACTOR, column.as_flattened_mut());
                 self.column_rows[a] = row;
             }
+            if k == 0 {
+                let mut u = [[0.0; NU]; HORIZON];
+                rows_dot(&POLISH_INVERSE, self.q.as_flattened(), u.as_flattened_mut());
+                for v in u.as_flattened_mut() {
+                    *v = -*v;
+                }
+                return Ok((u, [0.0; MAX_ACTIVE]));
+            }
             let mut w = self.q;
             forward_sweep(&POLISH_FACTOR, w.as_flattened_mut());
             let mut lambda = [0.0; MAX_ACTIVE];
@@ -1386,6 +1394,20 @@ mod solver {
             tc += z * y;
         }
         ((sa[0] + sa[2]) + (sa[1] + sa[3]) + ta, (sc[0] + sc[2]) + (sc[1] + sc[3]) + tc)
+    }
+
+    /// `out = M x` for a dense `NV x NV` table held by rows: one dot product per row, two rows per
+    /// pass over `x`. No dependency runs from one row to the next, so the products vectorise.
+    #[inline(always)]
+    fn rows_dot(m: &[[Real; NV]; NV], x: &[Real], out: &mut [Real]) {
+        let (pairs, last) = m.as_chunks::<2>();
+        let (outs, out_last) = out.as_chunks_mut::<2>();
+        for ([r0, r1], [o0, o1]) in pairs.iter().zip(outs) {
+            (*o0, *o1) = dot2(r0, r1, x);
+        }
+        for (r, o) in last.iter().zip(out_last) {
+            *o = dot(r, x);
+        }
     }
 
     impl Solver {
@@ -1830,12 +1852,20 @@ mod solver {
     /// Upper bounds of the kept states, one per state row of a stage.
     const X_HI: [Real; NS] = [1.0];
 
-    /// The Cholesky factor `L` of `2H` for the exact finish, packed as `FACTORS` are: the
-    /// lower triangle by columns, each column starting with the reciprocal of its diagonal
-    /// entry.
+    /// The Cholesky factor `L` of `2H` for the exact finish's columns, packed as `FACTORS`
+    /// are: the lower triangle by columns, each column starting with the reciprocal of its
+    /// diagonal entry.
     static POLISH_FACTOR: [Real; PACKED] = [
         6.003002251876643, 0.02941471103419556, 0.01350675506672245, 6.504654984479063,
         0.011400726371445062, 6.782570136937458,
+    ];
+
+    /// `(2H)^-1`, symmetric, for the exact finish's answer without active rows: one dense
+    /// product, which vectorises, where `L` takes two dependent sweeps.
+    static POLISH_INVERSE: [[Real; NV]; NV] = [
+        [37.567883348198485, -7.239113560260074, -3.1276028743259614],
+        [-7.239113560260074, 42.56352577288295, -3.411499995515337],
+        [-3.1276028743259614, -3.411499995515337, 46.0032576624758],
     ];
 }
 

@@ -129,7 +129,8 @@ fn the_quadcopter_file_reads_code_first() {
             "X_LO",
             "X_HI",
             "FACTORS",
-            "POLISH_FACTOR"
+            "POLISH_FACTOR",
+            "POLISH_INVERSE"
         ]
     );
     let first = code

@@ -47,16 +47,20 @@ pub struct Backend {
 /// What the exact finish adds to a solver.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct PolishCosts {
-    /// Bytes of its factor of `2H` (counted in [`Costs::table_bytes`]).
+    /// Bytes of its factor of `2H`, and of the inverse where kept (counted in
+    /// [`Costs::table_bytes`]).
     pub table_bytes: usize,
+    /// Whether it keeps `(2H)^-1` for the answer without active rows.
+    pub inverse: bool,
     /// Bytes of its workspace (counted in [`Costs::solver_bytes`]).
     pub workspace_bytes: usize,
     /// The most active rows it takes on.
     pub max_active: usize,
     /// Repairs of a guess that fails before it gives up.
     pub repairs: usize,
-    /// Multiply-adds of one equality solve on an empty active set: the two sweeps and the
-    /// product with `C` that checks the answer.
+    /// Multiply-adds of one equality solve on an empty active set: two sweeps (or the product
+    /// with `(2H)^-1` where kept, two with the basis) and the product with `C` that checks
+    /// the answer.
     pub base_macs: usize,
     /// Multiply-adds each active row adds: its column (a product with `C'` and a sweep) and its
     /// share of the small system, about.
@@ -105,6 +109,7 @@ impl Costs {
                 let column = if e.factor.is_some() { n * n / 2 } else { n * n };
                 PolishCosts {
                     table_bytes: polish::numbers(plan) * real,
+                    inverse: e.factor.is_some_and(|(_, inverse)| inverse.is_some()),
                     workspace_bytes: (k * n + k * k) * real + k * 8,
                     max_active: k,
                     repairs: e.repairs,
@@ -117,8 +122,8 @@ impl Costs {
 }
 
 /// Both back ends, from the chosen one's counts: they differ only in the KKT tables (with the
-/// rungs' `RHO_LADDER`, `INV_RHO`, and the exact finish's factor of `2H`, which the eigenbasis
-/// replaces), the `Solver`'s rho (a rung, or rho and `NV` shrink factors) and the solve's
+/// rungs' `RHO_LADDER`, `INV_RHO`, and the exact finish's factor of `2H` and its inverse where
+/// kept, which the eigenbasis replaces), the `Solver`'s rho (a rung, or rho and `NV` shrink factors) and the solve's
 /// multiply-adds (`n^2` for two sweeps, `2 n^2 + n` through the basis).
 fn backends(plan: &Plan, table_bytes: usize, solver_bytes: usize, macs: usize) -> [Backend; 2] {
     let (n, real) = (plan.condensed.n_vars, plan.lits.bytes());
@@ -137,7 +142,12 @@ fn backends(plan: &Plan, table_bytes: usize, solver_bytes: usize, macs: usize) -
     } else {
         plan.ladder.len()
     };
-    let ladder_numbers = rungs * (packed + 2) + finish * packed;
+    let inverse = if crate::ladder::dense_inverse(plan.condensed) {
+        n * n
+    } else {
+        0
+    };
+    let ladder_numbers = rungs * (packed + 2) + finish * (packed + inverse);
     let eigen_numbers = n * n + n;
     let (shared_tables, ladder_macs, eigen_macs) = (
         table_bytes

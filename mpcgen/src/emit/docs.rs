@@ -296,7 +296,12 @@ fn memory(plan: &Plan, costs: &Costs) -> String {
         let table = if plan.kkt == Kkt::Eigen {
             "solves through the eigenbasis (no table of its own)".to_owned()
         } else {
-            format!("the factor of 2H, {} of the table bytes,", p.table_bytes)
+            let what = if p.inverse {
+                "factor and inverse"
+            } else {
+                "factor"
+            };
+            format!("the {what} of 2H, {} of the table bytes,", p.table_bytes)
         };
         format!(
             "\n\nExact finish (see [`Info::polished`]): {table} and a workspace for up to {} \

@@ -4,10 +4,13 @@
 //! With `L L' = 2H` precomputed and `M_A = L^-1 C_A'` built online one active row at a time
 //! (a product with `C'` and a forward sweep), the multipliers solve the small system
 //! `(M_A' M_A) lambda = -b_A - M_A' L^-1 q` and the answer is `U = -L^-T (L^-1 q + M_A lambda)`,
-//! which meets stationarity `2H U + q + C_A' lambda = 0` by construction. The check recomputes
-//! `C U` against every bound and looks at the multipliers' signs, so a wrong guess or a lost
-//! digit is refused, never returned. A guess that fails is repaired one row at a time (the
-//! steps of a primal active-set method), which is what cuts the cold starts' tail.
+//! which meets stationarity `2H U + q + C_A' lambda = 0` by construction. With no active row
+//! that is `U = -(2H)^-1 q`, which most warm solves end with: where it pays, a precomputed
+//! `(2H)^-1` gives it in one dense product, which vectorises, instead of two dependent sweeps.
+//! The check recomputes `C U` against every bound and looks at the multipliers' signs, so a
+//! wrong guess or a lost digit is refused, never returned. A guess that fails is repaired one
+//! row at a time (the steps of a dual active-set method), which is what cuts the cold starts'
+//! tail.
 
 use nalgebra::DMatrix;
 use proc_macro2::TokenStream;
@@ -30,8 +33,9 @@ const REPAIRS_PER_ROW: usize = 4;
 
 /// What the plan knows about the finish.
 pub(super) struct Exact<'a> {
-    /// `L` with `L L' = 2H`, or `None` when the finish solves through the eigenbasis.
-    pub factor: Option<&'a DMatrix<f64>>,
+    /// `L` with `L L' = 2H` and, where the ladder stage kept it, the inverse `(2H)^-1`; `None`
+    /// when the finish solves through the eigenbasis.
+    pub factor: Option<(&'a DMatrix<f64>, Option<&'a DMatrix<f64>>)>,
     /// The bound on the active set, at most `NV` plus the soft rows, plus one: more equality
     /// rows than variables are dependent (a soft row beyond its bound is no equality row), and
     /// the one more is room for a row to join a full set and, found dependent, make room.
@@ -45,7 +49,7 @@ impl<'a> Exact<'a> {
     /// `max_active` rows (`solver.max_active`).
     pub fn new(finish: &'a Finish, n: usize, soft: usize, max_active: usize) -> Self {
         let factor = match finish {
-            Finish::Factor(l, _) => Some(l),
+            Finish::Factor { l, inverse, .. } => Some((l, inverse.as_ref())),
             Finish::Basis => None,
         };
         let max_active = max_active.min(n + soft + 1);
@@ -78,24 +82,42 @@ pub(super) fn fields(plan: &Plan) -> Vec<Field> {
     ]
 }
 
-/// `POLISH_FACTOR`, the packed `L` of `2H` (none through the eigenbasis).
-pub(super) fn table(plan: &Plan) -> Option<Table> {
-    let factor = plan.exact.as_ref()?.factor?;
-    Some(Table {
+/// `POLISH_FACTOR`, the packed `L` of `2H`, and where kept, `POLISH_INVERSE`, `(2H)^-1` (none
+/// through the eigenbasis).
+pub(super) fn tables(plan: &Plan) -> Vec<Table> {
+    let Some((l, inverse)) = plan.exact.as_ref().and_then(|e| e.factor) else {
+        return Vec::new();
+    };
+    let mut tables = vec![Table {
         name: "POLISH_FACTOR",
-        doc: "The Cholesky factor `L` of `2H` for the exact finish, packed as `FACTORS` are: \
-              the lower triangle by columns, each column starting with the reciprocal of its \
-              diagonal entry.",
+        doc: "The Cholesky factor `L` of `2H` for the exact finish's columns, packed as \
+              `FACTORS` are: the lower triangle by columns, each column starting with the \
+              reciprocal of its diagonal entry.",
         public: false,
         ty: quote!([Real; PACKED]),
-        values: Values::Long(super::kkt::packed_factor(factor)),
+        values: Values::Long(super::kkt::packed_factor(l)),
         bounds: false,
-    })
+    }];
+    if let Some(inverse) = inverse {
+        let rows = (0..inverse.nrows())
+            .map(|i| inverse.row(i).iter().copied().collect())
+            .collect();
+        tables.push(Table {
+            name: "POLISH_INVERSE",
+            doc: "`(2H)^-1`, symmetric, for the exact finish's answer without active rows: \
+                  one dense product, which vectorises, where `L` takes two dependent sweeps.",
+            public: false,
+            ty: quote!([[Real; NV]; NV]),
+            values: Values::Rows(rows),
+            bounds: false,
+        });
+    }
+    tables
 }
 
-/// Numbers of [`table`].
+/// Numbers of [`tables`].
 pub(super) fn numbers(plan: &Plan) -> usize {
-    table(plan).map_or(0, |t| t.len())
+    tables(plan).iter().map(Table::len).sum()
 }
 
 /// The statements `solve` runs once the iterate is set up (with `warm` whether it is a warm
@@ -456,6 +478,20 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
          its row `a` depends on the rows before it. With `M_A = {m_a}` and `w = {w_is}`, the multipliers solve \
          `(M_A' M_A) lambda = -b_A - M_A' w` and `U = {back_is} (w + M_A lambda)`."
     ));
+    // The answer without active rows from the dense inverse, where the ladder stage kept it.
+    let no_rows = match exact.factor {
+        Some((_, Some(_))) => quote! {
+            if k == 0 {
+                let mut u = [[0.0; NU]; HORIZON];
+                rows_dot(&POLISH_INVERSE, self.q.as_flattened(), u.as_flattened_mut());
+                for v in u.as_flattened_mut() {
+                    *v = -*v;
+                }
+                return Ok((u, [0.0; MAX_ACTIVE]));
+            }
+        },
+        _ => quote!(),
+    };
     // Unrolled KKT solves leave the packed sweeps to the finish.
     let sweeps = match plan.kkt {
         Kkt::Unrolled => super::kkt::packed_sweeps(plan)?,
@@ -690,6 +726,7 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
                     #column
                     self.column_rows[a] = row;
                 }
+                #no_rows
                 // w = L^-1 q (or V'q), then the multipliers, then U = -L^-T (w + M_A lambda).
                 let mut w = self.q;
                 #half
@@ -950,6 +987,7 @@ mod tests {
         );
         for item in [
             "static POLISH_FACTOR",
+            "static POLISH_INVERSE",
             "fn polish(",
             "pub polish: bool",
             "MAX_ACTIVE",
@@ -968,8 +1006,9 @@ mod tests {
         let (c_on, c_off) = (crate::emit::costs(&p_on), crate::emit::costs(&p_off));
         let finish = c_on.polish.unwrap();
         assert!(c_off.polish.is_none());
-        // 5 variables: a factor of 15 numbers; room for 6 rows (a full set and one that
-        // joins it): 6 columns of 5, a 6 x 6 system and the 6 columns' rows; 4 repairs per row.
+        // 5 variables: a factor of 15 numbers and an inverse of 25; room for 6 rows (a full set
+        // and one that joins it): 6 columns of 5, a 6 x 6 system and the 6 columns' rows; 4
+        // repairs per row.
         assert_eq!(
             (
                 finish.table_bytes,
@@ -977,7 +1016,7 @@ mod tests {
                 finish.max_active,
                 finish.repairs
             ),
-            (120, 576, 6, 24)
+            (320, 576, 6, 24)
         );
         assert_eq!(c_on.table_bytes - c_off.table_bytes, finish.table_bytes);
         assert!(c_on.solver_bytes >= c_off.solver_bytes + finish.workspace_bytes);

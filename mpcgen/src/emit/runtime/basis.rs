@@ -4,22 +4,14 @@
 // reach the generated code; doc comments do.
 
 /// `x <- V' x`: the coordinates of `x` in the eigenbasis, one dot product per column of `V`
-/// (a row of [`BASIS`]), two columns per pass over `x`. No dependency runs from one column to
-/// the next, so the products vectorise.
+/// (a row of [`BASIS`]).
 #[inline(always)]
 fn to_basis(x: &mut [Real]) {
     let mut b = [0.0; NV];
     for (d, s) in b.iter_mut().zip(x.iter()) {
         *d = *s;
     }
-    let (pairs, last) = BASIS.as_chunks::<2>();
-    let (xs, x_last) = x.as_chunks_mut::<2>();
-    for ([v0, v1], [x0, x1]) in pairs.iter().zip(xs) {
-        (*x0, *x1) = dot2(v0, v1, &b);
-    }
-    for (v, xi) in last.iter().zip(x_last) {
-        *xi = dot(v, &b);
-    }
+    rows_dot(&BASIS, &b, x);
 }
 
 /// `x <- V x`: back from the eigenbasis, `V` column by column, two per pass so that each entry

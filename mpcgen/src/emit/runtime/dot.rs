@@ -1,5 +1,5 @@
 // The dot products of the KKT solves and the exact finish, copied verbatim after `sweeps.rs`
-// or `basis.rs`. Plain Rust over the generated module's `Real`, tested with them.
+// or `basis.rs`. Plain Rust over the generated module's `Real` and `NV`, tested with them.
 
 /// Dot product with four independent accumulators, so the compiler can vectorise it without
 /// reassociating a single sum.
@@ -43,4 +43,18 @@ fn dot2(a: &[Real], c: &[Real], v: &[Real]) -> (Real, Real) {
         (sa[0] + sa[2]) + (sa[1] + sa[3]) + ta,
         (sc[0] + sc[2]) + (sc[1] + sc[3]) + tc,
     )
+}
+
+/// `out = M x` for a dense `NV x NV` table held by rows: one dot product per row, two rows per
+/// pass over `x`. No dependency runs from one row to the next, so the products vectorise.
+#[inline(always)]
+fn rows_dot(m: &[[Real; NV]; NV], x: &[Real], out: &mut [Real]) {
+    let (pairs, last) = m.as_chunks::<2>();
+    let (outs, out_last) = out.as_chunks_mut::<2>();
+    for ([r0, r1], [o0, o1]) in pairs.iter().zip(outs) {
+        (*o0, *o1) = dot2(r0, r1, x);
+    }
+    for (r, o) in last.iter().zip(out_last) {
+        *o = dot(r, x);
+    }
 }
