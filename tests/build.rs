@@ -72,9 +72,9 @@ fn main() {
         ] {
             writeln!(
                 cases,
-                "    Case {{ toml: {text:?}, solve: |eps, max_iter| {{ \
+                "    Case {{ toml: {text:?}, solve: |eps, max_iter, polish| {{ \
                      let mut s = {m}::Solver::new(); \
-                     let st = s.settings_mut(); st.eps_abs = eps; st.eps_rel = eps; st.max_iter = max_iter; \
+                     let st = s.settings_mut(); st.eps_abs = eps; st.eps_rel = eps; st.max_iter = max_iter; st.polish = polish; \
                      let info = s.solve(&[0.0; {m}::NX]).ok()?; \
                      Some(Outcome {{ solved: info.status == {m}::Status::Solved, iterations: info.iterations, \
                      inputs: s.inputs().as_flattened().to_vec(), duals: s.constraint_duals().to_vec() }}) }} }},"

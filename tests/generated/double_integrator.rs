@@ -321,7 +321,7 @@ mod solver {
             let mut last = Residuals::NONE;
             let mut polished = false;
             let mut polishing = Polishing::START;
-            if warm && self.settings.polish {
+            if self.settings.polish {
                 let (print, set) = self.shifted_guess();
                 let attempt = polishing.due(print, true);
                 if let Some(primal) = set
@@ -804,9 +804,9 @@ mod solver {
             guess_by(|i| side_of(self.z[i], self.y[i] * inv_rho, self.lo[i], self.hi[i]))
         }
 
-        /// The guess of a warm start before its rows are computed: the rows whose shifted
+        /// The guess of a solve before its rows are computed: the rows whose shifted
         /// multiplier is not zero, at the (finite) bound of its sign. After a polished
-        /// solve that is the previous active set, one stage on.
+        /// solve that is the previous active set, one stage on; after a cold start, no row.
         fn shifted_guess(&self) -> (u64, Option<Active>) {
             guess_by(|i| {
                 let y = self.y[i];

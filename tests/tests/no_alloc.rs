@@ -37,10 +37,12 @@ static GLOBAL: Counting = Counting;
 fn solve_does_not_allocate() {
     let mut rng = Lcg(3);
     let states: Vec<[f64; 12]> = (0..20).map(|_| quadcopter_state(&mut rng)).collect();
-    // Cold starts run ADMM; warm ones mostly the exact finish alone.
-    let mut solvers = [false, true].map(|warm| {
+    // Cold and warm starts at the defaults are mostly the exact finish alone (a cold one
+    // walks from the unconstrained minimum); with the finish off, ADMM runs.
+    let mut solvers = [(false, true), (true, true), (false, false)].map(|(warm, polish)| {
         let mut s = Box::new(quad::Solver::new());
         s.settings_mut().warm_start = warm;
+        s.settings_mut().polish = polish;
         s
     });
     let before = ALLOCATIONS.load(Ordering::SeqCst);

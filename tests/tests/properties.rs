@@ -1,7 +1,9 @@
 //! Property tests over seeded random problems (see `src/random.rs` for what is drawn): the
 //! generated solvers of 40 of them, each with `kkt = "ladder"` and `kkt = "eigen"`, are
-//! compiled in by `build.rs`. For each, from x0 = 0 with eps = 1e-7, the solution must match
-//! Clarabel's objective and satisfy the KKT conditions of the condensed QP.
+//! compiled in by `build.rs`. For each, from x0 = 0 with eps = 1e-7, with the exact finish and
+//! with ADMM alone (a cold start's finish walks from the unconstrained minimum and usually
+//! needs no ADMM iteration), the solution must match Clarabel's objective and satisfy the KKT
+//! conditions of the condensed QP.
 
 use mpcgen_tests::{objective, reference_solution};
 use nalgebra::DVector;
@@ -17,7 +19,7 @@ pub struct Outcome {
 /// One compiled random problem.
 pub struct Case {
     toml: &'static str,
-    solve: fn(f64, u32) -> Option<Outcome>,
+    solve: fn(f64, u32, bool) -> Option<Outcome>,
 }
 
 include!(concat!(env!("OUT_DIR"), "/random_problems.rs"));
@@ -48,87 +50,96 @@ fn random_problems_match_clarabel_and_satisfy_kkt() {
         CASES.len() / 2
     );
     let mut worst = (0.0f64, 0.0f64, 0.0f64);
-    let mut total_iterations = 0u64;
+    let mut total_iterations = [0u64; 2];
     for (k, case) in CASES.iter().enumerate() {
-        let ctx = format!("case {k}:\n{}", case.toml);
-        let p = mpcgen::prepare(case.toml, "random.toml").unwrap();
-        // The KKT conditions are checked in the form in the inputs (`mpcgen::algorithm`, section 2) whatever the
-        // solver's decision variable: with feedback, U = S x0 + T V (T invertible) is a change
-        // of variables that leaves the constraint rows and their multipliers as they are.
-        let mut open = p.problem.clone();
-        open.gain = None;
-        let c = &mpcgen::condense::DenseQp::new(&open);
-        let x_ref: Vec<f64> = p.problem.x_ref.iter().copied().collect();
-        let u_ref: Vec<f64> = p.problem.u_ref.iter().copied().collect();
-        let x0 = vec![0.0; p.problem.nx()];
-        let out = (case.solve)(EPS, 200_000).expect("finite state");
-        assert!(
-            out.solved,
-            "{ctx}\nnot solved in {} iterations",
-            out.iterations
-        );
-        total_iterations += u64::from(out.iterations);
-
-        let u = DVector::from_vec(out.inputs);
-        let y = DVector::from_vec(out.duals);
-        let reference = reference_solution(&p, &x0, &x_ref, &u_ref).expect("clarabel failed");
-        let ours = objective(&p, &x0, &u, &x_ref, &u_ref);
-        let theirs = objective(&p, &x0, &reference, &x_ref, &u_ref);
-        let obj_err = (ours - theirs).abs() / theirs.abs().max(1.0);
-        assert!(
-            obj_err <= OBJECTIVE_TOL,
-            "{ctx}\nobjective {ours} vs clarabel {theirs}"
-        );
-
-        // Stationarity: 2HU + q + C'y = 0.
-        let q = c.linear_term(
-            &DVector::from_vec(x0.clone()),
-            &p.problem.x_ref,
-            &p.problem.u_ref,
-        );
-        let hu = &c.h * &u * 2.0;
-        let cty = c.c.transpose() * &y;
-        let scale = 1.0 + hu.amax().max(q.amax()).max(cty.amax());
-        let stationarity = (&hu + &q + &cty).amax() / scale;
-        assert!(
-            stationarity <= KKT_TOL,
-            "{ctx}\nstationarity {stationarity:e}"
-        );
-
-        // Feasibility and complementarity, row by row.
-        let (lo, hi) = c.bounds(&DVector::from_vec(x0.clone()));
-        let cu = &c.c * &u;
-        let mut comp = 0.0f64;
-        for i in 0..c.n_rows() {
-            let (l, h, v, yi) = (lo[i], hi[i], cu[i], y[i]);
-            let row_scale = 1.0 + v.abs();
+        for polish in [true, false] {
+            let ctx = format!("case {k}, polish {polish}:\n{}", case.toml);
+            let p = mpcgen::prepare(case.toml, "random.toml").unwrap();
+            // The KKT conditions are checked in the form in the inputs (`mpcgen::algorithm`, section 2) whatever the
+            // solver's decision variable: with feedback, U = S x0 + T V (T invertible) is a change
+            // of variables that leaves the constraint rows and their multipliers as they are.
+            let mut open = p.problem.clone();
+            open.gain = None;
+            let c = &mpcgen::condense::DenseQp::new(&open);
+            let x_ref: Vec<f64> = p.problem.x_ref.iter().copied().collect();
+            let u_ref: Vec<f64> = p.problem.u_ref.iter().copied().collect();
+            let x0 = vec![0.0; p.problem.nx()];
+            let out = (case.solve)(EPS, 200_000, polish).expect("finite state");
             assert!(
-                v >= l - KKT_TOL * row_scale && v <= h + KKT_TOL * row_scale,
-                "{ctx}\nrow {i}: {l} <= {v} <= {h}"
+                out.solved,
+                "{ctx}\nnot solved in {} iterations",
+                out.iterations
             );
-            // y > 0 only at the upper bound, y < 0 only at the lower bound.
-            let slack = if yi > 0.0 { h - v } else { v - l };
-            let violation = if slack.is_finite() {
-                yi.abs() * slack
-            } else {
-                yi.abs()
-            };
-            comp = comp.max(violation / (1.0 + y.amax()));
+            total_iterations[usize::from(!polish)] += u64::from(out.iterations);
+
+            let u = DVector::from_vec(out.inputs);
+            let y = DVector::from_vec(out.duals);
+            let reference = reference_solution(&p, &x0, &x_ref, &u_ref).expect("clarabel failed");
+            let ours = objective(&p, &x0, &u, &x_ref, &u_ref);
+            let theirs = objective(&p, &x0, &reference, &x_ref, &u_ref);
+            let obj_err = (ours - theirs).abs() / theirs.abs().max(1.0);
+            assert!(
+                obj_err <= OBJECTIVE_TOL,
+                "{ctx}\nobjective {ours} vs clarabel {theirs}"
+            );
+
+            // Stationarity: 2HU + q + C'y = 0.
+            let q = c.linear_term(
+                &DVector::from_vec(x0.clone()),
+                &p.problem.x_ref,
+                &p.problem.u_ref,
+            );
+            let hu = &c.h * &u * 2.0;
+            let cty = c.c.transpose() * &y;
+            let scale = 1.0 + hu.amax().max(q.amax()).max(cty.amax());
+            let stationarity = (&hu + &q + &cty).amax() / scale;
+            assert!(
+                stationarity <= KKT_TOL,
+                "{ctx}\nstationarity {stationarity:e}"
+            );
+
+            // Feasibility and complementarity, row by row.
+            let (lo, hi) = c.bounds(&DVector::from_vec(x0.clone()));
+            let cu = &c.c * &u;
+            let mut comp = 0.0f64;
+            for i in 0..c.n_rows() {
+                let (l, h, v, yi) = (lo[i], hi[i], cu[i], y[i]);
+                let row_scale = 1.0 + v.abs();
+                assert!(
+                    v >= l - KKT_TOL * row_scale && v <= h + KKT_TOL * row_scale,
+                    "{ctx}\nrow {i}: {l} <= {v} <= {h}"
+                );
+                // y > 0 only at the upper bound, y < 0 only at the lower bound.
+                let slack = if yi > 0.0 { h - v } else { v - l };
+                let violation = if slack.is_finite() {
+                    yi.abs() * slack
+                } else {
+                    yi.abs()
+                };
+                comp = comp.max(violation / (1.0 + y.amax()));
+            }
+            assert!(comp <= KKT_TOL, "{ctx}\ncomplementarity {comp:e}");
+            worst = (
+                worst.0.max(obj_err),
+                worst.1.max(stationarity),
+                worst.2.max(comp),
+            );
         }
-        assert!(comp <= KKT_TOL, "{ctx}\ncomplementarity {comp:e}");
-        worst = (
-            worst.0.max(obj_err),
-            worst.1.max(stationarity),
-            worst.2.max(comp),
-        );
     }
+    // ADMM alone must have run: otherwise its half of this test checked nothing.
+    assert!(
+        total_iterations[1] > CASES.len() as u64,
+        "{total_iterations:?}"
+    );
     eprintln!(
-        "{} random solvers: worst objective error {:e}, stationarity {:e}, complementarity {:e}; {} iterations in all",
+        "{} random solvers: worst objective error {:e}, stationarity {:e}, complementarity {:e}; \
+         iterations in all {} with the finish, {} with ADMM alone",
         CASES.len(),
         worst.0,
         worst.1,
         worst.2,
-        total_iterations
+        total_iterations[0],
+        total_iterations[1]
     );
 }
 

@@ -1,6 +1,9 @@
 //! Closed-loop traces of every fixture and of the quadcopter at N = 10 and 40 (f64, f32,
 //! `feedback = "lqr"`), pinned as snapshots: the iterations, the status and a digest of the
-//! bits of every planned input at every step, cold and warm started.
+//! bits of every planned input at every step, cold and warm started, and where the solver has
+//! the exact finish, cold with it off: a cold start tries the finish on the empty set first,
+//! which usually solves the QP without an ADMM iteration, so ADMM's own arithmetic is pinned
+//! by that third pass.
 //!
 //! A change to the emitter that is meant to keep the generated solvers' arithmetic (a
 //! refactor, new docs, a new layout) must leave these snapshots untouched; one that changes
@@ -19,16 +22,28 @@ fn fnv(hash: &mut u64, word: u64) {
     }
 }
 
-/// The trace of module `$m` flown from each of `$starts` (f64 states), cold then warm: the
-/// plant is the module's own `predict`, in its own scalar type.
+/// The trace of module `$m` flown from each of `$starts` (f64 states), cold then warm, then
+/// (given `admm`, for a solver with the exact finish) cold with the finish off: the plant is
+/// the module's own `predict`, in its own scalar type.
 macro_rules! trace {
-    ($m:ident, $starts:expr) => {{
+    ($m:ident, $starts:expr $(, $admm:ident)?) => {{
         use $m::{Real, Solver, Status};
         let mut out = String::new();
-        for warm in [false, true] {
+        #[allow(unused_mut, reason = "the third pass is for solvers with the finish")]
+        let mut passes = vec![("cold", false, false), ("warm", true, false)];
+        $(
+            let _ = stringify!($admm);
+            passes.push(("ADMM alone, cold", false, true));
+        )?
+        for (pass, warm, alone) in passes {
+            let _ = alone;
             for (s, x0) in $starts.iter().enumerate() {
                 let mut solver = Solver::new();
                 solver.settings_mut().warm_start = warm;
+                $(
+                    let _ = stringify!($admm);
+                    solver.settings_mut().polish = !alone;
+                )?
                 let mut x: [Real; $m::NX] = core::array::from_fn(|i| x0[i] as Real);
                 let mut hash = 0xcbf2_9ce4_8422_2325_u64;
                 let mut iterations = Vec::new();
@@ -46,8 +61,7 @@ macro_rules! trace {
                     x = $m::predict(&x, &solver.first_input());
                 }
                 out += &format!(
-                    "{} start {s}: {unsolved} unsolved, inputs {hash:016x}, iterations {}\n",
-                    if warm { "warm" } else { "cold" },
+                    "{pass} start {s}: {unsolved} unsolved, inputs {hash:016x}, iterations {}\n",
                     iterations.join(" ")
                 );
             }
@@ -64,28 +78,29 @@ fn small_starts<const NX: usize>(seed: u64) -> Vec<[f64; NX]> {
         .collect()
 }
 
-/// A test that traces the solver of `$file` from `$starts`, which may name its module `m`.
+/// A test that traces the solver of `$file` from `$starts`, which may name its module `m`;
+/// `admm` for a solver with the exact finish.
 macro_rules! traced {
-    ($test:ident, $file:literal, $starts:expr) => {
+    ($test:ident, $file:literal, $starts:expr $(, $admm:ident)?) => {
         #[test]
         fn $test() {
             mod m {
                 mpcgen_macros::mpc_solver!($file);
             }
-            insta::assert_snapshot!(trace!(m, $starts));
+            insta::assert_snapshot!(trace!(m, $starts $(, $admm)?));
         }
     };
 }
 
 macro_rules! fixture {
     ($test:ident, $file:literal) => {
-        traced!($test, $file, small_starts::<{ m::NX }>(7));
+        traced!($test, $file, small_starts::<{ m::NX }>(7), admm);
     };
 }
 
 macro_rules! quadcopter {
     ($test:ident, $file:literal) => {
-        traced!($test, $file, quadcopter_starts(3));
+        traced!($test, $file, quadcopter_starts(3), admm);
     };
 }
 
@@ -129,7 +144,12 @@ quadcopter!(
     "../generated-example/feedback/quad_f32_lqr.toml"
 );
 quadcopter!(quad_n40, "../generated-example/quad_n40.toml");
-quadcopter!(quad_n40_f32, "../generated-example/quad_n40_f32.toml");
+// Without the finish: cond(H) is beyond f32.
+traced!(
+    quad_n40_f32,
+    "../generated-example/quad_n40_f32.toml",
+    quadcopter_starts(3)
+);
 quadcopter!(
     quad_n40_lqr,
     "../generated-example/feedback/quad_n40_lqr.toml"

@@ -111,12 +111,14 @@ fn settings_out_of_range_are_refused() {
 
 /// Case 3: from x0 = [-0.95, -1.0] towards the reference [-1.56, 0], residual balancing
 /// alternated between two rungs forever (`MaxIterations` even at max_iter = 100000), where a
-/// fixed rho of 0.1 solves the QP in 88 iterations.
+/// fixed rho of 0.1 solves the QP in 88 iterations. ADMM alone: with the finish on, the cold
+/// start's walk from the unconstrained minimum solves this QP before any iteration.
 #[test]
 fn residual_balancing_does_not_cycle() {
     for max_iter in [1000, 100_000] {
         let mut s = di::Solver::new();
         s.settings_mut().max_iter = max_iter;
+        s.settings_mut().polish = false;
         s.set_state_reference(&[-1.56, 0.0]);
         let info = s.solve(&[-0.95, -1.0]).unwrap();
         assert_eq!(info.status, di::Status::Solved, "{info:?}");
@@ -125,7 +127,8 @@ fn residual_balancing_does_not_cycle() {
 }
 
 /// The closed loop that found case 3: 10^6 warm solves of the double integrator with a random
-/// position reference (changed every 50 steps) and noise on the state. Under the paper's
+/// position reference (changed every 50 steps) and noise on the state, at the defaults and
+/// then with ADMM alone (the finish off), which is where the cycles were. Under the paper's
 /// residual balancing 18,203 of them ended at `MaxIterations`, cycling. Now every solve that
 /// ends there must be a slow one, not a cycle: from the same start, ten times the iteration
 /// budget solves it. Long: run with
@@ -133,12 +136,19 @@ fn residual_balancing_does_not_cycle() {
 #[test]
 #[ignore = "10^6 solves; run in release with --ignored"]
 fn soak_no_rho_cycles() {
+    soak(true);
+    soak(false);
+}
+
+/// The soak of [`soak_no_rho_cycles`], with the exact finish on or off.
+fn soak(polish: bool) {
     let steps: usize = std::env::var("MPCGEN_SOAK_STEPS")
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(1_000_000);
     let mut rng = mpcgen_tests::Lcg(0x50a4);
     let mut s = di::Solver::new();
+    s.settings_mut().polish = polish;
     let mut x = [0.0, 0.0];
     let mut x_ref = [0.0, 0.0];
     let (mut unfinished, mut longest, mut iterations) = (0, 0, 0u64);
@@ -164,8 +174,8 @@ fn soak_no_rho_cycles() {
         x[1] = (x[1] + rng.uniform(-0.05, 0.05)).clamp(-1.0, 1.0);
     }
     eprintln!(
-        "{steps} solves, {iterations} iterations, {unfinished} at max_iter, each solved within \
-         {longest} iterations"
+        "polish {polish}: {steps} solves, {iterations} iterations, {unfinished} at max_iter, each \
+         solved within {longest} iterations"
     );
 }
 

@@ -120,9 +120,12 @@ pub(super) fn numbers(plan: &Plan) -> usize {
     tables(plan).iter().map(Table::len).sum()
 }
 
-/// The statements `solve` runs once the iterate is set up (with `warm` whether it is a warm
-/// start), and in its loop after each finite iteration. A warm start is tried at once: in a
-/// closed loop the shifted guess is usually the new active set, and then no ADMM iteration runs.
+/// The statements `solve` runs once the iterate is set up, and in its loop after each finite
+/// iteration. Every solve is tried at once on the shifted guess: after a warm start it is
+/// usually the new active set in a closed loop; after a cold one every multiplier is zero, so
+/// it is the empty set, whose answer is the unconstrained minimum, where a dual active-set
+/// method starts and the repairs walk on from. Either way, when that passes, no ADMM iteration
+/// runs (on the quadcopter the cold medians fell from 2.5-31 µs to those of warm solves).
 pub(super) fn calls(plan: &Plan) -> (TokenStream, TokenStream) {
     if plan.exact.is_none() {
         return (quote!(let polished = false;), quote!());
@@ -153,7 +156,7 @@ pub(super) fn calls(plan: &Plan) -> (TokenStream, TokenStream) {
         quote! {
             let mut polished = false;
             let mut polishing = Polishing::START;
-            if warm && self.settings.polish {
+            if self.settings.polish {
                 #first
             }
         },
@@ -551,9 +554,9 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
                 guess_by(|i| side_of(self.z[i], self.y[i] * inv_rho, self.lo[i], self.hi[i]))
             }
 
-            /// The guess of a warm start before its rows are computed: the rows whose shifted
+            /// The guess of a solve before its rows are computed: the rows whose shifted
             /// multiplier is not zero, at the (finite) bound of its sign. After a polished
-            /// solve that is the previous active set, one stage on.
+            /// solve that is the previous active set, one stage on; after a cold start, no row.
             fn shifted_guess(&self) -> (u64, Option<Active>) {
                 guess_by(|i| {
                     let y = self.y[i];
