@@ -52,18 +52,19 @@ fn random_problems_match_clarabel_and_satisfy_kkt() {
     let mut worst = (0.0f64, 0.0f64, 0.0f64);
     let mut total_iterations = [0u64; 2];
     for (k, case) in CASES.iter().enumerate() {
+        let p = mpcgen::prepare(case.toml, "random.toml").unwrap();
+        // The KKT conditions are checked in the form in the inputs (`mpcgen::algorithm`, section 2) whatever the
+        // solver's decision variable: with feedback, U = S x0 + T V (T invertible) is a change
+        // of variables that leaves the constraint rows and their multipliers as they are.
+        let mut open = p.problem.clone();
+        open.gain = None;
+        let c = &mpcgen::condense::DenseQp::new(&open);
+        let x_ref: Vec<f64> = p.problem.x_ref.iter().copied().collect();
+        let u_ref: Vec<f64> = p.problem.u_ref.iter().copied().collect();
+        let x0 = vec![0.0; p.problem.nx()];
+        let reference = reference_solution(&p, &x0, &x_ref, &u_ref).expect("clarabel failed");
         for polish in [true, false] {
             let ctx = format!("case {k}, polish {polish}:\n{}", case.toml);
-            let p = mpcgen::prepare(case.toml, "random.toml").unwrap();
-            // The KKT conditions are checked in the form in the inputs (`mpcgen::algorithm`, section 2) whatever the
-            // solver's decision variable: with feedback, U = S x0 + T V (T invertible) is a change
-            // of variables that leaves the constraint rows and their multipliers as they are.
-            let mut open = p.problem.clone();
-            open.gain = None;
-            let c = &mpcgen::condense::DenseQp::new(&open);
-            let x_ref: Vec<f64> = p.problem.x_ref.iter().copied().collect();
-            let u_ref: Vec<f64> = p.problem.u_ref.iter().copied().collect();
-            let x0 = vec![0.0; p.problem.nx()];
             let out = (case.solve)(EPS, 200_000, polish).expect("finite state");
             assert!(
                 out.solved,
@@ -74,7 +75,6 @@ fn random_problems_match_clarabel_and_satisfy_kkt() {
 
             let u = DVector::from_vec(out.inputs);
             let y = DVector::from_vec(out.duals);
-            let reference = reference_solution(&p, &x0, &x_ref, &u_ref).expect("clarabel failed");
             let ours = objective(&p, &x0, &u, &x_ref, &u_ref);
             let theirs = objective(&p, &x0, &reference, &x_ref, &u_ref);
             let obj_err = (ours - theirs).abs() / theirs.abs().max(1.0);
