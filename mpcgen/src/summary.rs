@@ -261,11 +261,7 @@ impl fmt::Display for Summary {
                 f,
                 "exact finish      on: {} of 2H {} bytes, workspace {} bytes (up to {} active \
                  rows), ~{} multiply-adds per attempt + {} per active row",
-                if p.inverse {
-                    "factor and inverse"
-                } else {
-                    "factor"
-                },
+                p.tables_of_2h(),
                 p.table_bytes,
                 p.workspace_bytes,
                 p.max_active,

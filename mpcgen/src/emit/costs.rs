@@ -67,6 +67,17 @@ pub struct PolishCosts {
     pub row_macs: usize,
 }
 
+impl PolishCosts {
+    /// What its tables of `2H` are, for `check` and the generated docs.
+    pub fn tables_of_2h(&self) -> &'static str {
+        if self.inverse {
+            "factor and inverse"
+        } else {
+            "factor"
+        }
+    }
+}
+
 impl Costs {
     /// Counts for `plan`.
     pub(super) fn of(plan: &Plan) -> Self {
@@ -123,8 +134,8 @@ impl Costs {
 
 /// Both back ends, from the chosen one's counts: they differ only in the KKT tables (with the
 /// rungs' `RHO_LADDER`, `INV_RHO`, and the exact finish's factor of `2H` and its inverse where
-/// kept, which the eigenbasis replaces), the `Solver`'s rho (a rung, or rho and `NV` shrink factors) and the solve's
-/// multiply-adds (`n^2` for two sweeps, `2 n^2 + n` through the basis).
+/// kept, which the eigenbasis replaces), the `Solver`'s rho (a rung, or rho and `NV` shrink
+/// factors) and the solve's multiply-adds (`n^2` for two sweeps, `2 n^2 + n` through the basis).
 fn backends(plan: &Plan, table_bytes: usize, solver_bytes: usize, macs: usize) -> [Backend; 2] {
     let (n, real) = (plan.condensed.n_vars, plan.lits.bytes());
     let packed = crate::Ladder::packed_len(n);

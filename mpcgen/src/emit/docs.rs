@@ -296,12 +296,11 @@ fn memory(plan: &Plan, costs: &Costs) -> String {
         let table = if plan.kkt == Kkt::Eigen {
             "solves through the eigenbasis (no table of its own)".to_owned()
         } else {
-            let what = if p.inverse {
-                "factor and inverse"
-            } else {
-                "factor"
-            };
-            format!("the {what} of 2H, {} of the table bytes,", p.table_bytes)
+            format!(
+                "the {} of 2H, {} of the table bytes,",
+                p.tables_of_2h(),
+                p.table_bytes
+            )
         };
         format!(
             "\n\nExact finish (see [`Info::polished`]): {table} and a workspace for up to {} \
