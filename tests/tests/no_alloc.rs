@@ -13,6 +13,12 @@ struct Counting;
 
 static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
 
+thread_local! {
+    /// Whether this thread's allocations count: only the test's own, while it solves (the
+    /// test harness's other threads may allocate at any time, which once failed CI).
+    static COUNTING: core::cell::Cell<bool> = const { core::cell::Cell::new(false) };
+}
+
 // SAFETY: forwards to the system allocator unchanged; only counts calls.
 #[allow(
     unsafe_code,
@@ -20,7 +26,9 @@ static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
 )]
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        if COUNTING.with(core::cell::Cell::get) {
+            ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        }
         // SAFETY: same contract as ours.
         unsafe { System.alloc(layout) }
     }
@@ -46,6 +54,7 @@ fn solve_does_not_allocate() {
         s
     });
     let before = ALLOCATIONS.load(Ordering::SeqCst);
+    COUNTING.with(|c| c.set(true));
     let (mut iterations, mut polished) = (0, 0);
     for solver in &mut solvers {
         for x0 in &states {
@@ -55,6 +64,7 @@ fn solve_does_not_allocate() {
             let _ = solver.first_input();
         }
     }
+    COUNTING.with(|c| c.set(false));
     let after = ALLOCATIONS.load(Ordering::SeqCst);
     assert!(iterations > 20 && polished > 20, "the solves did real work");
     assert_eq!(after - before, 0, "solve allocated");
