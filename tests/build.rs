@@ -91,7 +91,87 @@ fn main() {
     let path = std::path::Path::new(&out_dir).join("random_problems.rs");
     std::fs::write(path, out).unwrap();
     extended(&out_dir);
+    sequence_cases(
+        &out_dir,
+        ("unstable_problems.rs", "UNSTABLE_CASES", "v"),
+        UNSTABLE,
+        SEED ^ 0x0b5e,
+        |rng, _| random::unstable_problem(rng),
+    );
+    sequence_cases(
+        &out_dir,
+        ("precision_problems.rs", "PRECISION_CASES", "w"),
+        PRECISION,
+        SEED ^ 0x9ec1,
+        |rng, k| random::precision_problem(rng, k % 2 == 0),
+    );
     backends(&out_dir);
+}
+
+/// Open-loop unstable problems compiled in (`random::unstable_problem`); each adds a second or
+/// so of build time at these horizons.
+const UNSTABLE: usize = 10;
+
+/// Problems of the two families on which the finish once answered wrongly
+/// (`random::precision_problem`); small, so each adds well under a second.
+const PRECISION: usize = 24;
+
+/// `count` problems drawn by `draw` (given the generator and the index of the draw), each
+/// compiled as module `{prefix}k` into `file`, with `SequenceCase`s in the static `name`: per
+/// case the TOML and a function that solves a sequence of states with one solver (warm
+/// started, at the file's settings but for the finish, on or off) and returns per state the
+/// status's name, the finish's, and the stacked inputs. A draw mpcgen refuses is drawn again:
+/// these tests are about what it generates.
+fn sequence_cases(
+    out_dir: &str,
+    (file, name, prefix): (&str, &str, &str),
+    count: usize,
+    seed: u64,
+    mut draw: impl FnMut(&mut random::Lcg, usize) -> String,
+) {
+    let mut rng = random::Lcg(seed);
+    let (mut out, mut cases, mut made, mut drawn) = (String::new(), String::new(), 0, 0);
+    while made < count {
+        let toml = draw(&mut rng, drawn);
+        drawn += 1;
+        let Some(module) = module(
+            &format!("{prefix}{made}"),
+            &toml,
+            &format!("Problem {made} of `{name}`."),
+        ) else {
+            continue;
+        };
+        out.push_str(&module);
+        let m = format!("{prefix}{made}");
+        // `Settings::polish` exists only where the solver has the finish.
+        let prepared = mpcgen::prepare(&toml, "random.toml").expect("emitted, so prepared");
+        let polish = if prepared.conditioning.finish && prepared.problem.settings.polish {
+            "s.settings_mut().polish = polish;"
+        } else {
+            "let _ = polish;"
+        };
+        writeln!(
+            cases,
+            "    SequenceCase {{ toml: {toml:?}, solve: |states, polish| {{ \
+                 let mut s = {m}::Solver::new(); \
+                 {polish} \
+                 states.iter().map(|x0| {{ \
+                 let x: [f64; {m}::NX] = core::array::from_fn(|i| x0[i]); \
+                 let info = s.solve(&x.map(|v| v as {m}::Real)).ok()?; \
+                 Some(SequenceOutcome {{ status: format!(\"{{:?}}\", info.status), finish: format!(\"{{:?}}\", info.finish), \
+                 inputs: s.inputs().as_flattened().iter().map(|&u| f64::from(u)).collect() }}) }}).collect() }} }},"
+        )
+        .unwrap();
+        made += 1;
+    }
+    // `as Real` and `f64::from` are no-ops where the solver is in f64.
+    writeln!(
+        out,
+        "/// Every case.\n#[allow(clippy::unnecessary_cast, clippy::useless_conversion)]\n\
+         pub static {name}: &[SequenceCase] = &[\n{cases}];"
+    )
+    .unwrap();
+    std::fs::write(std::path::Path::new(out_dir).join(file), out).unwrap();
 }
 
 /// Problems compiled in with the problem file's other features (soft bounds, rates, outputs,

@@ -20,9 +20,20 @@ mod n10 {
 mod n40 {
     mpcgen_macros::mpc_solver!("quad_n40.toml");
 }
+// f32 resolves the N = 10 QP only to about 3e-3 (cond(H) eps), coarser than the file's eps
+// 1e-3, and the open-loop N = 40 one not at all: mpcgen warns about both, and this example
+// measures what that costs.
+#[allow(
+    deprecated,
+    reason = "the precision warnings are what this example measures"
+)]
 mod n10_f32 {
     mpcgen_macros::mpc_solver!("quad_f32.toml");
 }
+#[allow(
+    deprecated,
+    reason = "the precision warnings are what this example measures"
+)]
 mod n40_f32 {
     mpcgen_macros::mpc_solver!("quad_n40_f32.toml");
 }

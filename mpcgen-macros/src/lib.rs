@@ -92,8 +92,21 @@ fn expand(input: TokenStream2) -> syn::Result<TokenStream2> {
             (lit.clone(), source, lit.value(), Some(path))
         }
     };
-    let items =
+    let generated =
         mpcgen::generate(&source, &name).map_err(|e| syn::Error::new(lit.span(), e.to_string()))?;
+    let items = generated.items;
+    // Stable proc macros cannot emit a warning, but a use of a deprecated item can: one per
+    // warning, at the macro's argument, with the warning as its note.
+    let warnings = generated.warnings.iter().map(|w| {
+        let note = format!("mpcgen: {name}: {w}");
+        quote::quote_spanned! {lit.span()=>
+            const _: () = {
+                #[deprecated(note = #note)]
+                struct MpcgenWarning;
+                let _ = MpcgenWarning;
+            };
+        }
+    });
     // Makes cargo rebuild the calling crate when the file changes.
     let track = tracked.map(|path| {
         let path = path.to_string_lossy().into_owned();
@@ -104,5 +117,6 @@ fn expand(input: TokenStream2) -> syn::Result<TokenStream2> {
     Ok(quote! {
         #items
         #track
+        #(#warnings)*
     })
 }

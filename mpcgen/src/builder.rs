@@ -73,14 +73,27 @@ impl Builder {
     }
 
     /// Generates the solver, writes it (only if it changed, so nothing downstream rebuilds
-    /// for nothing), tells cargo to rerun when the problem file changes, and returns the
-    /// written file's path.
+    /// for nothing), tells cargo to rerun when the problem file changes and passes it
+    /// [`crate::emit::warnings`] as `cargo:warning` lines, and returns the written file's
+    /// path.
     pub fn generate(&self) -> Result<PathBuf, BuildError> {
         let shown = self.problem.display().to_string();
+        // Cargo reads its instructions a line at a time: the rest of such a path would be
+        // taken as an instruction of its own.
+        if shown.contains(['\n', '\r']) {
+            return Err(BuildError(format!(
+                "{shown:?}: a problem file path with a line break cannot be given to cargo \
+                 (cargo:rerun-if-changed); rename the file"
+            )));
+        }
         let source = std::fs::read_to_string(&self.problem)
             .map_err(|e| BuildError(format!("{shown}: cannot read the file: {e}")))?;
         println!("cargo:rerun-if-changed={shown}");
-        let code = crate::emit_source(&source, &shown).map_err(|e| BuildError(e.to_string()))?;
+        let generated = crate::generate(&source, &shown).map_err(|e| BuildError(e.to_string()))?;
+        for w in &generated.warnings {
+            println!("cargo:warning={shown}: {w}");
+        }
+        let code = crate::render(generated.items, &shown).map_err(|e| BuildError(e.to_string()))?;
         let dir = match &self.out_dir {
             Some(dir) => dir.clone(),
             None => std::env::var_os("OUT_DIR").map(PathBuf::from).ok_or_else(|| {

@@ -39,14 +39,28 @@ pub enum Command {
     },
 }
 
-/// Runs a parsed command line: `Ok` is what to print on stdout, `Err` what to print on stderr
-/// before exiting with status 1.
-pub fn run(args: &Args) -> Result<String, String> {
+/// What a command that succeeded prints.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Done {
+    /// For standard output.
+    pub out: String,
+    /// For standard error: what a user should know before trusting the generated solver
+    /// ([`crate::emit::warnings`]), each a line `warning: FILE: ...`. `check` prints them in
+    /// its report instead.
+    pub warnings: Vec<String>,
+}
+
+/// Runs a parsed command line: `Ok` is what to print, `Err` what to print on stderr before
+/// exiting with status 1.
+pub fn run(args: &Args) -> Result<Done, String> {
     match &args.command {
         Command::Check { file } => {
             let (source, name) = read(file)?;
             let prepared = crate::prepare(&source, &name).map_err(|e| e.to_string())?;
-            Ok(format!("{}\n", crate::summary::Summary::of(&prepared)))
+            Ok(Done {
+                out: format!("{}\n", crate::summary::Summary::of(&prepared)),
+                warnings: Vec::new(),
+            })
         }
         Command::Emit {
             file,
@@ -55,28 +69,37 @@ pub fn run(args: &Args) -> Result<String, String> {
         } => {
             let (source, name) = read(file)?;
             let written_to = check.as_deref().or(output.as_deref().filter(|o| *o != "-"));
-            let code = crate::generate(&source, &name)
-                .and_then(|items| crate::render(items, &header_name(file, written_to)))
+            let generated = crate::generate(&source, &name).map_err(|e| e.to_string())?;
+            let warnings = generated
+                .warnings
+                .iter()
+                .map(|w| format!("warning: {name}: {w}"))
+                .collect();
+            let code = crate::render(generated.items, &header_name(file, written_to))
                 .map_err(|e| e.to_string())?;
             if let Some(existing) = check {
                 let shown = existing.display();
                 let current = std::fs::read_to_string(existing)
                     .map_err(|e| format!("{shown}: cannot read the file: {e}"))?;
                 return if current == code {
-                    Ok(format!("{shown} is up to date with {name}\n"))
+                    Ok(Done {
+                        out: format!("{shown} is up to date with {name}\n"),
+                        warnings,
+                    })
                 } else {
                     Err(format!(
                         "{shown} is out of date with {name}; regenerate it with `mpcgen emit {name} -o {shown}`"
                     ))
                 };
             }
-            match output {
+            let out = match output {
                 Some(out) if out.as_os_str() != "-" => {
                     write_replacing(file, out, &code)?;
-                    Ok(String::new())
+                    String::new()
                 }
-                _ => Ok(code),
-            }
+                _ => code,
+            };
+            Ok(Done { out, warnings })
         }
     }
 }
@@ -121,28 +144,64 @@ fn relative_path(from: &Path, to: &Path) -> Option<PathBuf> {
     Some(up.chain(to[common..].iter().copied()).collect())
 }
 
-/// Writes `code` to `out` through a temporary file beside it, renamed into place, so that a
-/// failed write (a full disk) leaves the previous file whole; refuses an `out` that is the
-/// problem file itself.
+/// Writes `code` to `out`. A regular file (or a new one) is replaced through a temporary file
+/// beside it, renamed into place, so that a failed write (a full disk) leaves the previous file
+/// whole. A symbolic link is followed, and its target replaced so: the link stays. A character
+/// device or a FIFO (`/dev/null`, `/dev/stdout`, a pipe) is written through, as a shell's `>`
+/// would; a rename would have replaced it with a regular file. Anything else (a directory, a
+/// block device, a socket, a dangling link) is refused, and so is the problem file itself.
 fn write_replacing(input: &Path, out: &Path, code: &str) -> Result<(), String> {
     let shown = out.display();
-    let same = match (std::fs::canonicalize(input), std::fs::canonicalize(out)) {
-        (Ok(a), Ok(b)) => a == b,
-        _ => false,
+    let target = match std::fs::symlink_metadata(out) {
+        Ok(meta) if meta.file_type().is_symlink() => std::fs::canonicalize(out).map_err(|e| {
+            format!("{shown}: a symbolic link to nothing that can be written ({e})")
+        })?,
+        _ => out.to_path_buf(),
     };
-    if same {
+    if std::fs::canonicalize(input).ok() == std::fs::canonicalize(&target).ok() && target.exists() {
         return Err(format!(
             "{shown}: the output is the problem file itself; write the solver to another file"
         ));
     }
-    let name = out
+    match std::fs::metadata(&target) {
+        Ok(meta) if meta.is_file() => {}
+        Ok(meta) if streams(&meta.file_type()) => {
+            return std::fs::write(&target, code)
+                .map_err(|e| format!("{shown}: cannot write the file: {e}"));
+        }
+        Ok(_) => {
+            return Err(format!(
+                "{shown}: not a regular file, a character device or a FIFO; write the solver to \
+                 a file"
+            ));
+        }
+        // Nothing there yet: it is created below.
+        Err(_) => {}
+    }
+    let name = target
         .file_name()
         .map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
-    let temporary = out.with_file_name(format!(".{name}.mpcgen-tmp"));
-    let written = std::fs::write(&temporary, code).and_then(|()| std::fs::rename(&temporary, out));
+    let temporary = target.with_file_name(format!(".{name}.mpcgen-tmp"));
+    let written =
+        std::fs::write(&temporary, code).and_then(|()| std::fs::rename(&temporary, &target));
     written.map_err(|e| {
         // Nothing useful is left in the temporary file; the old output is untouched.
         let _ = std::fs::remove_file(&temporary);
         format!("{shown}: cannot write the file: {e}")
     })
+}
+
+/// Whether a file of this type takes a stream of bytes written through it rather than a
+/// replacement: a character device or a FIFO.
+#[cfg(unix)]
+fn streams(file_type: &std::fs::FileType) -> bool {
+    use std::os::unix::fs::FileTypeExt;
+    file_type.is_char_device() || file_type.is_fifo()
+}
+
+/// Whether a file of this type takes a stream of bytes written through it rather than a
+/// replacement: none are known off Unix.
+#[cfg(not(unix))]
+fn streams(_: &std::fs::FileType) -> bool {
+    false
 }

@@ -56,6 +56,8 @@ pub struct Condensed {
     pub upper: DVector<f64>,
     /// Condition number of `H` (ratio of its extreme eigenvalues).
     pub h_condition: f64,
+    /// The smallest eigenvalue of `H`, as computed.
+    pub h_smallest: f64,
     /// Rows of the input rates `u_k - u_(k-1)`, after the state rows: `n` when the file
     /// bounds a rate, else 0.
     pub rate_rows: usize,
@@ -138,6 +140,7 @@ pub fn condense(p: &Problem) -> Result<Condensed, Error> {
         lower,
         upper,
         h_condition: hi / lo,
+        h_smallest: lo,
         rate_rows: if p.rate_rows() { p.nu() * p.horizon } else { 0 },
         output_rows: p
             .outputs

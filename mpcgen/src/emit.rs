@@ -27,6 +27,7 @@ mod setup;
 mod state;
 mod stopping;
 mod tables;
+mod verdict;
 mod warm_start;
 
 use proc_macro2::TokenStream;
@@ -34,7 +35,7 @@ use quote::quote;
 
 use crate::Prepared;
 pub use costs::{Costs, PolishCosts};
-pub use docs::precision_warning;
+pub use docs::warnings;
 pub use literal::Literals;
 use plan::Plan;
 pub use plan::UNROLL_MAX_VARIABLES;
@@ -62,6 +63,7 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
         setup::items(&plan),
         iteration::items(&plan),
         stopping::items(&plan),
+        verdict::items(&plan),
         certificate::items(&plan),
         polish::items(&plan)?,
         warm_start::items(&plan, &fields),
@@ -96,8 +98,8 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
     // The items live in a private module whose attribute can silence, for the whole generated
     // code, lints that are noise there (unused helpers when a user calls only part of the
     // API; clippy reading a computed constant such as pi/6 or sqrt(2) as a hand-typed
-    // approximation; index loops that mirror the formulas); an `include!`d file could not
-    // carry an inner `#![allow]`.
+    // approximation; index loops that mirror the formulas; `!(x > 0.0)`, which is how a test
+    // is made to fail on NaN); an `include!`d file could not carry an inner `#![allow]`.
     Ok(quote! {
         #[allow(
             dead_code,
@@ -105,7 +107,8 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
             clippy::excessive_precision,
             clippy::unreadable_literal,
             clippy::too_many_lines,
-            clippy::needless_range_loop
+            clippy::needless_range_loop,
+            clippy::neg_cmp_op_on_partial_ord
         )]
         mod solver {
             #(#sections)*

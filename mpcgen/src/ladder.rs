@@ -23,6 +23,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use crate::condense::Condensed;
+use crate::conditioning::Conditioning;
 use crate::error::Error;
 use crate::validate::{Kkt, Method, Problem};
 
@@ -68,8 +69,8 @@ pub struct Ladder {
     pub steps_down: usize,
     /// The ratio between neighbouring rungs (1 for a single rung).
     pub ratio: f64,
-    /// With `polish` on and cond(H) within what the scalar type resolves
-    /// ([`crate::validate::Settings::precision_limit`]), what the exact finish solves with.
+    /// With `polish` on and cond(H) within what the exact finish can be exact to
+    /// ([`Conditioning::finish`]), what the exact finish solves with.
     pub exact: Option<Finish>,
     /// Under `kkt = "eigen"`, the basis that serves every rho; the ladder then has no factors
     /// and its one "rung" is the initial rho.
@@ -186,7 +187,7 @@ pub fn rung_values(p: &Problem) -> (Vec<f64>, f64) {
 }
 
 /// Builds the ladder (or under `kkt = "eigen"` the basis) for a condensed problem.
-pub fn build(p: &Problem, c: &Condensed) -> Result<Ladder, Error> {
+pub fn build(p: &Problem, c: &Condensed, k: &Conditioning) -> Result<Ladder, Error> {
     let s = &p.settings;
     if s.kkt == Kkt::Eigen {
         let basis = basis(p, c)?;
@@ -198,7 +199,7 @@ pub fn build(p: &Problem, c: &Condensed) -> Result<Ladder, Error> {
             steps_up: 0,
             steps_down: 0,
             ratio: 1.0,
-            exact: finish_allowed(p, c).then_some(Finish::Basis),
+            exact: finish_allowed(p, k).then_some(Finish::Basis),
             basis: Some(basis),
         });
     }
@@ -233,7 +234,7 @@ pub fn build(p: &Problem, c: &Condensed) -> Result<Ladder, Error> {
         factors.push(l);
         residuals.push(residual);
     }
-    let exact = if finish_allowed(p, c) {
+    let exact = if finish_allowed(p, k) {
         Some(finish_factor(p, c)?)
     } else {
         None
@@ -307,10 +308,10 @@ pub fn dense_inverse(c: &Condensed) -> bool {
     c.n_vars <= MAX_INVERSE_VARIABLES && c.h_condition <= MAX_INVERSE_CONDITION
 }
 
-/// Whether the exact finish is generated: asked for, and cond(H) within what the scalar type
-/// resolves.
-fn finish_allowed(p: &Problem, c: &Condensed) -> bool {
-    p.settings.polish && c.h_condition <= p.settings.precision_limit()
+/// Whether the exact finish is generated: asked for, and its answers exact to what the scalar
+/// type can promise ([`Conditioning::finish`]).
+fn finish_allowed(p: &Problem, k: &Conditioning) -> bool {
+    p.settings.polish && k.finish
 }
 
 /// The eigenbasis `V`, `D` of `2H` and `C'C`, checked (sigma is 0 under `kkt = "eigen"`).
@@ -387,12 +388,20 @@ mod tests {
     use super::*;
     use crate::testing::{Lcg, random_problem};
 
+    /// What the conditioning stage says of `c`, the QP of `p` (these random problems need no
+    /// cure, so the stage's QP is `c`).
+    fn conditioned(p: &Problem, c: &Condensed) -> Conditioning {
+        let (_, same, k) = crate::conditioning::condition(p.clone()).unwrap();
+        assert_eq!(same.h, c.h);
+        k
+    }
+
     #[test]
     fn the_default_ladder_runs_through_the_initial_rho() {
         let mut rng = Lcg(3);
         let mut p = random_problem(&mut rng, 0);
         let c = crate::condense::condense(&p).unwrap();
-        let l = build(&p, &c).unwrap();
+        let l = build(&p, &c, &conditioned(&p, &c)).unwrap();
         // 0.7 * 10^(k/3) for k = -8..=9: 1.508e-3 .. 700, inside [1e-3, 1e3].
         assert_eq!(p.settings.rho, 0.7);
         assert_eq!((l.len(), l.initial), (18, 8));
@@ -403,7 +412,7 @@ mod tests {
         assert!((l.effective_tau_decr() - 10.0).abs() < 1e-12);
         // rho = 1 gives the decades themselves, both ends included.
         p.settings.rho = 1.0;
-        let l = build(&p, &c).unwrap();
+        let l = build(&p, &c, &conditioned(&p, &c)).unwrap();
         assert_eq!((l.len(), l.initial, l.rhos[9]), (19, 9, 1.0));
         assert!((l.rhos[0] - 1e-3).abs() < 1e-18 && (l.rhos[18] - 1e3).abs() < 1e-9);
     }
@@ -414,7 +423,7 @@ mod tests {
         for trial in 0..10 {
             let p = random_problem(&mut rng, trial);
             let c = crate::condense::condense(&p).unwrap();
-            let l = build(&p, &c).unwrap();
+            let l = build(&p, &c, &conditioned(&p, &c)).unwrap();
             for (i, f) in l.factors.iter().enumerate() {
                 let k = &c.h * 2.0
                     + DMatrix::identity(c.n_vars, c.n_vars) * p.settings.sigma
@@ -438,7 +447,7 @@ mod tests {
             let mut p = random_problem(&mut rng, trial);
             p.settings.kkt = Kkt::Eigen;
             let c = crate::condense::condense(&p).unwrap();
-            let l = build(&p, &c).unwrap();
+            let l = build(&p, &c, &conditioned(&p, &c)).unwrap();
             let b = l.basis.as_ref().unwrap();
             let n = c.n_vars;
             assert!(l.factors.is_empty() && matches!(l.exact, Some(Finish::Basis)));

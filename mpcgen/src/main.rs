@@ -8,10 +8,13 @@ use clap::Parser;
 fn main() -> ExitCode {
     let args = mpcgen::cli::Args::parse();
     match mpcgen::cli::run(&args) {
-        Ok(out) => {
+        Ok(done) => {
+            for w in &done.warnings {
+                eprintln!("{w}");
+            }
             let mut stdout = std::io::stdout().lock();
             match stdout
-                .write_all(out.as_bytes())
+                .write_all(done.out.as_bytes())
                 .and_then(|()| stdout.flush())
             {
                 Ok(()) => ExitCode::SUCCESS,

@@ -113,6 +113,10 @@ pub struct ConstraintsSpec {
     pub x_soft_l1: Option<Spanned<Vec<Spanned<f64>>>>,
     /// Per state, the quadratic penalty weight on a violation of its bounds.
     pub x_soft_l2: Option<Spanned<Vec<Spanned<f64>>>>,
+    /// Per output row, the exact (L1) penalty weight on a violation of its bounds.
+    pub e_soft_l1: Option<Spanned<Vec<Spanned<f64>>>>,
+    /// Per output row, the quadratic penalty weight on a violation of its bounds.
+    pub e_soft_l2: Option<Spanned<Vec<Spanned<f64>>>>,
 }
 
 /// `[solver]`; every key optional.
@@ -151,6 +155,8 @@ pub struct SolverSpec {
     pub scalar: Option<Spanned<Scalar>>,
     /// `"none"` or `"lqr"`: what the condensed QP's decision variable is.
     pub feedback: Option<Spanned<Feedback>>,
+    /// Generate a solver even where its scalar type does not resolve the condensed QP.
+    pub allow_ill_conditioned: Option<Spanned<bool>>,
     /// `"ladder"` or `"eigen"`: how the KKT system is solved for each rho.
     pub kkt: Option<Spanned<Kkt>>,
     /// `[solver.ladder]`.

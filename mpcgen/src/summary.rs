@@ -48,8 +48,8 @@ pub struct Summary {
     pub worst_factor_residual: f64,
     /// What the emitted solver costs, in its configured scalar type.
     pub costs: crate::emit::Costs,
-    /// Why the configured scalar type may not be enough, if it may not.
-    pub precision_warning: Option<String>,
+    /// What a user should know before trusting the solver ([`crate::emit::warnings`]).
+    pub warnings: Vec<String>,
     /// Whether the file asks for the exact finish (`solver.polish`).
     pub polish_requested: bool,
     /// What the problem adds to the plain MPC problem (soft bounds, an affine term), one
@@ -87,7 +87,7 @@ impl Summary {
             h_condition: qp.h_condition,
             worst_factor_residual: ladder.worst_residual(),
             costs,
-            precision_warning: crate::emit::precision_warning(p),
+            warnings: crate::emit::warnings(p),
             polish_requested: problem.settings.polish,
             extensions: extensions(p, &costs),
         }
@@ -150,6 +150,20 @@ fn extensions(p: &Prepared, costs: &crate::emit::Costs) -> Vec<(&'static str, St
                 "e_min <= E x_k <= e_max, {} per stage: {} rows after the rate rows",
                 e.nrows(),
                 qp.output_rows
+            ),
+        ));
+    }
+    if !problem.output_soft.is_empty() {
+        let soft: Vec<String> = (0..problem.output_soft.len())
+            .filter_map(|r| {
+                problem.output_soft[r].map(|(w1, w2)| format!("{r} (w1 = {w1}, w2 = {w2})"))
+            })
+            .collect();
+        out.push((
+            "soft outputs",
+            format!(
+                "rows of E {}: a violation e costs w1 |e| + w2 e^2, at every stage",
+                soft.join(", ")
             ),
         ));
     }
@@ -270,13 +284,13 @@ impl fmt::Display for Summary {
             )?,
             None if self.polish_requested => writeln!(
                 f,
-                "exact finish      off: cond(H) is beyond what the scalar type resolves (warning below)"
+                "exact finish      off: its answers would not be exact in this scalar type (warning below)"
             )?,
             None => writeln!(f, "exact finish      off (solver.polish = false)")?,
         }
         writeln!(f, "cond(H)           {:.3e}", self.h_condition)?;
         write!(f, "worst factor res. {:.1e}", self.worst_factor_residual)?;
-        if let Some(w) = &self.precision_warning {
+        for w in &self.warnings {
             write!(f, "\nwarning           {w}")?;
         }
         Ok(())

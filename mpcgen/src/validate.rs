@@ -34,6 +34,13 @@ pub const MAX_HORIZON: usize = 200;
 pub const MAX_VARIABLES: usize = 400;
 /// Largest number of ladder rungs accepted.
 pub const MAX_RUNGS: usize = 64;
+/// Largest number of constraint rows `NC` accepted (inputs, kept states, rates and outputs over
+/// the horizon). The `Solver` keeps about ten numbers per row and every iteration touches each
+/// of them: without a limit a 20,000-row `E` over 200 stages made 4 million rows, a 192 MB
+/// `Solver` and a 149 MB file that took 47 s and 7.4 GB to emit. With the other limits this
+/// bounds the `Solver` too: the largest one they allow (392 bounded states, 8 inputs, N = 50,
+/// `max_active = 400`) takes 3.5 MB.
+pub const MAX_ROWS: usize = 20_000;
 
 /// A problem that passed every check: sizes agree, numbers are finite where they must be,
 /// weights have the definiteness the method needs.
@@ -84,6 +91,9 @@ pub struct Problem {
     /// with a soft bound (a finite bound and a weight above zero); empty when every bound is
     /// hard.
     pub soft: Vec<Option<(f64, f64)>>,
+    /// Per output row (of `E`), the penalty weights `(w1, w2)` on a violation of its bounds,
+    /// for the rows with a soft bound; empty when every output row is hard.
+    pub output_soft: Vec<Option<(f64, f64)>>,
     /// Solver settings with defaults filled in.
     pub settings: Settings,
     /// The run-time data the solver takes (`[runtime]`).
@@ -174,6 +184,12 @@ pub struct Settings {
     pub scalar: Scalar,
     /// Decision variable of the condensed QP.
     pub feedback: Feedback,
+    /// Whether the file chose `feedback` (else mpcgen may apply `"lqr"` where it conditions a
+    /// QP that open-loop is beyond what the scalar type resolves; see [`crate::conditioning`]).
+    pub feedback_chosen: bool,
+    /// Whether a solver is generated even where its scalar type does not resolve the QP
+    /// (`solver.allow_ill_conditioned`, default false).
+    pub allow_ill_conditioned: bool,
     /// How the KKT system is solved.
     pub kkt: Kkt,
     /// No rung lies below it, > 0; under `kkt = "eigen"` the least rho (see
@@ -197,17 +213,6 @@ impl Settings {
         match self.scalar {
             Scalar::F32 => 4,
             Scalar::F64 => 8,
-        }
-    }
-
-    /// The largest cond(H) the scalar type resolves at these tolerances: 1/eps in f32 (8.4e6),
-    /// `min(eps_abs, eps_rel) / eps` in f64 (4.5e11 at the defaults). Beyond it ADMM may stop
-    /// at max_iter with inaccurate inputs, and an exact finish would be exact only for the
-    /// rounded H, so it is left out.
-    pub fn precision_limit(&self) -> f64 {
-        match self.scalar {
-            Scalar::F32 => 1.0 / f64::from(f32::EPSILON),
-            Scalar::F64 => self.eps_abs.min(self.eps_rel) / f64::EPSILON,
         }
     }
 }
@@ -236,6 +241,8 @@ impl Default for Settings {
             tau_decr: 10.0,
             scalar: Scalar::F64,
             feedback: Feedback::None,
+            feedback_chosen: false,
+            allow_ill_conditioned: false,
             kkt: Kkt::Ladder,
             rho_min: 1e-3,
             rho_max: 1e3,
@@ -342,7 +349,66 @@ pub fn validate(spec: &Spec, source: &str, file: &str) -> Result<Problem, Error>
         Some(v) => vectors::finite(&mut cx, "model.c", v, nx, "state", "affine terms").map(Some),
         None => Some(None),
     };
-    let soft = vectors::soft(&mut cx, c, nx, x_min.as_ref().zip(x_max.as_ref()));
+    let soft = vectors::soft(
+        &mut cx,
+        &vectors::SoftKeys {
+            prefix: "constraints.x_soft",
+            weights: [&c.x_soft_l1, &c.x_soft_l2],
+            what: "state",
+            bounds_keys: "constraints.x_min or x_max",
+        },
+        nx,
+        x_min.as_ref().zip(x_max.as_ref()),
+    );
+    let output_soft = match outputs.as_ref() {
+        Some(Some((e, lo, hi))) => vectors::soft(
+            &mut cx,
+            &vectors::SoftKeys {
+                prefix: "constraints.e_soft",
+                weights: [&c.e_soft_l1, &c.e_soft_l2],
+                what: "output row",
+                bounds_keys: "constraints.e_min or e_max",
+            },
+            Some(e.nrows()),
+            Some((lo, hi)),
+        ),
+        Some(None) => {
+            for (name, v) in [("e_soft_l1", &c.e_soft_l1), ("e_soft_l2", &c.e_soft_l2)] {
+                if let Some(v) = v {
+                    cx.err(
+                        v.span(),
+                        format!(
+                            "constraints.{name} softens outputs, but there is no constraints.E"
+                        ),
+                    );
+                }
+            }
+            Some(Vec::new())
+        }
+        None => None,
+    };
+    if let (Some(n), Some(nu), Some(lo), Some(hi), Some(outputs), Some(du_lo), Some(du_hi)) = (
+        horizon,
+        nu,
+        x_min.as_ref(),
+        x_max.as_ref(),
+        outputs.as_ref(),
+        du_min.as_ref(),
+        du_max.as_ref(),
+    ) {
+        let kept = lo
+            .iter()
+            .zip(hi)
+            .filter(|(l, h)| l.is_finite() || h.is_finite());
+        let rated = du_lo.iter().chain(du_hi).any(|b| b.is_finite());
+        let stage = Rows {
+            inputs: nu,
+            states: kept.count(),
+            rates: if rated { nu } else { 0 },
+            outputs: outputs.as_ref().map_or(0, |(e, _, _)| e.nrows()),
+        };
+        check_rows(&mut cx, spec, n, &stage);
+    }
     let settings = settings::settings(&mut cx, &spec.solver);
     if let Some(s) = &settings {
         if s.scalar == Scalar::F32 {
@@ -409,6 +475,7 @@ pub fn validate(spec: &Spec, source: &str, file: &str) -> Result<Problem, Error>
             du_max: du_max?,
             c: affine?,
             soft: soft?,
+            output_soft: output_soft?,
             settings: settings?,
             runtime: Runtime {
                 trajectories: spec.runtime.trajectories.unwrap_or(false),
@@ -553,6 +620,34 @@ fn check_horizon(cx: &mut Ctx, h: &Spanned<i64>, nu: Option<usize>) -> Option<us
         return None;
     }
     Some(n)
+}
+
+/// The constraint rows of one stage, by kind.
+struct Rows {
+    inputs: usize,
+    states: usize,
+    rates: usize,
+    outputs: usize,
+}
+
+/// At most [`MAX_ROWS`] constraint rows over the horizon, reported at `constraints.E` when the
+/// output rows are the larger share, else at `horizon`.
+fn check_rows(cx: &mut Ctx, spec: &Spec, horizon: usize, stage: &Rows) {
+    let per_stage = stage.inputs + stage.states + stage.rates + stage.outputs;
+    let rows = per_stage * horizon;
+    if rows <= MAX_ROWS {
+        return;
+    }
+    let message = format!(
+        "{rows} constraint rows over the horizon of {horizon} ({} per stage: {} input, {} state, \
+         {} rate and {} output rows), more than the limit of {MAX_ROWS}",
+        per_stage, stage.inputs, stage.states, stage.rates, stage.outputs
+    );
+    let span = match &spec.constraints.e {
+        Some(e) if 2 * stage.outputs >= per_stage => e.span(),
+        _ => spec.horizon.span(),
+    };
+    cx.err(span, message);
 }
 
 /// `constraints.E`, `e_min` and `e_max`: `E` with `nx` columns and no zero row (its row would

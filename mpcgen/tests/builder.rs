@@ -73,3 +73,23 @@ fn a_bad_file_is_reported_with_its_location() {
     );
     std::fs::remove_dir_all(dir).unwrap();
 }
+
+/// `Builder::new("odd\nname.toml")` printed the rest of the name after
+/// `cargo:rerun-if-changed=` as a line of its own, which cargo reads as an instruction.
+#[test]
+fn a_path_with_a_line_break_is_refused() {
+    let dir = scratch("newline");
+    let problem = dir.join("odd\ncargo:rustc-cfg=injected.toml");
+    std::fs::copy(fixture(), &problem).unwrap();
+    let err = mpcgen::Builder::new(&problem)
+        .out_dir(&dir)
+        .generate()
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("line break") && !err.contains('\n'), "{err}");
+    assert!(
+        std::fs::read_dir(&dir).unwrap().count() == 1,
+        "nothing written"
+    );
+    std::fs::remove_dir_all(dir).unwrap();
+}

@@ -76,23 +76,37 @@ fn check_warns_where_the_eigenbasis_loses_digits() {
         ),
         "{text}"
     );
-    // f64 itself resolves cond(H) = 8e9 at the default tolerances: the warning is the basis's.
-    assert!(!text.contains("beyond what f64 resolves"), "{text}");
+    // f64 resolves cond(H) = 8e9 to the default tolerances (no warning of lost digits), but not
+    // to what the exact finish promises.
+    assert!(!text.contains("costs digits"), "{text}");
+    assert!(
+        text.contains("warning           the exact finish is left out: with cond(H) = 8.025e9"),
+        "{text}"
+    );
 }
 
 #[test]
 fn check_warns_when_f32_cannot_resolve_the_qp() {
     let long = stdout(&mpcgen(&["check", "generated-example/quad_n40_f32.toml"]));
+    for line in [
+        "exact finish      off: its answers would not be exact in this scalar type",
+        "warning           the exact finish is left out: with cond(H) = 1.686e8 its answers would \
+         be exact only to about 2e1 in f32",
+        "warning           cond(H) = 1.686e8 costs digits the tolerances ask for",
+        "solver.feedback = \"lqr\" (prestabilised condensing)",
+    ] {
+        assert!(long.contains(line), "missing {line:?} in\n{long}");
+    }
+    // At N = 10 (cond(H) 2.3e4) f32 resolves the QP to about 3e-3: coarser than the file's eps.
+    let short = stdout(&mpcgen(&["check", "generated-example/quad_f32.toml"]));
     assert!(
-        long.contains("warning           cond(H) = 1.686e8 is beyond what f32 resolves"),
-        "{long}"
+        short.contains("warning           cond(H) = 2.301e4 costs digits the tolerances ask for")
+            && !short.contains("left out"),
+        "{short}"
     );
-    assert!(long.contains("set solver.feedback = \"lqr\""), "{long}");
-    // The same horizon in f64, f32 at N = 10 (cond(H) 2.3e4), and f32 at N = 40 condensed in v
-    // of u = -Kx + v, are fine.
+    // The same horizon in f64, and f32 at N = 40 condensed in v of u = -Kx + v, are fine.
     for file in [
         "generated-example/quad_n40.toml",
-        "generated-example/quad_f32.toml",
         "generated-example/feedback/quad_n40_f32_lqr.toml",
     ] {
         let text = stdout(&mpcgen(&["check", file]));
@@ -211,6 +225,94 @@ fn emit_refuses_to_overwrite_its_input() {
     std::fs::remove_dir_all(dir).unwrap();
 }
 
+/// `-o` wrote a temporary file and renamed it over the output, so a character device, a FIFO
+/// and a symbolic link each became a regular file of generated source, with exit 0 (and as
+/// root, `-o /dev/full` replaced the device). Devices and FIFOs are written through, a link's
+/// target is replaced and the link kept, and a directory is refused.
+#[cfg(unix)]
+#[test]
+fn emit_writes_through_special_files_and_keeps_links() {
+    use std::os::unix::fs::{FileTypeExt, symlink};
+    let dir = scratch("special");
+    let input = dir.join("p.toml");
+    let input = input.to_str().unwrap();
+    let emit = |out: &Path| mpcgen(&["emit", input, "-o", out.to_str().unwrap()]);
+    let kind = |p: &Path| std::fs::symlink_metadata(p).unwrap().file_type();
+
+    // A FIFO: its reader gets the whole file, and it is still a FIFO.
+    let fifo = dir.join("pipe");
+    let made = Command::new("mkfifo").arg(&fifo).status();
+    if made.is_ok_and(|s| s.success()) {
+        let reader = {
+            let fifo = fifo.clone();
+            std::thread::spawn(move || std::fs::read_to_string(fifo).unwrap())
+        };
+        let out = emit(&fifo);
+        assert!(out.status.success(), "{}", stderr(&out));
+        assert!(reader.join().unwrap().starts_with("// @generated"));
+        assert!(kind(&fifo).is_fifo());
+    } else {
+        eprintln!("no mkfifo here: the FIFO case is not run");
+    }
+
+    // A character device: /dev/null takes the file and stays a device; a copy of it where this
+    // test may make one (as root), the same.
+    let out = emit(Path::new("/dev/null"));
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(kind(Path::new("/dev/null")).is_char_device());
+    let null = dir.join("nul");
+    let made = Command::new("mknod")
+        .arg(&null)
+        .args(["c", "1", "3"])
+        .status();
+    if made.is_ok_and(|s| s.success()) {
+        let out = emit(&null);
+        assert!(out.status.success(), "{}", stderr(&out));
+        assert!(kind(&null).is_char_device());
+    } else {
+        eprintln!("mknod not permitted here: only /dev/null is written through");
+    }
+    // A device that refuses the bytes is an error, and it is left alone.
+    if Path::new("/dev/full").exists() {
+        let out = emit(Path::new("/dev/full"));
+        assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+        assert!(kind(Path::new("/dev/full")).is_char_device());
+    }
+
+    // A link to a file: the target gets the solver, the link stays a link.
+    let target = dir.join("real.rs");
+    std::fs::write(&target, "old").unwrap();
+    let link = dir.join("link.rs");
+    symlink(&target, &link).unwrap();
+    let out = emit(&link);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(kind(&link).is_symlink());
+    assert!(
+        std::fs::read_to_string(&target)
+            .unwrap()
+            .starts_with("// @generated")
+    );
+    // A link to the problem file is the problem file; a dangling link and a directory are
+    // refused.
+    let to_input = dir.join("input.rs");
+    symlink(input, &to_input).unwrap();
+    assert!(stderr(&emit(&to_input)).contains("the output is the problem file itself"));
+    let dangling = dir.join("dangling.rs");
+    symlink(dir.join("missing/none.rs"), &dangling).unwrap();
+    let out = emit(&dangling);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(stderr(&out).contains("symbolic link"), "{}", stderr(&out));
+    let out = emit(&dir);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        stderr(&out).contains("not a regular file"),
+        "{}",
+        stderr(&out)
+    );
+    assert!(kind(&dir).is_dir());
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
 /// The header of an emitted file carried the input path as typed, absolute if given so, into a
 /// file meant to be committed; it names the input relative to the output now.
 #[test]
@@ -234,6 +336,38 @@ fn the_header_names_the_input_relative_to_the_output() {
     let printed = stdout(&mpcgen(&["emit", input]));
     assert!(header(&printed).starts_with("// @generated by mpcgen from p.toml. "));
     assert!(!printed.contains(dir.to_str().unwrap()));
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+/// `mpcgen emit $'nl\nfn x() {}.toml' -o out.rs` exited 0 with the rest of the path outside
+/// the `// @generated` comment, where it was code: the header escapes control characters.
+#[test]
+fn a_line_break_in_the_path_stays_inside_the_header_comment() {
+    let dir = scratch("newline");
+    let input = dir.join("nl\nfn x() {}.toml");
+    std::fs::copy(dir.join("p.toml"), &input).unwrap();
+    let output = dir.join("out.rs");
+    let out = mpcgen(&[
+        "emit",
+        input.to_str().unwrap(),
+        "-o",
+        output.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = std::fs::read_to_string(&output).unwrap();
+    let header = text.lines().next().unwrap();
+    assert_eq!(
+        header,
+        "// @generated by mpcgen from nl\\nfn x() {}.toml. Do not edit: regenerate with `mpcgen emit`."
+    );
+    assert!(syn::parse_file(&text).is_ok() && !text.contains("\nfn x()"));
+    let check = mpcgen(&[
+        "emit",
+        "--check",
+        output.to_str().unwrap(),
+        input.to_str().unwrap(),
+    ]);
+    assert!(check.status.success(), "{}", stderr(&check));
     std::fs::remove_dir_all(dir).unwrap();
 }
 
@@ -278,5 +412,57 @@ fn a_failed_write_to_standard_output_is_an_error() {
         stderr(&out).contains("cannot write to standard output"),
         "{}",
         stderr(&out)
+    );
+}
+
+/// The emitted files failed `cargo clippy -- -D warnings` in a user's crate (4 times
+/// `clippy::neg_cmp_op_on_partial_ord` in each): the workspace's own lint settings had hidden it
+/// from the macro route. Every valid fixture, emitted by the CLI (the build script writes the
+/// same bytes), is linted in a crate of its own outside the workspace.
+#[test]
+fn emitted_files_pass_clippy_in_a_crate_of_their_own() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let krate = std::env::temp_dir().join(format!("mpcgen-clippy-{}", std::process::id()));
+    let src = krate.join("src");
+    std::fs::create_dir_all(&src).unwrap();
+    std::fs::write(
+        krate.join("Cargo.toml"),
+        "[package]\nname = \"user\"\nversion = \"0.1.0\"\nedition = \"2021\"\n\n[workspace]\n",
+    )
+    .unwrap();
+    let mut lib = String::from("#![no_std]\n");
+    let mut fixtures = Vec::new();
+    for dir in ["tests/fixtures", "tests/fixtures/extensions"] {
+        for entry in std::fs::read_dir(root.join(dir)).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_some_and(|e| e == "toml") {
+                fixtures.push(path);
+            }
+        }
+    }
+    fixtures.sort();
+    for (i, path) in fixtures.iter().enumerate() {
+        let out = src.join(format!("m{i}.rs"));
+        let emitted = mpcgen(&["emit", path.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+        assert!(emitted.status.success(), "{}", stderr(&emitted));
+        lib += &format!("pub mod m{i} {{\n    include!(\"m{i}.rs\");\n}}\n");
+    }
+    std::fs::write(src.join("lib.rs"), lib).unwrap();
+    // A target directory of its own: the one running this test is locked by cargo.
+    let target = root.join("target").join("clippy-check");
+    let out = Command::new(env!("CARGO"))
+        .args(["clippy", "--quiet", "--target-dir"])
+        .arg(&target)
+        .args(["--", "-D", "warnings"])
+        .current_dir(&krate)
+        .env_remove("RUSTFLAGS")
+        .output()
+        .expect("cargo runs");
+    let _ = std::fs::remove_dir_all(&krate);
+    assert!(
+        out.status.success(),
+        "{} fixtures: {}",
+        fixtures.len(),
+        String::from_utf8_lossy(&out.stderr)
     );
 }

@@ -6,7 +6,8 @@
     clippy::excessive_precision,
     clippy::unreadable_literal,
     clippy::too_many_lines,
-    clippy::needless_range_loop
+    clippy::needless_range_loop,
+    clippy::neg_cmp_op_on_partial_ord
 )]
 mod solver {
     /// The scalar type of this solver (f64).
@@ -102,9 +103,11 @@ mod solver {
     #[derive(Clone, Copy, Debug, PartialEq, Eq)]
     #[non_exhaustive]
     pub enum Status {
-        /// Both residuals are finite and met their tolerances, or the exact finish's answer
-        /// passed its check ([`Info::polished`]); the inputs are finite and within their
-        /// bounds.
+        /// The exact finish's answer passed its check ([`Info::polished`]), or ADMM's
+        /// residuals met their tolerances and its plan, checked from scratch in the
+        /// problem's own units, meets every bound `b` to `eps_abs + eps_rel |b|` and is
+        /// certified within `sqrt(eps_abs) (1 + max |u|)` of the optimum (the [`Solver`]
+        /// docs); the inputs are finite and within their bounds.
         Solved,
         /// `max_iter` iterations ran first; the last iterate is still available.
         MaxIterations,
@@ -141,6 +144,32 @@ mod solver {
         /// generated without the finish (`polish = false`, or cond(H) beyond the scalar type: see
         /// the [`Solver`] docs).
         pub polished: bool,
+        /// Whether the exact finish answered, and where it did not, why.
+        pub finish: Finish,
+    }
+
+    /// What became of the exact finish in a solve: whether it answered, and where it did
+    /// not, why the answer is ADMM's (or there is none).
+    #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+    #[non_exhaustive]
+    pub enum Finish {
+        /// It answered: the QP's exact solution, up to rounding ([`Info::polished`]).
+        Polished,
+        /// It was not generated: `polish = false` in the problem file, or cond(H) beyond
+        /// what it can be exact to in this scalar type (the [`Solver`] docs say which).
+        LeftOut,
+        /// [`Settings::polish`] is off.
+        Off,
+        /// No attempt was due: the solve ended first (infeasible, or not finite).
+        NotTried,
+        /// The active set it was given, or reached, has more rows than it has room for
+        /// (`solver.max_active`).
+        NoRoom,
+        /// Its repairs ran out before a set passed.
+        Budget,
+        /// No set passed its check: rows that cannot all hold, an active row off its bound,
+        /// or a number that is not finite.
+        Refused,
     }
 
     /// Why a solve was refused. The solver's state is left as it was.
@@ -187,6 +216,18 @@ mod solver {
     /// and likewise the rows; `z = clamp(C U + y / rho, lo, hi)`; `y += rho (C U - z)`. It
     /// stops when `||C U - z|| <= sqrt(NC) eps_abs + eps_rel max(||C U||, ||z||)` and `||rho
     /// C'(z - z_prev)|| <= sqrt(NV) eps_abs + eps_rel ||C' y||`.
+    ///
+    /// What `Solved` promises: the exact finish answered (`Info::finish` is `Polished`): the
+    /// QP's minimiser for this `H` to about max(cond(H) eps, 1e-9) = 1e-9, relative (measured
+    /// within 0.3 of cond(H) eps), every row within its bound to 1e-9 relative; or ADMM's
+    /// answer met the test above and, checked from scratch in the problem's own units, (1)
+    /// every bound `b` of the published plan holds to `eps_abs + eps_rel |b|` (1e-4 + 1e-4 |b|
+    /// at the file's tolerances): its states, outputs and rates simulated from `x0` by the
+    /// model, its inputs within their bounds by projection, soft bounds apart; and (2) a
+    /// duality-gap bound on the distance of its inputs to the optimum, `||U - U*||_2`, is at
+    /// most `sqrt(eps_abs) (1 + max |u_k|)` (1e-2 (1 + max |u_k|)). Where ADMM's test passes
+    /// and these do not, it iterates on. Anything else ends `MaxIterations`,
+    /// `PrimalInfeasible` or `NonFinite`.
     ///
     /// Method: adaptive ADMM (residual balancing, mu = 10): 18 rungs rho =
     /// 1.5081042830223188e-3 .. 7e2, ratio 2.1544; a raise moves 1 rung(s) (x2.1544, asked
@@ -320,18 +361,25 @@ mod solver {
             let mut iterations = 0;
             let mut last = Residuals::NONE;
             let mut polished = false;
+            let mut finish = if self.settings.polish {
+                Finish::NotTried
+            } else {
+                Finish::Off
+            };
             let mut polishing = Polishing::START;
             if self.settings.polish {
                 let (print, set) = self.shifted_guess();
-                let attempt = polishing.due(print, true);
-                if let Some(primal) = set
-                    .filter(|_| attempt)
-                    .and_then(|s| self.polish(s))
-                {
-                    last.primal = primal;
-                    last.dual = 0.0;
-                    polished = true;
-                    status = Status::Solved;
+                if polishing.due(print, true) {
+                    match set.ok_or(Finish::NoRoom).and_then(|s| self.polish(s)) {
+                        Ok(primal) => {
+                            last.primal = primal;
+                            last.dual = 0.0;
+                            polished = true;
+                            finish = Finish::Polished;
+                            status = Status::Solved;
+                        }
+                        Err(why) => finish = why,
+                    }
                 }
             }
             if warm && !polished {
@@ -349,20 +397,23 @@ mod solver {
                 let converged = self.converged(&last);
                 if self.settings.polish {
                     let (print, set) = self.guess();
-                    let attempt = polishing
-                        .due(print, converged || iterations == self.settings.max_iter);
-                    if let Some(primal) = set
-                        .filter(|_| attempt)
-                        .and_then(|s| self.polish(s))
+                    if polishing
+                        .due(print, converged || iterations == self.settings.max_iter)
                     {
-                        last.primal = primal;
-                        last.dual = 0.0;
-                        polished = true;
-                        status = Status::Solved;
-                        break;
+                        match set.ok_or(Finish::NoRoom).and_then(|s| self.polish(s)) {
+                            Ok(primal) => {
+                                last.primal = primal;
+                                last.dual = 0.0;
+                                polished = true;
+                                finish = Finish::Polished;
+                                status = Status::Solved;
+                                break;
+                            }
+                            Err(why) => finish = why,
+                        }
                     }
                 }
-                if converged {
+                if converged && self.certified(x0) {
                     status = Status::Solved;
                     break;
                 }
@@ -386,6 +437,7 @@ mod solver {
                 primal_residual: sqrt(last.primal),
                 dual_residual: sqrt(last.dual),
                 polished: polished && status == Status::Solved,
+                finish,
             })
         }
     }
@@ -440,21 +492,30 @@ mod solver {
             if self.rung < RUNGS { self.rung } else { RUNGS - 1 }
         }
 
-        /// Stores the inputs of the solution, projected on the input bounds: the iterate
-        /// meets them only up to the primal residual, and an actuator command should never
-        /// exceed its limit (the projection moves it by no more than that residual). A plan
-        /// with a NaN or an infinity is replaced by `u_ref`, so that no actuator is ever
-        /// handed one; then this returns false.
+        /// Stores the inputs of the solution, [`Solver::published`]; false when the plan
+        /// had a NaN or an infinity.
         fn publish(&mut self, x0: &[Real; NX]) -> bool {
+            let (out, finite) = self.published(x0);
+            self.out = out;
+            finite
+        }
+
+        /// The inputs of the current iterate's plan as the actuator gets them: projected on
+        /// the input bounds, as the iterate meets them only up to the primal residual and
+        /// an actuator command should never exceed its limit (the projection moves it by
+        /// no more than that residual). A plan with a NaN or an infinity is replaced by
+        /// `u_ref`, so that no actuator is ever handed one, and `false` says so.
+        fn published(&self, x0: &[Real; NX]) -> ([[Real; NU]; HORIZON], bool) {
             let plan = self.planned_inputs(x0);
             let finite = plan.as_flattened().iter().all(|v| v.is_finite());
+            let mut out = [[0.0; NU]; HORIZON];
             for k in 0..HORIZON {
                 for j in 0..NU {
                     let v = if finite { plan[k][j] } else { self.u_ref[j] };
-                    self.out[k][j] = clamp(v, LO_INIT[k * NU + j], HI_INIT[k * NU + j]);
+                    out[k][j] = clamp(v, LO_INIT[k * NU + j], HI_INIT[k * NU + j]);
                 }
             }
-            finite
+            (out, finite)
         }
     }
 
@@ -661,6 +722,104 @@ mod solver {
         }
     }
 
+    /// A lower bound on the smallest eigenvalue of `2H` of the QP in the inputs: how
+    /// fast the cost grows away from its minimiser, which turns a duality gap into a
+    /// distance (see [`Solver::certified`]).
+    const STRONG_CONVEXITY: Real = 0.02062334643580861;
+
+    impl Solver {
+        /// Whether ADMM's answer (its residuals within their tolerances) keeps what
+        /// [`Status::Solved`] promises, checked from scratch in the problem's own units:
+        /// every bound `b` of the published plan within `eps_abs + eps_rel |b|`, and its
+        /// certified distance to the optimum within `sqrt(eps_abs) (1 + max |u|)` (the
+        /// [`Solver`] docs give the bound).
+        fn certified(&self, x0: &[Real; NX]) -> bool {
+            let (out, finite) = self.published(x0);
+            if !finite {
+                return false;
+            }
+            let (eps_abs, eps_rel) = (self.settings.eps_abs, self.settings.eps_rel);
+            let within = |v: Real, lo: Real, hi: Real| {
+                v >= lo - (eps_abs + eps_rel * abs(lo))
+                    && v <= hi + (eps_abs + eps_rel * abs(hi))
+            };
+            let mut x = *x0;
+            for k in 0..HORIZON {
+                x = predict(&x, &out[k]);
+                if !within(x[1], X_LO[0], X_HI[0]) {
+                    return false;
+                }
+            }
+            let plan = self.planned_inputs(x0);
+            let (mut moved, mut largest) = (0.0, 0.0);
+            for (p, o) in plan.as_flattened().iter().zip(out.as_flattened()) {
+                moved += (p - o) * (p - o);
+                largest = if abs(*o) > largest { abs(*o) } else { largest };
+            }
+            let mut y = self.y;
+            for i in 0..NC {
+                if (y[i] > 0.0 && self.hi[i] == Real::INFINITY)
+                    || (y[i] < 0.0 && self.lo[i] == Real::NEG_INFINITY)
+                {
+                    y[i] = 0.0;
+                }
+            }
+            let mut s = self.gradient(x0, &plan);
+            let mut forces = [[0.0; NU]; HORIZON];
+            ct_mul(&y, &mut forces);
+            for (g, f) in s.as_flattened_mut().iter_mut().zip(forces.as_flattened()) {
+                *g += *f;
+            }
+            let mut gap = {
+                forward_sweep(&POLISH_FACTOR, s.as_flattened_mut());
+                0.5 * dot(s.as_flattened(), s.as_flattened())
+            };
+            for i in 0..NC {
+                let y = y[i];
+                let at = if y > 0.0 { self.hi[i] } else { self.lo[i] };
+                if y != 0.0 {
+                    gap += abs(y * (at - self.cu[i]));
+                }
+            }
+            let distance = sqrt(2.0 * gap / STRONG_CONVEXITY) + sqrt(moved);
+            distance <= sqrt(self.settings.eps_abs) * (1.0 + largest)
+        }
+
+        /// The gradient with respect to the inputs of the MPC cost of the plan `u` from `x0`
+        /// (the soft bounds' penalties apart): its states by simulation, then one adjoint pass.
+        fn gradient(
+            &self,
+            x0: &[Real; NX],
+            u: &[[Real; NU]; HORIZON],
+        ) -> [[Real; NU]; HORIZON] {
+            let mut xs = [[0.0; NX]; HORIZON];
+            let mut x = *x0;
+            for k in 0..HORIZON {
+                x = predict(&x, &u[k]);
+                xs[k] = x;
+            }
+            let mut out = [[0.0; NU]; HORIZON];
+            let mut lam = [0.0; NX];
+            for k in (0..HORIZON).rev() {
+                lam = at_mul(&lam);
+                let mut d = [0.0; NX];
+                for i in 0..NX {
+                    d[i] = xs[k][i] - self.x_ref[i];
+                }
+                let w = q2_mul(&d);
+                for i in 0..NX {
+                    lam[i] += w[i];
+                }
+                let g = bt_mul(&lam);
+                let r = r2_mul(&u[k]);
+                for j in 0..NU {
+                    out[k][j] = g[j] + r[j] - self.r2u[j];
+                }
+            }
+            out
+        }
+    }
+
     /// Iterations between two checks of the infeasibility certificate.
     const INFEASIBILITY_CHECK_EVERY: u32 = 10;
 
@@ -713,13 +872,15 @@ mod solver {
             self.infeasible_in_box(x0, &dy, eps)
         }
 
-        /// The certificate for bounded inputs: a feasible plan keeps the states within their
-        /// bounds, so `dy_x' X <= x_max' max(dy_x, 0) + x_min' min(dy_x, 0)` for the state rows
-        /// `dy_x` of `dy`. With `X = Phi x0 + Gamma U` (open loop, the same states whatever
-        /// the decision variable), the left side is at least `(Phi' dy_x)' x0 + min over the
-        /// input box of (Gamma' dy_x)' U`; if even that exceeds the right side (by `eps`), no
-        /// plan in the box is feasible. Unlike Banjac's test it asks nothing of `C' dy`, so it
-        /// holds as soon as `dy` points at the bounds that conflict.
+        /// The certificate for bounded inputs: a feasible plan keeps its states, outputs and
+        /// rates within their bounds, so `dy_r' R <= r_max' max(dy_r, 0) + r_min' min(dy_r, 0)`
+        /// for those rows `R` of the plan and their steps `dy_r`, bounds in their own units.
+        /// With `X = Phi x0 + Gamma U` (open loop, the same states whatever the decision
+        /// variable), the left side is at least its part from x0 (and `u_(-1)`) plus the
+        /// least the input box can make of the rest, one adjoint pass; if even that exceeds
+        /// the right side (by `eps`), no plan in the box is feasible. Unlike Banjac's test it
+        /// asks nothing of `C' dy`, so it holds as soon as `dy` points at the bounds that
+        /// conflict.
         fn infeasible_in_box(
             &self,
             x0: &[Real; NX],
@@ -764,6 +925,10 @@ mod solver {
 
     /// Repairs of a guess the finish tries before it gives up (see [`Solver::polish`]).
     const POLISH_REPAIRS: usize = 16;
+
+    /// The answer of the equality-constrained QP on a set of rows: the inputs `U`, the
+    /// multipliers and their sign floors (see [`Solver::solve_on`]).
+    type Answer = ([[Real; NU]; HORIZON], [Real; MAX_ACTIVE], [Real; MAX_ACTIVE]);
 
     /// What the exact finish remembers within one solve.
     #[derive(Clone, Copy, Debug)]
@@ -829,33 +994,35 @@ mod solver {
         /// method (Goldfarb and Idnani's), the row furthest outside its bounds joins, and
         /// on the way to its bound the first multiplier to reach its limit stops the step
         /// and its row leaves ([`partial_step`], [`Solver::make_room`]), so the multipliers
-        /// keep their signs and the set does not cycle. `None`, changing nothing, when no
-        /// set passes or one would have more than [`MAX_ACTIVE`] rows. Stationarity
+        /// keep their signs and the set does not cycle. Changing nothing, why not when no
+        /// set passes ([`Finish::Refused`]), one would have more than [`MAX_ACTIVE`] rows
+        /// ([`Finish::NoRoom`]) or the repairs run out ([`Finish::Budget`]). Stationarity
         /// `2H U + q + C'y = 0` holds by construction.
-        fn polish(&mut self, mut set: Active) -> Option<Real> {
+        fn polish(&mut self, mut set: Active) -> Result<Real, Finish> {
             let mut path: Option<[Real; MAX_ACTIVE]> = None;
             for _ in 0..=POLISH_REPAIRS {
-                let (u, lambda) = match self.solve_on(&set) {
+                let (u, lambda, floor) = match self.solve_on(&set) {
                     Ok(answer) => answer,
                     Err(dependent) => {
-                        (set, path) = self.make_room(set, dependent, path.take())?;
+                        (set, path) = self
+                            .make_room(set, dependent, path.take())
+                            .ok_or(Finish::Refused)?;
                         continue;
                     }
                 };
                 let k = set.len();
-                let floor = POLISH_TOL * (1.0 + max_abs(lambda.iter().take(k)));
                 if let Some(mu) = path.take() {
-                    path = partial_step(&mut set, &mu, &lambda, floor);
+                    path = partial_step(&mut set, &mu, &lambda, &floor);
                     if path.is_some() {
                         continue;
                     }
                 }
                 let mut cu = [0.0; NC];
                 c_mul(&u, &mut cu);
-                let (mut worst_sign, mut leaving) = (floor, k);
+                let (mut worst_sign, mut leaving) = (0.0, k);
                 for a in 0..k {
                     let wrong = if set.upper[a] { -lambda[a] } else { lambda[a] };
-                    if wrong > worst_sign {
+                    if wrong > floor[a] && wrong > worst_sign {
                         (worst_sign, leaving) = (wrong, a);
                     }
                 }
@@ -866,11 +1033,11 @@ mod solver {
                         self.lo.get(row),
                         self.hi.get(row),
                     ) else {
-                        return None;
+                        return Err(Finish::Refused);
                     };
                     let at = if set.upper[a] { hi } else { lo };
                     if !(abs(c - at) <= POLISH_TOL * (1.0 + abs(c))) {
-                        return None;
+                        return Err(Finish::Refused);
                     }
                 }
                 let (mut primal, mut worst_row, mut joining) = (0.0, 0.0, NC);
@@ -879,7 +1046,7 @@ mod solver {
                     z[i] = clamp(cu[i], self.lo[i], self.hi[i]);
                     let r = cu[i] - z[i];
                     if r.is_nan() {
-                        return None;
+                        return Err(Finish::Refused);
                     }
                     primal += r * r;
                     let excess = abs(r) - POLISH_TOL * (1.0 + abs(cu[i]));
@@ -894,8 +1061,11 @@ mod solver {
                         .get(joining)
                         .zip(self.hi.get(joining))
                         .is_some_and(|(c, h)| c > h);
-                    if set.contains(joining) || !set.push(joining, upper) {
-                        return None;
+                    if set.contains(joining) {
+                        return Err(Finish::Refused);
+                    }
+                    if !set.push(joining, upper) {
+                        return Err(Finish::NoRoom);
                     }
                     path = Some(lambda);
                 } else {
@@ -909,10 +1079,10 @@ mod solver {
                     self.u = u;
                     self.cu = cu;
                     self.y = y;
-                    return Some(primal);
+                    return Ok(primal);
                 }
             }
-            None
+            Err(Finish::Budget)
         }
 
         /// Room for row `j` of `set`, which depends on the rows before it (so the small
@@ -959,13 +1129,11 @@ mod solver {
             Some((set.without(blocking), Some(without_entry(&mu, blocking))))
         }
 
-        /// The equality-constrained QP on the rows of `set`: `(U, lambda)`, or `Err(a)` when its
-        /// row `a` depends on the rows before it. With `M_A = L^-1 C_A'` and `w = L^-1 q`, the
-        /// multipliers solve `(M_A' M_A) lambda = -b_A - M_A' w` and `U = -L^-T (w + M_A lambda)`.
-        fn solve_on(
-            &mut self,
-            set: &Active,
-        ) -> Result<([[Real; NU]; HORIZON], [Real; MAX_ACTIVE]), usize> {
+        /// The equality-constrained QP on the rows of `set`: `(U, lambda)` and each multiplier's
+        /// sign floor ([`sign_floors`]), or `Err(a)` when its row `a` depends on the rows before
+        /// it. With `M_A = L^-1 C_A'` and `w = L^-1 q`, the multipliers solve `(M_A' M_A) lambda =
+        /// -b_A - M_A' w` and `U = -L^-T (w + M_A lambda)`.
+        fn solve_on(&mut self, set: &Active) -> Result<Answer, usize> {
             let k = set.len();
             for a in 0..k {
                 let row = set.rows[a];
@@ -1001,21 +1169,28 @@ mod solver {
                 for v in u.as_flattened_mut() {
                     *v = -*v;
                 }
-                return Ok((u, [0.0; MAX_ACTIVE]));
+                return Ok((u, [0.0; MAX_ACTIVE], [0.0; MAX_ACTIVE]));
             }
             let mut w = self.q;
             forward_sweep(&POLISH_FACTOR, w.as_flattened_mut());
             let mut lambda = [0.0; MAX_ACTIVE];
+            let (mut size, mut diagonal) = ([0.0; MAX_ACTIVE], [0.0; MAX_ACTIVE]);
             for a in 0..k {
                 let ma = self.columns[a].as_flattened();
                 for c in 0..=a {
-                    self.gram[a][c] = dot(ma, self.columns[c].as_flattened());
+                    let s = dot(ma, self.columns[c].as_flattened());
+                    self.gram[a][c] = s;
+                    self.gram[c][a] = s;
                 }
                 let row = set.rows[a];
                 let at = if set.upper[a] { self.hi.get(row) } else { self.lo.get(row) };
-                lambda[a] = -at.copied().unwrap_or(0.0) - dot(ma, w.as_flattened());
+                let b = at.copied().unwrap_or(0.0);
+                lambda[a] = -b - dot(ma, w.as_flattened());
+                size[a] = abs(b) + abs_dot(ma, w.as_flattened());
+                diagonal[a] = self.gram[a][a];
             }
             solve_gram(&mut self.gram, &mut lambda, k)?;
+            let floor = sign_floors(&self.gram, &lambda, &size, &diagonal, k);
             for a in 0..k {
                 let ma = self.columns[a].as_flattened();
                 for (t, m) in w.as_flattened_mut().iter_mut().zip(ma) {
@@ -1027,8 +1202,37 @@ mod solver {
             for (v, t) in u.as_flattened_mut().iter_mut().zip(w.as_flattened()) {
                 *v = -*t;
             }
-            Ok((u, lambda))
+            Ok((u, lambda, floor))
         }
+    }
+
+    /// How far each multiplier of the small system's answer may be of the wrong sign and
+    /// still count as zero: [`POLISH_TOL`] times the size of the terms of its own row (its
+    /// right-hand side's, `size`, and its products `S_ac lambda_c`, from the copy of `S` in
+    /// the upper triangle of `gram`), over its diagonal. Per row, because a floor scaled by
+    /// the largest multiplier let a wrong-signed one pass on a row that hardly couples to it
+    /// (a weight of 1e4 on one state hid a multiplier of 1.3e-5 of the wrong sign on an
+    /// input of another, whose answer was then 2.5e-6 off).
+    fn sign_floors(
+        gram: &[[Real; MAX_ACTIVE]; MAX_ACTIVE],
+        lambda: &[Real; MAX_ACTIVE],
+        size: &[Real; MAX_ACTIVE],
+        diagonal: &[Real; MAX_ACTIVE],
+        k: usize,
+    ) -> [Real; MAX_ACTIVE] {
+        let mut floor = [0.0; MAX_ACTIVE];
+        let k = if k < MAX_ACTIVE { k } else { MAX_ACTIVE };
+        for a in 0..k {
+            let mut terms = size[a] + abs(diagonal[a] * lambda[a]);
+            for c in 0..k {
+                if c != a {
+                    let s = if c > a { gram[a][c] } else { gram[c][a] };
+                    terms += abs(s * lambda[c]);
+                }
+            }
+            floor[a] = POLISH_TOL * terms / diagonal[a];
+        }
+        floor
     }
 
     /// The step of a joining row (the last of `set`) from the multipliers `mu`, all of
@@ -1036,19 +1240,19 @@ mod solver {
     /// multiplier to reach its limit on the way (zero, or a soft row's `w1`) stops it
     /// there, its row leaves the set (or goes beyond its bound), and the multipliers at
     /// that point are returned to go on from. `None` when nothing stops it: `lambda`
-    /// holds. A multiplier of the wrong sign by less than `floor` counts as zero.
+    /// holds. A multiplier of the wrong sign by less than its `floor` counts as zero.
     fn partial_step(
         set: &mut Active,
         mu: &[Real; MAX_ACTIVE],
         lambda: &[Real; MAX_ACTIVE],
-        floor: Real,
+        floor: &[Real; MAX_ACTIVE],
     ) -> Option<[Real; MAX_ACTIVE]> {
         let k = set.len();
         let (mut step, mut blocking): (Real, usize) = (1.0, k);
         for a in 0..k.saturating_sub(1) {
             let side = if set.upper[a] { 1.0 } else { -1.0 };
             let (from, to) = (side * mu[a], side * lambda[a]);
-            if to < -floor {
+            if to < -floor[a] {
                 let t = if from > 0.0 { from / (from - to) } else { 0.0 };
                 if t < step {
                     (step, blocking) = (t, a);
@@ -1165,6 +1369,15 @@ mod solver {
             largest = if abs(v) > largest { abs(v) } else { largest };
         }
         largest
+    }
+
+    /// `sum |a_i| |b_i|`: the size of the terms of a dot product, for a rounding scale.
+    fn abs_dot(a: &[Real], b: &[Real]) -> Real {
+        let mut total = 0.0;
+        for (x, y) in a.iter().zip(b) {
+            total += abs(*x) * abs(*y);
+        }
+        total
     }
 
     /// Solves `S x = b` in place for the leading `k x k` block of `s` (its lower triangle), by

@@ -279,8 +279,9 @@ pub fn polish(
             working.push((i, upper));
             continue;
         }
-        // Upper bounds need multipliers >= 0, lower bounds <= 0.
-        let scale = 1.0 + sol.rows(n, k).amax();
+        // Upper bounds need multipliers >= 0, lower bounds <= 0, each to a floor of its own
+        // (a floor scaled by the largest multiplier lets a wrong sign pass on a row that hardly
+        // couples to that one).
         let wrong = (0..k)
             .map(|j| {
                 (
@@ -292,7 +293,7 @@ pub fn polish(
                     },
                 )
             })
-            .filter(|&(_, w)| w > TOL * scale)
+            .filter(|&(_, w)| w > TOL)
             .max_by(|a, b| a.1.total_cmp(&b.1));
         match wrong {
             Some((j, _)) => {
@@ -302,6 +303,38 @@ pub fn polish(
         }
     }
     None
+}
+
+/// What Clarabel says of the QP from `x0` after the input `data.u_prev` (constant references,
+/// no affine term), its plan refined to the exact solution: Clarabel's answer on the sparse QP,
+/// refined on its active set ([`polish`]) in the condensed QP as generated, whose `H`
+/// (prestabilised where mpcgen chose so) resolves it. `Unknown` where the refinement fails.
+pub fn exact_plan(
+    p: &mpcgen::validate::Problem,
+    data: &sparse::Data,
+    x0: &[f64],
+) -> sparse::Verdict {
+    let plan = match sparse::classify(p, data, x0) {
+        sparse::Verdict::Feasible(plan) => plan,
+        other => return other,
+    };
+    let dense = mpcgen::condense::DenseQp::new(p);
+    let x0 = DVector::from_column_slice(x0);
+    let q = dense.linear_term(&x0, &p.x_ref, &p.u_ref) + &dense.q_from_u_prev * &data.u_prev;
+    let (lo, hi) = dense.bounds(&x0);
+    let shift = &dense.rows_from_u_prev * &data.u_prev;
+    let n = dense.n_vars;
+    // The decision variable of the sparse answer: U = S x0 + T V.
+    let t = dense.c.rows(0, n).into_owned();
+    let free = dense.free.rows(0, n) * &x0;
+    let refined = t
+        .lu()
+        .solve(&(DVector::from_vec(plan) - free))
+        .and_then(|v| polish(&dense, &q, &(lo - &shift), &(hi - &shift), &v));
+    match refined {
+        Some(v) => sparse::Verdict::Feasible(dense.inputs(&v, &x0).as_slice().to_vec()),
+        None => sparse::Verdict::Unknown,
+    }
 }
 
 /// Solves the condensed QP `min U'HU + q'U s.t. l <= CU <= u` for this state and these

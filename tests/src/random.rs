@@ -271,3 +271,148 @@ pub fn extended_problem(rng: &mut Lcg) -> String {
     );
     toml + runtime
 }
+
+/// An open-loop unstable problem: nx in 2..=4, nu in 1..=2, N in 20..=60 (at most 60
+/// variables); `A` with one eigenvalue at a spectral radius drawn in [1.05, 1.3] and the others
+/// in [0.3, 1.0] (an upper triangle turned by a reflection, so the eigenvalues are exactly
+/// those); every input bounded, some states bounded, one or two random output rows bounded,
+/// `P = Q` or the Riccati solution; half the draws with `kkt = "eigen"`; 70% leave
+/// `solver.feedback` to mpcgen, which prestabilises them, 30% ask for `"lqr"`.
+pub fn unstable_problem(rng: &mut Lcg) -> String {
+    let nx = rng.int(2, 4);
+    let nu = rng.int(1, 2);
+    let horizon = rng.int(20, 60 / nu);
+    // U upper triangular with the eigenvalues on its diagonal, A = H U H with the reflection
+    // H = I - 2 v v' / v'v, its own inverse.
+    let radius = rng.uniform(1.05, 1.3);
+    let upper: Vec<Vec<f64>> = (0..nx)
+        .map(|i| {
+            (0..nx)
+                .map(|j| match (i, j) {
+                    (0, 0) => radius,
+                    _ if i == j => {
+                        rng.uniform(0.3, 1.0) * if rng.next_f64() < 0.3 { -1.0 } else { 1.0 }
+                    }
+                    _ if j > i => rng.uniform(-0.5, 0.5),
+                    _ => 0.0,
+                })
+                .collect()
+        })
+        .collect();
+    let v: Vec<f64> = (0..nx).map(|_| rng.uniform(-1.0, 1.0)).collect();
+    let vv: f64 = v.iter().map(|x| x * x).sum();
+    let h: Vec<Vec<f64>> = (0..nx)
+        .map(|i| {
+            (0..nx)
+                .map(|j| f64::from(u8::from(i == j)) - 2.0 * v[i] * v[j] / vv)
+                .collect()
+        })
+        .collect();
+    let product = |a: &[Vec<f64>], b: &[Vec<f64>]| -> Vec<Vec<f64>> {
+        (0..nx)
+            .map(|i| {
+                (0..nx)
+                    .map(|j| (0..nx).map(|k| a[i][k] * b[k][j]).sum())
+                    .collect()
+            })
+            .collect()
+    };
+    let a = product(&product(&h, &upper), &h);
+    let b: Vec<Vec<f64>> = (0..nx)
+        .map(|_| (0..nu).map(|_| rng.uniform(-1.0, 1.0)).collect())
+        .collect();
+    let q: Vec<f64> = (0..nx).map(|_| rng.uniform(0.1, 5.0)).collect();
+    let r: Vec<f64> = (0..nu).map(|_| rng.uniform(0.01, 1.0)).collect();
+    let p = if rng.next_f64() < 0.5 {
+        "P = \"dare\"\n"
+    } else {
+        ""
+    };
+    let u_max: Vec<f64> = (0..nu).map(|_| rng.uniform(0.5, 2.0)).collect();
+    let u_min: Vec<f64> = u_max.iter().map(|u| -u * rng.uniform(0.5, 1.0)).collect();
+    let (mut x_min, mut x_max) = (Vec::new(), Vec::new());
+    for _ in 0..nx {
+        let bounded = rng.next_f64() < 0.5;
+        let scale = rng.uniform(0.5, 2.0);
+        x_min.push(if bounded { -scale } else { f64::NEG_INFINITY });
+        x_max.push(if bounded { scale } else { f64::INFINITY });
+    }
+    let ne = rng.int(1, 2);
+    let e: Vec<Vec<f64>> = (0..ne)
+        .map(|_| (0..nx).map(|_| rng.uniform(-1.0, 1.0)).collect())
+        .collect();
+    let e_max: Vec<f64> = (0..ne).map(|_| rng.uniform(0.5, 2.0)).collect();
+    let e_min: Vec<f64> = e_max.iter().map(|e| -e).collect();
+    let x_ref: Vec<f64> = (0..nx).map(|_| rng.uniform(-0.3, 0.3)).collect();
+    let kkt = if rng.next_f64() < 0.5 {
+        "eigen"
+    } else {
+        "ladder"
+    };
+    let feedback = if rng.next_f64() < 0.3 {
+        "feedback = \"lqr\"\n"
+    } else {
+        ""
+    };
+    format!(
+        "horizon = {horizon}\n[model]\nA = {}\nB = {}\n[cost]\nQ = {}\nR = {}\n{p}x_ref = {}\n\
+         [constraints]\nx_min = {}\nx_max = {}\nu_min = {}\nu_max = {}\nE = {}\ne_min = {}\n\
+         e_max = {}\n[solver]\nkkt = \"{kkt}\"\n{feedback}",
+        rows(&a),
+        rows(&b),
+        list(&q),
+        list(&r),
+        list(&x_ref),
+        list(&x_min),
+        list(&x_max),
+        list(&u_min),
+        list(&u_max),
+        rows(&e),
+        list(&e_min),
+        list(&e_max),
+    )
+}
+
+/// A problem from the two families on which the exact finish once answered wrongly, with the
+/// weights, horizons, scalar type, back end, tolerances and feedback drawn:
+///
+/// - two decoupled integrators (`A = B = I`) whose first state is weighted `w` from 1 to 1e8
+///   (log-uniform) and bounded above next to its reference, the second input's bounds tight:
+///   a warm start keeps an input row at its bound after the optimum has left it, and the
+///   multiplier it leaves behind is tiny next to the bound row's (~`w`);
+/// - the scalar unstable plant `x+ = 1.5 x + u`, `|u| <= 1`, `|x| <= 5`, whose cond(H) grows
+///   like `1.5^(2N)`: the horizons run past the finish's limit and past the refusal.
+///
+/// `even` picks the family. The feedback is unset (mpcgen may prestabilise) or `"none"`.
+pub fn precision_problem(rng: &mut Lcg, even: bool) -> String {
+    let scalar = if rng.next_f64() < 0.5 { "f32" } else { "f64" };
+    let kkt = if rng.next_f64() < 0.5 {
+        "eigen"
+    } else {
+        "ladder"
+    };
+    let feedback = if rng.next_f64() < 0.5 {
+        "feedback = \"none\"\n"
+    } else {
+        ""
+    };
+    let eps = [1e-5, 1e-3, 1e-2][rng.int(0, 2)];
+    let solver = format!(
+        "[solver]\nscalar = \"{scalar}\"\nkkt = \"{kkt}\"\neps_abs = {eps:e}\neps_rel = {eps:e}\n{feedback}"
+    );
+    if even {
+        let w = 10f64.powf(rng.uniform(0.0, 8.0));
+        let horizon = rng.int(5, 40);
+        format!(
+            "horizon = {horizon}\n[model]\nA = [[1.0, 0.0], [0.0, 1.0]]\nB = [[1.0, 0.0], [0.0, 1.0]]\n\
+             [cost]\nQ = [{w:e}, 1.0]\nR = [1.0, 1.0]\nx_ref = [2.0, 0.0]\n[constraints]\n\
+             x_min = [-10.0, -inf]\nx_max = [1.0, inf]\nu_min = [-5.0, -1.0]\nu_max = [5.0, 1.0]\n{solver}"
+        )
+    } else {
+        let horizon = rng.int(5, 45);
+        format!(
+            "horizon = {horizon}\n[model]\nA = [[1.5]]\nB = [[1.0]]\n[cost]\nQ = [1.0]\nR = [1.0]\n\
+             [constraints]\nu_min = [-1.0]\nu_max = [1.0]\nx_min = [-5.0]\nx_max = [5.0]\n{solver}"
+        )
+    }
+}

@@ -76,6 +76,15 @@ pub fn cost(p: &Problem, data: &Data, x0: &[f64], u: &[f64]) -> f64 {
                 total += w1 * e + w2 * e * e;
             }
         }
+        if let Some((e_mat, e_min, e_max)) = &p.outputs {
+            let y = e_mat * &xs[k];
+            for (r, soft) in p.output_soft.iter().enumerate() {
+                if let Some((w1, w2)) = soft {
+                    let e = (y[r] - e_max[r]).max(e_min[r] - y[r]).max(0.0);
+                    total += w1 * e + w2 * e * e;
+                }
+            }
+        }
     }
     total
 }
@@ -104,7 +113,7 @@ pub fn hard_violation(p: &Problem, data: &Data, x0: &[f64], u: &[f64]) -> f64 {
         }
         if let Some((e, e_min, e_max)) = &p.outputs {
             let y = e * x;
-            for r in 0..e.nrows() {
+            for r in (0..e.nrows()).filter(|&r| p.output_soft.get(r).is_none_or(Option::is_none)) {
                 worst = worst.max(outside(y[r], e_min[r], e_max[r]));
             }
         }
@@ -115,6 +124,29 @@ pub fn hard_violation(p: &Problem, data: &Data, x0: &[f64], u: &[f64]) -> f64 {
 /// The stacked inputs of the exact solution from `x0`, by Clarabel at tolerances 1e-10;
 /// `None` unless Clarabel reports success.
 pub fn solve(p: &Problem, data: &Data, x0: &[f64]) -> Option<Vec<f64>> {
+    match classify(p, data, x0) {
+        Verdict::Feasible(u) => Some(u),
+        _ => None,
+    }
+}
+
+/// What Clarabel says of the QP from `x0`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Verdict {
+    /// Solved: the stacked inputs of its solution.
+    Feasible(Vec<f64>),
+    /// (Almost) primal infeasible.
+    Infeasible,
+    /// Neither: Clarabel gave up or could not set the problem up.
+    Unknown,
+}
+
+/// [`solve`], with Clarabel's verdict on a QP it does not solve.
+pub fn classify(p: &Problem, data: &Data, x0: &[f64]) -> Verdict {
+    classified(p, data, x0).unwrap_or(Verdict::Unknown)
+}
+
+fn classified(p: &Problem, data: &Data, x0: &[f64]) -> Option<Verdict> {
     let (nx, nu, horizon) = (p.nx(), p.nu(), p.horizon);
     let soft: Vec<(usize, f64, f64)> = p
         .soft
@@ -122,13 +154,21 @@ pub fn solve(p: &Problem, data: &Data, x0: &[f64]) -> Option<Vec<f64>> {
         .enumerate()
         .filter_map(|(i, w)| w.map(|(w1, w2)| (i, w1, w2)))
         .collect();
-    let (n_u, n_x, n_t) = (nu * horizon, nx * horizon, soft.len() * horizon);
+    let soft_outputs: Vec<(usize, f64, f64)> = p
+        .output_soft
+        .iter()
+        .enumerate()
+        .filter_map(|(r, w)| w.map(|(w1, w2)| (r, w1, w2)))
+        .collect();
+    let (n_u, n_x) = (nu * horizon, nx * horizon);
+    let n_t = (soft.len() + soft_outputs.len()) * horizon;
     let n = n_u + n_x + n_t;
     let (u_at, x_at) = (
         |k: usize, j: usize| k * nu + j,
         |k: usize, i: usize| n_u + k * nx + i,
     );
-    let t_at = |k: usize, s: usize| n_u + n_x + k * soft.len() + s;
+    // The slacks of a stage: the soft states', then the soft output rows'.
+    let t_at = |k: usize, s: usize| n_u + n_x + k * (soft.len() + soft_outputs.len()) + s;
 
     let mut hess = DMatrix::zeros(n, n);
     let mut lin = DVector::zeros(n);
@@ -167,7 +207,7 @@ pub fn solve(p: &Problem, data: &Data, x0: &[f64]) -> Option<Vec<f64>> {
                 hess[(x_at(k, a), x_at(k, b))] = 2.0 * w[(a, b)];
             }
         }
-        for (s, &(_, w1, w2)) in soft.iter().enumerate() {
+        for (s, &(_, w1, w2)) in soft.iter().chain(&soft_outputs).enumerate() {
             lin[t_at(k, s)] = w1;
             hess[(t_at(k, s), t_at(k, s))] = 2.0 * w2;
         }
@@ -237,12 +277,22 @@ pub fn solve(p: &Problem, data: &Data, x0: &[f64]) -> Option<Vec<f64>> {
         }
         if let Some((e, e_min, e_max)) = &p.outputs {
             for r in 0..e.nrows() {
-                let row: Vec<(usize, f64)> = (0..nx).map(|i| (x_at(k, i), e[(r, i)])).collect();
+                let slack = soft_outputs
+                    .iter()
+                    .position(|&(q, _, _)| q == r)
+                    .map(|s| t_at(k, soft.len() + s));
+                let mut row: Vec<(usize, f64)> = (0..nx).map(|i| (x_at(k, i), e[(r, i)])).collect();
+                let mut lower: Vec<(usize, f64)> = row.iter().map(|&(c, v)| (c, -v)).collect();
+                if let Some(t) = slack {
+                    row.push((t, -1.0));
+                    lower.push((t, -1.0));
+                    rows.push((vec![(t, -1.0)], 0.0));
+                }
                 if e_max[r].is_finite() {
-                    rows.push((row.clone(), e_max[r]));
+                    rows.push((row, e_max[r]));
                 }
                 if e_min[r].is_finite() {
-                    rows.push((row.iter().map(|&(c, v)| (c, -v)).collect(), -e_min[r]));
+                    rows.push((lower, -e_min[r]));
                 }
             }
         }
@@ -275,6 +325,11 @@ pub fn solve(p: &Problem, data: &Data, x0: &[f64]) -> Option<Vec<f64>> {
     )
     .ok()?;
     solver.solve();
-    matches!(solver.solution.status, SolverStatus::Solved)
-        .then(|| solver.solution.x[..n_u].to_vec())
+    Some(match solver.solution.status {
+        SolverStatus::Solved => Verdict::Feasible(solver.solution.x[..n_u].to_vec()),
+        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+            Verdict::Infeasible
+        }
+        _ => Verdict::Unknown,
+    })
 }

@@ -95,3 +95,60 @@ fn a_mistake_repeated_forty_thousand_times_is_reported_briefly() {
     assert!(rendered.ends_with("and 39,980 more; 40,000 problems found"));
     assert!(rendered.len() < 10_000, "{} bytes", rendered.len());
 }
+
+/// An `E` of 20,000 rows over 200 stages passed `check` with 4,000,400 rows and a 192 MB
+/// `Solver`, and `emit` took 47 s and 7.4 GB. Rows are limited like states and variables, at
+/// the key that makes most of them.
+#[test]
+fn too_many_rows_are_refused_at_their_key() {
+    let limit = mpcgen::validate::MAX_ROWS;
+    let outputs = |ne: usize| {
+        format!(
+            "horizon = 200\n[model]\nA = [[1.0]]\nB = [[1.0]]\n[cost]\nQ = [1.0]\nR = [1.0]\n\
+             [constraints]\nu_min = [-1.0]\nu_max = [1.0]\nE = [{}]\ne_max = [{}]\n",
+            vec!["[1.0]"; ne].join(", "),
+            vec!["5.0"; ne].join(", ")
+        )
+    };
+    // 100 rows per stage: exactly the limit.
+    let at_limit = outputs(99);
+    let spec = mpcgen::spec::parse(&at_limit, "e.toml").unwrap();
+    assert!(mpcgen::validate::validate(&spec, &at_limit, "e.toml").is_ok());
+    let err = mpcgen::prepare(&outputs(20_000), "e.toml").unwrap_err();
+    let headlines: Vec<String> = err.diagnostics().iter().map(|d| d.headline()).collect();
+    assert_eq!(
+        headlines,
+        [format!(
+            "e.toml:11:5: 4000200 constraint rows over the horizon of 200 (20001 per stage: 1 \
+             input, 0 state, 0 rate and 20000 output rows), more than the limit of {limit}"
+        )]
+    );
+    // State rows past the limit are blamed on the horizon.
+    let nx = 400;
+    let a: Vec<String> = (0..nx)
+        .map(|i| {
+            let cells: Vec<&str> = (0..nx)
+                .map(|j| if i == j { "0.5" } else { "0.0" })
+                .collect();
+            format!("[{}]", cells.join(", "))
+        })
+        .collect();
+    let states = format!(
+        "horizon = 51\n[model]\nA = [{}]\nB = [{}]\n[cost]\nQ = [{}]\nR = [1.0]\n\
+         [constraints]\nx_min = [{}]\n",
+        a.join(", "),
+        vec!["[1.0]"; nx].join(", "),
+        vec!["1.0"; nx].join(", "),
+        vec!["-1.0"; nx].join(", "),
+    );
+    let spec = mpcgen::spec::parse(&states, "x.toml").unwrap();
+    let err = mpcgen::validate::validate(&spec, &states, "x.toml").unwrap_err();
+    let headlines: Vec<String> = err.diagnostics().iter().map(|d| d.headline()).collect();
+    assert_eq!(
+        headlines,
+        [format!(
+            "x.toml:1:11: 20451 constraint rows over the horizon of 51 (401 per stage: 1 input, \
+             400 state, 0 rate and 0 output rows), more than the limit of {limit}"
+        )]
+    );
+}

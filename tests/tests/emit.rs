@@ -27,7 +27,7 @@ fn fixture() -> String {
 #[test]
 fn checked_in_cli_output_is_current() {
     // The header names the problem file relative to the output's directory, as `emit -o` does.
-    let items = mpcgen::generate(&fixture(), FIXTURE).unwrap();
+    let items = mpcgen::generate(&fixture(), FIXTURE).unwrap().items;
     let emitted = mpcgen::render(items, "../fixtures/double_integrator.toml").unwrap();
     let checked_in = include_str!("../generated/double_integrator.rs");
     assert!(
@@ -43,8 +43,14 @@ fn emitting_twice_is_byte_identical() {
     let second = mpcgen::emit_source(&source, FIXTURE).unwrap();
     assert_eq!(first, second);
     // The token streams behind the macro agree too, not only after formatting.
-    let a = mpcgen::generate(&source, FIXTURE).unwrap().to_string();
-    let b = mpcgen::generate(&source, FIXTURE).unwrap().to_string();
+    let a = mpcgen::generate(&source, FIXTURE)
+        .unwrap()
+        .items
+        .to_string();
+    let b = mpcgen::generate(&source, FIXTURE)
+        .unwrap()
+        .items
+        .to_string();
     assert_eq!(a, b);
 }
 

@@ -13,6 +13,9 @@ mod soft {
 mod soft_f32 {
     mpcgen_macros::mpc_solver!("fixtures/extensions/soft_f32.toml");
 }
+mod soft_outputs {
+    mpcgen_macros::mpc_solver!("fixtures/extensions/soft_outputs.toml");
+}
 mod soft_exact {
     mpcgen_macros::mpc_solver!("fixtures/extensions/soft_exact_penalty.toml");
 }
@@ -140,6 +143,37 @@ fn soft_bounds_match_the_problem_with_slacks() {
     let (cost, input) = against_reference(&p, &Data::of(&p), &xs, &mut solve_fn!(soft_f32, s));
     eprintln!("soft, f32: worst cost error {cost:e}, first input {input:e}");
     assert!(cost <= 1e-6 && input <= 1e-5, "{cost:e}, {input:e}");
+}
+
+/// Output rows could not be soft (an `e_soft_l1` key was refused). The soft speed limit as an
+/// output row is the same problem as the soft state bound, and gives the same plans; against
+/// the problem with slacks it matches too, from states where the hard limit is out of reach.
+#[test]
+fn soft_output_rows_match_the_problem_with_slacks_and_the_soft_state_bound() {
+    let p = problem("fixtures/extensions/soft_outputs.toml");
+    let xs = states(11, 30);
+    let mut s = tight!(soft_outputs, 1e-9);
+    let (cost, input) = against_reference(&p, &Data::of(&p), &xs, &mut solve_fn!(soft_outputs, s));
+    eprintln!("soft output rows: worst cost error {cost:e}, first input {input:e}");
+    assert!(cost <= 1e-6 && input <= 1e-5, "{cost:e}, {input:e}");
+    // At the defaults, warm, beside the soft state bound: every solve Solved, the same plans.
+    let (mut a, mut b) = (soft_outputs::Solver::new(), soft::Solver::new());
+    let (mut worst, mut polished, mut beyond) = (0.0f64, 0, 0);
+    for x0 in states(12, 40) {
+        let (ia, ib) = (a.solve(&x0).unwrap(), b.solve(&x0).unwrap());
+        assert_eq!(ia.status, soft_outputs::Status::Solved, "from {x0:?}");
+        assert_eq!(ib.status, soft::Status::Solved, "from {x0:?}");
+        polished += usize::from(ia.polished);
+        worst = worst.max((a.first_input()[0] - b.first_input()[0]).abs());
+        let xs = sparse::simulate(&p, &Data::of(&p), &x0, a.inputs().as_flattened());
+        beyond += usize::from(xs.iter().any(|x| x[1].abs() > 1.0 + 1e-9));
+    }
+    eprintln!(
+        "soft output rows beside the soft state bound: 40 solved, {polished} polished, {beyond} \
+         beyond the limit, worst first-input difference {worst:e}"
+    );
+    assert!(polished >= 30 && beyond >= 5, "{polished}, {beyond}");
+    assert!(worst <= 1e-6, "{worst:e}");
 }
 
 #[test]

@@ -1,10 +1,11 @@
 //! Mutated problem files through `check` (`mpcgen::prepare`) and `emit`
 //! (`mpcgen::emit_source`): no panic, every failure a located error, every success code that
-//! parses as Rust. Seeded and bounded: by default 3000 cases or 30 s, whichever comes first;
-//! `MPCGEN_FUZZ_CASES=100000 MPCGEN_FUZZ_SECONDS=3600` for a long run.
+//! parses as Rust. Seeded, and a count, never a time budget (a loaded machine once ran too few
+//! cases in 30 s and failed): 600 cases in the suite, and behind `--ignored` a long run of
+//! `MPCGEN_FUZZ_CASES` (default 100,000) cases.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use mpcgen_tests::Lcg;
 
@@ -166,12 +167,22 @@ fn env_or(name: &str, default: u64) -> u64 {
 
 #[test]
 fn mutated_files_never_panic_and_always_explain_themselves() {
-    let cases = env_or("MPCGEN_FUZZ_CASES", 3000);
-    let budget = Duration::from_secs(env_or("MPCGEN_FUZZ_SECONDS", 30));
+    fuzz(600);
+}
+
+/// The long run: `cargo test --release -p mpcgen-tests --test fuzz -- --ignored`.
+#[test]
+#[ignore = "a long run; the suite runs 600 cases"]
+fn a_long_run_of_mutated_files() {
+    fuzz(env_or("MPCGEN_FUZZ_CASES", 100_000));
+}
+
+/// `cases` seeded mutations, each checked and, where it passes, emitted.
+fn fuzz(cases: u64) {
     let mut rng = Lcg(0xF022);
     let start = Instant::now();
     let (mut ran, mut rejected, mut emitted) = (0u64, 0u64, 0u64);
-    while ran < cases && start.elapsed() < budget {
+    while ran < cases {
         let seed = SEEDS[rng.int(0, SEEDS.len() - 1)];
         let text = mutate(&mut rng, seed);
         ran += 1;
@@ -203,7 +214,8 @@ fn mutated_files_never_panic_and_always_explain_themselves() {
                 let tokens =
                     catch_unwind(AssertUnwindSafe(|| mpcgen::generate(&text, "fuzz.toml")))
                         .unwrap_or_else(|_| panic!("emit panicked on:\n{text}"))
-                        .unwrap_or_else(|e| panic!("check passed but emit failed: {e}\n{text}"));
+                        .unwrap_or_else(|e| panic!("check passed but emit failed: {e}\n{text}"))
+                        .items;
                 syn::parse2::<syn::File>(tokens)
                     .unwrap_or_else(|e| panic!("emitted code does not parse: {e}\n{text}"));
                 if emitted % 10 == 0 {
@@ -218,10 +230,6 @@ fn mutated_files_never_panic_and_always_explain_themselves() {
     eprintln!(
         "fuzz: {ran} mutated files in {:.1} s: {rejected} rejected with located errors, {emitted} emitted and parsed",
         start.elapsed().as_secs_f64()
-    );
-    assert!(
-        ran >= 500.min(cases),
-        "only {ran} cases ran in the time budget"
     );
     assert!(
         rejected > 0 && emitted > 0,

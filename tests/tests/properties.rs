@@ -32,6 +32,26 @@ pub struct ExtendedCase {
 
 include!(concat!(env!("OUT_DIR"), "/extended_problems.rs"));
 
+/// What one solve along a sequence of states returned.
+pub struct SequenceOutcome {
+    status: String,
+    finish: String,
+    inputs: Vec<f64>,
+}
+
+/// A warm-started solve of a sequence of states with the finish on or off (`None` for a state
+/// the solver refuses).
+type SolveAll = fn(&[Vec<f64>], bool) -> Vec<Option<SequenceOutcome>>;
+
+/// One compiled problem solved along a sequence of states: its TOML and its [`SolveAll`].
+pub struct SequenceCase {
+    toml: &'static str,
+    solve: SolveAll,
+}
+
+include!(concat!(env!("OUT_DIR"), "/unstable_problems.rs"));
+include!(concat!(env!("OUT_DIR"), "/precision_problems.rs"));
+
 const EPS: f64 = 1e-7;
 /// Objective: relative error against Clarabel (absolute below an objective of 1).
 const OBJECTIVE_TOL: f64 = 1e-4;
@@ -204,4 +224,236 @@ fn random_problems_with_every_feature_match_the_problem_as_written() {
         EXTENDED_CASES.len()
     );
     assert!(compared >= EXTENDED_CASES.len() / 2, "{compared}");
+}
+
+/// Random open-loop unstable plants (spectral radius 1.05-1.3, N = 20-60, output rows, states
+/// near their bounds; `src/random.rs`), at the defaults, every QP classified by Clarabel: no
+/// `Solved` on an infeasible QP (one not even within the tolerances), and no `Solved` plan
+/// further from the optimum than stated (polished: first input within 1e-6 relative; ADMM's:
+/// `||U - U*||_2 <= sqrt(eps_abs) (1 + max |u|)`), with the exact finish and with ADMM alone.
+/// 20 states per problem here; the long run,
+/// `cargo test -p mpcgen-tests --test properties -- --ignored`, takes 200 (4,000 QPs).
+#[test]
+fn unstable_plants_keep_what_solved_promises() {
+    unstable_plants(20, 1);
+}
+
+/// [`unstable_plants_keep_what_solved_promises`] over 4,000 QPs.
+#[test]
+#[ignore = "4,000 QPs, each classified by Clarabel"]
+fn unstable_plants_keep_what_solved_promises_over_two_thousand_qps() {
+    unstable_plants(200, 2);
+}
+
+fn unstable_plants(per_case: usize, seed: u64) {
+    use mpcgen_tests::sparse::{self, Verdict};
+    use std::collections::BTreeMap;
+    let mut statuses: BTreeMap<String, usize> = BTreeMap::new();
+    let mut classes: BTreeMap<&str, usize> = BTreeMap::new();
+    let (mut worst_polished, mut worst_admm) = (0.0f64, 0.0f64);
+    let mut rng = mpcgen_tests::Lcg(0x5ab1e ^ seed);
+    for (k, case) in UNSTABLE_CASES.iter().enumerate() {
+        let p = mpcgen::prepare(case.toml, "unstable.toml").unwrap().problem;
+        let (eps_abs, eps_rel) = (p.settings.eps_abs, p.settings.eps_rel);
+        let data = sparse::Data::of(&p);
+        // States up to 1.5 times their bounds (or 1 where unbounded): some plans cannot meet
+        // them.
+        let states: Vec<Vec<f64>> = (0..per_case)
+            .map(|_| {
+                (0..p.nx())
+                    .map(|i| {
+                        let scale = if p.x_max[i].is_finite() {
+                            p.x_max[i]
+                        } else {
+                            1.0
+                        };
+                        rng.uniform(-1.5, 1.5) * scale
+                    })
+                    .collect()
+            })
+            .collect();
+        let verdicts: Vec<Verdict> = states
+            .iter()
+            .map(|x0| mpcgen_tests::exact_plan(&p, &data, x0))
+            .collect();
+        let runs = [true, false].map(|polish| (case.solve)(&states, polish));
+        let solves = runs
+            .into_iter()
+            .flatten()
+            .zip(states.iter().zip(&verdicts).cycle());
+        for (outcome, (x0, verdict)) in solves {
+            let out = outcome.expect("finite states");
+            let ctx = format!("case {k} from {x0:?}:\n{}", case.toml);
+            *statuses
+                .entry(format!("{} ({})", out.status, out.finish))
+                .or_default() += 1;
+            *classes
+                .entry(match verdict {
+                    Verdict::Feasible(_) => "feasible",
+                    Verdict::Infeasible => "infeasible",
+                    Verdict::Unknown => "unknown to Clarabel",
+                })
+                .or_default() += 1;
+            if out.status != "Solved" {
+                continue;
+            }
+            let largest_bound = p
+                .x_min
+                .iter()
+                .chain(&p.x_max)
+                .chain(p.outputs.iter().flat_map(|(_, lo, hi)| lo.iter().chain(hi)))
+                .filter(|b| b.is_finite())
+                .fold(0.0f64, |a, b| a.max(b.abs()));
+            let violation = sparse::hard_violation(&p, &data, x0, &out.inputs);
+            assert!(
+                violation <= eps_abs + eps_rel * largest_bound,
+                "{ctx}\nSolved with a bound violated by {violation:e}"
+            );
+            match verdict {
+                Verdict::Feasible(exact) => {
+                    if out.finish == "Polished" {
+                        for j in 0..p.nu() {
+                            let e = (out.inputs[j] - exact[j]).abs() / exact[j].abs().max(1.0);
+                            worst_polished = worst_polished.max(e);
+                            assert!(e <= 1e-6, "{ctx}\npolished first input {j} off by {e:e}");
+                        }
+                    } else {
+                        let distance = out
+                            .inputs
+                            .iter()
+                            .zip(exact.iter())
+                            .map(|(a, b)| (a - b) * (a - b))
+                            .sum::<f64>()
+                            .sqrt();
+                        let largest = out.inputs.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+                        let stated = eps_abs.sqrt() * (1.0 + largest);
+                        worst_admm = worst_admm.max(distance / stated);
+                        assert!(
+                            distance <= stated,
+                            "{ctx}\nADMM's answer {distance:e} from the optimum, stated {stated:e}"
+                        );
+                    }
+                }
+                Verdict::Infeasible => {
+                    // Solved may stand only where the QP is feasible within the tolerances.
+                    let mut relaxed = p.clone();
+                    let widen = |b: &mut f64, by: f64| *b += by * (eps_abs + eps_rel * b.abs());
+                    for i in 0..relaxed.nx() {
+                        widen(&mut relaxed.x_min[i], -1.0);
+                        widen(&mut relaxed.x_max[i], 1.0);
+                    }
+                    if let Some((_, lo, hi)) = relaxed.outputs.as_mut() {
+                        lo.iter_mut().for_each(|b| widen(b, -1.0));
+                        hi.iter_mut().for_each(|b| widen(b, 1.0));
+                    }
+                    assert_ne!(
+                        sparse::classify(&relaxed, &data, x0),
+                        Verdict::Infeasible,
+                        "{ctx}\nSolved on an infeasible QP"
+                    );
+                    *classes
+                        .entry("infeasible, Solved within the tolerances")
+                        .or_default() += 1;
+                }
+                Verdict::Unknown => {}
+            }
+        }
+    }
+    let total: usize = statuses.values().sum();
+    eprintln!(
+        "{total} QPs of {} unstable plants: statuses {statuses:?}; Clarabel: {classes:?}; worst \
+         polished first input {worst_polished:e}, worst ADMM distance {worst_admm:.3} of the stated",
+        UNSTABLE_CASES.len()
+    );
+    assert!(total >= 2 * per_case * UNSTABLE_CASES.len());
+    assert!(
+        classes.get("infeasible").is_some_and(|&n| n > 0),
+        "{classes:?}"
+    );
+}
+
+/// The exact finish's answers are as exact as stated, across the problems on which it once was
+/// not (`random::precision_problem`: two integrators weighted 1 to 1e8, and a scalar unstable
+/// plant at horizons up to past the refusal; f64 and f32, both back ends, eps 1e-5 to 1e-2,
+/// the feedback unset or `"none"`). Each is solved warm along a sequence of states that makes
+/// the optimum leave a bound the previous plan held (`[1, 6]` then `[1, s]` for the
+/// integrators). Every polished first input must be within the stated accuracy
+/// (`max(cond(H) eps, check)` in the solver's scalar type, as the generated docs say) of the
+/// exact plan, plus the
+/// reference's own `cond(H) eps` in f64; every answer of ADMM alone within the distance
+/// `Solved` promises, where the reference resolves that.
+#[test]
+fn polished_answers_are_as_exact_as_stated_over_weights_and_horizons() {
+    use mpcgen_tests::sparse::{self, Verdict};
+    let mut rng = mpcgen_tests::Lcg(0x9ec1);
+    let (mut polished, mut admm, mut worst) = (0, 0, 0.0f64);
+    for case in PRECISION_CASES {
+        let prepared = mpcgen::prepare(case.toml, "precision.toml").unwrap();
+        let p = &prepared.problem;
+        // What the generated docs state: cond(H) eps, but no finer than the 1e-9 (f32: 1e-4)
+        // of the finish's check.
+        let check = if p.settings.scalar == mpcgen::validate::Scalar::F32 {
+            1e-4
+        } else {
+            1e-9
+        };
+        let accuracy = prepared.conditioning.accuracy.max(check);
+        let reference = prepared.condensed.h_condition * f64::EPSILON;
+        let data = sparse::Data::of(p);
+        let states: Vec<Vec<f64>> = (0..16)
+            .map(|k| match (p.nx(), k % 2) {
+                (2, 0) => vec![1.0, 6.0],
+                (2, _) => vec![1.0, rng.uniform(1.0, 2.0)],
+                _ => vec![rng.uniform(-2.2, 2.2)],
+            })
+            .collect();
+        let outcomes = (case.solve)(&states, true);
+        for (out, x0) in outcomes.into_iter().zip(&states) {
+            let out = out.expect("finite states");
+            let ctx = format!("from {x0:?} (accuracy {accuracy:e}):\n{}", case.toml);
+            let exact = match mpcgen_tests::exact_plan(p, &data, x0) {
+                Verdict::Feasible(exact) => exact,
+                Verdict::Infeasible => {
+                    assert_ne!(out.finish, "Polished", "{ctx}\npolished an infeasible QP");
+                    continue;
+                }
+                Verdict::Unknown => continue,
+            };
+            if out.status != "Solved" {
+                continue;
+            }
+            if out.finish == "Polished" {
+                polished += 1;
+                for j in 0..p.nu() {
+                    let e = (out.inputs[j] - exact[j]).abs() / exact[j].abs().max(1.0);
+                    worst = worst.max(e / accuracy);
+                    assert!(
+                        e <= accuracy + reference,
+                        "{ctx}\npolished first input {j} off by {e:e}"
+                    );
+                }
+            } else if reference <= 1e-8 {
+                admm += 1;
+                let distance = out
+                    .inputs
+                    .iter()
+                    .zip(&exact)
+                    .map(|(a, b)| (a - b) * (a - b))
+                    .sum::<f64>()
+                    .sqrt();
+                let largest = out.inputs.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+                let stated = p.settings.eps_abs.sqrt() * (1.0 + largest);
+                assert!(
+                    distance <= stated,
+                    "{ctx}\nADMM's answer {distance:e} from the optimum, stated {stated:e}"
+                );
+            }
+        }
+    }
+    eprintln!(
+        "{} problems: {polished} polished answers, worst error {worst:.3} of the stated \
+         accuracy; {admm} answers of ADMM alone within the stated distance",
+        PRECISION_CASES.len()
+    );
+    assert!(polished >= 4 * PRECISION_CASES.len(), "{polished}");
 }

@@ -84,6 +84,11 @@ macro_rules! traced {
     ($test:ident, $file:literal, $starts:expr $(, $admm:ident)?) => {
         #[test]
         fn $test() {
+            #[allow(
+                deprecated,
+                reason = "mpc_solver!'s precision warnings are tested in ui.rs; a trace pins \
+                          arithmetic, and some solvers here are traced for what f32 cannot do"
+            )]
             mod m {
                 mpcgen_macros::mpc_solver!($file);
             }
@@ -144,7 +149,8 @@ quadcopter!(
     "../generated-example/feedback/quad_f32_lqr.toml"
 );
 quadcopter!(quad_n40, "../generated-example/quad_n40.toml");
-// Without the finish: cond(H) is beyond f32.
+// Without the finish: cond(H) is beyond f32, and generated only because the file says
+// allow_ill_conditioned = true.
 traced!(
     quad_n40_f32,
     "../generated-example/quad_n40_f32.toml",

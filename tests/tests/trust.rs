@@ -1,5 +1,6 @@
-//! `Solved` is a promise to an actuator: these are the inputs that broke it (found by a red
-//! team), each with the numbers it reported, and what the solver must do instead.
+//! `Solved` is a promise to an actuator: these are the inputs that broke it (found by testing
+//! that set out to break it), each with the numbers it reported, and what the solver must do
+//! instead.
 
 /// The double integrator of the report, N = 10, warm started.
 mod di {
@@ -126,12 +127,12 @@ fn residual_balancing_does_not_cycle() {
     }
 }
 
-/// The closed loop that found case 3: 10^6 warm solves of the double integrator with a random
-/// position reference (changed every 50 steps) and noise on the state, at the defaults and
-/// then with ADMM alone (the finish off), which is where the cycles were. Under the paper's
-/// residual balancing 18,203 of them ended at `MaxIterations`, cycling. Now every solve that
-/// ends there must be a slow one, not a cycle: from the same start, ten times the iteration
-/// budget solves it. Long: run with
+/// The closed loop in which residual balancing was seen to cycle: 10^6 warm solves of the
+/// double integrator with a random position reference (changed every 50 steps) and noise on
+/// the state, at the defaults and then with ADMM alone (the finish off), which is where the
+/// cycles were. Under the paper's residual balancing 18,203 of them ended at `MaxIterations`,
+/// cycling. Now every solve that ends there must be a slow one, not a cycle: from the same
+/// start, ten times the iteration budget solves it. Long: run with
 /// `cargo test --release -p mpcgen-tests --test trust -- --ignored --nocapture`.
 #[test]
 #[ignore = "10^6 solves; run in release with --ignored"]
@@ -195,34 +196,74 @@ fn cart_pendulum(horizon: usize, extra: &str) -> Result<mpcgen::Prepared, mpcgen
     mpcgen::prepare(&cart_pendulum_source(horizon, extra), "cart_pendulum.toml")
 }
 
-/// Case 5: an open-loop unstable plant at long horizons. Where f64 cannot resolve the condensed
-/// QP, `check` and the generated docs say so and name the cure; where H is not even positive
-/// definite, the message blames the powers of A (not R) at `horizon`, and names the cure; and
-/// the cure works.
+/// An open-loop unstable plant at long horizons (the cart-pendulum, spectral radius 1.40). Left
+/// to mpcgen, the QP is prestabilised (`feedback = "lqr"`) at every horizon, and `check`, the
+/// generated docs and every other route say so. Condensed in the inputs as written
+/// (`feedback = "none"`): what the exact finish cannot resolve leaves it out with a warning; what
+/// f64 cannot resolve at all (N = 45, cond(H) eps 5e-2) is refused at `horizon` with the cures,
+/// unless `allow_ill_conditioned`; and where H is not even positive definite (N = 60, 100) the
+/// refusal blames the powers of A at `horizon`, not R. Before, N = 60 was generated without a
+/// word and 47 of 50 closed-loop solves were `Solved` with a wrong first input.
 #[test]
-fn unstable_plants_at_long_horizons_are_warned_about_or_refused_with_the_cure() {
-    let short = cart_pendulum(20, "").unwrap();
-    assert!(mpcgen::emit::precision_warning(&short).is_none());
-
-    let long = cart_pendulum(40, "").unwrap();
-    let warning = mpcgen::emit::precision_warning(&long).expect("a warning at N = 40");
-    assert!(
-        long.condensed.h_condition > 1e12,
-        "{}",
-        long.condensed.h_condition
-    );
-    assert!(
-        warning.contains("f64") && warning.contains("solver.feedback = \"lqr\""),
-        "{warning}"
-    );
+fn unstable_plants_at_long_horizons_are_cured_or_refused_with_the_cure() {
+    for horizon in [20, 40, 60, 100] {
+        let p = cart_pendulum(horizon, "").unwrap();
+        assert_eq!(p.problem.settings.feedback, mpcgen::validate::Feedback::Lqr);
+        assert!(
+            p.conditioning.finish && p.condensed.h_condition < 1e3,
+            "N = {horizon}: {:?}",
+            p.conditioning
+        );
+        let warnings = mpcgen::emit::warnings(&p);
+        assert!(
+            warnings.len() == 1
+                && warnings[0].starts_with("solver.feedback = \"lqr\" was applied")
+                && (warnings[0].contains("open-loop unstable (spectral radius 1.4026)")
+                    || warnings[0].contains("beyond what the exact finish resolves in f64")),
+            "N = {horizon}: {warnings:?}"
+        );
+    }
     let docs = mpcgen::emit_source(&cart_pendulum_source(40, ""), "cart_pendulum.toml").unwrap();
     assert!(
-        docs.contains("/// Precision: cond(H)"),
-        "the generated docs warn too"
+        docs.contains("/// Precision: solver.feedback = \"lqr\" was applied"),
+        "the generated docs say so too"
     );
 
+    let open = |horizon: usize, extra: &str| {
+        cart_pendulum(horizon, &format!("feedback = \"none\"\n{extra}"))
+    };
+    let short = open(20, "").unwrap();
+    assert!(mpcgen::emit::warnings(&short).is_empty() && short.conditioning.finish);
+    let long = open(40, "").unwrap();
+    let warning = mpcgen::emit::warnings(&long).join("; ");
+    assert!(
+        !long.conditioning.finish && long.ladder.exact.is_none(),
+        "{:?}",
+        long.conditioning
+    );
+    assert!(
+        warning.contains("the exact finish is left out")
+            && warning.contains("costs digits")
+            && warning.contains("solver.feedback = \"lqr\""),
+        "{warning}"
+    );
+    let err = open(45, "").unwrap_err().to_string();
+    assert!(
+        err.starts_with("cart_pendulum.toml:5:11: cond(H) = 2.053e14: in f64 this QP's answer is resolved only to about 5e-2")
+            && err.contains("solver.feedback = \"lqr\"")
+            && err.contains("allow_ill_conditioned"),
+        "{err}"
+    );
+    let allowed = open(45, "allow_ill_conditioned = true").unwrap();
+    assert!(
+        mpcgen::emit::warnings(&allowed)
+            .iter()
+            .any(|w| w.starts_with("generated only because solver.allow_ill_conditioned")),
+        "{:?}",
+        mpcgen::emit::warnings(&allowed)
+    );
     for horizon in [60, 100] {
-        let err = cart_pendulum(horizon, "").unwrap_err().to_string();
+        let err = open(horizon, "").unwrap_err().to_string();
         assert!(
             err.starts_with("cart_pendulum.toml:5:11: the condensed Hessian"),
             "{err}"
@@ -232,17 +273,12 @@ fn unstable_plants_at_long_horizons_are_warned_about_or_refused_with_the_cure() 
             "{err}"
         );
         assert!(!err.contains("cost.R"), "{err}");
-        let cured = cart_pendulum(horizon, "feedback = \"lqr\"").unwrap();
-        assert!(
-            cured.condensed.h_condition < 1e3,
-            "{}",
-            cured.condensed.h_condition
-        );
-        assert!(mpcgen::emit::precision_warning(&cured).is_none());
     }
 }
 
-/// The cart-pendulum of the fixture, N = 20, at the defaults (exact finish on).
+/// The cart-pendulum of the fixture, N = 20, at the defaults (exact finish on; prestabilised by
+/// mpcgen, which the test above checks it says).
+#[allow(deprecated, reason = "the warning that the cure was applied")]
 mod cart {
     mpcgen_macros::mpc_solver!("fixtures/trust/cart_pendulum.toml");
 }
@@ -306,4 +342,372 @@ fn the_cart_pendulum_is_solved_exactly() {
         solved == feasible && at_bound >= 10,
         "{solved} of {feasible} solved, {at_bound} at the bound"
     );
+}
+
+/// The AFTI-16 aircraft (`fixtures/trust/afti16/`): as a user writes it (prestabilised by
+/// mpcgen, which warns so), prestabilised as written, and at N = 30 condensed in the inputs.
+#[allow(deprecated, reason = "the warning that mpcgen prestabilised the file")]
+mod afti {
+    pub mod n30 {
+        mpcgen_macros::mpc_solver!("fixtures/trust/afti16/n30.toml");
+    }
+    pub mod n40 {
+        mpcgen_macros::mpc_solver!("fixtures/trust/afti16/n40.toml");
+    }
+    pub mod n30_open {
+        mpcgen_macros::mpc_solver!("fixtures/trust/afti16/n30_open.toml");
+    }
+    pub mod n40_lqr {
+        mpcgen_macros::mpc_solver!("fixtures/trust/afti16/n40_lqr.toml");
+    }
+    pub mod n60_lqr {
+        mpcgen_macros::mpc_solver!("fixtures/trust/afti16/n60_lqr.toml");
+    }
+}
+
+/// The validated AFTI-16 problem of `file` (in `fixtures/trust/afti16/`).
+fn afti_problem(file: &str) -> mpcgen::validate::Problem {
+    let path = format!(
+        "{}/fixtures/trust/afti16/{file}",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    mpcgen::prepare(&std::fs::read_to_string(path).unwrap(), file)
+        .unwrap()
+        .problem
+}
+
+/// One AFTI-16 solve from `x0` after the input `u_prev`: the status, iterations, the plan and
+/// its first input.
+struct Flight {
+    status: String,
+    iterations: u32,
+    plan: Vec<f64>,
+}
+
+macro_rules! afti_solve {
+    ($m:path, $x0:expr, $u_prev:expr) => {{
+        use $m as m;
+        let mut s = m::Solver::new();
+        s.set_previous_input(&$u_prev);
+        let info = s.solve(&$x0).unwrap();
+        Flight {
+            status: format!("{:?}", info.status),
+            iterations: info.iterations,
+            plan: s.inputs().as_flattened().to_vec(),
+        }
+    }};
+}
+
+/// The exact plan from `x0` after `u_prev` ([`mpcgen_tests::exact_plan`]), or `None` where
+/// Clarabel finds none.
+fn afti_reference(p: &mpcgen::validate::Problem, x0: &[f64], u_prev: &[f64]) -> Option<Vec<f64>> {
+    let mut data = mpcgen_tests::sparse::Data::of(p);
+    data.u_prev = nalgebra::DVector::from_column_slice(u_prev);
+    match mpcgen_tests::exact_plan(p, &data, x0) {
+        mpcgen_tests::sparse::Verdict::Feasible(plan) => Some(plan),
+        _ => None,
+    }
+}
+
+/// The first AFTI-16 case: at N = 40 this state was `Solved` with a primal residual of 17.2 and
+/// first input [-21.84, 25], the optimum being [3.81, 25]; in that closed loop the attack angle
+/// reached 2.8 degrees against its 0.5. Now every solver ends `Solved` only with the optimum's
+/// first input (within 1e-6 of the sparse reference, relative to max(1, |u|)), or not `Solved`.
+#[test]
+fn afti16_is_solved_only_at_its_optimum() {
+    let x0 = [-14.2304486, 0.2360521, 15.3694316, 0.3848794];
+    let u_prev = [-20.3513087, 25.0];
+    let flights = [
+        ("n30.toml", afti_solve!(afti::n30, x0, u_prev)),
+        ("n40.toml", afti_solve!(afti::n40, x0, u_prev)),
+        ("n30_open.toml", afti_solve!(afti::n30_open, x0, u_prev)),
+        ("n40_lqr.toml", afti_solve!(afti::n40_lqr, x0, u_prev)),
+        ("n60_lqr.toml", afti_solve!(afti::n60_lqr, x0, u_prev)),
+    ];
+    for (file, flight) in flights {
+        let p = afti_problem(file);
+        let exact = afti_reference(&p, &x0, &u_prev).expect("this QP is feasible");
+        eprintln!(
+            "{file}: {} after {} iterations",
+            flight.status, flight.iterations
+        );
+        if flight.status == "Solved" {
+            for j in 0..2 {
+                let error = (flight.plan[j] - exact[j]).abs() / exact[j].abs().max(1.0);
+                assert!(error <= 1e-6, "{file}: first input {j} off by {error:e}");
+            }
+        }
+    }
+}
+
+/// The second AFTI-16 case: infeasible (an LP needs the attack bound relaxed by 1.2 degrees),
+/// yet `Solved` at N = 30 and 40 with an attack angle of 125.8 degrees predicted. Now proved
+/// `PrimalInfeasible` within 1000 iterations (the box certificate weighs the output rows), and
+/// never `Solved` even condensed in the inputs at N = 30, where ADMM is too slow to prove it.
+#[test]
+fn afti16_infeasible_qps_are_proved_so() {
+    let x0 = [
+        -31.397026211999133,
+        1.247387168610437,
+        32.66246399359501,
+        1.5796940029398647,
+    ];
+    let u_prev = [-21.843256482471226, 25.0];
+    assert!(afti_reference(&afti_problem("n30.toml"), &x0, &u_prev).is_none());
+    let flights = [
+        ("n30.toml", afti_solve!(afti::n30, x0, u_prev)),
+        ("n40.toml", afti_solve!(afti::n40, x0, u_prev)),
+        ("n40_lqr.toml", afti_solve!(afti::n40_lqr, x0, u_prev)),
+        ("n60_lqr.toml", afti_solve!(afti::n60_lqr, x0, u_prev)),
+    ];
+    for (file, flight) in flights {
+        eprintln!(
+            "{file}: {} after {} iterations",
+            flight.status, flight.iterations
+        );
+        assert!(
+            flight.status == "PrimalInfeasible" && flight.iterations <= 1000,
+            "{file}: {} after {}",
+            flight.status,
+            flight.iterations
+        );
+    }
+    let open = afti_solve!(afti::n30_open, x0, u_prev);
+    eprintln!(
+        "n30_open.toml: {} after {} iterations",
+        open.status, open.iterations
+    );
+    assert_ne!(open.status, "Solved");
+}
+
+/// AFTI-16 in closed loop, 150 steps of 0.05 s to the 10-degree pitch reference from level
+/// flight, the solver's own first input applied whatever its status (as the loop that met these
+/// cases did), at N = 40 as a user writes it and at N = 60 prestabilised: every QP classified by
+/// the sparse reference, none `Solved` while infeasible, and every `Solved` plan's first input
+/// within 1e-6 of the optimum. (At N = 60 with feedback 4 of 150 QPs were `Solved` while
+/// infeasible, one plan 16.7 degrees off.)
+#[test]
+fn afti16_in_closed_loop_says_solved_only_of_the_optimum() {
+    macro_rules! fly {
+        ($m:path, $file:literal) => {{
+            use $m as m;
+            let p = afti_problem($file);
+            let mut s = m::Solver::new();
+            let (mut x, mut u_prev) = ([0.0; 4], [0.0; 2]);
+            let (mut solved, mut polished, mut infeasible, mut worst) = (0, 0, 0, 0.0f64);
+            for step in 0..150 {
+                s.set_previous_input(&u_prev);
+                let info = s.solve(&x).unwrap();
+                match afti_reference(&p, &x, &u_prev) {
+                    Some(exact) if info.status == m::Status::Solved => {
+                        solved += 1;
+                        polished += usize::from(info.polished);
+                        for j in 0..2 {
+                            let error = (s.first_input()[j] - exact[j]).abs() / exact[j].abs().max(1.0);
+                            worst = worst.max(error);
+                            assert!(error <= 1e-6, "{} step {step}: {error:e} {info:?}", $file);
+                        }
+                    }
+                    None => {
+                        infeasible += 1;
+                        assert_ne!(info.status, m::Status::Solved, "{} step {step}", $file);
+                    }
+                    Some(_) => {}
+                }
+                u_prev = s.first_input();
+                x = m::predict(&x, &u_prev);
+            }
+            eprintln!(
+                "{}: 150 steps, {solved} solved ({polished} polished), {infeasible} infeasible, worst first input {worst:e}, final pitch {:.3}",
+                $file, x[3]
+            );
+            assert!(solved >= 100, "{}: {solved} solved", $file);
+        }};
+    }
+    fly!(afti::n40, "n40.toml");
+    fly!(afti::n60_lqr, "n60_lqr.toml");
+}
+
+mod precision {
+    pub mod weight_1e4 {
+        mpcgen_macros::mpc_solver!("fixtures/trust/precision/weight_1e4.toml");
+    }
+    pub mod weight_1e6 {
+        mpcgen_macros::mpc_solver!("fixtures/trust/precision/weight_1e6.toml");
+    }
+    pub mod weight_1e8 {
+        mpcgen_macros::mpc_solver!("fixtures/trust/precision/weight_1e8.toml");
+    }
+    #[allow(
+        deprecated,
+        reason = "mpcgen says it prestabilised the file; that is the point"
+    )]
+    pub mod weight_1e4_f32 {
+        mpcgen_macros::mpc_solver!("fixtures/trust/precision/weight_1e4_f32.toml");
+    }
+    #[allow(
+        deprecated,
+        reason = "mpcgen says it prestabilised the file; that is the point"
+    )]
+    pub mod scalar_n32 {
+        mpcgen_macros::mpc_solver!("fixtures/trust/precision/scalar_n32.toml");
+    }
+    #[allow(
+        deprecated,
+        reason = "mpcgen says it left the finish out; that is the point"
+    )]
+    pub mod scalar_n32_open {
+        mpcgen_macros::mpc_solver!("fixtures/trust/precision/scalar_n32_open.toml");
+    }
+    #[allow(
+        deprecated,
+        reason = "mpcgen says it prestabilised the file; that is the point"
+    )]
+    pub mod scalar_n17_f32 {
+        mpcgen_macros::mpc_solver!("fixtures/trust/precision/scalar_n17_f32.toml");
+    }
+}
+
+/// Solves the states in turn with one solver (warm started): per state whether it ended
+/// `Solved`, whether polished, and the plan, in f64.
+macro_rules! solve_in_turn {
+    ($m:path, $states:expr) => {{
+        use $m as m;
+        let mut s = m::Solver::new();
+        $states
+            .iter()
+            .map(|x0: &Vec<f64>| {
+                let x: [m::Real; m::NX] = core::array::from_fn(|i| x0[i] as m::Real);
+                let info = s.solve(&x).unwrap();
+                let plan: Vec<f64> = s
+                    .inputs()
+                    .as_flattened()
+                    .iter()
+                    .map(|&u| f64::from(u))
+                    .collect();
+                (info.status == m::Status::Solved, info.polished, plan)
+            })
+            .collect::<Vec<_>>()
+    }};
+}
+
+/// The two defects of the finish, as found. A sign test scaled by the largest multiplier let
+/// one large multiplier (the weighted state's bound, ~2e4) hide a wrong-signed one elsewhere:
+/// with `Q = [1e4, 1]`, `solve([1, 6])` then `solve([1, 1.61803001])` was polished with
+/// `u2_0 = -1.0`, the second input held at its lower bound with a multiplier of +1.3e-5, where
+/// the optimum is -0.999997535; 1.8e-4 off at `Q1 = 1e6` from `[1, 1.61774]`, 3.3e-2 at 1e8
+/// from `[1, 1.5639]`, and 0.37 in f32 at 1e4 from `[1, 1.0125]`. And the finish was kept
+/// where it could not be exact: `x+ = 1.5 x + u` at N = 32 (cond(H) 2.3e11) polished answers
+/// up to 1.9e-5 off, in f32 at N = 17 (1.2e6) 7e-3 off. Now every solve of the files with the
+/// finish ends `Solved` (each QP is feasible) and every polished first input is within the accuracy the
+/// generated docs state (`max(cond(H) eps, check)`, plus the reference's own `cond(H) eps` in
+/// f64); the open-loop N = 32 file has no finish, and its answers that end `Solved` are within
+/// the distance `Solved` promises.
+#[test]
+fn the_finish_is_as_exact_as_it_says_where_it_was_not() {
+    let integrators = |s: f64| {
+        vec![
+            vec![1.0, 6.0],
+            vec![1.0, s],
+            vec![1.0, 6.0],
+            vec![1.0, s + 0.01],
+        ]
+    };
+    let scalar: Vec<Vec<f64>> = [0.5, -1.2, 1.9, 0.1, -0.7]
+        .iter()
+        .map(|&x| vec![x])
+        .collect();
+    let runs = [
+        (
+            "weight_1e4.toml",
+            integrators(1.61803001),
+            solve_in_turn!(precision::weight_1e4, integrators(1.61803001)),
+        ),
+        (
+            "weight_1e6.toml",
+            integrators(1.61774),
+            solve_in_turn!(precision::weight_1e6, integrators(1.61774)),
+        ),
+        (
+            "weight_1e8.toml",
+            integrators(1.5639),
+            solve_in_turn!(precision::weight_1e8, integrators(1.5639)),
+        ),
+        (
+            "weight_1e4_f32.toml",
+            integrators(1.0125),
+            solve_in_turn!(precision::weight_1e4_f32, integrators(1.0125)),
+        ),
+        (
+            "scalar_n32.toml",
+            scalar.clone(),
+            solve_in_turn!(precision::scalar_n32, scalar),
+        ),
+        (
+            "scalar_n32_open.toml",
+            scalar.clone(),
+            solve_in_turn!(precision::scalar_n32_open, scalar),
+        ),
+        (
+            "scalar_n17_f32.toml",
+            scalar.clone(),
+            solve_in_turn!(precision::scalar_n17_f32, scalar),
+        ),
+    ];
+    let mut polished = 0;
+    for (file, states, outcomes) in runs {
+        let path = format!(
+            "{}/fixtures/trust/precision/{file}",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        let prepared = mpcgen::prepare(&std::fs::read_to_string(path).unwrap(), file).unwrap();
+        let p = &prepared.problem;
+        let check = if p.settings.scalar == mpcgen::validate::Scalar::F32 {
+            1e-4
+        } else {
+            1e-9
+        };
+        let stated = prepared.conditioning.accuracy.max(check)
+            + prepared.condensed.h_condition * f64::EPSILON;
+        let data = mpcgen_tests::sparse::Data::of(p);
+        for (x0, (solved, was_polished, plan)) in states.iter().zip(outcomes) {
+            let mpcgen_tests::sparse::Verdict::Feasible(exact) =
+                mpcgen_tests::exact_plan(p, &data, x0)
+            else {
+                panic!("{file} from {x0:?}: the reference has no plan");
+            };
+            // ADMM alone may run out of iterations there; then it must not say `Solved`.
+            let has_finish = prepared.conditioning.finish;
+            assert!(solved || !has_finish, "{file} from {x0:?}: not Solved");
+            if !solved {
+                eprintln!("{file} from {x0:?}: not Solved");
+            } else if was_polished {
+                polished += 1;
+                for j in 0..p.nu() {
+                    let e = (plan[j] - exact[j]).abs() / exact[j].abs().max(1.0);
+                    eprintln!(
+                        "{file} from {x0:?}: polished, input {j} off by {e:.1e} (stated {stated:.1e})"
+                    );
+                    assert!(e <= stated, "{file} from {x0:?}: input {j} off by {e:e}");
+                }
+            } else {
+                let distance = plan
+                    .iter()
+                    .zip(&exact)
+                    .map(|(a, b)| (a - b) * (a - b))
+                    .sum::<f64>()
+                    .sqrt();
+                let largest = plan.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+                let promised = p.settings.eps_abs.sqrt() * (1.0 + largest);
+                eprintln!(
+                    "{file} from {x0:?}: ADMM's, {distance:.1e} from the optimum (promised {promised:.1e})"
+                );
+                assert!(
+                    distance <= promised,
+                    "{file} from {x0:?}: {distance:e} from the optimum"
+                );
+            }
+        }
+    }
+    assert!(polished >= 20, "{polished}");
 }

@@ -145,9 +145,11 @@ pub(super) fn types(plan: &Plan) -> TokenStream {
         #[derive(Clone, Copy, Debug, PartialEq, Eq)]
         #[non_exhaustive]
         pub enum Status {
-            /// Both residuals are finite and met their tolerances, or the exact finish's answer
-            /// passed its check ([`Info::polished`]); the inputs are finite and within their
-            /// bounds.
+            /// The exact finish's answer passed its check ([`Info::polished`]), or ADMM's
+            /// residuals met their tolerances and its plan, checked from scratch in the
+            /// problem's own units, meets every bound `b` to `eps_abs + eps_rel |b|` and is
+            /// certified within `sqrt(eps_abs) (1 + max |u|)` of the optimum (the [`Solver`]
+            /// docs); the inputs are finite and within their bounds.
             Solved,
             /// `max_iter` iterations ran first; the last iterate is still available.
             MaxIterations,
@@ -180,6 +182,32 @@ pub(super) fn types(plan: &Plan) -> TokenStream {
             pub dual_residual: Real,
             #polished_doc
             pub polished: bool,
+            /// Whether the exact finish answered, and where it did not, why.
+            pub finish: Finish,
+        }
+
+        /// What became of the exact finish in a solve: whether it answered, and where it did
+        /// not, why the answer is ADMM's (or there is none).
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        #[non_exhaustive]
+        pub enum Finish {
+            /// It answered: the QP's exact solution, up to rounding ([`Info::polished`]).
+            Polished,
+            /// It was not generated: `polish = false` in the problem file, or cond(H) beyond
+            /// what it can be exact to in this scalar type (the [`Solver`] docs say which).
+            LeftOut,
+            /// [`Settings::polish`] is off.
+            Off,
+            /// No attempt was due: the solve ended first (infeasible, or not finite).
+            NotTried,
+            /// The active set it was given, or reached, has more rows than it has room for
+            /// (`solver.max_active`).
+            NoRoom,
+            /// Its repairs ran out before a set passed.
+            Budget,
+            /// No set passed its check: rows that cannot all hold, an active row off its bound,
+            /// or a number that is not finite.
+            Refused,
         }
 
         /// Why a solve was refused. The solver's state is left as it was.
@@ -325,7 +353,7 @@ pub(super) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) -> TokenS
                     }
                     let converged = self.converged(&last);
                     #polish
-                    if converged {
+                    if converged && self.certified(x0) {
                         status = Status::Solved;
                         break;
                     }
@@ -351,6 +379,7 @@ pub(super) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) -> TokenS
                     primal_residual: sqrt(last.primal),
                     dual_residual: sqrt(last.dual),
                     polished: polished && status == Status::Solved,
+                    finish,
                 })
             }
         }
@@ -382,9 +411,9 @@ pub(super) fn accessors(plan: &Plan) -> TokenStream {
                         lo = if from > lo { from } else { lo };
                         hi = if to < hi { to } else { hi };
                     }
-                    self.out[k][j] = clamp(v, lo, hi);
+                    out[k][j] = clamp(v, lo, hi);
                 }
-                before = self.out[k];
+                before = out[k];
             }
         }
     } else {
@@ -392,7 +421,7 @@ pub(super) fn accessors(plan: &Plan) -> TokenStream {
             for k in 0..HORIZON {
                 for j in 0..NU {
                     let v = if finite { plan[k][j] } else { #u_ref[j] };
-                    self.out[k][j] = clamp(v, #input_lo, #input_hi);
+                    out[k][j] = clamp(v, #input_lo, #input_hi);
                 }
             }
         }
@@ -461,16 +490,25 @@ pub(super) fn accessors(plan: &Plan) -> TokenStream {
 
             #penalty
 
-            /// Stores the inputs of the solution, projected on the input bounds: the iterate
-            /// meets them only up to the primal residual, and an actuator command should never
-            /// exceed its limit (the projection moves it by no more than that residual). A plan
-            /// with a NaN or an infinity is replaced by `u_ref`, so that no actuator is ever
-            /// handed one; then this returns false.
+            /// Stores the inputs of the solution, [`Solver::published`]; false when the plan
+            /// had a NaN or an infinity.
             fn publish(&mut self, x0: &[Real; NX]) -> bool {
+                let (out, finite) = self.published(x0);
+                self.out = out;
+                finite
+            }
+
+            /// The inputs of the current iterate's plan as the actuator gets them: projected on
+            /// the input bounds, as the iterate meets them only up to the primal residual and
+            /// an actuator command should never exceed its limit (the projection moves it by
+            /// no more than that residual). A plan with a NaN or an infinity is replaced by
+            /// `u_ref`, so that no actuator is ever handed one, and `false` says so.
+            fn published(&self, x0: &[Real; NX]) -> ([[Real; NU]; HORIZON], bool) {
                 let plan = self.planned_inputs(x0);
                 let finite = plan.as_flattened().iter().all(|v| v.is_finite());
+                let mut out = [[0.0; NU]; HORIZON];
                 #publish_loop
-                finite
+                (out, finite)
             }
         }
     }

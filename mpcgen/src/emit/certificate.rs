@@ -3,8 +3,8 @@
 //! such `dy` proves infeasibility, however it was found.
 //!
 //! Two tests: Banjac et al.'s (the one OSQP uses), and, when every input is bounded, a sharper
-//! one that asks nothing of `C'dy`: the state rows of `dy` weigh the state bounds against the
-//! least the input box can do from x0.
+//! one that asks nothing of `C'dy`: the state, output and rate rows of `dy` weigh their bounds,
+//! in their own units, against the least the input box can do from x0.
 
 use proc_macro2::TokenStream;
 use quote::quote;
@@ -91,6 +91,21 @@ fn box_certificate(plan: &Plan) -> TokenStream {
             support += support_of(d, #lo, #hi);
         }
     });
+    // An output row weighs `E x_k` against its bounds; `E'` of its step joins the adjoint.
+    if plan.outputs.is_some() {
+        rows.extend(quote! {
+            let mut w = [0.0; NE];
+            for r in 0..NE {
+                let row = OUTPUT_BASE + k * NE + r;
+                w[r] = dy[row];
+                support += support_of(w[r], LO_INIT[row], HI_INIT[row]);
+            }
+            let back = et_mul(&w);
+            for i in 0..NX {
+                lam[i] += back[i];
+            }
+        });
+    }
     // The affine term's share of the free response: `lam` here is the adjoint state of the
     // stage, and the sum over the stages of `lam' c` is `(Psi' dy_x)' c`.
     if plan.affine {
@@ -103,18 +118,36 @@ fn box_certificate(plan: &Plan) -> TokenStream {
     let super::data::Access {
         input_lo, input_hi, ..
     } = super::data::Access::of(plan);
-    let least = quote! {
-        least += if g[j] > 0.0 { g[j] * #input_lo } else { g[j] * #input_hi };
+    // A rate row weighs `u_k - u_(k-1)` against its bounds: its step adds to the weight of
+    // input k and takes from that of input k - 1, and `u_(-1)` is a constant.
+    let least = if plan.rate_rows {
+        quote! {
+            let row = RATE_BASE + k * NU + j;
+            let d = dy[row];
+            support += support_of(d, LO_INIT[row], HI_INIT[row]);
+            let next = if k + 1 < HORIZON { dy[row + NU] } else { 0.0 };
+            let weight = g[j] + d - next;
+            if k == 0 {
+                least -= d * self.u_prev[j];
+            }
+            least += if weight > 0.0 { weight * #input_lo } else { weight * #input_hi };
+        }
+    } else {
+        quote! {
+            least += if g[j] > 0.0 { g[j] * #input_lo } else { g[j] * #input_hi };
+        }
     };
     let pass = super::products::adjoint_pass(plan, &rows, &least);
     quote! {
-        /// The certificate for bounded inputs: a feasible plan keeps the states within their
-        /// bounds, so `dy_x' X <= x_max' max(dy_x, 0) + x_min' min(dy_x, 0)` for the state rows
-        /// `dy_x` of `dy`. With `X = Phi x0 + Gamma U` (open loop, the same states whatever
-        /// the decision variable), the left side is at least `(Phi' dy_x)' x0 + min over the
-        /// input box of (Gamma' dy_x)' U`; if even that exceeds the right side (by `eps`), no
-        /// plan in the box is feasible. Unlike Banjac's test it asks nothing of `C' dy`, so it
-        /// holds as soon as `dy` points at the bounds that conflict.
+        /// The certificate for bounded inputs: a feasible plan keeps its states, outputs and
+        /// rates within their bounds, so `dy_r' R <= r_max' max(dy_r, 0) + r_min' min(dy_r, 0)`
+        /// for those rows `R` of the plan and their steps `dy_r`, bounds in their own units.
+        /// With `X = Phi x0 + Gamma U` (open loop, the same states whatever the decision
+        /// variable), the left side is at least its part from x0 (and `u_(-1)`) plus the
+        /// least the input box can make of the rest, one adjoint pass; if even that exceeds
+        /// the right side (by `eps`), no plan in the box is feasible. Unlike Banjac's test it
+        /// asks nothing of `C' dy`, so it holds as soon as `dy` points at the bounds that
+        /// conflict.
         fn infeasible_in_box(&self, x0: &[Real; NX], dy: &[Real; NC], eps: Real) -> bool {
             let mut lam = [0.0; NX];
             let (mut least, mut support) = (0.0, 0.0);

@@ -40,6 +40,20 @@ pub(super) fn sizes(plan: &Plan, costs: &Costs) -> TokenStream {
             const OUTPUT_BASE: usize = #base;
         }
     });
+    // The soft weights' tables name the output rows whether or not there are any.
+    let soft_outputs = plan.soft.as_ref().map(|s| {
+        let ne = int(s.outputs.len());
+        let base = match plan.outputs {
+            Some(_) => quote!(OUTPUT_BASE),
+            None => quote!(NC),
+        };
+        quote! {
+            /// Output rows per stage in the soft weights' tables, after the kept states'.
+            const SOFT_NE: usize = #ne;
+            /// The first row the soft weights' output entries belong to.
+            const SOFT_OUTPUT_BASE: usize = #base;
+        }
+    });
     let sqrt_nc = lits.real((qp.n_rows() as f64).sqrt());
     let sqrt_nv = lits.real((qp.n_vars as f64).sqrt());
     let real_doc = format!(" The scalar type of this solver ({}).", plan.real);
@@ -72,6 +86,7 @@ pub(super) fn sizes(plan: &Plan, costs: &Costs) -> TokenStream {
         #sigma
         #rate_base
         #outputs
+        #soft_outputs
         /// `sqrt(NC)`: the absolute part of the primal tolerance scales with it.
         const SQRT_NC: Real = #sqrt_nc;
         /// `sqrt(NV)`: the absolute part of the dual tolerance scales with it.

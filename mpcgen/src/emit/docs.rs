@@ -6,40 +6,77 @@ use super::plan::{Kkt, Plan};
 use crate::Prepared;
 use crate::validate::{Feedback, Scalar, Terminal, count};
 
-/// A warning when the solver's scalar type cannot resolve the condensed QP, else `None`.
-///
-/// Rounding in the KKT solves is about cond(H) times the scalar's epsilon, relative; beyond the
-/// tolerances the iteration cannot resolve the QP, and some solves stop at `max_iter` with
-/// inaccurate inputs (BENCHMARKS.md, "f32 and cond(H)"). In f32 that happens above 1/eps
-/// (8.4e6); in f64 above `min(eps_abs, eps_rel) / eps`. Diagonal scaling does not cure this H;
-/// prestabilised condensing (`feedback = "lqr"`) does, where A is unstable.
-pub fn precision_warning(p: &Prepared) -> Option<String> {
-    let cond = p.condensed.h_condition;
-    let s = &p.problem.settings;
-    let (name, limit) = (
-        match s.scalar {
-            Scalar::F32 => "f32",
-            Scalar::F64 => "f64",
-        },
-        s.precision_limit(),
+/// What a user should know before trusting this solver, one sentence each (none for a
+/// well-conditioned problem): that `feedback = "lqr"` was applied for them, that the exact
+/// finish is left out, that cond(H) costs digits the tolerances ask for, or that the eigenbasis
+/// loses digits. `mpcgen check`, the generated docs, `mpc_solver!` (as compile-time warnings),
+/// `mpcgen emit` and `Builder` all say them.
+pub fn warnings(p: &Prepared) -> Vec<String> {
+    let (cond, s, k) = (
+        p.condensed.h_condition,
+        &p.problem.settings,
+        &p.conditioning,
     );
+    let name = match s.scalar {
+        Scalar::F32 => "f32",
+        Scalar::F64 => "f64",
+    };
+    let finish = crate::conditioning::finish_accuracy(s.scalar);
+    let mut out = Vec::new();
+    if let Some(cure) = k.cured_from {
+        let from = cure.condition;
+        let why = if from * crate::conditioning::epsilon(s.scalar) > finish {
+            format!(
+                "is beyond what the exact finish resolves in {name} (cond(H) eps at most \
+                 {finish:.0e})"
+            )
+        } else {
+            format!(
+                "grows with the powers of model.A, which is open-loop unstable (spectral radius \
+                 {:.4})",
+                cure.radius
+            )
+        };
+        out.push(format!(
+            "solver.feedback = \"lqr\" was applied: the open-loop QP's cond(H) = {from:.3e} \
+             {why}; prestabilised it is {cond:.3e}, with the same minimiser (write \
+             solver.feedback = \"none\" to keep the open-loop QP)"
+        ));
+    }
     let cure = match s.feedback {
-        Feedback::None => "set solver.feedback = \"lqr\" (prestabilised condensing)",
-        Feedback::Lqr if s.scalar == Scalar::F32 => "prefer scalar = \"f64\" or a shorter horizon",
-        Feedback::Lqr => "use a shorter horizon or better scaled weights",
+        Feedback::None => {
+            "solver.feedback = \"lqr\" (prestabilised condensing) or a shorter horizon"
+        }
+        Feedback::Lqr if s.scalar == Scalar::F32 => "scalar = \"f64\" or a shorter horizon",
+        Feedback::Lqr => "a shorter horizon or better scaled weights",
     };
-    let finish = if s.polish {
-        " (the exact finish is left out: its answer would be exact only for H rounded to the \
-         scalar type)"
-    } else {
-        ""
-    };
-    let beyond = (cond > limit).then(|| {
-        format!(
-            "cond(H) = {cond:.3e} is beyond what {name} resolves (limit {limit:.1e}): some solves \
-             may stop at max_iter with inaccurate inputs{finish}; {cure}"
-        )
-    });
+    if s.polish && !k.finish {
+        out.push(format!(
+            "the exact finish is left out: with cond(H) = {cond:.3e} its answers would be exact \
+             only to about {:.0e} in {name} (cond(H) eps), not {finish:.0e}; every answer is \
+             ADMM's; {cure} brings the finish back",
+            k.accuracy
+        ));
+    }
+    if k.accuracy > crate::conditioning::REFUSAL_ACCURACY {
+        out.push(format!(
+            "generated only because solver.allow_ill_conditioned = true: in {name} this QP is \
+             resolved only to about {:.0e} (cond(H) eps), past the {:.0e} at which mpcgen \
+             refuses it; `Solved` still means the plan meets its bounds within the tolerances, \
+             checked in the problem's own units, but its distance to the optimum is that of H \
+             rounded to {name}",
+            k.accuracy,
+            crate::conditioning::REFUSAL_ACCURACY
+        ));
+    }
+    if k.costs_digits(s) {
+        out.push(format!(
+            "cond(H) = {cond:.3e} costs digits the tolerances ask for: in {name} this QP's answer \
+             is resolved only to about {:.0e} (cond(H) eps), coarser than eps_abs = {:e} or \
+             eps_rel = {:e}; some solves may end at max_iter; {cure}",
+            k.accuracy, s.eps_abs, s.eps_rel
+        ));
+    }
     // The basis's residuals are forward errors, about eps cond(H): past the warning level the
     // KKT solves, and the finish with them, lose digits the tolerances may need.
     let basis = p
@@ -47,18 +84,14 @@ pub fn precision_warning(p: &Prepared) -> Option<String> {
         .basis
         .as_ref()
         .map(|b| b.identity_residual.max(b.diagonal_residual))
-        .filter(|&r| r > crate::ladder::WARN_BASIS_RESIDUAL)
-        .map(|r| {
-            format!(
-                "the eigenbasis reproduces V'(2H)V = I and V'C'CV = D only to {r:.1e} (cond(H) = \
-                 {cond:.3e}): its solves lose digits; kkt = \"ladder\" or feedback = \"lqr\" \
-                 keeps them"
-            )
-        });
-    match (beyond, basis) {
-        (Some(a), Some(b)) => Some(format!("{a}; {b}")),
-        (a, b) => a.or(b),
+        .filter(|&r| r > crate::ladder::WARN_BASIS_RESIDUAL);
+    if let Some(r) = basis {
+        out.push(format!(
+            "the eigenbasis reproduces V'(2H)V = I and V'C'CV = D only to {r:.1e} (cond(H) = \
+             {cond:.3e}): its solves lose digits; kkt = \"ladder\" or feedback = \"lqr\" keeps them"
+        ));
     }
+    out
 }
 
 /// The `Solver` docs.
@@ -71,8 +104,13 @@ pub(super) fn solver_doc(plan: &Plan, p: &Prepared, costs: &Costs) -> proc_macro
         problem(plan),
     ];
     text.extend(extensions(plan));
-    text.extend([formulation(plan), method(plan), memory(plan, costs)]);
-    if let Some(w) = precision_warning(p) {
+    text.extend([
+        formulation(plan),
+        promise(plan, p),
+        method(plan),
+        memory(plan, costs),
+    ]);
+    for w in warnings(p) {
         text.push(format!("Precision: {w}."));
     }
     super::literal::attrs(&text.join("\n\n"))
@@ -172,13 +210,16 @@ fn extensions(plan: &Plan) -> Vec<String> {
         out.push(format!("Run-time data: {}.", data.join("; ")));
     }
     if let Some(soft) = &plan.soft {
-        let states: Vec<String> = plan
+        let mut states: Vec<String> = plan
             .condensed
             .kept_states
             .iter()
             .zip(&soft.weights)
             .filter_map(|(i, w)| w.map(|(w1, w2)| format!("state {i}: w1 = {w1}, w2 = {w2}")))
             .collect();
+        states.extend(soft.outputs.iter().enumerate().filter_map(|(r, w)| {
+            w.map(|(w1, w2)| format!("output row {r} of E: w1 = {w1}, w2 = {w2}"))
+        }));
         let finish = if plan.exact.is_some() {
             " The exact finish takes a soft row either at its bound (its multiplier within \
              w1) or beyond it, where the multiplier is the penalty's slope `w1 + 2 w2 e`."
@@ -186,7 +227,7 @@ fn extensions(plan: &Plan) -> Vec<String> {
             ""
         };
         out.push(format!(
-            "Soft state bounds ({}): a violation `e` of the bounds costs `w1 |e| + w2 e^2` at \
+            "Soft bounds ({}): a violation `e` of the bounds costs `w1 |e| + w2 e^2` at \
              every stage instead of being forbidden, so these rows never make a QP infeasible \
              and take no part in the infeasibility certificates. No variable is added: the z \
              step of such a row is the minimiser of the penalty plus `rho/2 (z - v)^2`. With \
@@ -217,6 +258,35 @@ fn formulation(plan: &Plan) -> String {
          `z = clamp(C U + y / rho, lo, hi)`; `y += rho (C U - z)`. It stops when \
          `||C U - z|| <= sqrt(NC) eps_abs + eps_rel max(||C U||, ||z||)` and \
          `||rho C'(z - z_prev)|| <= sqrt(NV) eps_abs + eps_rel ||C' y||`."
+    )
+}
+
+/// What `Status::Solved` promises for this solver, in the problem's own units.
+fn promise(plan: &Plan, p: &Prepared) -> String {
+    let s = &plan.problem.settings;
+    let finish = if plan.exact.is_some() {
+        let tol = super::polish::tolerance(s.scalar);
+        format!(
+            "the exact finish answered (`Info::finish` is `Polished`): the QP's minimiser for \
+             this `H` to about max(cond(H) eps, {tol:e}) = {:.0e}, relative (measured within \
+             0.3 of cond(H) eps), every row within its bound to {tol:e} relative; or ",
+            p.conditioning.accuracy.max(tol),
+        )
+    } else {
+        String::new()
+    };
+    format!(
+        "What `Solved` promises: {finish}ADMM's answer met the test above and, checked from \
+         scratch in the problem's own units, (1) every bound `b` of the published plan holds to \
+         `eps_abs + eps_rel |b|` ({:e} + {:e} |b| at the file's tolerances): its states, outputs \
+         and rates simulated from `x0` by the model, its inputs within their bounds by \
+         projection, soft bounds apart; and (2) a duality-gap bound on the distance of its \
+         inputs to the optimum, `||U - U*||_2`, is at most `sqrt(eps_abs) (1 + max |u_k|)` \
+         ({:.0e} (1 + max |u_k|)). Where ADMM's test passes and these do not, it iterates on. \
+         Anything else ends `MaxIterations`, `PrimalInfeasible` or `NonFinite`.",
+        s.eps_abs,
+        s.eps_rel,
+        s.eps_abs.sqrt()
     )
 }
 

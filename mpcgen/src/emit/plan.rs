@@ -44,7 +44,8 @@ pub(super) struct Plan<'a> {
     pub relaxation: Option<f64>,
     /// Whether rho adapts (moves along the ladder, or continuously).
     pub adaptive: bool,
-    /// Whether every input is bounded and some state is: then the box certificate applies.
+    /// Whether every input is bounded and some row is not an input's (a state, output or rate
+    /// row): then the box certificate applies.
     pub boxed: bool,
     /// Whether the terminal weight is the stage weight, so one product serves both.
     pub terminal_is_stage: bool,
@@ -63,12 +64,26 @@ pub(super) struct Plan<'a> {
     /// Whether the dynamics have an affine term `c` (the file's `model.c`): the solver keeps
     /// one, which `set_affine_term` changes.
     pub affine: bool,
+    /// A lower bound on the smallest eigenvalue of `2H` of the QP in the inputs
+    /// ([`crate::Conditioning::strong_convexity`]).
+    pub strong_convexity: f64,
 }
 
 impl<'a> Plan<'a> {
     /// Decides everything for `p`.
     pub fn new(p: &'a Prepared) -> Self {
         let (problem, condensed) = (&p.problem, &p.condensed);
+        let ne = problem.outputs.as_ref().map_or(0, |(e, _, _)| e.nrows());
+        let soft = (!problem.soft.is_empty() || !problem.output_soft.is_empty()).then(|| Soft {
+            weights: condensed
+                .kept_states
+                .iter()
+                .map(|&i| problem.soft.get(i).copied().flatten())
+                .collect(),
+            outputs: (0..ne)
+                .map(|r| problem.output_soft.get(r).copied().flatten())
+                .collect(),
+        });
         let s = &problem.settings;
         let inputs_bounded = problem
             .u_min
@@ -94,26 +109,21 @@ impl<'a> Plan<'a> {
             gain: problem.gain.as_ref(),
             relaxation: (s.alpha != 1.0).then_some(s.alpha),
             adaptive: s.method == Method::Adaptive,
-            boxed: condensed.state_rows() > 0 && inputs_bounded,
+            boxed: condensed.n_rows() > condensed.n_vars && inputs_bounded,
             terminal_is_stage: problem.p == problem.q,
             kept: Kept {
                 states: condensed.kept_states.clone(),
             },
             exact: p.ladder.exact.as_ref().map(|f| {
-                let soft = problem.horizon * problem.soft.iter().flatten().count();
+                let soft = soft.as_ref().map_or(0, |s| s.rows(problem.horizon));
                 Exact::new(f, condensed.n_vars, soft, s.max_active as usize)
             }),
             affine: problem.c.is_some(),
+            strong_convexity: p.conditioning.strong_convexity,
             rate_rows: condensed.rate_rows > 0,
             rate_cost: problem.r_delta.is_some(),
             outputs: problem.outputs.as_ref().map(|(e, _, _)| e),
-            soft: (!problem.soft.is_empty()).then(|| Soft {
-                weights: condensed
-                    .kept_states
-                    .iter()
-                    .map(|&i| problem.soft[i])
-                    .collect(),
-            }),
+            soft,
         }
     }
 
@@ -187,18 +197,28 @@ impl Kept {
     }
 }
 
-/// The penalty weights of the kept states' rows, in the order of [`Kept`].
+/// The penalty weights of the kept states' rows, in the order of [`Kept`], and of the output
+/// rows.
 pub(super) struct Soft {
     /// Per kept state `(w1, w2)` if its bounds are soft, `None` if hard.
     pub weights: Vec<Option<(f64, f64)>>,
+    /// Per row of `E`, the same (empty without output rows).
+    pub outputs: Vec<Option<(f64, f64)>>,
 }
 
 impl Soft {
-    /// `SOFT_L1` and `SOFT_L2` per kept state: `w1` (infinite for a hard bound) and `2 w2`.
+    /// `SOFT_L1` and `SOFT_L2` per kept state, then per output row: `w1` (infinite for a hard
+    /// bound) and `2 w2`.
     pub fn tables(&self) -> (Vec<f64>, Vec<f64>) {
         self.weights
             .iter()
+            .chain(&self.outputs)
             .map(|w| w.map_or((f64::INFINITY, 0.0), |(w1, w2)| (w1, 2.0 * w2)))
             .unzip()
+    }
+
+    /// Soft rows over the horizon.
+    pub fn rows(&self, horizon: usize) -> usize {
+        horizon * self.weights.iter().chain(&self.outputs).flatten().count()
     }
 }

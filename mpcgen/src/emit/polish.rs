@@ -128,19 +128,30 @@ pub(super) fn numbers(plan: &Plan) -> usize {
 /// runs (on the quadcopter the cold medians fell from 2.5-31 µs to those of warm solves).
 pub(super) fn calls(plan: &Plan) -> (TokenStream, TokenStream) {
     if plan.exact.is_none() {
-        return (quote!(let polished = false;), quote!());
+        return (
+            quote! {
+                let polished = false;
+                let finish = Finish::LeftOut;
+            },
+            quote!(),
+        );
     }
     // Not a let chain: the generated code must build in crates of any edition.
     let attempt = |guess: TokenStream, now: TokenStream, then: TokenStream| {
         quote! {
             let (print, set) = self.#guess();
-            let attempt = polishing.due(print, #now);
-            if let Some(primal) = set.filter(|_| attempt).and_then(|s| self.polish(s)) {
-                last.primal = primal;
-                last.dual = 0.0;
-                polished = true;
-                status = Status::Solved;
-                #then
+            if polishing.due(print, #now) {
+                match set.ok_or(Finish::NoRoom).and_then(|s| self.polish(s)) {
+                    Ok(primal) => {
+                        last.primal = primal;
+                        last.dual = 0.0;
+                        polished = true;
+                        finish = Finish::Polished;
+                        status = Status::Solved;
+                        #then
+                    }
+                    Err(why) => finish = why,
+                }
             }
         }
     };
@@ -155,6 +166,7 @@ pub(super) fn calls(plan: &Plan) -> (TokenStream, TokenStream) {
     (
         quote! {
             let mut polished = false;
+            let mut finish = if self.settings.polish { Finish::NotTried } else { Finish::Off };
             let mut polishing = Polishing::START;
             if self.settings.polish {
                 #first
@@ -236,7 +248,7 @@ fn soft_finish(plan: &Plan) -> SoftFinish {
         unswitch: quote!(switch = false;),
         over: quote! {
             let over = -wrong - soft_weights(set.rows[a]).0;
-            if over > worst_sign {
+            if over > floor[a] && over > worst_sign {
                 (worst_sign, leaving, switch) = (over, a, true);
             }
         },
@@ -247,7 +259,7 @@ fn soft_finish(plan: &Plan) -> SoftFinish {
                     let (Some(&c), Some(&lo), Some(&hi)) =
                         (cu.get(row), self.lo.get(row), self.hi.get(row))
                     else {
-                        return None;
+                        return Err(Finish::Refused);
                     };
                     let within = (if set.upper[a] { hi - c } else { c - lo }) - POLISH_TOL * (1.0 + abs(c));
                     if within > worst_row {
@@ -274,7 +286,7 @@ fn soft_finish(plan: &Plan) -> SoftFinish {
         },
         over_path: quote! {
             let w1 = soft_weights(set.rows[a]).0;
-            if to > w1 + floor {
+            if to > w1 + floor[a] {
                 let t = if from < w1 { (w1 - from) / (to - from) } else { 0.0 };
                 if t < step {
                     (step, blocking, switch) = (t, a, true);
@@ -445,8 +457,11 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
         &join_switch,
         quote! {
             let upper = cu.get(joining).zip(self.hi.get(joining)).is_some_and(|(c, h)| c > h);
-            if set.contains(joining) || !set.push(joining, upper) {
-                return None;
+            if set.contains(joining) {
+                return Err(Finish::Refused);
+            }
+            if !set.push(joining, upper) {
+                return Err(Finish::NoRoom);
             }
             path = Some(lambda);
         },
@@ -477,8 +492,9 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
         None => ("V'C_A'", "V'q", "-V"),
     };
     let solve_doc = super::literal::attrs(&format!(
-        "The equality-constrained QP on the rows of `set`: `(U, lambda)`, or `Err(a)` when \
-         its row `a` depends on the rows before it. With `M_A = {m_a}` and `w = {w_is}`, the multipliers solve \
+        "The equality-constrained QP on the rows of `set`: `(U, lambda)` and each \
+         multiplier's sign floor ([`sign_floors`]), or `Err(a)` when its row `a` depends on the \
+         rows before it. With `M_A = {m_a}` and `w = {w_is}`, the multipliers solve \
          `(M_A' M_A) lambda = -b_A - M_A' w` and `U = {back_is} (w + M_A lambda)`."
     ));
     // The answer without active rows from the dense inverse, where the ladder stage kept it.
@@ -490,7 +506,7 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
                 for v in u.as_flattened_mut() {
                     *v = -*v;
                 }
-                return Ok((u, [0.0; MAX_ACTIVE]));
+                return Ok((u, [0.0; MAX_ACTIVE], [0.0; MAX_ACTIVE]));
             }
         },
         _ => quote!(),
@@ -513,6 +529,10 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
 
         /// Repairs of a guess the finish tries before it gives up (see [`Solver::polish`]).
         const POLISH_REPAIRS: usize = #repairs;
+
+        /// The answer of the equality-constrained QP on a set of rows: the inputs `U`, the
+        /// multipliers and their sign floors (see [`Solver::solve_on`]).
+        type Answer = ([[Real; NU]; HORIZON], [Real; MAX_ACTIVE], [Real; MAX_ACTIVE]);
 
         /// What the exact finish remembers within one solve.
         #[derive(Clone, Copy, Debug)]
@@ -579,27 +599,28 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
             /// method (Goldfarb and Idnani's), the row furthest outside its bounds joins, and
             /// on the way to its bound the first multiplier to reach its limit stops the step
             /// and its row leaves ([`partial_step`], [`Solver::make_room`]), so the multipliers
-            /// keep their signs and the set does not cycle. `None`, changing nothing, when no
-            /// set passes or one would have more than [`MAX_ACTIVE`] rows. Stationarity
+            /// keep their signs and the set does not cycle. Changing nothing, why not when no
+            /// set passes ([`Finish::Refused`]), one would have more than [`MAX_ACTIVE`] rows
+            /// ([`Finish::NoRoom`]) or the repairs run out ([`Finish::Budget`]). Stationarity
             /// `2H U + q + C'y = 0` holds by construction.
-            fn polish(&mut self, mut set: Active) -> Option<Real> {
+            fn polish(&mut self, mut set: Active) -> Result<Real, Finish> {
                 #beyond_init
                 // While a row joins: the multipliers at the point reached on the way from the
                 // answer without it (all of the right sign) to the answer with it.
                 let mut path: Option<[Real; MAX_ACTIVE]> = None;
                 for _ in 0..=POLISH_REPAIRS {
-                    let (u, lambda) = match self.solve_on(&set #beyond_arg) {
+                    let (u, lambda, floor) = match self.solve_on(&set #beyond_arg) {
                         Ok(answer) => answer,
                         Err(dependent) => {
-                            (set, path) = self.make_room(set, dependent, path.take() #beyond_mut_arg)?;
+                            (set, path) = self
+                                .make_room(set, dependent, path.take() #beyond_mut_arg)
+                                .ok_or(Finish::Refused)?;
                             continue;
                         }
                     };
                     let k = set.len();
-                    // Multipliers of the wrong sign by less than this count as zero.
-                    let floor = POLISH_TOL * (1.0 + max_abs(lambda.iter().take(k)));
                     if let Some(mu) = path.take() {
-                        path = partial_step(&mut set, &mu, &lambda, floor #beyond_mut_arg);
+                        path = partial_step(&mut set, &mu, &lambda, &floor #beyond_mut_arg);
                         if path.is_some() {
                             continue;
                         }
@@ -608,12 +629,12 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
                     c_mul(&u, &mut cu);
                     // One change per repair: the multiplier most of the wrong sign leaves, else
                     // the row most outside its bounds joins.
-                    let (mut worst_sign, mut leaving) = (floor, k);
+                    let (mut worst_sign, mut leaving) = (0.0, k);
                     #switch_init
                     for a in 0..k {
                         #skip_a
                         let wrong = if set.upper[a] { -lambda[a] } else { lambda[a] };
-                        if wrong > worst_sign {
+                        if wrong > floor[a] && wrong > worst_sign {
                             (worst_sign, leaving) = (wrong, a);
                             #unswitch
                         }
@@ -626,11 +647,11 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
                         let (Some(&c), Some(&lo), Some(&hi)) =
                             (cu.get(row), self.lo.get(row), self.hi.get(row))
                         else {
-                            return None;
+                            return Err(Finish::Refused);
                         };
                         let at = if set.upper[a] { hi } else { lo };
                         if !(abs(c - at) <= POLISH_TOL * (1.0 + abs(c))) {
-                            return None;
+                            return Err(Finish::Refused);
                         }
                     }
                     let (mut primal, mut worst_row, mut joining) = (0.0, 0.0, NC);
@@ -639,7 +660,7 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
                         z[i] = #z_row;
                         let r = cu[i] - z[i];
                         if r.is_nan() {
-                            return None;
+                            return Err(Finish::Refused);
                         }
                         primal += r * r;
                         let excess = abs(r) - POLISH_TOL * (1.0 + abs(cu[i]));
@@ -663,10 +684,10 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
                         self.u = u;
                         self.cu = cu;
                         self.y = y;
-                        return Some(primal);
+                        return Ok(primal);
                     }
                 }
-                None
+                Err(Finish::Budget)
             }
 
             /// Room for row `j` of `set`, which depends on the rows before it (so the small
@@ -712,7 +733,7 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
             }
 
             #solve_doc
-            fn solve_on(&mut self, set: &Active #beyond_param) -> Result<([[Real; NU]; HORIZON], [Real; MAX_ACTIVE]), usize> {
+            fn solve_on(&mut self, set: &Active #beyond_param) -> Result<Answer, usize> {
                 let k = set.len();
                 for a in 0..k {
                     let row = set.rows[a];
@@ -735,17 +756,27 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
                 #half
                 #fold
                 let mut lambda = [0.0; MAX_ACTIVE];
+                // Row a of the small system in its own scale: the size of its right-hand side's
+                // terms, and its diagonal. The upper triangle keeps `M_A' M_A`, which the
+                // in-place factor does not touch.
+                let (mut size, mut diagonal) = ([0.0; MAX_ACTIVE], [0.0; MAX_ACTIVE]);
                 for a in 0..k {
                     let ma = self.columns[a].as_flattened();
                     for c in 0..=a {
-                        self.gram[a][c] = dot(ma, self.columns[c].as_flattened());
+                        let s = dot(ma, self.columns[c].as_flattened());
+                        self.gram[a][c] = s;
+                        self.gram[c][a] = s;
                     }
                     let row = set.rows[a];
                     let at = if set.upper[a] { self.hi.get(row) } else { self.lo.get(row) };
-                    lambda[a] = -at.copied().unwrap_or(0.0) - dot(ma, w.as_flattened());
+                    let b = at.copied().unwrap_or(0.0);
+                    lambda[a] = -b - dot(ma, w.as_flattened());
+                    size[a] = abs(b) + abs_dot(ma, w.as_flattened());
+                    diagonal[a] = self.gram[a][a];
                 }
                 #compliance
                 solve_gram(&mut self.gram, &mut lambda, k)?;
+                let floor = sign_floors(&self.gram, &lambda, &size, &diagonal, k);
                 for a in 0..k {
                     let ma = self.columns[a].as_flattened();
                     for (t, m) in w.as_flattened_mut().iter_mut().zip(ma) {
@@ -758,8 +789,31 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
                     *v = -*t;
                 }
                 #total
-                Ok((u, lambda))
+                Ok((u, lambda, floor))
             }
+        }
+
+        /// How far each multiplier of the small system's answer may be of the wrong sign and
+        /// still count as zero: [`POLISH_TOL`] times the size of the terms of its own row (its
+        /// right-hand side's, `size`, and its products `S_ac lambda_c`, from the copy of `S` in
+        /// the upper triangle of `gram`), over its diagonal. Per row, because a floor scaled by
+        /// the largest multiplier let a wrong-signed one pass on a row that hardly couples to it
+        /// (a weight of 1e4 on one state hid a multiplier of 1.3e-5 of the wrong sign on an
+        /// input of another, whose answer was then 2.5e-6 off).
+        fn sign_floors(gram: &[[Real; MAX_ACTIVE]; MAX_ACTIVE], lambda: &[Real; MAX_ACTIVE], size: &[Real; MAX_ACTIVE], diagonal: &[Real; MAX_ACTIVE], k: usize) -> [Real; MAX_ACTIVE] {
+            let mut floor = [0.0; MAX_ACTIVE];
+            let k = if k < MAX_ACTIVE { k } else { MAX_ACTIVE };
+            for a in 0..k {
+                let mut terms = size[a] + abs(diagonal[a] * lambda[a]);
+                for c in 0..k {
+                    if c != a {
+                        let s = if c > a { gram[a][c] } else { gram[c][a] };
+                        terms += abs(s * lambda[c]);
+                    }
+                }
+                floor[a] = POLISH_TOL * terms / diagonal[a];
+            }
+            floor
         }
 
         /// The step of a joining row (the last of `set`) from the multipliers `mu`, all of
@@ -767,8 +821,8 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
         /// multiplier to reach its limit on the way (zero, or a soft row's `w1`) stops it
         /// there, its row leaves the set (or goes beyond its bound), and the multipliers at
         /// that point are returned to go on from. `None` when nothing stops it: `lambda`
-        /// holds. A multiplier of the wrong sign by less than `floor` counts as zero.
-        fn partial_step(set: &mut Active, mu: &[Real; MAX_ACTIVE], lambda: &[Real; MAX_ACTIVE], floor: Real #beyond_mut_param) -> Option<[Real; MAX_ACTIVE]> {
+        /// holds. A multiplier of the wrong sign by less than its `floor` counts as zero.
+        fn partial_step(set: &mut Active, mu: &[Real; MAX_ACTIVE], lambda: &[Real; MAX_ACTIVE], floor: &[Real; MAX_ACTIVE] #beyond_mut_param) -> Option<[Real; MAX_ACTIVE]> {
             let k = set.len();
             let (mut step, mut blocking): (Real, usize) = (1.0, k);
             #switch_init
@@ -776,7 +830,7 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
                 #skip_a
                 let side = if set.upper[a] { 1.0 } else { -1.0 };
                 let (from, to) = (side * mu[a], side * lambda[a]);
-                if to < -floor {
+                if to < -floor[a] {
                     let t = if from > 0.0 { from / (from - to) } else { 0.0 };
                     if t < step {
                         (step, blocking) = (t, a);

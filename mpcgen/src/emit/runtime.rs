@@ -70,8 +70,11 @@ mod tests {
         const NV: usize = 2;
         const NS: usize = 2;
         const HORIZON: usize = 2;
-        const SOFT_L1: [Real; NS] = [Real::INFINITY, 1.0];
-        const SOFT_L2: [Real; NS] = [0.0, 4.0];
+        const NC: usize = NV + HORIZON * NS + HORIZON * SOFT_NE;
+        const SOFT_NE: usize = 1;
+        const SOFT_OUTPUT_BASE: usize = NV + HORIZON * NS;
+        const SOFT_L1: [Real; NS + SOFT_NE] = [Real::INFINITY, 1.0, 3.0];
+        const SOFT_L2: [Real; NS + SOFT_NE] = [0.0, 4.0, 0.5];
         include!("runtime/soft.rs");
         pub fn step(v: Real, lo: Real, hi: Real, w1: Real, w2x2: Real, rho: Real) -> Real {
             soft_clamp(v, lo, hi, w1, w2x2, rho)
@@ -164,8 +167,11 @@ mod tests {
         assert_eq!(weights(1), (f64::INFINITY, 0.0));
         assert_eq!(weights(2), (f64::INFINITY, 0.0));
         assert_eq!(weights(5), (1.0, 4.0));
-        // Rows past the state rows (the rates) are hard.
-        assert_eq!(weights(6), (f64::INFINITY, 0.0));
+        // Then the output rows, one per stage here, with their row of E's weights; past
+        // them every row is hard.
+        assert_eq!(weights(6), (3.0, 0.5));
+        assert_eq!(weights(7), (3.0, 0.5));
+        assert_eq!(weights(8), (f64::INFINITY, 0.0));
     }
 
     #[test]

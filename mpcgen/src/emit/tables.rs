@@ -115,38 +115,37 @@ pub(super) fn tables(plan: &Plan) -> Vec<Table> {
         ),
     ]);
     // Only the kept state rows read the per-state bounds.
-    if qp.kept_states.is_empty() {
-        return tables;
+    if !qp.kept_states.is_empty() {
+        tables.extend([
+            Table::bounds(
+                "X_LO",
+                "Lower bounds of the kept states, one per state row of a stage.",
+                quote!([Real; NS]),
+                kept(&problem.x_min),
+            ),
+            Table::bounds(
+                "X_HI",
+                "Upper bounds of the kept states, one per state row of a stage.",
+                quote!([Real; NS]),
+                kept(&problem.x_max),
+            ),
+        ]);
     }
-    tables.extend([
-        Table::bounds(
-            "X_LO",
-            "Lower bounds of the kept states, one per state row of a stage.",
-            quote!([Real; NS]),
-            kept(&problem.x_min),
-        ),
-        Table::bounds(
-            "X_HI",
-            "Upper bounds of the kept states, one per state row of a stage.",
-            quote!([Real; NS]),
-            kept(&problem.x_max),
-        ),
-    ]);
     if let Some(soft) = &plan.soft {
         let (l1, l2) = soft.tables();
         tables.extend([
             Table::bounds(
                 "SOFT_L1",
-                "Exact penalty weight `w1` on a violation of each kept state's bounds; infinite \
-                 where they are hard.",
-                quote!([Real; NS]),
+                "Exact penalty weight `w1` on a violation of each kept state's bounds, then of \
+                 each output row's; infinite where they are hard.",
+                quote!([Real; NS + SOFT_NE]),
                 l1,
             ),
             Table::vector(
                 "SOFT_L2",
                 "Twice the quadratic penalty weight `w2` on a violation of each kept state's \
-                 bounds; 0 where they are hard.",
-                quote!([Real; NS]),
+                 bounds, then of each output row's; 0 where they are hard.",
+                quote!([Real; NS + SOFT_NE]),
                 l2,
             ),
         ]);

@@ -254,7 +254,7 @@ mod tests {
         );
         let (a, b) = (a.unwrap().problem, b.unwrap().problem);
         assert_eq!((&a.q, &a.r, &a.p), (&b.q, &b.r, &b.p));
-        let generated = |s: &str| crate::generate(s, "f.toml").unwrap().to_string();
+        let generated = |s: &str| crate::generate(s, "f.toml").unwrap().items.to_string();
         assert_eq!(generated(LISTS), generated(&numbers));
     }
 

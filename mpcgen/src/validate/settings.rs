@@ -136,6 +136,10 @@ pub(super) fn settings(cx: &mut Ctx, s: &SolverSpec) -> Option<Settings> {
     }
     if let Some(f) = &s.feedback {
         out.feedback = *f.get_ref();
+        out.feedback_chosen = true;
+    }
+    if let Some(a) = &s.allow_ill_conditioned {
+        out.allow_ill_conditioned = *a.get_ref();
     }
     if let Some(k) = &s.kkt {
         out.kkt = *k.get_ref();

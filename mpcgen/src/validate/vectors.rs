@@ -138,27 +138,42 @@ pub(super) fn bounds(
     (l.map(DVector::from_vec), h.map(DVector::from_vec))
 }
 
-/// The soft-bound weights `constraints.x_soft_l1` and `x_soft_l2`: `dim` finite entries, none
-/// negative, and none above zero on a state with no finite bound (a weight there would do
-/// nothing). Per state `Some((w1, w2))` when either is above zero; empty when both keys are
-/// absent or all zero.
+/// Soft-bound weights: the exact (L1) and quadratic (L2) penalty weights of one kind of row,
+/// `constraints.x_soft_l1` and `x_soft_l2` per state or `e_soft_l1` and `e_soft_l2` per output
+/// row.
+pub(super) struct SoftKeys<'a> {
+    /// The key prefix, `"constraints.x_soft"` or `"constraints.e_soft"`.
+    pub prefix: &'a str,
+    /// The L1 and the L2 weights as written.
+    pub weights: [&'a Option<Spanned<Vec<Spanned<f64>>>>; 2],
+    /// What one entry weighs: `"state"` or `"output row"`.
+    pub what: &'a str,
+    /// The keys that bound it, for the message where it has no finite bound.
+    pub bounds_keys: &'a str,
+}
+
+/// The soft-bound weights of `keys`: `dim` finite entries, none negative, and none above zero
+/// on a row with no finite bound (a weight there would do nothing). Per entry `Some((w1, w2))`
+/// when either is above zero; empty when both keys are absent or all zero.
 pub(super) fn soft(
     cx: &mut Ctx,
-    c: &crate::spec::ConstraintsSpec,
+    keys: &SoftKeys,
     dim: Option<usize>,
     bounds: Option<(&DVector<f64>, &DVector<f64>)>,
 ) -> Option<Vec<Option<(f64, f64)>>> {
-    let keys = [
-        ("constraints.x_soft_l1", &c.x_soft_l1),
-        ("constraints.x_soft_l2", &c.x_soft_l2),
+    let names = [format!("{}_l1", keys.prefix), format!("{}_l2", keys.prefix)];
+    let keys_and_values = [
+        (names[0].as_str(), keys.weights[0]),
+        (names[1].as_str(), keys.weights[1]),
     ];
+    let (what, bounds_keys) = (keys.what, keys.bounds_keys);
     let mut weights = Vec::new();
-    for (name, v) in keys {
+    for (name, v) in keys_and_values {
         let Some(v) = v else {
             weights.push(dim.map(|n| vec![0.0; n]));
             continue;
         };
-        let values = numbers(cx, name, v, dim, "state");
+        let values = numbers(cx, name, v, dim, what);
         let mut ok = values.is_some();
         for (i, x) in v.get_ref().iter().enumerate() {
             let w = *x.get_ref();
@@ -176,8 +191,8 @@ pub(super) fn soft(
                 ))
             } else if w > 0.0 && unbounded {
                 Some(format!(
-                    "{name}[{i}] is {w}, but state {i} has no finite bound to soften; give it \
-                     constraints.x_min or x_max, or set the weight to 0"
+                    "{name}[{i}] is {w}, but {what} {i} has no finite bound to soften; give it \
+                     {bounds_keys}, or set the weight to 0"
                 ))
             } else {
                 None

@@ -25,6 +25,15 @@ fn max_abs<'a>(x: impl IntoIterator<Item = &'a Real>) -> Real {
     largest
 }
 
+/// `sum |a_i| |b_i|`: the size of the terms of a dot product, for a rounding scale.
+fn abs_dot(a: &[Real], b: &[Real]) -> Real {
+    let mut total = 0.0;
+    for (x, y) in a.iter().zip(b) {
+        total += abs(*x) * abs(*y);
+    }
+    total
+}
+
 /// Solves `S x = b` in place for the leading `k x k` block of `s` (its lower triangle), by
 /// Cholesky in place. `Err(j)`, leaving `x` unusable, when pivot `j` falls to rounding level
 /// (16 machine epsilons of its diagonal entry): active row `j` is then a combination of the
