@@ -305,6 +305,31 @@ pub fn polish(
     None
 }
 
+/// The distance `||U - U*||_2` of the plan `plan` from the exact plan `exact`, and the most
+/// that ADMM's `Solved` promises for it, `sqrt(eps_abs) (1 + max |u_k|)`.
+pub fn distance_and_promise(plan: &[f64], exact: &[f64], eps_abs: f64) -> (f64, f64) {
+    let distance = plan
+        .iter()
+        .zip(exact)
+        .map(|(a, b)| (a - b) * (a - b))
+        .sum::<f64>()
+        .sqrt();
+    let largest = plan.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+    (distance, eps_abs.sqrt() * (1.0 + largest))
+}
+
+/// How far, relative to `max(1, |u*|)`, a polished first input of `p`'s solver may be from
+/// [`exact_plan`]'s: what the generated docs state, `max(cond(H) eps, check)` in the solver's
+/// scalar type (the check's 1e-9, 1e-4 in f32), plus the reference's own `cond(H) eps` in f64.
+pub fn polished_accuracy(p: &Prepared) -> f64 {
+    let check = if p.problem.settings.scalar == mpcgen::validate::Scalar::F32 {
+        1e-4
+    } else {
+        1e-9
+    };
+    p.conditioning.accuracy.max(check) + p.condensed.h_condition * f64::EPSILON
+}
+
 /// What Clarabel says of the QP from `x0` after the input `data.u_prev` (constant references,
 /// no affine term), its plan refined to the exact solution: Clarabel's answer on the sparse QP,
 /// refined on its active set ([`polish`]) in the condensed QP as generated, whose `H`

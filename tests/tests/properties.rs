@@ -318,15 +318,8 @@ fn unstable_plants(per_case: usize, seed: u64) {
                             assert!(e <= 1e-6, "{ctx}\npolished first input {j} off by {e:e}");
                         }
                     } else {
-                        let distance = out
-                            .inputs
-                            .iter()
-                            .zip(exact.iter())
-                            .map(|(a, b)| (a - b) * (a - b))
-                            .sum::<f64>()
-                            .sqrt();
-                        let largest = out.inputs.iter().fold(0.0f64, |a, b| a.max(b.abs()));
-                        let stated = eps_abs.sqrt() * (1.0 + largest);
+                        let (distance, stated) =
+                            mpcgen_tests::distance_and_promise(&out.inputs, exact, eps_abs);
                         worst_admm = worst_admm.max(distance / stated);
                         assert!(
                             distance <= stated,
@@ -377,10 +370,8 @@ fn unstable_plants(per_case: usize, seed: u64) {
 /// plant at horizons up to past the refusal; f64 and f32, both back ends, eps 1e-5 to 1e-2,
 /// the feedback unset or `"none"`). Each is solved warm along a sequence of states that makes
 /// the optimum leave a bound the previous plan held (`[1, 6]` then `[1, s]` for the
-/// integrators). Every polished first input must be within the stated accuracy
-/// (`max(cond(H) eps, check)` in the solver's scalar type, as the generated docs say) of the
-/// exact plan, plus the
-/// reference's own `cond(H) eps` in f64; every answer of ADMM alone within the distance
+/// integrators). Every polished first input must be within the stated accuracy of the exact
+/// plan (`mpcgen_tests::polished_accuracy`); every answer of ADMM alone within the distance
 /// `Solved` promises, where the reference resolves that.
 #[test]
 fn polished_answers_are_as_exact_as_stated_over_weights_and_horizons() {
@@ -390,15 +381,7 @@ fn polished_answers_are_as_exact_as_stated_over_weights_and_horizons() {
     for case in PRECISION_CASES {
         let prepared = mpcgen::prepare(case.toml, "precision.toml").unwrap();
         let p = &prepared.problem;
-        // What the generated docs state: cond(H) eps, but no finer than the 1e-9 (f32: 1e-4)
-        // of the finish's check.
-        let check = if p.settings.scalar == mpcgen::validate::Scalar::F32 {
-            1e-4
-        } else {
-            1e-9
-        };
-        let accuracy = prepared.conditioning.accuracy.max(check);
-        let reference = prepared.condensed.h_condition * f64::EPSILON;
+        let accuracy = mpcgen_tests::polished_accuracy(&prepared);
         let data = sparse::Data::of(p);
         let states: Vec<Vec<f64>> = (0..16)
             .map(|k| match (p.nx(), k % 2) {
@@ -428,21 +411,14 @@ fn polished_answers_are_as_exact_as_stated_over_weights_and_horizons() {
                     let e = (out.inputs[j] - exact[j]).abs() / exact[j].abs().max(1.0);
                     worst = worst.max(e / accuracy);
                     assert!(
-                        e <= accuracy + reference,
+                        e <= accuracy,
                         "{ctx}\npolished first input {j} off by {e:e}"
                     );
                 }
-            } else if reference <= 1e-8 {
+            } else if prepared.condensed.h_condition * f64::EPSILON <= 1e-8 {
                 admm += 1;
-                let distance = out
-                    .inputs
-                    .iter()
-                    .zip(&exact)
-                    .map(|(a, b)| (a - b) * (a - b))
-                    .sum::<f64>()
-                    .sqrt();
-                let largest = out.inputs.iter().fold(0.0f64, |a, b| a.max(b.abs()));
-                let stated = p.settings.eps_abs.sqrt() * (1.0 + largest);
+                let (distance, stated) =
+                    mpcgen_tests::distance_and_promise(&out.inputs, &exact, p.settings.eps_abs);
                 assert!(
                     distance <= stated,
                     "{ctx}\nADMM's answer {distance:e} from the optimum, stated {stated:e}"

@@ -2,7 +2,7 @@
 //! that set out to break it), each with the numbers it reported, and what the solver must do
 //! instead.
 
-/// The double integrator of the report, N = 10, warm started.
+/// A double integrator (`fixtures/trust/double_integrator.toml`), N = 10, warm started.
 mod di {
     mpcgen_macros::mpc_solver!("fixtures/trust/double_integrator.toml");
 }
@@ -28,7 +28,7 @@ fn fresh(x0: [f64; 2], steps: usize) -> Vec<(di::Info, [[f64; 1]; 10])> {
         .collect()
 }
 
-/// Case 1 and 2: `solve([1e200, 0.2])` was `Solved` after one iteration with an infinite
+/// Huge states: `solve([1e200, 0.2])` was `Solved` after one iteration with an infinite
 /// residual, and `solve([f64::MAX, 0.2])` left NaN in `first_input()` with residuals reported
 /// as 0; either poisoned every later warm solve (`Solved`, r = inf, u0 = +2 forever).
 #[test]
@@ -51,7 +51,7 @@ fn huge_states_end_non_finite_and_the_next_solve_is_a_fresh_one() {
     }
 }
 
-/// Case 1 through a reference: `set_input_reference(&[1e200])` did the same.
+/// A huge reference: `set_input_reference(&[1e200])` did what a huge state did.
 #[test]
 fn a_huge_reference_ends_non_finite() {
     let mut s = di::Solver::new();
@@ -64,7 +64,7 @@ fn a_huge_reference_ends_non_finite() {
     assert_eq!(vec![(info, *s.inputs())], fresh([0.5, 0.2], 1));
 }
 
-/// Case 1 in f32: x0 = [0, 1e19] overflows f32 inside the iteration.
+/// A huge state in f32: x0 = [0, 1e19] overflows f32 inside the iteration.
 #[test]
 fn f32_overflow_ends_non_finite() {
     let mut s = di32::Solver::new();
@@ -75,7 +75,7 @@ fn f32_overflow_ends_non_finite() {
     assert_eq!(info.status, di32::Status::Solved, "{info:?}");
 }
 
-/// Case 4: `eps_abs = -1` gave `Solved` after one iteration with u0 off by 1.74, and
+/// Settings out of range: `eps_abs = -1` gave `Solved` after one iteration with u0 off by 1.74, and
 /// `eps_prim_inf = -1` a false `PrimalInfeasible`. Settings out of range are refused, and the
 /// refusal changes nothing.
 #[test]
@@ -110,7 +110,7 @@ fn settings_out_of_range_are_refused() {
     assert!(!format!("{}", di::SolveError::InvalidSettings).is_empty());
 }
 
-/// Case 3: from x0 = [-0.95, -1.0] towards the reference [-1.56, 0], residual balancing
+/// A cycle of rho: from x0 = [-0.95, -1.0] towards the reference [-1.56, 0], residual balancing
 /// alternated between two rungs forever (`MaxIterations` even at max_iter = 100000), where a
 /// fixed rho of 0.1 solves the QP in 88 iterations. ADMM alone: with the finish on, the cold
 /// start's walk from the unconstrained minimum solves this QP before any iteration.
@@ -283,7 +283,7 @@ mod cart {
     mpcgen_macros::mpc_solver!("fixtures/trust/cart_pendulum.toml");
 }
 
-/// Case 5 at N = 20, the cart bound active: of 50 seeded states, 18 of the feasible QPs ended
+/// The cart-pendulum at N = 20, the cart bound active: of 50 seeded states, 18 of the feasible QPs ended
 /// at `MaxIterations` (about 0.8 ms each against a 20 µs median), and with max_iter = 20000 one
 /// was `Solved` 0.13 N off the exact first input. What must hold: every feasible QP `Solved`
 /// with every input within 1e-6 of the exact answer, none `Solved` when infeasible, and every
@@ -528,6 +528,10 @@ fn afti16_in_closed_loop_says_solved_only_of_the_optimum() {
     fly!(afti::n60_lqr, "n60_lqr.toml");
 }
 
+#[allow(
+    deprecated,
+    reason = "mpcgen says where it prestabilised a file or left the finish out; that is the point"
+)]
 mod precision {
     pub mod weight_1e4 {
         mpcgen_macros::mpc_solver!("fixtures/trust/precision/weight_1e4.toml");
@@ -538,31 +542,15 @@ mod precision {
     pub mod weight_1e8 {
         mpcgen_macros::mpc_solver!("fixtures/trust/precision/weight_1e8.toml");
     }
-    #[allow(
-        deprecated,
-        reason = "mpcgen says it prestabilised the file; that is the point"
-    )]
     pub mod weight_1e4_f32 {
         mpcgen_macros::mpc_solver!("fixtures/trust/precision/weight_1e4_f32.toml");
     }
-    #[allow(
-        deprecated,
-        reason = "mpcgen says it prestabilised the file; that is the point"
-    )]
     pub mod scalar_n32 {
         mpcgen_macros::mpc_solver!("fixtures/trust/precision/scalar_n32.toml");
     }
-    #[allow(
-        deprecated,
-        reason = "mpcgen says it left the finish out; that is the point"
-    )]
     pub mod scalar_n32_open {
         mpcgen_macros::mpc_solver!("fixtures/trust/precision/scalar_n32_open.toml");
     }
-    #[allow(
-        deprecated,
-        reason = "mpcgen says it prestabilised the file; that is the point"
-    )]
     pub mod scalar_n17_f32 {
         mpcgen_macros::mpc_solver!("fixtures/trust/precision/scalar_n17_f32.toml");
     }
@@ -662,13 +650,7 @@ fn the_finish_is_as_exact_as_it_says_where_it_was_not() {
         );
         let prepared = mpcgen::prepare(&std::fs::read_to_string(path).unwrap(), file).unwrap();
         let p = &prepared.problem;
-        let check = if p.settings.scalar == mpcgen::validate::Scalar::F32 {
-            1e-4
-        } else {
-            1e-9
-        };
-        let stated = prepared.conditioning.accuracy.max(check)
-            + prepared.condensed.h_condition * f64::EPSILON;
+        let stated = mpcgen_tests::polished_accuracy(&prepared);
         let data = mpcgen_tests::sparse::Data::of(p);
         for (x0, (solved, was_polished, plan)) in states.iter().zip(outcomes) {
             let mpcgen_tests::sparse::Verdict::Feasible(exact) =
@@ -691,14 +673,8 @@ fn the_finish_is_as_exact_as_it_says_where_it_was_not() {
                     assert!(e <= stated, "{file} from {x0:?}: input {j} off by {e:e}");
                 }
             } else {
-                let distance = plan
-                    .iter()
-                    .zip(&exact)
-                    .map(|(a, b)| (a - b) * (a - b))
-                    .sum::<f64>()
-                    .sqrt();
-                let largest = plan.iter().fold(0.0f64, |a, b| a.max(b.abs()));
-                let promised = p.settings.eps_abs.sqrt() * (1.0 + largest);
+                let (distance, promised) =
+                    mpcgen_tests::distance_and_promise(&plan, &exact, p.settings.eps_abs);
                 eprintln!(
                     "{file} from {x0:?}: ADMM's, {distance:.1e} from the optimum (promised {promised:.1e})"
                 );
