@@ -170,7 +170,7 @@ fn mutated_files_never_panic_and_always_explain_themselves() {
     fuzz(600);
 }
 
-/// The long run: `cargo test --release -p mpcgen-tests --test fuzz -- --ignored`.
+/// The long run: `cargo test --release -p mpcgen-tests --test main fuzz:: -- --ignored`.
 #[test]
 #[ignore = "a long run; the suite runs 600 cases"]
 fn a_long_run_of_mutated_files() {

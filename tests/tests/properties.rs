@@ -232,7 +232,7 @@ fn random_problems_with_every_feature_match_the_problem_as_written() {
 /// further from the optimum than stated (polished: first input within 1e-6 relative; ADMM's:
 /// `||U - U*||_2 <= sqrt(eps_abs) (1 + max |u|)`), with the exact finish and with ADMM alone.
 /// 20 states per problem here; the long run,
-/// `cargo test -p mpcgen-tests --test properties -- --ignored`, takes 200 (4,000 QPs).
+/// `cargo test -p mpcgen-tests --test main properties:: -- --ignored`, takes 200 (4,000 QPs).
 #[test]
 fn unstable_plants_keep_what_solved_promises() {
     unstable_plants(20, 1);

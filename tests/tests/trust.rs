@@ -133,7 +133,7 @@ fn residual_balancing_does_not_cycle() {
 /// cycles were. Under the paper's residual balancing 18,203 of them ended at `MaxIterations`,
 /// cycling. Now every solve that ends there must be a slow one, not a cycle: from the same
 /// start, ten times the iteration budget solves it. Long: run with
-/// `cargo test --release -p mpcgen-tests --test trust -- --ignored --nocapture`.
+/// `cargo test --release -p mpcgen-tests --test main trust:: -- --ignored --nocapture`.
 #[test]
 #[ignore = "10^6 solves; run in release with --ignored"]
 fn soak_no_rho_cycles() {

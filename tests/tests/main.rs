@@ -1,0 +1,20 @@
+//! The integration tests, one module per file, in one binary: each module's docs say what it
+//! checks. `cargo test -p mpcgen-tests --test main MODULE::` runs one of them.
+
+mod accuracy;
+mod backends;
+mod compile;
+mod contract;
+mod diagnostics;
+mod docs;
+mod emit;
+mod extensions;
+mod feedback;
+mod fuzz;
+mod infeasible;
+mod properties;
+mod reference;
+mod runtime;
+mod snapshots;
+mod trace;
+mod trust;
