@@ -231,17 +231,9 @@ fn random_problems_with_every_feature_match_the_problem_as_written() {
 /// `Solved` on an infeasible QP (one not even within the tolerances), and no `Solved` plan
 /// further from the optimum than stated (polished: first input within 1e-6 relative; ADMM's:
 /// `||U - U*||_2 <= sqrt(eps_abs) (1 + max |u|)`), with the exact finish and with ADMM alone.
-/// 20 states per problem here; the long run,
-/// `cargo test -p mpcgen-tests --test main properties:: -- --ignored`, takes 200 (4,000 QPs).
+/// 200 states per problem, each solved with and without the finish: 4,000 QPs (about 15 s).
 #[test]
 fn unstable_plants_keep_what_solved_promises() {
-    unstable_plants(20, 1);
-}
-
-/// [`unstable_plants_keep_what_solved_promises`] over 4,000 QPs.
-#[test]
-#[ignore = "4,000 QPs, each classified by Clarabel"]
-fn unstable_plants_keep_what_solved_promises_over_two_thousand_qps() {
     unstable_plants(200, 2);
 }
 
