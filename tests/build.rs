@@ -106,6 +106,14 @@ fn main() {
         |rng, k| random::precision_problem(rng, k % 2 == 0),
     );
     backends(&out_dir);
+    // What `mpcgen emit fixtures/double_integrator.toml` prints, for `tests/emit.rs`.
+    let fixture = std::fs::read_to_string("fixtures/double_integrator.toml").unwrap();
+    let cli = mpcgen::emit_source(&fixture, "fixtures/double_integrator.toml").unwrap();
+    std::fs::write(
+        std::path::Path::new(&out_dir).join("double_integrator_cli.rs"),
+        cli,
+    )
+    .unwrap();
 }
 
 /// Open-loop unstable problems compiled in (`random::unstable_problem`); each adds a second or
@@ -227,9 +235,10 @@ fn extended(out_dir: &str) {
     .unwrap();
 }
 
-/// Every valid fixture with `kkt = "ladder"` and `kkt = "eigen"`, and `PAIRS`: per fixture a
-/// function that solves both from a state at tight tolerances and returns both statuses and
-/// first inputs.
+/// `PAIRS`: per valid fixture a function that solves it with `kkt = "ladder"` and with
+/// `kkt = "eigen"` from a state at tight tolerances and returns both statuses and first inputs.
+/// The back end the file names is its module of `tests/solvers.rs`; only the other one is
+/// emitted here.
 fn backends(out_dir: &str) {
     let mut names: Vec<_> = std::fs::read_dir("fixtures")
         .unwrap()
@@ -241,11 +250,25 @@ fn backends(out_dir: &str) {
     for (i, path) in names.iter().enumerate() {
         let toml = std::fs::read_to_string(path).unwrap();
         let name = path.display().to_string();
+        let stem = path.file_stem().unwrap().to_str().unwrap();
+        let table: toml::Table = toml.parse().expect("a fixture parses");
+        let own = table
+            .get("solver")
+            .and_then(|s| s.get("kkt"))
+            .and_then(toml::Value::as_str)
+            .unwrap_or("ladder");
         for (m, kkt) in [(format!("l{i}"), "ladder"), (format!("e{i}"), "eigen")] {
-            let text = with_kkt(&toml, kkt);
+            if kkt == own {
+                writeln!(out, "use crate::solvers::{stem} as {m};").unwrap();
+                continue;
+            }
             out.push_str(
-                &module(&m, &text, &format!("`{name}` with kkt = \"{kkt}\"."))
-                    .unwrap_or_else(|| panic!("{name} with kkt = {kkt} does not generate")),
+                &module(
+                    &m,
+                    &with_kkt(&toml, kkt),
+                    &format!("`{name}` with kkt = \"{kkt}\"."),
+                )
+                .unwrap_or_else(|| panic!("{name} with kkt = {kkt} does not generate")),
             );
         }
         writeln!(

@@ -4,12 +4,8 @@
 
 use mpcgen_tests::{Lcg, quadcopter_state, reference_solution};
 
-mod quad10 {
-    mpcgen_macros::mpc_solver!("../generated-example/quad.toml");
-}
-mod quad40 {
-    mpcgen_macros::mpc_solver!("../generated-example/quad_n40.toml");
-}
+use crate::solvers::quad_n10 as quad10;
+use crate::solvers::quad_n40 as quad40;
 
 const X_REF: [f64; 12] = mpcgen_tests::QUADCOPTER_X_REF;
 /// What ADMM alone gives at the default tolerances on this problem: a few 1e-3.

@@ -66,18 +66,10 @@ fn both_back_ends_give_the_same_answer_on_every_fixture() {
     );
 }
 
-mod ladder_f32_lqr {
-    mpcgen_macros::mpc_solver!("../generated-example/feedback/quad_n40_f32_lqr.toml");
-}
-mod eigen_f32_lqr {
-    mpcgen_macros::mpc_solver!("../generated-example/eigen/quad_n40_f32_lqr.toml");
-}
-mod ladder_n40 {
-    mpcgen_macros::mpc_solver!("../generated-example/quad_n40.toml");
-}
-mod eigen_n40 {
-    mpcgen_macros::mpc_solver!("../generated-example/eigen/quad_n40.toml");
-}
+use crate::solvers::quad_n40 as ladder_n40;
+use crate::solvers::quad_n40_eigen as eigen_n40;
+use crate::solvers::quad_n40_f32_lqr as ladder_f32_lqr;
+use crate::solvers::quad_n40_f32_lqr_eigen as eigen_f32_lqr;
 
 // The memory the eigenbasis is for: the quadcopter at N = 40 in f64 in an eighth of the
 // ladder's tables, and in f32 with `feedback = "lqr"` in 128 kB, tables and `Solver` together

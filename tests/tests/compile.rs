@@ -1,6 +1,6 @@
-//! Every valid fixture compiles through `mpc_solver!`, and every item of the API contract
-//! (the README's API list) is used on it, so a fixture whose expansion does not build, or an API item
-//! that goes missing, fails here.
+//! Every valid fixture compiles through `mpc_solver!` (its module in `solvers.rs`), and every
+//! item of the API contract (the README's API list) is used on it, so a fixture whose expansion
+//! does not build, or an API item that goes missing, fails here.
 
 /// The items of the penalty: the ladder's rungs, or the continuous rho's range.
 macro_rules! penalty {
@@ -18,16 +18,13 @@ macro_rules! penalty {
 
 /// Uses every public item of one generated module and checks the basics of a solve.
 macro_rules! exercise {
-    ($test:ident, $file:literal) => {
-        exercise!($test, $file, ladder);
+    ($m:ident) => {
+        exercise!($m, ladder);
     };
-    ($test:ident, $file:literal, $kkt:ident) => {
+    ($m:ident, $kkt:ident) => {
         #[test]
-        fn $test() {
-            mod m {
-                mpcgen_macros::mpc_solver!($file);
-            }
-            use m::*;
+        fn $m() {
+            use crate::solvers::$m::*;
             let _: usize = NX + NU + HORIZON + NV + NC + NS;
             let _: usize = TABLE_BYTES + SOLVER_BYTES + MACS_PER_ITERATION;
             assert_eq!(core::mem::size_of::<Solver>(), SOLVER_BYTES);
@@ -64,53 +61,33 @@ macro_rules! exercise {
     };
 }
 
-exercise!(double_integrator, "fixtures/double_integrator.toml");
-exercise!(double_integrator_f32, "fixtures/double_integrator_f32.toml");
-exercise!(oscillator, "fixtures/oscillator.toml");
-exercise!(relaxed_fixed_rho, "fixtures/relaxed_fixed_rho.toml");
-exercise!(dare_terminal, "fixtures/dare_terminal.toml");
-exercise!(references, "fixtures/references.toml");
-exercise!(double_integrator_lqr, "fixtures/double_integrator_lqr.toml");
-exercise!(
-    double_integrator_soft,
-    "fixtures/double_integrator_soft.toml"
-);
-exercise!(
-    double_integrator_affine,
-    "fixtures/double_integrator_affine.toml"
-);
-exercise!(
-    double_integrator_runtime,
-    "fixtures/double_integrator_runtime.toml"
-);
-exercise!(
-    double_integrator_rates,
-    "fixtures/double_integrator_rates.toml"
-);
-exercise!(
-    double_integrator_outputs,
-    "fixtures/double_integrator_outputs.toml"
-);
-exercise!(quadcopter, "../generated-example/quad.toml");
-exercise!(
-    quadcopter_eigen,
-    "../generated-example/eigen/quad.toml",
-    eigen
-);
-exercise!(
-    double_integrator_eigen,
-    "fixtures/double_integrator_eigen.toml",
-    eigen
-);
+exercise!(double_integrator);
+exercise!(double_integrator_f32);
+exercise!(oscillator);
+exercise!(relaxed_fixed_rho);
+exercise!(dare_terminal);
+exercise!(references);
+exercise!(double_integrator_lqr);
+exercise!(double_integrator_soft);
+exercise!(double_integrator_affine);
+exercise!(double_integrator_runtime);
+exercise!(double_integrator_rates);
+exercise!(double_integrator_outputs);
+exercise!(quad_n10);
+exercise!(quad_n10_eigen, eigen);
+exercise!(double_integrator_eigen, eigen);
 
 /// The fixture list above is complete.
 #[test]
 fn every_fixture_is_exercised() {
     let listed = include_str!("compile.rs");
     for name in mpcgen_tests::fixture_names() {
-        let quoted = format!("\"{name}\"");
+        let stem = name
+            .trim_start_matches("fixtures/")
+            .trim_end_matches(".toml");
         assert!(
-            listed.contains(&quoted),
+            listed.contains(&format!("exercise!({stem});"))
+                || listed.contains(&format!("exercise!({stem}, ")),
             "{name} is not exercised in compile.rs"
         );
     }

@@ -3,9 +3,7 @@
 
 use mpcgen_tests::{Lcg, quadcopter_state};
 
-mod quad {
-    mpcgen_macros::mpc_solver!("../generated-example/quad.toml");
-}
+use crate::solvers::quad_n10 as quad;
 
 fn bits(s: &quad::Solver) -> Vec<u64> {
     s.inputs()

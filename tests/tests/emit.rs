@@ -1,17 +1,14 @@
 //! `mpc_solver!` and `mpcgen emit` produce the same items, and emitting is deterministic.
 //!
-//! `generated/double_integrator.rs` is the output of
-//! `mpcgen emit fixtures/double_integrator.toml -o generated/double_integrator.rs` (run in
-//! `tests/`). The first test fails when it is stale; the others compile it next to the macro's
-//! expansion of the same file and check that the two behave identically, bit for bit.
+//! `tests/build.rs` writes what `mpcgen emit fixtures/double_integrator.toml` prints (the same
+//! `emit_source`), and the snapshot of that fixture pins its text; here it is compiled next to
+//! the macro's expansion of the same file, and the two must behave identically, bit for bit.
 
 use mpcgen_tests::Lcg;
 
-mod via_macro {
-    mpcgen_macros::mpc_solver!("fixtures/double_integrator.toml");
-}
+use crate::solvers::double_integrator as via_macro;
 mod via_cli {
-    include!("../generated/double_integrator.rs");
+    include!(concat!(env!("OUT_DIR"), "/double_integrator_cli.rs"));
 }
 
 const FIXTURE: &str = "fixtures/double_integrator.toml";
@@ -22,18 +19,6 @@ fn fixture() -> String {
         "/fixtures/double_integrator.toml"
     ))
     .unwrap()
-}
-
-#[test]
-fn checked_in_cli_output_is_current() {
-    // The header names the problem file relative to the output's directory, as `emit -o` does.
-    let items = mpcgen::generate(&fixture(), FIXTURE).unwrap().items;
-    let emitted = mpcgen::render(items, "../fixtures/double_integrator.toml").unwrap();
-    let checked_in = include_str!("../generated/double_integrator.rs");
-    assert!(
-        emitted == checked_in,
-        "generated/double_integrator.rs is stale: run `cargo run -p mpcgen -- emit {FIXTURE} -o generated/double_integrator.rs` in tests/"
-    );
 }
 
 #[test]

@@ -7,9 +7,7 @@ use mpcgen_tests::Lcg;
 use mpcgen_tests::sparse::{self, Data};
 use nalgebra::DVector;
 
-mod soft {
-    mpcgen_macros::mpc_solver!("fixtures/double_integrator_soft.toml");
-}
+use crate::solvers::double_integrator_soft as soft;
 mod soft_f32 {
     mpcgen_macros::mpc_solver!("fixtures/extensions/soft_f32.toml");
 }
@@ -19,24 +17,16 @@ mod soft_outputs {
 mod soft_exact {
     mpcgen_macros::mpc_solver!("fixtures/extensions/soft_exact_penalty.toml");
 }
-mod hard {
-    mpcgen_macros::mpc_solver!("fixtures/double_integrator.toml");
-}
-mod affine_lqr {
-    mpcgen_macros::mpc_solver!("fixtures/double_integrator_affine.toml");
-}
-mod rates {
-    mpcgen_macros::mpc_solver!("fixtures/double_integrator_rates.toml");
-}
+use crate::solvers::double_integrator as hard;
+use crate::solvers::double_integrator_affine as affine_lqr;
+use crate::solvers::double_integrator_rates as rates;
 mod rates_lqr {
     mpcgen_macros::mpc_solver!("fixtures/extensions/rates_lqr_soft.toml");
 }
 mod rates_cost {
     mpcgen_macros::mpc_solver!("fixtures/extensions/rates_cost_only.toml");
 }
-mod outputs {
-    mpcgen_macros::mpc_solver!("fixtures/double_integrator_outputs.toml");
-}
+use crate::solvers::double_integrator_outputs as outputs;
 mod outputs_all {
     mpcgen_macros::mpc_solver!("fixtures/extensions/outputs_everything.toml");
 }

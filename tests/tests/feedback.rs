@@ -5,12 +5,8 @@
 
 use mpcgen_tests::{Lcg, quadcopter_state, reference_solution};
 
-mod lqr40 {
-    mpcgen_macros::mpc_solver!("../generated-example/feedback/quad_n40_lqr.toml");
-}
-mod lqr40_f32 {
-    mpcgen_macros::mpc_solver!("../generated-example/feedback/quad_n40_f32_lqr.toml");
-}
+use crate::solvers::quad_n40_f32_lqr as lqr40_f32;
+use crate::solvers::quad_n40_lqr as lqr40;
 
 const X_REF: [f64; 12] = mpcgen_tests::QUADCOPTER_X_REF;
 /// f32 against f64 at the same tolerance: rounding, not the tolerance, must set the gap.
@@ -88,12 +84,8 @@ fn prestabilised_solution_is_the_open_loop_qps() {
     }
 }
 
-mod plain10 {
-    mpcgen_macros::mpc_solver!("../generated-example/quad.toml");
-}
-mod lqr10 {
-    mpcgen_macros::mpc_solver!("../generated-example/feedback/quad_lqr.toml");
-}
+use crate::solvers::quad_n10 as plain10;
+use crate::solvers::quad_n10_lqr as lqr10;
 
 #[test]
 fn references_set_at_run_time_move_both_forms_alike() {

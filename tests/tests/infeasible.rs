@@ -4,15 +4,9 @@
 
 use mpcgen_tests::{Accuracy, ClarabelQp};
 
-mod quad {
-    mpcgen_macros::mpc_solver!("../generated-example/quad.toml");
-}
-mod quad_lqr {
-    mpcgen_macros::mpc_solver!("../generated-example/feedback/quad_lqr.toml");
-}
-mod osc {
-    mpcgen_macros::mpc_solver!("fixtures/oscillator.toml");
-}
+use crate::solvers::oscillator as osc;
+use crate::solvers::quad_n10 as quad;
+use crate::solvers::quad_n10_lqr as quad_lqr;
 
 macro_rules! infeasible_then_feasible {
     ($test:ident, $m:ident, $bad:expr, $good:expr) => {

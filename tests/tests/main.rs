@@ -1,5 +1,6 @@
 //! The integration tests, one module per file, in one binary: each module's docs say what it
-//! checks. `cargo test -p mpcgen-tests --test main MODULE::` runs one of them.
+//! checks. `cargo test -p mpcgen-tests --test main MODULE::` runs one of them. The solvers that
+//! several modules drive are expanded once, in `solvers`.
 
 mod accuracy;
 mod backends;
@@ -16,5 +17,6 @@ mod properties;
 mod reference;
 mod runtime;
 mod snapshots;
+mod solvers;
 mod trace;
 mod trust;

@@ -5,22 +5,12 @@
 use mpcgen_tests::{Lcg, bound_violation, objective, quadcopter_state, reference_solution};
 use nalgebra::DVector;
 
-mod quad10 {
-    mpcgen_macros::mpc_solver!("../generated-example/quad.toml");
-}
-mod quad40 {
-    mpcgen_macros::mpc_solver!("../generated-example/quad_n40.toml");
-}
-mod quad40_lqr {
-    mpcgen_macros::mpc_solver!("../generated-example/feedback/quad_n40_lqr.toml");
-}
+use crate::solvers::quad_n10 as quad10;
+use crate::solvers::quad_n40 as quad40;
+use crate::solvers::quad_n40_lqr as quad40_lqr;
 
-mod quad10_eigen {
-    mpcgen_macros::mpc_solver!("../generated-example/eigen/quad.toml");
-}
-mod quad40_eigen {
-    mpcgen_macros::mpc_solver!("../generated-example/eigen/quad_n40.toml");
-}
+use crate::solvers::quad_n10_eigen as quad10_eigen;
+use crate::solvers::quad_n40_eigen as quad40_eigen;
 
 const X_REF: [f64; 12] = mpcgen_tests::QUADCOPTER_X_REF;
 const U_REF: [f64; 4] = [0.0; 4];

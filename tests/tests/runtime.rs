@@ -7,15 +7,9 @@ use mpcgen_tests::Lcg;
 use mpcgen_tests::sparse::{self, Data};
 use nalgebra::DVector;
 
-mod plain {
-    mpcgen_macros::mpc_solver!("fixtures/double_integrator.toml");
-}
-mod data {
-    mpcgen_macros::mpc_solver!("fixtures/double_integrator_runtime.toml");
-}
-mod plain_lqr {
-    mpcgen_macros::mpc_solver!("fixtures/double_integrator_lqr.toml");
-}
+use crate::solvers::double_integrator as plain;
+use crate::solvers::double_integrator_lqr as plain_lqr;
+use crate::solvers::double_integrator_runtime as data;
 mod data_lqr {
     mpcgen_macros::mpc_solver!("fixtures/extensions/runtime_lqr.toml");
 }

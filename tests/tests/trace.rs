@@ -78,105 +78,69 @@ fn small_starts<const NX: usize>(seed: u64) -> Vec<[f64; NX]> {
         .collect()
 }
 
-/// A test that traces the solver of `$file` from `$starts`, which may name its module `m`;
-/// `admm` for a solver with the exact finish.
+/// A test named for its module of `crate::solvers`, tracing it from `$starts` (which may
+/// name the module `m`); `admm` for a solver with the exact finish.
 macro_rules! traced {
-    ($test:ident, $file:literal, $starts:expr $(, $admm:ident)?) => {
+    ($m:ident, $starts:expr $(, $admm:ident)?) => {
         #[test]
-        fn $test() {
-            #[allow(
-                deprecated,
-                reason = "mpc_solver!'s precision warnings are tested in ui.rs; a trace pins \
-                          arithmetic, and some solvers here are traced for what f32 cannot do"
-            )]
-            mod m {
-                mpcgen_macros::mpc_solver!($file);
-            }
+        fn $m() {
+            use crate::solvers::$m as m;
             insta::assert_snapshot!(trace!(m, $starts $(, $admm)?));
         }
     };
 }
 
 macro_rules! fixture {
-    ($test:ident, $file:literal) => {
-        traced!($test, $file, small_starts::<{ m::NX }>(7), admm);
+    ($m:ident) => {
+        traced!($m, small_starts::<{ m::NX }>(7), admm);
     };
 }
 
 macro_rules! quadcopter {
-    ($test:ident, $file:literal) => {
-        traced!($test, $file, quadcopter_starts(3), admm);
+    ($m:ident) => {
+        traced!($m, quadcopter_starts(3), admm);
     };
 }
 
-fixture!(dare_terminal, "fixtures/dare_terminal.toml");
-fixture!(double_integrator, "fixtures/double_integrator.toml");
-fixture!(double_integrator_f32, "fixtures/double_integrator_f32.toml");
-fixture!(
-    double_integrator_eigen,
-    "fixtures/double_integrator_eigen.toml"
-);
-fixture!(double_integrator_lqr, "fixtures/double_integrator_lqr.toml");
-fixture!(
-    double_integrator_soft,
-    "fixtures/double_integrator_soft.toml"
-);
-fixture!(
-    double_integrator_affine,
-    "fixtures/double_integrator_affine.toml"
-);
-fixture!(
-    double_integrator_runtime,
-    "fixtures/double_integrator_runtime.toml"
-);
-fixture!(
-    double_integrator_rates,
-    "fixtures/double_integrator_rates.toml"
-);
-fixture!(
-    double_integrator_outputs,
-    "fixtures/double_integrator_outputs.toml"
-);
-fixture!(oscillator, "fixtures/oscillator.toml");
-fixture!(references, "fixtures/references.toml");
-fixture!(relaxed_fixed_rho, "fixtures/relaxed_fixed_rho.toml");
+fixture!(dare_terminal);
+fixture!(double_integrator);
+fixture!(double_integrator_f32);
+fixture!(double_integrator_eigen);
+fixture!(double_integrator_lqr);
+fixture!(double_integrator_soft);
+fixture!(double_integrator_affine);
+fixture!(double_integrator_runtime);
+fixture!(double_integrator_rates);
+fixture!(double_integrator_outputs);
+fixture!(oscillator);
+fixture!(references);
+fixture!(relaxed_fixed_rho);
 
-quadcopter!(quad_n10, "../generated-example/quad.toml");
-quadcopter!(quad_n10_f32, "../generated-example/quad_f32.toml");
-quadcopter!(quad_n10_lqr, "../generated-example/feedback/quad_lqr.toml");
-quadcopter!(
-    quad_n10_f32_lqr,
-    "../generated-example/feedback/quad_f32_lqr.toml"
-);
-quadcopter!(quad_n40, "../generated-example/quad_n40.toml");
+quadcopter!(quad_n10);
+quadcopter!(quad_n10_f32);
+quadcopter!(quad_n10_lqr);
+quadcopter!(quad_n10_f32_lqr);
+quadcopter!(quad_n40);
 // Without the finish: cond(H) is beyond f32, and generated only because the file says
 // allow_ill_conditioned = true.
-traced!(
-    quad_n40_f32,
-    "../generated-example/quad_n40_f32.toml",
-    quadcopter_starts(3)
-);
-quadcopter!(
-    quad_n40_lqr,
-    "../generated-example/feedback/quad_n40_lqr.toml"
-);
-quadcopter!(
-    quad_n40_f32_lqr,
-    "../generated-example/feedback/quad_n40_f32_lqr.toml"
-);
-quadcopter!(quad_n10_eigen, "../generated-example/eigen/quad.toml");
-quadcopter!(quad_n40_eigen, "../generated-example/eigen/quad_n40.toml");
-quadcopter!(
-    quad_n40_f32_lqr_eigen,
-    "../generated-example/eigen/quad_n40_f32_lqr.toml"
-);
+traced!(quad_n40_f32, quadcopter_starts(3));
+quadcopter!(quad_n40_lqr);
+quadcopter!(quad_n40_f32_lqr);
+quadcopter!(quad_n10_eigen);
+quadcopter!(quad_n40_eigen);
+quadcopter!(quad_n40_f32_lqr_eigen);
 
 /// The fixture list above is complete.
 #[test]
 fn every_fixture_is_traced() {
     let listed = include_str!("trace.rs");
     for name in mpcgen_tests::fixture_names() {
-        let quoted = format!("\"{name}\"");
-        assert!(listed.contains(&quoted), "{name} is not traced in trace.rs");
+        let stem = name
+            .trim_start_matches("fixtures/")
+            .trim_end_matches(".toml");
+        assert!(
+            listed.contains(&format!("fixture!({stem});")),
+            "{name} is not traced in trace.rs"
+        );
     }
 }
