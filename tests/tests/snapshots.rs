@@ -18,7 +18,7 @@ fn generated_code() {
     insta::glob!("../fixtures", "*.toml", |path| {
         let source = std::fs::read_to_string(path).unwrap();
         let code = mpcgen::emit_source(&source, &relative(path)).unwrap();
-        // Generated code never panics on purpose (tests/no_panic.rs proves the rest).
+        // Generated code never panics on purpose (tests/no-panic proves the rest).
         for forbidden in [
             ".unwrap()",
             ".expect(",

@@ -1,38 +1,47 @@
 //! Every public method of the generated solver provably cannot panic: each is wrapped in a
 //! function checked by dtolnay's `no-panic`, which fails the link if the optimiser leaves any
 //! panic path (a failing index, an unwrap, an overflow check). That proof needs optimised
-//! code, so this file only builds in release: `cargo test --release -p mpcgen-tests --test
-//! no_panic` (run by `.ci/run`).
-#![cfg(not(debug_assertions))]
+//! code without overflow checks, so the workspace's `Cargo.toml` compiles this package so in
+//! every profile, `cargo test`'s too.
+
+#[cfg(debug_assertions)]
+compile_error!(
+    "the no-panic proof needs this package optimised without debug assertions: see \
+     [profile.dev.package.mpcgen-no-panic-tests] in the workspace's Cargo.toml"
+);
 
 mod f64_solver {
-    mpcgen_macros::mpc_solver!("../generated-example/quad.toml");
+    mpcgen_macros::mpc_solver!("../../generated-example/quad.toml");
 }
+#[allow(
+    deprecated,
+    reason = "its precision warning is about accuracy; this proof is about panics"
+)]
 mod f32_solver {
-    mpcgen_macros::mpc_solver!("../generated-example/quad_f32.toml");
+    mpcgen_macros::mpc_solver!("../../generated-example/quad_f32.toml");
 }
 mod f32_lqr_solver {
     // The closed-loop recursions of feedback = "lqr".
-    mpcgen_macros::mpc_solver!("../generated-example/feedback/quad_f32_lqr.toml");
+    mpcgen_macros::mpc_solver!("../../generated-example/feedback/quad_f32_lqr.toml");
 }
 mod eigen_solver {
     // The eigenbasis KKT back end (continuous rho, the finish through the basis).
-    mpcgen_macros::mpc_solver!("../generated-example/eigen/quad.toml");
+    mpcgen_macros::mpc_solver!("../../generated-example/eigen/quad.toml");
 }
 mod soft_solver {
     // Soft bounds: their z step, and the finish with rows beyond their bounds.
-    mpcgen_macros::mpc_solver!("../generated-example/soft/quad_soft_altitude.toml");
+    mpcgen_macros::mpc_solver!("../../generated-example/soft/quad_soft_altitude.toml");
 }
 mod rates_solver {
     // Rate rows and weights, run-time data (trajectories, bounds, predicted states).
-    mpcgen_macros::mpc_solver!("fixtures/double_integrator_rates.toml");
+    mpcgen_macros::mpc_solver!("../fixtures/double_integrator_rates.toml");
 }
 mod runtime_solver {
-    mpcgen_macros::mpc_solver!("fixtures/extensions/runtime_lqr.toml");
+    mpcgen_macros::mpc_solver!("../fixtures/extensions/runtime_lqr.toml");
 }
 mod small {
     // Straight-line triangular solves (few variables) instead of table loops.
-    mpcgen_macros::mpc_solver!("fixtures/oscillator.toml");
+    mpcgen_macros::mpc_solver!("../fixtures/oscillator.toml");
 }
 
 macro_rules! proven {
