@@ -4,7 +4,6 @@
 //! written once; the variant TOML files are written next to the code in `OUT_DIR` and their text
 //! is compiled in (`TOML`), so the benchmark condenses the same problem for Clarabel and OSQP.
 
-use std::fmt::Write as _;
 use std::path::Path;
 
 #[path = "../tests/src/random.rs"]
@@ -114,6 +113,10 @@ fn random_system(nx: usize, nu: usize, horizon: usize) -> String {
     )
 }
 
+/// The one solver the library's unit tests drive: they are compiled with it alone, not with
+/// the 90 MB of every variant's tables.
+const TESTED: &str = "aadmm_n10";
+
 fn main() {
     println!("cargo::rerun-if-changed={QUAD}");
     println!("cargo::rerun-if-changed=../tests/src/random.rs");
@@ -172,6 +175,7 @@ fn main() {
     }
 
     let mut code = String::new();
+    let mut for_tests = String::new();
     for (module, toml) in &variants {
         let file = format!("{module}.toml");
         std::fs::write(Path::new(&out_dir).join(&file), toml).unwrap();
@@ -179,13 +183,16 @@ fn main() {
         let body = source
             .split_once("\n\n")
             .map_or(source.as_str(), |(_, rest)| rest);
-        writeln!(
-            code,
+        let item = format!(
             "/// Generated from `{file}` (in this build's `OUT_DIR`).\npub mod {module} {{\n\
              /// The TOML this solver was generated from.\npub const TOML: &str = {toml:?};\n{body}\n}}\n\
              crate::generated_solver!({module});\n"
-        )
-        .unwrap();
+        );
+        if module == TESTED {
+            for_tests.push_str(&item);
+        }
+        code.push_str(&item);
     }
     std::fs::write(Path::new(&out_dir).join("solvers.rs"), code).unwrap();
+    std::fs::write(Path::new(&out_dir).join("solvers_for_tests.rs"), for_tests).unwrap();
 }

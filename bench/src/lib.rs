@@ -18,14 +18,18 @@ pub mod tiny;
 #[cfg(feature = "osqp")]
 pub mod osqp;
 
-/// The solvers mpcgen generates for the benchmark (see `build.rs`).
+/// The solvers mpcgen generates for the benchmark (see `build.rs`); the unit tests are compiled
+/// with the one they drive.
 #[allow(
     dead_code,
     missing_docs,
     reason = "generated modules carry their own docs; not every item is used"
 )]
 pub mod generated {
+    #[cfg(not(test))]
     include!(concat!(env!("OUT_DIR"), "/solvers.rs"));
+    #[cfg(test)]
+    include!(concat!(env!("OUT_DIR"), "/solvers_for_tests.rs"));
 }
 
 /// What one solve reports.
