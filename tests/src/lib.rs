@@ -305,17 +305,34 @@ pub fn polish(
     None
 }
 
-/// The distance `||U - U*||_2` of the plan `plan` from the exact plan `exact`, and the most
-/// that ADMM's `Solved` promises for it, `sqrt(eps_abs) (1 + max |u_k|)`.
-pub fn distance_and_promise(plan: &[f64], exact: &[f64], eps_abs: f64) -> (f64, f64) {
-    let distance = plan
-        .iter()
-        .zip(exact)
-        .map(|(a, b)| (a - b) * (a - b))
-        .sum::<f64>()
-        .sqrt();
-    let largest = plan.iter().fold(0.0f64, |a, b| a.max(b.abs()));
-    (distance, eps_abs.sqrt() * (1.0 + largest))
+/// How much of what `Solved` promises a solved plan `plan` uses up, against the exact plan
+/// `exact` (1 is all of it; above 1 the promise is broken). A polished plan promises each of
+/// its `nu` first inputs within `accuracy` relative to `max(1, |u*|)`; ADMM's promises the
+/// whole plan within `sqrt(eps_abs) (1 + max |u_k|)` of the optimum, in the 2-norm.
+pub fn share_of_promise(
+    plan: &[f64],
+    exact: &[f64],
+    nu: usize,
+    polished: bool,
+    accuracy: f64,
+    eps_abs: f64,
+) -> f64 {
+    if polished {
+        plan.iter()
+            .zip(exact)
+            .take(nu)
+            .map(|(a, b)| (a - b).abs() / b.abs().max(1.0) / accuracy)
+            .fold(0.0, f64::max)
+    } else {
+        let distance = plan
+            .iter()
+            .zip(exact)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>()
+            .sqrt();
+        let largest = plan.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+        distance / (eps_abs.sqrt() * (1.0 + largest))
+    }
 }
 
 /// How far, relative to `max(1, |u*|)`, a polished first input of `p`'s solver may be from

@@ -303,21 +303,22 @@ fn unstable_plants(per_case: usize, seed: u64) {
             );
             match verdict {
                 Verdict::Feasible(exact) => {
-                    if out.finish == "Polished" {
-                        for j in 0..p.nu() {
-                            let e = (out.inputs[j] - exact[j]).abs() / exact[j].abs().max(1.0);
-                            worst_polished = worst_polished.max(e);
-                            assert!(e <= 1e-6, "{ctx}\npolished first input {j} off by {e:e}");
-                        }
+                    let polished = out.finish == "Polished";
+                    let share = mpcgen_tests::share_of_promise(
+                        &out.inputs,
+                        exact,
+                        p.nu(),
+                        polished,
+                        1e-6,
+                        eps_abs,
+                    );
+                    let worst = if polished {
+                        &mut worst_polished
                     } else {
-                        let (distance, stated) =
-                            mpcgen_tests::distance_and_promise(&out.inputs, exact, eps_abs);
-                        worst_admm = worst_admm.max(distance / stated);
-                        assert!(
-                            distance <= stated,
-                            "{ctx}\nADMM's answer {distance:e} from the optimum, stated {stated:e}"
-                        );
-                    }
+                        &mut worst_admm
+                    };
+                    *worst = worst.max(share);
+                    assert!(share <= 1.0, "{ctx}\n{share:.3} of what Solved promises");
                 }
                 Verdict::Infeasible => {
                     // Solved may stand only where the QP is feasible within the tolerances.
@@ -347,8 +348,9 @@ fn unstable_plants(per_case: usize, seed: u64) {
     let total: usize = statuses.values().sum();
     eprintln!(
         "{total} QPs of {} unstable plants: statuses {statuses:?}; Clarabel: {classes:?}; worst \
-         polished first input {worst_polished:e}, worst ADMM distance {worst_admm:.3} of the stated",
-        UNSTABLE_CASES.len()
+         polished first input {:e}, worst ADMM distance {worst_admm:.3} of the stated",
+        UNSTABLE_CASES.len(),
+        worst_polished * 1e-6
     );
     assert!(total >= 2 * per_case * UNSTABLE_CASES.len());
     assert!(
@@ -397,24 +399,25 @@ fn polished_answers_are_as_exact_as_stated_over_weights_and_horizons() {
             if out.status != "Solved" {
                 continue;
             }
-            if out.finish == "Polished" {
+            let was_polished = out.finish == "Polished";
+            // ADMM's distance is checked where the reference resolves it.
+            if !was_polished && prepared.condensed.h_condition * f64::EPSILON > 1e-8 {
+                continue;
+            }
+            let share = mpcgen_tests::share_of_promise(
+                &out.inputs,
+                &exact,
+                p.nu(),
+                was_polished,
+                accuracy,
+                p.settings.eps_abs,
+            );
+            assert!(share <= 1.0, "{ctx}\n{share:.3} of what Solved promises");
+            if was_polished {
                 polished += 1;
-                for j in 0..p.nu() {
-                    let e = (out.inputs[j] - exact[j]).abs() / exact[j].abs().max(1.0);
-                    worst = worst.max(e / accuracy);
-                    assert!(
-                        e <= accuracy,
-                        "{ctx}\npolished first input {j} off by {e:e}"
-                    );
-                }
-            } else if prepared.condensed.h_condition * f64::EPSILON <= 1e-8 {
+                worst = worst.max(share);
+            } else {
                 admm += 1;
-                let (distance, stated) =
-                    mpcgen_tests::distance_and_promise(&out.inputs, &exact, p.settings.eps_abs);
-                assert!(
-                    distance <= stated,
-                    "{ctx}\nADMM's answer {distance:e} from the optimum, stated {stated:e}"
-                );
             }
         }
     }

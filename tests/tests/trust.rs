@@ -663,25 +663,22 @@ fn the_finish_is_as_exact_as_it_says_where_it_was_not() {
             assert!(solved || !has_finish, "{file} from {x0:?}: not Solved");
             if !solved {
                 eprintln!("{file} from {x0:?}: not Solved");
-            } else if was_polished {
-                polished += 1;
-                for j in 0..p.nu() {
-                    let e = (plan[j] - exact[j]).abs() / exact[j].abs().max(1.0);
-                    eprintln!(
-                        "{file} from {x0:?}: polished, input {j} off by {e:.1e} (stated {stated:.1e})"
-                    );
-                    assert!(e <= stated, "{file} from {x0:?}: input {j} off by {e:e}");
-                }
             } else {
-                let (distance, promised) =
-                    mpcgen_tests::distance_and_promise(&plan, &exact, p.settings.eps_abs);
+                polished += usize::from(was_polished);
+                let share = mpcgen_tests::share_of_promise(
+                    &plan,
+                    &exact,
+                    p.nu(),
+                    was_polished,
+                    stated,
+                    p.settings.eps_abs,
+                );
+                let whose = if was_polished { "polished" } else { "ADMM's" };
                 eprintln!(
-                    "{file} from {x0:?}: ADMM's, {distance:.1e} from the optimum (promised {promised:.1e})"
+                    "{file} from {x0:?}: {whose}, {share:.1e} of what Solved promises (polished: \
+                     {stated:.1e} per input)"
                 );
-                assert!(
-                    distance <= promised,
-                    "{file} from {x0:?}: {distance:e} from the optimum"
-                );
+                assert!(share <= 1.0, "{file} from {x0:?}: {share:e} of the promise");
             }
         }
     }
