@@ -147,6 +147,11 @@ pub enum Terminal {
     Given,
 }
 
+/// `solver.max_active` where the file does not set it: 12, 24, 40 and 160 gave the same
+/// iterations on the quadcopter's closed loops (BENCHMARKS.md). It also sizes the work one
+/// attempt of the exact finish may spend, whatever room the file gives it.
+pub const DEFAULT_MAX_ACTIVE: u32 = 24;
+
 /// `[solver]` with defaults applied.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Settings {
@@ -171,8 +176,8 @@ pub struct Settings {
     /// Whether the solver carries the exact finish (polish), on by default at run time.
     pub polish: bool,
     /// The most active rows the exact finish takes on, 1..=400 (at most `NV` are used): each
-    /// costs the `Solver` `NV + max_active` numbers of workspace. 24 by default: 12, 24, 40 and
-    /// 160 gave the same iterations on the quadcopter's closed loops (BENCHMARKS.md).
+    /// costs the `Solver` `NV + max_active` numbers of workspace. [`DEFAULT_MAX_ACTIVE`] by
+    /// default.
     pub max_active: u32,
     /// Residual balancing threshold, > 1.
     pub mu: f64,
@@ -235,7 +240,7 @@ impl Default for Settings {
             max_iter: 1000,
             warm_start: true,
             polish: true,
-            max_active: 24,
+            max_active: DEFAULT_MAX_ACTIVE,
             mu: 10.0,
             tau_incr: 2.0,
             tau_decr: 10.0,

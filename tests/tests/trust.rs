@@ -684,3 +684,92 @@ fn the_finish_is_as_exact_as_it_says_where_it_was_not() {
     }
     assert!(polished >= 20, "{polished}");
 }
+
+/// The AFTI-16 aircraft at N = 15 with soft output rows and rate bounds, with the default room
+/// for active rows and with `max_active = 64` (`tests/fixtures/trust/room`).
+mod room {
+    pub mod default {
+        mpcgen_macros::mpc_solver!("fixtures/trust/room/afti16_n15.toml");
+    }
+    pub mod wide {
+        mpcgen_macros::mpc_solver!("fixtures/trust/room/afti16_n15_room64.toml");
+    }
+}
+
+/// More room for the finish does not make its attempts costlier: with `max_active = 64` as
+/// with the default 24, an attempt spends at most `FINISH_WORK_LIMIT`, the same number for
+/// both, where a walk of up to 4 x 61 + 1 repairs on up to 61 rows once could spend 19 times
+/// as much (a failing cold solve took 90 ms against 2.75 with the default room). With one
+/// iteration a solve makes at most two attempts, so its `finish_work` shows one attempt's
+/// cost nearly alone. Every polished answer, with either room, is the optimum's: its first
+/// input within 1e-5 of Clarabel's on the problem as written (soft rows and all).
+#[test]
+fn more_room_does_not_make_the_finish_slower() {
+    use room::{default, wide};
+    assert_eq!(default::FINISH_WORK_LIMIT, wide::FINISH_WORK_LIMIT);
+    let limit = wide::FINISH_WORK_LIMIT;
+    let file = "fixtures/trust/room/afti16_n15.toml";
+    let source = std::fs::read_to_string(format!("{}/{file}", env!("CARGO_MANIFEST_DIR"))).unwrap();
+    let prepared = mpcgen::prepare(&source, file).unwrap();
+    let mut rng = mpcgen_tests::Lcg(0x600d);
+    let (mut most, mut polished) = ([0u64; 2], [0; 2]);
+    let mut outcomes = std::collections::BTreeMap::new();
+    for _ in 0..200 {
+        // Far from the reference: the attack angle up to 20 times its bound.
+        let x0 = [
+            rng.uniform(-20.0, 20.0),
+            rng.uniform(-10.0, 10.0),
+            rng.uniform(-10.0, 10.0),
+            rng.uniform(-20.0, 20.0),
+        ];
+        let u_prev = [rng.uniform(-25.0, 25.0), rng.uniform(-25.0, 25.0)];
+        let max_iter = if rng.uniform(0.0, 1.0) < 0.5 { 1 } else { 1000 };
+        let mut exact = None;
+        macro_rules! solve {
+            ($m:ident, $k:expr) => {{
+                let mut s = $m::Solver::new();
+                s.settings_mut().max_iter = max_iter;
+                s.set_previous_input(&u_prev);
+                let info = s.solve(&x0).unwrap();
+                assert!(
+                    info.finish_work <= (1 + u64::from(info.iterations)) * limit,
+                    "{} from {x0:?}: {info:?}, more than {limit} per attempt",
+                    stringify!($m)
+                );
+                if info.iterations <= 1 {
+                    most[$k] = most[$k].max(info.finish_work);
+                }
+                *outcomes
+                    .entry(format!(
+                        "{} {:?} ({:?})",
+                        stringify!($m),
+                        info.status,
+                        info.finish
+                    ))
+                    .or_insert(0) += 1;
+                if info.polished {
+                    polished[$k] += 1;
+                    let exact = exact
+                        .get_or_insert_with(|| {
+                            let mut data = mpcgen_tests::sparse::Data::of(&prepared.problem);
+                            data.u_prev = nalgebra::DVector::from_column_slice(&u_prev);
+                            mpcgen_tests::sparse::solve(&prepared.problem, &data, &x0)
+                        })
+                        .as_ref()
+                        .expect("soft outputs: every QP is feasible");
+                    let plan = s.inputs().as_flattened();
+                    let share = mpcgen_tests::share_of_promise(plan, exact, 2, true, 1e-5, 0.0);
+                    assert!(share <= 1.0, "{} from {x0:?}: {share:e}", stringify!($m));
+                }
+            }};
+        }
+        solve!(default, 0);
+        solve!(wide, 1);
+    }
+    eprintln!(
+        "FINISH_WORK_LIMIT {limit}; most spent by a solve of at most one iteration: {} with \
+         the default room, {} with 64 rows; polished {} and {}; {outcomes:?}",
+        most[0], most[1], polished[0], polished[1]
+    );
+    assert!(polished[1] >= 20, "{polished:?}");
+}

@@ -184,6 +184,9 @@ pub(super) fn types(plan: &Plan) -> TokenStream {
             pub polished: bool,
             /// Whether the exact finish answered, and where it did not, why.
             pub finish: Finish,
+            /// The multiply-adds the exact finish spent in this solve, by its cost model (0
+            /// without it); each attempt spends at most `FINISH_WORK_LIMIT`.
+            pub finish_work: u64,
         }
 
         /// What became of the exact finish in a solve: whether it answered, and where it did
@@ -203,7 +206,8 @@ pub(super) fn types(plan: &Plan) -> TokenStream {
             /// The active set it was given, or reached, has more rows than it has room for
             /// (`solver.max_active`).
             NoRoom,
-            /// Its repairs ran out before a set passed.
+            /// Its repairs, or the work one attempt may spend (`FINISH_WORK_LIMIT`), ran out
+            /// before a set passed.
             Budget,
             /// No set passed its check: rows that cannot all hold, an active row off its bound,
             /// or a number that is not finite.
@@ -380,6 +384,7 @@ pub(super) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) -> TokenS
                     dual_residual: sqrt(last.dual),
                     polished: polished && status == Status::Solved,
                     finish,
+                    finish_work,
                 })
             }
         }

@@ -21,7 +21,7 @@ use super::runtime;
 use super::state::{Field, Ty};
 use super::tables::{Table, Values};
 use crate::ladder::Finish;
-use crate::validate::Scalar;
+use crate::validate::{DEFAULT_MAX_ACTIVE, Scalar};
 
 /// Iterations the guess must stay the same before it is tried ahead of convergence.
 const STABLE_ITERATIONS: u32 = 3;
@@ -42,6 +42,9 @@ pub(super) struct Exact<'a> {
     pub max_active: usize,
     /// Repairs of one guess.
     pub repairs: usize,
+    /// The rows the default room holds for this problem, `min(DEFAULT_MAX_ACTIVE, n + soft +
+    /// 1)`: one attempt may spend what a walk in that room can, however much room it has.
+    pub sized: usize,
 }
 
 impl<'a> Exact<'a> {
@@ -57,6 +60,7 @@ impl<'a> Exact<'a> {
             factor,
             max_active,
             repairs: REPAIRS_PER_ROW * max_active,
+            sized: (DEFAULT_MAX_ACTIVE as usize).min(n + soft + 1),
         }
     }
 }
@@ -132,6 +136,7 @@ pub(super) fn calls(plan: &Plan) -> (TokenStream, TokenStream) {
             quote! {
                 let polished = false;
                 let finish = Finish::LeftOut;
+                let finish_work = 0;
             },
             quote!(),
         );
@@ -141,7 +146,10 @@ pub(super) fn calls(plan: &Plan) -> (TokenStream, TokenStream) {
         quote! {
             let (print, set) = self.#guess();
             if polishing.due(print, #now) {
-                match set.ok_or(Finish::NoRoom).and_then(|s| self.polish(s)) {
+                let mut left = FINISH_WORK_LIMIT;
+                let answer = set.ok_or(Finish::NoRoom).and_then(|s| self.polish(s, &mut left));
+                finish_work += FINISH_WORK_LIMIT - left;
+                match answer {
                     Ok(primal) => {
                         last.primal = primal;
                         last.dual = 0.0;
@@ -167,6 +175,7 @@ pub(super) fn calls(plan: &Plan) -> (TokenStream, TokenStream) {
         quote! {
             let mut polished = false;
             let mut finish = if self.settings.polish { Finish::NotTried } else { Finish::Off };
+            let mut finish_work = 0;
             let mut polishing = Polishing::START;
             if self.settings.polish {
                 #first
@@ -374,6 +383,8 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
     let max_active = Plan::int(exact.max_active);
     let tol = plan.lits.real(tolerance(plan.problem.settings.scalar));
     let repairs = Plan::int(exact.repairs);
+    let sized = Plan::int(exact.sized);
+    let per_row = Plan::int(REPAIRS_PER_ROW);
     let stable = proc_macro2::Literal::u32_unsuffixed(STABLE_ITERATIONS);
     // The row's `c_i = C' e_i` in the decision variable: an input row is a unit vector, unless
     // the feedback mixes the stages.
@@ -530,6 +541,26 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
         /// Repairs of a guess the finish tries before it gives up (see [`Solver::polish`]).
         const POLISH_REPAIRS: usize = #repairs;
 
+        /// The rows the default room of `solver.max_active` holds for this problem.
+        const POLISH_SIZED: usize = #sized;
+
+        /// The most multiply-adds one attempt of the exact finish spends, by the cost model
+        /// of `repair_work`: what a walk of `4 POLISH_SIZED + 1` repairs in the default room
+        /// can, so that more room (`solver.max_active`) never makes an attempt that fails
+        /// slower than that. An attempt that would exceed it ends [`Finish::Budget`]; with at
+        /// most the default room the repairs run out first. A solve makes at most one attempt
+        /// before its first iteration and one per iteration; [`Info::finish_work`] says what
+        /// they spent.
+        pub const FINISH_WORK_LIMIT: u64 = (#per_row * POLISH_SIZED as u64 + 1) * repair_work(POLISH_SIZED);
+
+        /// The multiply-adds of one repair on `k` rows, by the finish's cost model: two sweeps
+        /// with the factor (or the basis) and one new column, `3 NV^2 / 2`; forming the small
+        /// system, `NV k^2 / 2`, and applying its answer, `NV k`; factoring it, `k^3 / 6`.
+        const fn repair_work(k: usize) -> u64 {
+            let (n, k) = (NV as u64, k as u64);
+            3 * n * n / 2 + n * k * (k + 2) / 2 + k * k * k / 6
+        }
+
         /// The answer of the equality-constrained QP on a set of rows: the inputs `U`, the
         /// multipliers and their sign floors (see [`Solver::solve_on`]).
         type Answer = ([[Real; NU]; HORIZON], [Real; MAX_ACTIVE], [Real; MAX_ACTIVE]);
@@ -601,14 +632,20 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
             /// and its row leaves ([`partial_step`], [`Solver::make_room`]), so the multipliers
             /// keep their signs and the set does not cycle. Changing nothing, why not when no
             /// set passes ([`Finish::Refused`]), one would have more than [`MAX_ACTIVE`] rows
-            /// ([`Finish::NoRoom`]) or the repairs run out ([`Finish::Budget`]). Stationarity
-            /// `2H U + q + C'y = 0` holds by construction.
-            fn polish(&mut self, mut set: Active) -> Result<Real, Finish> {
+            /// ([`Finish::NoRoom`]) or the repairs or the work `left` run out
+            /// ([`Finish::Budget`]). Stationarity `2H U + q + C'y = 0` holds by construction.
+            fn polish(&mut self, mut set: Active, left: &mut u64) -> Result<Real, Finish> {
                 #beyond_init
                 // While a row joins: the multipliers at the point reached on the way from the
                 // answer without it (all of the right sign) to the answer with it.
                 let mut path: Option<[Real; MAX_ACTIVE]> = None;
                 for _ in 0..=POLISH_REPAIRS {
+                    // Charged before it runs, so no attempt spends more than it was given.
+                    let cost = repair_work(set.len());
+                    if cost > *left {
+                        return Err(Finish::Budget);
+                    }
+                    *left -= cost;
                     let (u, lambda, floor) = match self.solve_on(&set #beyond_arg) {
                         Ok(answer) => answer,
                         Err(dependent) => {
