@@ -19,10 +19,13 @@ mod d16 {
 mod d24 {
     mpcgen_macros::mpc_solver!("threshold/di_24.toml");
 }
-/// 20,000 cold solves from states on a grid; prints ns per iteration and per solve.
+/// 20,000 solves from states on a grid, by ADMM alone (the exact finish answers most of them
+/// without an iteration, which would leave nothing to time); prints ns per iteration and per
+/// solve.
 macro_rules! run {
     ($m:ident) => {{
         let mut s = $m::Solver::new();
+        s.settings_mut().polish = false;
         let mut iters = 0u64;
         let t = Instant::now();
         for k in 0..20000 {
@@ -31,9 +34,9 @@ macro_rules! run {
         }
         let e = t.elapsed().as_secs_f64() * 1e9;
         println!(
-            "n={:3} ns/iter {:8.1}  ns/solve {:8.1}",
+            "n={:3} ns/iter {:8.1}  ns/solve {:8.1}  iterations {iters}",
             $m::NV,
-            e / iters as f64,
+            e / iters.max(1) as f64,
             e / 20000.0
         );
     }};

@@ -3,7 +3,7 @@
 
 use nalgebra::DMatrix;
 use proc_macro2::TokenStream;
-use quote::quote;
+use quote::{format_ident, quote};
 
 use super::model::{sparse_terms, sum};
 use super::plan::{Kkt, Plan};
@@ -118,12 +118,30 @@ pub(super) fn packed_factor(l: &DMatrix<f64>) -> Vec<f64> {
 }
 
 /// Straight-line sweeps, one block per rung, with the factor entries as literals.
+///
+/// The sweeps work on one local per variable, loaded from `b` before the rung's block and
+/// stored after it, rather than on `b[k][j]` in place: the arithmetic is the same, in the same
+/// order, but an indexing expression costs the compiler's type check and borrow check several
+/// times what a local does, and these blocks are `n^2` statements per rung (on 80 small
+/// solvers, checking took 176 s with indexing and 71 s with locals).
 fn unrolled(plan: &Plan) -> TokenStream {
     let (lits, nu, n) = (&plan.lits, plan.problem.nu(), plan.condensed.n_vars);
-    let at = |i: usize| {
-        let (k, j) = (Plan::int(i / nu), Plan::int(i % nu));
-        quote!(b[#k][#j])
+    let var = |i: usize| {
+        let x = format_ident!("x{i}");
+        quote!(#x)
     };
+    let stages = |each: &dyn Fn(usize) -> TokenStream| {
+        let stages = (0..n / nu).map(|k| {
+            let vars = (k * nu..(k + 1) * nu).map(each);
+            quote!([#(#vars),*])
+        });
+        quote!([#(#stages),*])
+    };
+    let load = stages(&|i| {
+        let x = var(i);
+        quote!(mut #x)
+    });
+    let store = stages(&var);
     let arms = plan
         .ladder
         .factors
@@ -133,51 +151,56 @@ fn unrolled(plan: &Plan) -> TokenStream {
             let r = Plan::int(r);
             let mut body = TokenStream::new();
             for j in 0..n {
-                let (bj, d) = (at(j), lits.real(1.0 / f[(j, j)]));
-                body.extend(quote!(#bj *= #d;));
+                let (xj, d) = (var(j), lits.real(1.0 / f[(j, j)]));
+                body.extend(quote!(#xj *= #d;));
                 for i in j + 1..n {
                     if f[(i, j)] != 0.0 {
-                        let (bi, lij) = (at(i), lits.real(f[(i, j)]));
-                        body.extend(quote!(#bi -= #lij * #bj;));
+                        let (xi, lij) = (var(i), lits.real(f[(i, j)]));
+                        body.extend(quote!(#xi -= #lij * #xj;));
                     }
                 }
             }
             for j in (0..n).rev() {
-                let terms = sparse_terms(lits, (j + 1..n).map(|i| (f[(i, j)], at(i))));
-                let (bj, d) = (at(j), lits.real(1.0 / f[(j, j)]));
+                let terms = sparse_terms(lits, (j + 1..n).map(|i| (f[(i, j)], var(i))));
+                let (xj, d) = (var(j), lits.real(1.0 / f[(j, j)]));
                 if terms.is_empty() {
-                    body.extend(quote!(#bj *= #d;));
+                    body.extend(quote!(#xj *= #d;));
                 } else {
                     let s = sum(terms);
-                    body.extend(quote!(#bj = (#bj - (#s)) * #d;));
+                    body.extend(quote!(#xj = (#xj - (#s)) * #d;));
                 }
             }
             (r, body)
         })
         .collect::<Vec<_>>();
-    let doc = quote! {
-        /// Solves `L L' x = b` in place for the factor of `rung`: the forward sweep `L y = b`
-        /// column by column, then the backward sweep `L' x = y`, with the factors of all rungs
-        /// written out as straight-line code (small problems only).
-    };
     // One rung (fixed rho) needs no dispatch, and a `match` with one arm is a lint in the code
     // users include.
-    if let [(_, body)] = arms.as_slice() {
-        return quote! {
-            #doc
-            fn solve_kkt(_rung: usize, b: &mut [[Real; NU]; HORIZON]) {
-                #body
+    let sweeps = match arms.as_slice() {
+        [(_, body)] => body.clone(),
+        arms => {
+            let arms = arms.iter().map(|(r, body)| quote!(#r => { #body }));
+            quote! {
+                match rung {
+                    #(#arms)*
+                    _ => {}
+                }
             }
-        };
-    }
-    let arms = arms.iter().map(|(r, body)| quote!(#r => { #body }));
+        }
+    };
+    let rung = if arms.len() == 1 {
+        quote!(_rung)
+    } else {
+        quote!(rung)
+    };
     quote! {
-        #doc
-        fn solve_kkt(rung: usize, b: &mut [[Real; NU]; HORIZON]) {
-            match rung {
-                #(#arms)*
-                _ => {}
-            }
+        /// Solves `L L' x = b` in place for the factor of `rung`: the forward sweep `L y = b`
+        /// column by column, then the backward sweep `L' x = y`, with the factors of all rungs
+        /// written out as straight-line code (small problems only) over one local per entry
+        /// of `b`.
+        fn solve_kkt(#rung: usize, b: &mut [[Real; NU]; HORIZON]) {
+            let #load = *b;
+            #sweeps
+            *b = #store;
         }
     }
 }
