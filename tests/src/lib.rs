@@ -31,6 +31,12 @@ pub fn fixture_names() -> Vec<String> {
     names
 }
 
+/// The file stem of a name from [`fixture_names`], by which the tests' module lists name it.
+pub fn fixture_stem(name: &str) -> &str {
+    name.trim_start_matches("fixtures/")
+        .trim_end_matches(".toml")
+}
+
 pub(crate) fn csc(m: &DMatrix<f64>) -> CscMatrix<f64> {
     let mut colptr = vec![0];
     let (mut rowval, mut nzval) = (Vec::new(), Vec::new());

@@ -82,9 +82,7 @@ exercise!(double_integrator_eigen, eigen);
 fn every_fixture_is_exercised() {
     let listed = include_str!("compile.rs");
     for name in mpcgen_tests::fixture_names() {
-        let stem = name
-            .trim_start_matches("fixtures/")
-            .trim_end_matches(".toml");
+        let stem = mpcgen_tests::fixture_stem(&name);
         assert!(
             listed.contains(&format!("exercise!({stem});"))
                 || listed.contains(&format!("exercise!({stem}, ")),

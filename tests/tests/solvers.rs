@@ -56,9 +56,7 @@ solvers! {
 fn every_fixture_has_a_module() {
     let listed = include_str!("solvers.rs");
     for name in mpcgen_tests::fixture_names() {
-        let stem = name
-            .trim_start_matches("fixtures/")
-            .trim_end_matches(".toml");
+        let stem = mpcgen_tests::fixture_stem(&name);
         assert!(
             listed.contains(&format!("    {stem} => \"{name}\",")),
             "{name} has no module in solvers.rs"

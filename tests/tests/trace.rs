@@ -135,9 +135,7 @@ quadcopter!(quad_n40_f32_lqr_eigen);
 fn every_fixture_is_traced() {
     let listed = include_str!("trace.rs");
     for name in mpcgen_tests::fixture_names() {
-        let stem = name
-            .trim_start_matches("fixtures/")
-            .trim_end_matches(".toml");
+        let stem = mpcgen_tests::fixture_stem(&name);
         assert!(
             listed.contains(&format!("fixture!({stem});")),
             "{name} is not traced in trace.rs"
