@@ -174,23 +174,19 @@ fn unrolled(plan: &Plan) -> TokenStream {
         })
         .collect::<Vec<_>>();
     // One rung (fixed rho) needs no dispatch, and a `match` with one arm is a lint in the code
-    // users include.
-    let sweeps = match arms.as_slice() {
-        [(_, body)] => body.clone(),
+    // users include; nor does it read the rung, which it then names `_rung`.
+    let (rung, sweeps) = match arms.as_slice() {
+        [(_, body)] => (quote!(_rung), body.clone()),
         arms => {
             let arms = arms.iter().map(|(r, body)| quote!(#r => { #body }));
-            quote! {
+            let sweeps = quote! {
                 match rung {
                     #(#arms)*
                     _ => {}
                 }
-            }
+            };
+            (quote!(rung), sweeps)
         }
-    };
-    let rung = if arms.len() == 1 {
-        quote!(_rung)
-    } else {
-        quote!(rung)
     };
     quote! {
         /// Solves `L L' x = b` in place for the factor of `rung`: the forward sweep `L y = b`
