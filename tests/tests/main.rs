@@ -14,6 +14,7 @@ mod feedback;
 mod fuzz;
 mod infeasible;
 mod properties;
+mod rebuild;
 mod reference;
 mod runtime;
 mod snapshots;

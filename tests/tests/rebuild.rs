@@ -1,10 +1,61 @@
-//! Touching a problem file rebuilds the crate that uses it: `mpc_solver!` makes cargo track
-//! the file (an `include_bytes!` of it in the expansion).
+//! Editing a problem file rebuilds the crate that uses it. `mpc_solver!` expands to an
+//! `include_bytes!` of the file, so rustc lists the file in the dep-info it writes beside the
+//! crate it compiles, and cargo rebuilds a crate when a file listed there is newer than the
+//! build. The check reads the dep-info of this test binary, for two files that nothing but
+//! `mpc_solver!` reads at compile time; `--ignored`, the same end to end, with cargo
+//! building `generated-example` twice in a target directory of its own (minutes, because it
+//! builds mpcgen and its dependencies once more).
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
+/// The files this binary's dep-info lists, canonical.
+fn listed_in_own_dep_info() -> Vec<PathBuf> {
+    let dep_info = std::env::current_exe().unwrap().with_extension("d");
+    let text = std::fs::read_to_string(&dep_info)
+        .unwrap_or_else(|e| panic!("{}: {e}", dep_info.display()));
+    // Relative paths are relative to where cargo ran rustc: the workspace's root.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    // Make syntax: `target: dep dep ...`, one rule per line, spaces in paths escaped.
+    let mut files = Vec::new();
+    for line in text.lines() {
+        let Some((_, deps)) = line.split_once(": ") else {
+            continue;
+        };
+        let deps = deps.replace("\\ ", "\u{0}");
+        for dep in deps.split(' ').filter(|d| !d.is_empty()) {
+            let path = root.join(dep.replace('\u{0}', " "));
+            let real = path.canonicalize().unwrap_or_else(|e| {
+                panic!(
+                    "{} is listed but {e}: every build would be dirty",
+                    path.display()
+                )
+            });
+            files.push(real);
+        }
+    }
+    files
+}
+
 #[test]
+fn cargo_tracks_the_problem_files_of_mpc_solver() {
+    let listed = listed_in_own_dep_info();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    for file in [
+        "fixtures/trust/double_integrator.toml",
+        "fixtures/trust/afti16/n30_open.toml",
+    ] {
+        let file = root.join(file).canonicalize().unwrap();
+        assert!(
+            listed.contains(&file),
+            "{} is not in the dep-info, so editing it would not rebuild the tests",
+            file.display()
+        );
+    }
+}
+
+#[test]
+#[ignore = "builds mpcgen and generated-example in a target directory of its own: minutes"]
 fn touching_the_toml_rebuilds_the_user_crate() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     // A target directory of its own: the one running this test is locked by cargo.
