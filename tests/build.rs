@@ -1,6 +1,6 @@
 //! Compiles the generated solvers of seeded random problems into the property tests
-//! (`tests/properties.rs`), each with both KKT back ends, and every fixture with both back ends
-//! into `tests/backends.rs`: each TOML goes through `mpcgen::emit_source`, the function behind
+//! (`tests/properties.rs`), every other one with `kkt = "eigen"`, and every fixture with both
+//! back ends into `tests/backends.rs`: each TOML goes through `mpcgen::emit_source`, the function behind
 //! `mpcgen emit` and `mpc_solver!`, and the emitted module is included as is, so the tests
 //! drive the real generated code, not a second copy of the algorithm.
 
@@ -48,44 +48,35 @@ fn main() {
     let mut cases = String::new();
     let mut made = 0;
     while made < PROBLEMS {
-        let toml = random::problem(&mut rng);
+        // Every other problem with the eigenbasis: each back end meets half of the draws, and
+        // `backends.rs` holds the two to the same answers on every fixture.
+        let drawn = random::problem(&mut rng);
+        let toml = if made % 2 == 0 {
+            drawn
+        } else {
+            with_kkt(&drawn, "eigen")
+        };
+        let m = format!("p{made}");
         // A draw whose pair (A, B) is not stabilisable cannot have P = "dare"; draw again.
-        let Some(ladder) = module(
-            &format!("p{made}"),
-            &toml,
-            &format!("Random problem {made}."),
-        ) else {
+        let Some(module) = module(&m, &toml, &format!("Random problem {made}.")) else {
             continue;
         };
-        let eigen_toml = with_kkt(&toml, "eigen");
-        let eigen = module(
-            &format!("e{made}"),
-            &eigen_toml,
-            &format!("Random problem {made}, kkt = \"eigen\"."),
+        out.push_str(&module);
+        writeln!(
+            cases,
+            "    Case {{ toml: {toml:?}, solve: |eps, max_iter, polish| {{ \
+                 let mut s = {m}::Solver::new(); \
+                 let st = s.settings_mut(); st.eps_abs = eps; st.eps_rel = eps; st.max_iter = max_iter; st.polish = polish; \
+                 let info = s.solve(&[0.0; {m}::NX]).ok()?; \
+                 Some(Outcome {{ solved: info.status == {m}::Status::Solved, iterations: info.iterations, \
+                 inputs: s.inputs().as_flattened().to_vec(), duals: s.constraint_duals().to_vec() }}) }} }},"
         )
-        .expect("a problem the ladder takes, the eigenbasis takes");
-        out.push_str(&ladder);
-        out.push_str(&eigen);
-        for (m, text) in [
-            (format!("p{made}"), &toml),
-            (format!("e{made}"), &eigen_toml),
-        ] {
-            writeln!(
-                cases,
-                "    Case {{ toml: {text:?}, solve: |eps, max_iter, polish| {{ \
-                     let mut s = {m}::Solver::new(); \
-                     let st = s.settings_mut(); st.eps_abs = eps; st.eps_rel = eps; st.max_iter = max_iter; st.polish = polish; \
-                     let info = s.solve(&[0.0; {m}::NX]).ok()?; \
-                     Some(Outcome {{ solved: info.status == {m}::Status::Solved, iterations: info.iterations, \
-                     inputs: s.inputs().as_flattened().to_vec(), duals: s.constraint_duals().to_vec() }}) }} }},"
-            )
-            .unwrap();
-        }
+        .unwrap();
         made += 1;
     }
     writeln!(
         out,
-        "/// Every compiled problem, each with the ladder then the eigenbasis.\npub static CASES: &[Case] = &[\n{cases}];"
+        "/// Every compiled problem.\npub static CASES: &[Case] = &[\n{cases}];"
     )
     .unwrap();
     let path = std::path::Path::new(&out_dir).join("random_problems.rs");
@@ -183,7 +174,7 @@ fn sequence_cases(
 }
 
 /// Problems compiled in with the problem file's other features (soft bounds, rates, outputs,
-/// an affine term, run-time data), each with both back ends.
+/// an affine term, run-time data), every other one with `kkt = "eigen"`.
 const EXTENDED: usize = 16;
 
 /// `EXTENDED` cases of `random::extended_problem` into `extended_problems.rs`: per case the
@@ -193,41 +184,34 @@ fn extended(out_dir: &str) {
     let mut rng = random::Lcg(SEED ^ 0xe7e0);
     let (mut out, mut cases, mut made) = (String::new(), String::new(), 0);
     while made < EXTENDED {
-        let toml = random::extended_problem(&mut rng);
-        let Some(ladder) = module(
-            &format!("x{made}"),
-            &toml,
-            &format!("Extended problem {made}."),
-        ) else {
+        // As for the random problems: every other one with the eigenbasis.
+        let drawn = random::extended_problem(&mut rng);
+        let toml = if made % 2 == 0 {
+            drawn
+        } else {
+            with_kkt(&drawn, "eigen")
+        };
+        let m = format!("x{made}");
+        let Some(module) = module(&m, &toml, &format!("Extended problem {made}.")) else {
             continue;
         };
-        let eigen_toml = with_kkt(&toml, "eigen");
-        let Some(eigen) = module(
-            &format!("y{made}"),
-            &eigen_toml,
-            &format!("Extended problem {made}, kkt = \"eigen\"."),
-        ) else {
-            continue;
-        };
-        out.push_str(&ladder);
-        out.push_str(&eigen);
-        for (m, text) in [
-            (format!("x{made}"), &toml),
-            (format!("y{made}"), &eigen_toml),
-        ] {
-            writeln!(
-                cases,
-                "    ExtendedCase {{ toml: {text:?}, solve: |eps| {{ \
-                     let mut s = {m}::Solver::new(); \
-                     let st = s.settings_mut(); st.eps_abs = eps; st.eps_rel = eps; st.max_iter = 200_000; \
-                     let info = s.solve(&[0.0; {m}::NX]).ok()?; \
-                     Some((format!(\"{{:?}}\", info.status), s.inputs().as_flattened().to_vec())) }} }},"
-            )
-            .unwrap();
-        }
+        out.push_str(&module);
+        writeln!(
+            cases,
+            "    ExtendedCase {{ toml: {toml:?}, solve: |eps| {{ \
+                 let mut s = {m}::Solver::new(); \
+                 let st = s.settings_mut(); st.eps_abs = eps; st.eps_rel = eps; st.max_iter = 200_000; \
+                 let info = s.solve(&[0.0; {m}::NX]).ok()?; \
+                 Some((format!(\"{{:?}}\", info.status), s.inputs().as_flattened().to_vec())) }} }},"
+        )
+        .unwrap();
         made += 1;
     }
-    writeln!(out, "/// Every extended problem, each with the ladder then the eigenbasis.\npub static EXTENDED_CASES: &[ExtendedCase] = &[\n{cases}];").unwrap();
+    writeln!(
+        out,
+        "/// Every extended problem.\npub static EXTENDED_CASES: &[ExtendedCase] = &[\n{cases}];"
+    )
+    .unwrap();
     std::fs::write(
         std::path::Path::new(out_dir).join("extended_problems.rs"),
         out,

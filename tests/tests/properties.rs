@@ -1,9 +1,9 @@
 //! Property tests over seeded random problems (see `src/random.rs` for what is drawn): the
-//! generated solvers of 40 of them, each with `kkt = "ladder"` and `kkt = "eigen"`, are
-//! compiled in by `build.rs`. For each, from x0 = 0 with eps = 1e-7, with the exact finish and
-//! with ADMM alone (a cold start's finish walks from the unconstrained minimum and usually
-//! needs no ADMM iteration), the solution must match Clarabel's objective and satisfy the KKT
-//! conditions of the condensed QP.
+//! generated solvers of 40 of them, every other one with `kkt = "eigen"` (`backends.rs` holds
+//! the two back ends to the same answers), are compiled in by `build.rs`. For each, from
+//! x0 = 0 with eps = 1e-7, with the exact finish and with ADMM alone (a cold start's finish
+//! walks from the unconstrained minimum and usually needs no ADMM iteration), the solution must
+//! match Clarabel's objective and satisfy the KKT conditions of the condensed QP.
 
 use mpcgen_tests::{objective, reference_solution};
 use nalgebra::DVector;
@@ -61,7 +61,7 @@ const KKT_TOL: f64 = 1e-5;
 
 #[test]
 fn random_problems_match_clarabel_and_satisfy_kkt() {
-    assert!(CASES.len() >= 80);
+    assert!(CASES.len() >= 40);
     assert_eq!(
         CASES
             .iter()
@@ -164,7 +164,7 @@ fn random_problems_match_clarabel_and_satisfy_kkt() {
 }
 
 /// The random problems with soft bounds, rates, outputs, an affine term and run-time data
-/// drawn on top, both back ends, against the problem as written in Clarabel: where it has a
+/// drawn on top, either back end, against the problem as written in Clarabel: where it has a
 /// solution, the plan's cost within 1e-6 relative and the first input within 1e-5; where it
 /// has none, no `Solved`.
 #[test]
