@@ -2,7 +2,7 @@
 //! along closed-loop trajectories (the exact finish), cold and warm started; without the finish
 //! it is close to it (eps_abs = 1e-4 is mpcgen's default for this, see BENCHMARKS.md).
 
-use mpcgen_tests::{Lcg, quadcopter_state, reference_solution};
+use mpcgen_tests::{Accuracy, ClarabelQp, Lcg, quadcopter_state};
 
 use crate::solvers::quad_n10 as quad10;
 use crate::solvers::quad_n40 as quad40;
@@ -20,6 +20,7 @@ macro_rules! closed_loop_accuracy {
             let source =
                 std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/", $file)).unwrap();
             let prepared = mpcgen::prepare(&source, $file).unwrap();
+            let mut reference = ClarabelQp::new(&prepared, &X_REF, &[0.0; 4], Accuracy::Exact).unwrap();
             let mut rng = Lcg(99);
             let (mut worst, mut polished) = (0.0f64, 0);
             for start in 0..4 {
@@ -35,7 +36,7 @@ macro_rules! closed_loop_accuracy {
                     let info = solver.solve(&x).unwrap();
                     assert_eq!(info.status, $module::Status::Solved);
                     let u = solver.first_input();
-                    let exact = reference_solution(&prepared, &x, &X_REF, &[0.0; 4]).unwrap();
+                    let exact = reference.solve(&x).unwrap();
                     let err = (0..4).map(|j| (u[j] - exact[j]).abs()).fold(0.0, f64::max);
                     let tolerance = if info.polished { EXACT } else { FIRST_INPUT_TOLERANCE };
                     assert!(

@@ -105,19 +105,20 @@ fn in_f32_the_eigenbasis_is_as_accurate_as_the_ladder() {
     ))
     .unwrap();
     let prepared = mpcgen::prepare(&source, file).unwrap();
+    let mut reference = mpcgen_tests::ClarabelQp::new(
+        &prepared,
+        &mpcgen_tests::QUADCOPTER_X_REF,
+        &[0.0; 4],
+        mpcgen_tests::Accuracy::Exact,
+    )
+    .unwrap();
     let mut rng = Lcg(5);
     let (mut worst_ladder, mut worst_eigen, mut polished) = (0.0f64, 0.0f64, 0);
     for _ in 0..4 {
         let mut x = mpcgen_tests::quadcopter_state(&mut rng);
         let (mut ladder, mut eigen) = (ladder_f32_lqr::Solver::new(), eigen_f32_lqr::Solver::new());
         for _ in 0..15 {
-            let exact = mpcgen_tests::reference_solution(
-                &prepared,
-                &x,
-                &mpcgen_tests::QUADCOPTER_X_REF,
-                &[0.0; 4],
-            )
-            .unwrap();
+            let exact = reference.solve(&x).unwrap().to_vec();
             let x32 = x.map(|v| v as f32);
             let (a, b) = (ladder.solve(&x32).unwrap(), eigen.solve(&x32).unwrap());
             assert_eq!(a.status, ladder_f32_lqr::Status::Solved);

@@ -3,7 +3,7 @@
 //! f64 solver does, the f64 solver in V matches the open-loop QP's exact answer, and references
 //! set at run time move both forms to the same inputs.
 
-use mpcgen_tests::{Lcg, quadcopter_state, reference_solution};
+use mpcgen_tests::{Accuracy, ClarabelQp, Lcg, quadcopter_state};
 
 use crate::solvers::quad_n40_f32_lqr as lqr40_f32;
 use crate::solvers::quad_n40_lqr as lqr40;
@@ -64,6 +64,7 @@ fn prestabilised_solution_is_the_open_loop_qps() {
     assert_ne!(open, source);
     let open = mpcgen::prepare(&open, file).unwrap();
     assert!(open.problem.gain.is_none());
+    let mut reference = ClarabelQp::new(&open, &X_REF, &[0.0; 4], Accuracy::Exact).unwrap();
     let mut solver = lqr40::Solver::new();
     let s = solver.settings_mut();
     s.eps_abs = 1e-6;
@@ -72,7 +73,7 @@ fn prestabilised_solution_is_the_open_loop_qps() {
     for (k, x) in closed_loop_states().iter().enumerate().step_by(3) {
         let info = solver.solve(x).unwrap();
         assert_eq!(info.status, lqr40::Status::Solved, "state {k}: {info:?}");
-        let exact = reference_solution(&open, x, &X_REF, &[0.0; 4]).unwrap();
+        let exact = reference.solve(x).unwrap();
         let err = solver
             .inputs()
             .as_flattened()

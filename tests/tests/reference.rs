@@ -2,7 +2,7 @@
 //! QP: the paper's quadcopter at N = 10 and N = 40 from seeded random states, with either KKT
 //! back end.
 
-use mpcgen_tests::{Lcg, bound_violation, objective, quadcopter_state, reference_solution};
+use mpcgen_tests::{Accuracy, ClarabelQp, Lcg, bound_violation, objective, quadcopter_state};
 use nalgebra::DVector;
 
 use crate::solvers::quad_n10 as quad10;
@@ -22,6 +22,7 @@ macro_rules! compare_with_clarabel {
         fn $name() {
             let source = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/", $file)).unwrap();
             let prepared = mpcgen::prepare(&source, $file).unwrap();
+            let mut clarabel = ClarabelQp::new(&prepared, &X_REF, &U_REF, Accuracy::Exact).unwrap();
             let mut rng = Lcg(2024);
             let mut solver = $module::Solver::new();
             let s = solver.settings_mut();
@@ -34,7 +35,7 @@ macro_rules! compare_with_clarabel {
                 let info = solver.solve(&x0).unwrap();
                 assert_eq!(info.status, $module::Status::Solved, "trial {trial}: {info:?}");
                 let u = DVector::from_column_slice(solver.inputs().as_flattened());
-                let reference = reference_solution(&prepared, &x0, &X_REF, &U_REF).expect("clarabel failed");
+                let reference = DVector::from_column_slice(clarabel.solve(&x0).expect("clarabel failed"));
                 let ours = objective(&prepared, &x0, &u, &X_REF, &U_REF);
                 let theirs = objective(&prepared, &x0, &reference, &X_REF, &U_REF);
                 let rel = (ours - theirs).abs() / theirs.abs().max(1e-12);
