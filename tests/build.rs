@@ -38,6 +38,17 @@ fn with_kkt(toml: &str, kkt: &str) -> String {
     toml::to_string(&t).expect("a table prints")
 }
 
+/// Problem `k` of a family as drawn (the ladder) for even `k`, with the eigenbasis for odd `k`:
+/// each back end meets half of the draws, and `backends.rs` holds the two to the same answers
+/// on every fixture.
+fn alternate_kkt(toml: String, k: usize) -> String {
+    if k % 2 == 0 {
+        toml
+    } else {
+        with_kkt(&toml, "eigen")
+    }
+}
+
 fn main() {
     println!("cargo::rerun-if-changed=src/random.rs");
     println!("cargo::rerun-if-changed=build.rs");
@@ -48,14 +59,7 @@ fn main() {
     let mut cases = String::new();
     let mut made = 0;
     while made < PROBLEMS {
-        // Every other problem with the eigenbasis: each back end meets half of the draws, and
-        // `backends.rs` holds the two to the same answers on every fixture.
-        let drawn = random::problem(&mut rng);
-        let toml = if made % 2 == 0 {
-            drawn
-        } else {
-            with_kkt(&drawn, "eigen")
-        };
+        let toml = alternate_kkt(random::problem(&mut rng), made);
         let m = format!("p{made}");
         // A draw whose pair (A, B) is not stabilisable cannot have P = "dare"; draw again.
         let Some(module) = module(&m, &toml, &format!("Random problem {made}.")) else {
@@ -184,13 +188,7 @@ fn extended(out_dir: &str) {
     let mut rng = random::Lcg(SEED ^ 0xe7e0);
     let (mut out, mut cases, mut made) = (String::new(), String::new(), 0);
     while made < EXTENDED {
-        // As for the random problems: every other one with the eigenbasis.
-        let drawn = random::extended_problem(&mut rng);
-        let toml = if made % 2 == 0 {
-            drawn
-        } else {
-            with_kkt(&drawn, "eigen")
-        };
+        let toml = alternate_kkt(random::extended_problem(&mut rng), made);
         let m = format!("x{made}");
         let Some(module) = module(&m, &toml, &format!("Extended problem {made}.")) else {
             continue;
