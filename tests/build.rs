@@ -42,7 +42,7 @@ fn with_kkt(toml: &str, kkt: &str) -> String {
 /// each back end meets half of the draws, and `backends.rs` holds the two to the same answers
 /// on every fixture.
 fn alternate_kkt(toml: String, k: usize) -> String {
-    if k % 2 == 0 {
+    if k.is_multiple_of(2) {
         toml
     } else {
         with_kkt(&toml, "eigen")

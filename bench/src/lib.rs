@@ -9,7 +9,7 @@
 //! same state and therefore the same QP, and its first input is compared with that answer.
 
 // The library includes 89 MB of generated solvers, mostly float tables, and these two lints
-// look at every float literal: on the a-ADMM solver at N = 40 alone they were half of
+// look at every float literal: on the a-ADMM solver at N = 40 alone they were a third of
 // clippy's time (8.7 s against 5.9 s, with 2.0 s for rustc's own check). They can only be
 // allowed for the whole crate to save that time; the generated code is held to every
 // default lint where it is emitted (`mpcgen/tests/cli.rs`).

@@ -19,6 +19,10 @@ fn listed_in_own_dep_info() -> Vec<PathBuf> {
     // Make syntax: `target: dep dep ...`, one rule per line, spaces in paths escaped.
     let mut files = Vec::new();
     for line in text.lines() {
+        // `# env-dep:NAME=value` lines name environment variables, not files.
+        if line.starts_with('#') {
+            continue;
+        }
         let Some((_, deps)) = line.split_once(": ") else {
             continue;
         };
