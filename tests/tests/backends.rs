@@ -118,7 +118,7 @@ fn in_f32_the_eigenbasis_is_as_accurate_as_the_ladder() {
         let mut x = mpcgen_tests::quadcopter_state(&mut rng);
         let (mut ladder, mut eigen) = (ladder_f32_lqr::Solver::new(), eigen_f32_lqr::Solver::new());
         for _ in 0..15 {
-            let exact = reference.solve(&x).unwrap().to_vec();
+            let exact = reference.solve(&x).unwrap();
             let x32 = x.map(|v| v as f32);
             let (a, b) = (ladder.solve(&x32).unwrap(), eigen.solve(&x32).unwrap());
             assert_eq!(a.status, ladder_f32_lqr::Status::Solved);

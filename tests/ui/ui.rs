@@ -14,11 +14,11 @@ fn ui() {
 }
 
 /// trybuild builds the cases in a workspace of its own under `target/tests/trybuild`, with this
-/// workspace's profiles, so the macro and mpcgen would be built once more at the opt-level 2 the
-/// workspace asks for its own solvers. A cargo config there makes it the opt-level a user's
-/// crate builds a proc macro at by default, 0: the cases are small, and the compile tests took
-/// about 50 s instead of 101 s. (A config overrides a manifest's profile; cargo reads it from every
-/// directory above the one it runs in.)
+/// workspace's profiles, so the macro and mpcgen would be built once more at the opt-level 2
+/// the workspace asks for its own solvers. A cargo config there makes it the opt-level a
+/// user's crate builds a proc macro at by default, 0: the cases are small, and the compile
+/// tests took about 50 s instead of 101 s. (A config overrides a manifest's profile; cargo
+/// reads it from every directory above the one it runs in.)
 fn build_the_macro_unoptimised() {
     let target = Path::new(env!("CARGO_TARGET_TMPDIR"))
         .parent()
