@@ -35,6 +35,11 @@ pub(super) fn exact(file: &str) -> Result<TokenStream, Error> {
     parse(include_str!("runtime/exact.rs"), "exact.rs", file)
 }
 
+/// The exact finish's walk over the problem's kernels.
+pub(super) fn finish(file: &str) -> Result<TokenStream, Error> {
+    parse(include_str!("runtime/finish.rs"), "finish.rs", file)
+}
+
 fn parse(source: &str, name: &str, file: &str) -> Result<TokenStream, Error> {
     source.parse().map_err(|e| {
         Location::whole_file(file)
@@ -180,6 +185,7 @@ mod tests {
             super::scalar("t.toml"),
             super::sweeps("t.toml"),
             super::exact("t.toml"),
+            super::finish("t.toml"),
             super::soft("t.toml"),
         ] {
             syn::parse2::<syn::File>(tokens.unwrap()).unwrap();

@@ -1,0 +1,504 @@
+//! The finish's walk (`runtime/finish.rs`) compiled as ordinary code over dense kernels, and
+//! checked on random small QPs with every degenerate kind a solver meets: rows duplicated (an
+//! output row that repeats an input's bound), rows that depend on others, equal bounds, bounds
+//! through the unconstrained optimum (zero multipliers), soft rows, and QPs with no solution.
+//!
+//! The reference is the QP's optimality conditions, evaluated densely from `H`, `q`, `C` and
+//! the bounds: stationarity, feasibility and the sign of every multiplier. A strictly convex
+//! QP has one point that meets them, so an answer that does is the optimum. Where the walk
+//! gives up, every active set of independent rows is enumerated to show that none meets them
+//! either: the QP has no solution.
+
+use std::cell::RefCell;
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::testing::Lcg;
+
+/// Variables.
+const N: usize = 4;
+/// Rows: `N` input rows (the identity), then general ones.
+const M: usize = 10;
+
+/// One small QP: `min 1/2 U'(2H)U + q'U` over `lo <= C U <= hi`, soft rows penalised by
+/// `w1 |e| + w2 e^2` on their violation `e`.
+#[derive(Clone, Debug)]
+struct Qp {
+    h2: DMatrix<f64>,
+    q: DVector<f64>,
+    c: DMatrix<f64>,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    /// `w1` per row, infinite for a hard one.
+    w1: Vec<f64>,
+    /// `2 w2` per row.
+    w2x2: Vec<f64>,
+}
+
+/// What the kernels read: the QP and `L` with `L L' = 2H`.
+struct Kernels {
+    qp: Qp,
+    l: DMatrix<f64>,
+    inverse: Option<DMatrix<f64>>,
+}
+
+thread_local! {
+    static KERNELS: RefCell<Option<Kernels>> = const { RefCell::new(None) };
+}
+
+fn with<T>(f: impl FnOnce(&Kernels) -> T) -> T {
+    KERNELS.with(|k| f(k.borrow().as_ref().expect("a QP is set")))
+}
+
+/// The walk in a module of its own per value of `SOFT_FINISH`, as the generator emits it.
+macro_rules! walk {
+    ($name:ident, $soft:expr) => {
+        mod $name {
+            #![allow(dead_code, reason = "only the walk is exercised")]
+            #![allow(clippy::needless_range_loop, reason = "as in the generated code")]
+            #![allow(clippy::neg_cmp_op_on_partial_ord, reason = "as in the generated code")]
+            use super::{M, N, with};
+            pub type Real = f64;
+            pub const NU: usize = 1;
+            pub const HORIZON: usize = N;
+            pub const NV: usize = N;
+            pub const NC: usize = M;
+            pub const MAX_ACTIVE: usize = M + 1;
+            pub const POLISH_TOL: Real = 1e-9;
+            pub const POLISH_STABLE: u32 = 3;
+            pub const POLISH_REPAIRS: usize = 4 * MAX_ACTIVE;
+            pub const SOFT_FINISH: bool = $soft;
+
+            #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+            pub enum Finish {
+                NoRoom,
+                Budget,
+                Refused,
+            }
+
+            include!("../runtime/scalar.rs");
+            include!("../runtime/dot.rs");
+            include!("../runtime/exact.rs");
+            include!("../runtime/finish.rs");
+
+            fn polish_column(row: usize, w: &mut [[Real; NU]; HORIZON]) {
+                with(|k| {
+                    let c = k.qp.c.row(row).transpose();
+                    let m = k.l.solve_lower_triangular(&c).expect("L is regular");
+                    for (t, v) in w.as_flattened_mut().iter_mut().zip(m.iter()) {
+                        *t = *v;
+                    }
+                });
+            }
+
+            fn polish_half(w: &mut [[Real; NU]; HORIZON]) {
+                with(|k| {
+                    let v = nalgebra::DVector::from_column_slice(w.as_flattened());
+                    let m = k.l.solve_lower_triangular(&v).expect("L is regular");
+                    w.as_flattened_mut().copy_from_slice(m.as_slice());
+                });
+            }
+
+            fn polish_back(w: &mut [[Real; NU]; HORIZON]) {
+                with(|k| {
+                    let v = nalgebra::DVector::from_column_slice(w.as_flattened());
+                    let m =
+                        k.l.transpose()
+                            .solve_upper_triangular(&v)
+                            .expect("L is regular");
+                    w.as_flattened_mut().copy_from_slice(m.as_slice());
+                });
+            }
+
+            fn polish_unconstrained(q: &[[Real; NU]; HORIZON]) -> Option<[[Real; NU]; HORIZON]> {
+                with(|k| {
+                    k.inverse.as_ref().map(|inv| {
+                        let u = -(inv * nalgebra::DVector::from_column_slice(q.as_flattened()));
+                        let mut out = [[0.0; NU]; HORIZON];
+                        out.as_flattened_mut().copy_from_slice(u.as_slice());
+                        out
+                    })
+                })
+            }
+
+            fn c_mul(u: &[[Real; NU]; HORIZON], out: &mut [Real; NC]) {
+                with(|k| {
+                    let cu = &k.qp.c * nalgebra::DVector::from_column_slice(u.as_flattened());
+                    out.copy_from_slice(cu.as_slice());
+                });
+            }
+
+            fn soft_weights(i: usize) -> (Real, Real) {
+                with(|k| (k.qp.w1[i], k.qp.w2x2[i]))
+            }
+
+            /// The walk from `guess` (per row: `1` upper, `-1` lower, `0` not active), with
+            /// the iterate's multipliers `y` (which say which soft rows start beyond their
+            /// bounds): the answer `(U, y)`, or why not.
+            pub fn run(guess: &[i8], y: &[f64]) -> Result<(Vec<f64>, Vec<f64>), Finish> {
+                let mut set = Active::EMPTY;
+                for (i, &s) in guess.iter().enumerate() {
+                    if s != 0 {
+                        assert!(set.push(i, s > 0));
+                    }
+                }
+                let mut columns = [[[0.0; NU]; HORIZON]; MAX_ACTIVE];
+                let mut gram = [[0.0; MAX_ACTIVE]; MAX_ACTIVE];
+                let mut column_rows = [NC; MAX_ACTIVE];
+                let (mut u, mut z, mut cu) = ([[0.0; NU]; HORIZON], [0.0; NC], [0.0; NC]);
+                let mut y_out = [0.0; NC];
+                y_out.copy_from_slice(y);
+                let (q, lo, hi) = with(|k| {
+                    let mut q = [[0.0; NU]; HORIZON];
+                    q.as_flattened_mut().copy_from_slice(k.qp.q.as_slice());
+                    let (mut lo, mut hi) = ([0.0; NC], [0.0; NC]);
+                    lo.copy_from_slice(&k.qp.lo);
+                    hi.copy_from_slice(&k.qp.hi);
+                    (q, lo, hi)
+                });
+                let mut left = u64::MAX;
+                Finisher {
+                    columns: &mut columns,
+                    gram: &mut gram,
+                    column_rows: &mut column_rows,
+                    q: &q,
+                    lo: &lo,
+                    hi: &hi,
+                    u: &mut u,
+                    z: &mut z,
+                    cu: &mut cu,
+                    y: &mut y_out,
+                }
+                .polish(set, &mut left)?;
+                Ok((u.as_flattened().to_vec(), y_out.to_vec()))
+            }
+        }
+    };
+}
+
+walk!(soft_walk, true);
+walk!(hard_walk, false);
+
+/// The degenerate kinds a random QP is drawn with.
+#[derive(Clone, Copy, Debug)]
+enum Kind {
+    /// General rows only.
+    Plain,
+    /// Row `N` repeats input row 0 (as an output row `E = [1 0 ...]` on `u_0` would), with a
+    /// bound of its own or the same.
+    Duplicated,
+    /// Row `N` is the sum of rows `N + 1` and `N + 2`.
+    Dependent,
+    /// Some rows with `lo = hi`.
+    Equal,
+    /// Up to three rows with a bound through the optimum, where they are not active.
+    ZeroMultiplier,
+    /// The general rows soft, some exact (`w1`), some quadratic, some both.
+    Soft,
+}
+
+const KINDS: [Kind; 6] = [
+    Kind::Plain,
+    Kind::Duplicated,
+    Kind::Dependent,
+    Kind::Equal,
+    Kind::ZeroMultiplier,
+    Kind::Soft,
+];
+
+fn random_qp(rng: &mut Lcg, kind: Kind) -> Qp {
+    let f = DMatrix::from_fn(N, N, |_, _| rng.uniform(-1.0, 1.0));
+    let h2 = &f * f.transpose() + DMatrix::identity(N, N) * rng.uniform(0.05, 1.0);
+    // A large linear term pushes the optimum into the bounds, so that several rows are active.
+    let q = DVector::from_fn(N, |_, _| rng.uniform(-4.0, 4.0));
+    let mut c = DMatrix::zeros(M, N);
+    let (mut lo, mut hi) = (vec![0.0; M], vec![0.0; M]);
+    for i in 0..N {
+        c[(i, i)] = 1.0;
+        let b = rng.uniform(0.2, 1.5);
+        (lo[i], hi[i]) = (-b, b);
+    }
+    for i in N..M {
+        for j in 0..N {
+            c[(i, j)] = rng.uniform(-1.0, 1.0);
+        }
+        let (a, b) = (rng.uniform(-2.0, 0.5), rng.uniform(-0.5, 2.0));
+        (lo[i], hi[i]) = (a.min(b), a.max(b));
+        if rng.next_f64() < 0.2 {
+            lo[i] = f64::NEG_INFINITY;
+        }
+    }
+    let (mut w1, mut w2x2) = (vec![f64::INFINITY; M], vec![0.0; M]);
+    match kind {
+        Kind::Plain => {}
+        Kind::Duplicated => {
+            c.set_row(N, &c.row(0).clone_owned());
+            if rng.next_f64() < 0.5 {
+                (lo[N], hi[N]) = (lo[0], hi[0]);
+            } else {
+                (lo[N], hi[N]) = (lo[0], 0.5 * hi[0]);
+            }
+        }
+        Kind::Dependent => {
+            let sum = c.row(N + 1) + c.row(N + 2);
+            c.set_row(N, &sum);
+        }
+        Kind::Equal => {
+            for i in [N, N + 3] {
+                let v = rng.uniform(-0.5, 0.5);
+                (lo[i], hi[i]) = (v, v);
+            }
+        }
+        Kind::ZeroMultiplier => {
+            // Bounds through the optimum of the plain QP on rows it leaves inactive: the
+            // optimum stays, and those rows are at a bound with a zero multiplier.
+            let plain = Qp {
+                h2: h2.clone(),
+                q: q.clone(),
+                c: c.clone(),
+                lo: lo.clone(),
+                hi: hi.clone(),
+                w1: w1.clone(),
+                w2x2: w2x2.clone(),
+            };
+            set(&plain, false);
+            if let Ok((u, y)) = soft_walk::run(&[0; M], &[0.0; M]) {
+                let cu = &c * DVector::from_column_slice(&u);
+                for i in (0..M).filter(|&i| y[i] == 0.0).take(3) {
+                    if rng.next_f64() < 0.5 {
+                        hi[i] = cu[i];
+                    } else {
+                        lo[i] = cu[i];
+                    }
+                }
+            }
+        }
+        Kind::Soft => {
+            for i in N..M {
+                match rng.int(0, 3) {
+                    0 => {}
+                    1 => w1[i] = rng.uniform(0.1, 2.0),
+                    2 => (w1[i], w2x2[i]) = (0.0, rng.uniform(0.5, 4.0)),
+                    _ => (w1[i], w2x2[i]) = (rng.uniform(0.1, 2.0), rng.uniform(0.5, 4.0)),
+                }
+            }
+        }
+    }
+    Qp {
+        h2,
+        q,
+        c,
+        lo,
+        hi,
+        w1,
+        w2x2,
+    }
+}
+
+fn set(qp: &Qp, with_inverse: bool) {
+    let l = qp
+        .h2
+        .clone()
+        .cholesky()
+        .expect("2H is positive definite")
+        .l();
+    let inverse = with_inverse.then(|| qp.h2.clone().try_inverse().expect("2H is regular"));
+    KERNELS.with(|k| {
+        *k.borrow_mut() = Some(Kernels {
+            qp: qp.clone(),
+            l,
+            inverse,
+        });
+    });
+}
+
+/// How far `(u, y)` is from the optimality conditions, relative to the problem's scale:
+/// stationarity `2H U + q + C'y = 0`, every hard row within its bounds, every multiplier of
+/// the sign of its bound (zero inside), a soft row's the penalty's slope.
+fn kkt_error(qp: &Qp, u: &[f64], y: &[f64]) -> f64 {
+    let (u, y) = (DVector::from_column_slice(u), DVector::from_column_slice(y));
+    let scale = 1.0 + qp.q.amax() + (&qp.h2 * &u).amax();
+    let mut worst = (&qp.h2 * &u + &qp.q + qp.c.transpose() * &y).amax() / scale;
+    let cu = &qp.c * &u;
+    let mut note = |e: f64| worst = worst.max(e);
+    for i in 0..M {
+        let (v, lo, hi, yi) = (cu[i], qp.lo[i], qp.hi[i], y[i]);
+        let room = 1e-9 * (1.0 + v.abs());
+        let (above, below) = (v - hi, lo - v);
+        if qp.w1[i].is_infinite() {
+            note(above.max(below).max(0.0));
+            // A positive multiplier pushes on the upper bound, a negative one on the lower; on
+            // an infinite bound, not at all.
+            let (gap, bound) = if yi > 0.0 { (hi - v, hi) } else { (v - lo, lo) };
+            if yi != 0.0 {
+                note(yi.abs() * if bound.is_finite() { gap.abs() } else { 1.0 } / scale);
+            }
+        } else if above > room {
+            note((yi - qp.w1[i] - qp.w2x2[i] * above).abs() / scale);
+        } else if below > room {
+            note((yi + qp.w1[i] + qp.w2x2[i] * below).abs() / scale);
+        } else {
+            // Within the bounds: pulled at most by `w1`, and only at a bound.
+            note((yi.abs() - qp.w1[i]).max(0.0) / scale);
+            if yi != 0.0 {
+                let gap = if yi > 0.0 { hi - v } else { v - lo };
+                note(yi.abs() * gap.abs() / scale);
+            }
+        }
+    }
+    worst
+}
+
+/// The QP without its soft rows (their bounds infinite): it has a solution exactly when the
+/// QP has, as a soft row can always be violated, at a cost.
+fn hard_part(qp: &Qp) -> Qp {
+    let mut hard = qp.clone();
+    for i in 0..M {
+        if qp.w1[i].is_finite() {
+            (hard.lo[i], hard.hi[i], hard.w1[i]) =
+                (f64::NEG_INFINITY, f64::INFINITY, f64::INFINITY);
+        }
+    }
+    hard
+}
+
+/// Whether any active set of independent hard rows meets the optimality conditions: the QP
+/// has a solution. Enumerated, so only for hard QPs.
+fn has_solution(qp: &Qp) -> bool {
+    let mut sides = [0i8; M];
+    let total = 3usize.pow(M as u32);
+    (0..total).any(|mut code| {
+        for s in sides.iter_mut() {
+            *s = (code % 3) as i8 - 1;
+            code /= 3;
+        }
+        let rows: Vec<usize> = (0..M).filter(|&i| sides[i] != 0).collect();
+        if rows.len() > N {
+            return false;
+        }
+        let k = rows.len();
+        let mut kkt = DMatrix::zeros(N + k, N + k);
+        let mut rhs = DVector::zeros(N + k);
+        kkt.view_mut((0, 0), (N, N)).copy_from(&qp.h2);
+        for (a, &i) in rows.iter().enumerate() {
+            let b = if sides[i] > 0 { qp.hi[i] } else { qp.lo[i] };
+            if !b.is_finite() {
+                return false;
+            }
+            for j in 0..N {
+                kkt[(N + a, j)] = qp.c[(i, j)];
+                kkt[(j, N + a)] = qp.c[(i, j)];
+            }
+            rhs[N + a] = b;
+        }
+        rhs.rows_mut(0, N).copy_from(&(-&qp.q));
+        let svd = kkt.clone().svd(false, false);
+        if svd.singular_values.min() < 1e-10 * svd.singular_values.max() {
+            return false;
+        }
+        let Some(x) = kkt.lu().solve(&rhs) else {
+            return false;
+        };
+        let mut y = vec![0.0; M];
+        for (a, &i) in rows.iter().enumerate() {
+            y[i] = x[N + a];
+        }
+        kkt_error(qp, x.rows(0, N).as_slice(), &y) < 1e-7
+    })
+}
+
+#[test]
+fn from_no_row_the_walk_solves_every_qp_that_has_a_solution_and_refuses_the_others() {
+    cold_walks(2026, 600);
+}
+
+#[test]
+fn from_any_guess_the_walk_answers_only_with_the_optimum() {
+    guessed_walks(7, 600);
+}
+
+/// The two tests above on 50 times as many QPs (about a minute).
+#[test]
+#[ignore = "a soak: cargo test -p mpcgen --lib -- --ignored walk"]
+fn soak_of_walks() {
+    cold_walks(11, 30_000);
+    guessed_walks(12, 30_000);
+}
+
+/// `trials` QPs from seed `seed`, each walked from no row: every one with a solution solved,
+/// the others refused.
+fn cold_walks(seed: u64, trials: usize) {
+    let mut rng = Lcg(seed);
+    let (mut solved, mut refused) = ([0usize; 6], [0usize; 6]);
+    for trial in 0..trials {
+        let kind = KINDS[trial % KINDS.len()];
+        let qp = random_qp(&mut rng, kind);
+        set(&qp, trial % 2 == 0);
+        let none = [0i8; M];
+        let answer = soft_walk::run(&none, &[0.0; M]);
+        match &answer {
+            Ok((u, y)) => {
+                let e = kkt_error(&qp, u, y);
+                assert!(
+                    e < 1e-8,
+                    "trial {trial} ({kind:?}): optimality off by {e:e}\n{qp:?}"
+                );
+                solved[trial % KINDS.len()] += 1;
+            }
+            Err(why) => {
+                assert!(
+                    !has_solution(&hard_part(&qp)),
+                    "trial {trial} ({kind:?}): {why:?} on a QP with a solution\n{qp:?}"
+                );
+                refused[trial % KINDS.len()] += 1;
+            }
+        }
+        if !matches!(kind, Kind::Soft) {
+            // Without soft rows the walk is the same with the soft states compiled out.
+            let hard = hard_walk::run(&none, &[0.0; M]);
+            assert_eq!(
+                answer.map_err(|e| format!("{e:?}")),
+                hard.map_err(|e| format!("{e:?}")),
+                "trial {trial}"
+            );
+        }
+    }
+    println!("from no row, per kind {KINDS:?}: solved {solved:?}, refused {refused:?}");
+    // Enough of each kind solved, and some refused, for the test to mean something.
+    for (k, kind) in KINDS.iter().enumerate() {
+        let (s, r) = (solved[k], refused[k]);
+        assert!(15 * s >= trials, "{kind:?}: {s} solved, {r} refused");
+    }
+    assert!(60 * refused.iter().sum::<usize>() >= trials, "{refused:?}");
+}
+
+/// `trials` QPs from seed `seed`, each walked from a random guess: every answer the optimum.
+fn guessed_walks(seed: u64, trials: usize) {
+    let mut rng = Lcg(seed);
+    let mut solved = 0;
+    for trial in 0..trials {
+        let kind = KINDS[trial % KINDS.len()];
+        let qp = random_qp(&mut rng, kind);
+        set(&qp, false);
+        // A guess as ADMM's can be wrong: random rows at random bounds, some infinite, some
+        // dependent; the iterate's multipliers put random soft rows beyond their bounds.
+        let guess: Vec<i8> = (0..M)
+            .map(|_| match rng.int(0, 5) {
+                0 => 1,
+                1 => -1,
+                _ => 0,
+            })
+            .collect();
+        let multipliers: Vec<f64> = (0..M).map(|_| rng.uniform(-3.0, 3.0)).collect();
+        if let Ok((u, y)) = soft_walk::run(&guess, &multipliers) {
+            let e = kkt_error(&qp, &u, &y);
+            assert!(
+                e < 1e-8,
+                "trial {trial} ({kind:?}): optimality off by {e:e} from {guess:?}\n{qp:?}"
+            );
+            solved += 1;
+        }
+    }
+    println!("from a random guess: {solved} of {trials} answered");
+    assert!(2 * solved >= trials, "only {solved} of {trials} answered");
+}

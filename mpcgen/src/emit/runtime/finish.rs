@@ -1,0 +1,738 @@
+// The exact finish's walk, copied verbatim into every solver that polishes: from a guess of the
+// active rows to the QP's solution by the steps of a dual active-set method (Goldfarb and
+// Idnani, "A numerically stable dual method for solving strictly convex quadratic programs",
+// 1983), every answer checked from scratch before it is returned. Plain Rust over the
+// generated module's sizes (`NU`, `HORIZON`, `NV`, `NC`, `MAX_ACTIVE`), its constants
+// (`POLISH_TOL`, `POLISH_STABLE`, `POLISH_REPAIRS`, `SOFT_FINISH`), its `Finish`, and the
+// problem's kernels, whose signatures are fixed:
+//
+// - `polish_column(row, column)`: `M_A`'s column of a row, `L^-1 c_i` (`V'c_i` through the
+//   eigenbasis), with `c_i` the row of `C` in the decision variable;
+// - `polish_half(w)`: `w <- L^-1 w` (`V'w`); `polish_back(w)`: `w <- L^-T w` (`V w`);
+// - `polish_unconstrained(q)`: `-(2H)^-1 q` where a dense inverse makes it one product;
+// - `c_mul(u, cu)`: `C U`; `soft_weights(i)`: `(w1, 2 w2)` of row `i`, `w1` infinite if hard;
+//
+// with `scalar.rs`, `dot.rs` and `exact.rs` beside it. mpcgen's own tests compile, lint and
+// check it against a dense reference (`emit::polish::tests`).
+
+/// The answer of the equality-constrained QP on a set of rows: the inputs `U`, the multipliers
+/// and their sign floors (see [`Finisher::solve_on`]).
+type Answer = (
+    [[Real; NU]; HORIZON],
+    [Real; MAX_ACTIVE],
+    [Real; MAX_ACTIVE],
+);
+
+/// The multiply-adds of one repair on `k` rows, by the finish's cost model: two sweeps with
+/// the factor (or the basis) and one new column, `3 NV^2 / 2`; forming the small system,
+/// `NV k^2 / 2`, and applying its answer, `NV k`; factoring it, `k^3 / 6`.
+const fn repair_work(k: usize) -> u64 {
+    let (n, k) = (NV as u64, k as u64);
+    3 * n * n / 2 + n * k * (k + 2) / 2 + k * k * k / 6
+}
+
+/// What the exact finish remembers within one solve.
+#[derive(Clone, Copy, Debug)]
+struct Polishing {
+    /// The fingerprint of the last iteration's guess.
+    seen: u64,
+    /// Iterations it has stayed the same.
+    stable: u32,
+    /// The last guess tried, if any: the same guess gives the same answer.
+    tried: Option<u64>,
+}
+
+impl Polishing {
+    /// At the start of a solve.
+    const START: Polishing = Polishing {
+        seen: 0,
+        stable: 0,
+        tried: None,
+    };
+
+    /// Records this iteration's guess; whether to try it: when `now` (ADMM met its tolerance
+    /// or the budget is spent) or once it has held for [`POLISH_STABLE`] iterations, and never
+    /// twice.
+    fn due(&mut self, guess: u64, now: bool) -> bool {
+        self.stable = if guess == self.seen {
+            self.stable + 1
+        } else {
+            1
+        };
+        self.seen = guess;
+        let due = (now || self.stable >= POLISH_STABLE) && self.tried != Some(guess);
+        if due {
+            self.tried = Some(guess);
+        }
+        due
+    }
+}
+
+/// The active-set guess of an ADMM iterate `(z, y)` with `inv_rho = 1 / rho` (see
+/// [`side_of`]).
+fn iterate_guess(
+    z: &[Real; NC],
+    y: &[Real; NC],
+    inv_rho: Real,
+    lo: &[Real; NC],
+    hi: &[Real; NC],
+) -> (u64, Option<Active>) {
+    guess_by(|i| side_of(z[i], y[i] * inv_rho, lo[i], hi[i]))
+}
+
+/// The guess of a solve before its rows are computed: the rows whose shifted multiplier `y`
+/// is not zero, at the (finite) bound of its sign. After a polished solve that is the previous
+/// active set, one stage on; after a cold start, no row.
+fn shifted_guess(y: &[Real; NC], lo: &[Real; NC], hi: &[Real; NC]) -> (u64, Option<Active>) {
+    guess_by(|i| {
+        if y[i] > 0.0 && hi[i] < Real::INFINITY {
+            1
+        } else if y[i] < 0.0 && lo[i] > Real::NEG_INFINITY {
+            -1
+        } else {
+            0
+        }
+    })
+}
+
+/// The rows `side` puts at a bound (`1` upper, `-1` lower), `None` when they are more than
+/// [`MAX_ACTIVE`], and their fingerprint: equal guesses give equal fingerprints, and a rare
+/// collision of two different ones only skips one attempt.
+fn guess_by(side: impl Fn(usize) -> i8) -> (u64, Option<Active>) {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let (mut set, mut fits) = (Active::EMPTY, true);
+    for i in 0..NC {
+        let side = side(i);
+        if side != 0 {
+            h = (h ^ (2 * i as u64 + u64::from(side > 0))).wrapping_mul(0x0100_0000_01b3);
+            fits &= set.push(i, side > 0);
+        }
+    }
+    (h, fits.then_some(set))
+}
+
+/// A set of rows taken as active, each at its upper or lower bound.
+#[derive(Clone, Copy, Debug)]
+struct Active {
+    /// The rows, the first `k` in use.
+    rows: [usize; MAX_ACTIVE],
+    /// Whether each is at its upper bound.
+    upper: [bool; MAX_ACTIVE],
+    /// Rows in use.
+    k: usize,
+}
+
+impl Active {
+    /// No row.
+    const EMPTY: Active = Active {
+        rows: [0; MAX_ACTIVE],
+        upper: [false; MAX_ACTIVE],
+        k: 0,
+    };
+
+    /// Rows in use, provably at most `MAX_ACTIVE`.
+    fn len(&self) -> usize {
+        if self.k < MAX_ACTIVE {
+            self.k
+        } else {
+            MAX_ACTIVE
+        }
+    }
+
+    /// Adds `row`; false when the set is full.
+    fn push(&mut self, row: usize, upper: bool) -> bool {
+        // `get_mut`, not indexing: the optimiser then proves this panic-free.
+        match (self.rows.get_mut(self.k), self.upper.get_mut(self.k)) {
+            (Some(r), Some(u)) => {
+                *r = row;
+                *u = upper;
+                self.k += 1;
+                true
+            }
+            _ => false,
+        }
+    }
+
+    /// The set without its `a`-th row.
+    fn without(&self, a: usize) -> Active {
+        let k = self.len();
+        Active {
+            rows: without_entry(&self.rows, a),
+            upper: without_entry(&self.upper, a),
+            k: if a < k { k - 1 } else { k },
+        }
+    }
+
+    /// The set with its `a`-th row moved to the end.
+    fn moved_to_end(&self, a: usize) -> Active {
+        let mut moved = self.without(a);
+        if let (Some(&row), Some(&upper)) = (self.rows.get(a), self.upper.get(a)) {
+            moved.push(row, upper);
+        }
+        moved
+    }
+
+    /// Whether `row` is in the set.
+    fn contains(&self, row: usize) -> bool {
+        self.rows.iter().take(self.len()).any(|&r| r == row)
+    }
+}
+
+/// `x` without its entry `a`, the later ones moved up: the rows of an [`Active`] set and the
+/// multipliers that go with them.
+fn without_entry<T: Copy + Default>(x: &[T; MAX_ACTIVE], a: usize) -> [T; MAX_ACTIVE] {
+    let mut rest = [T::default(); MAX_ACTIVE];
+    for (r, (_, &v)) in rest
+        .iter_mut()
+        .zip(x.iter().enumerate().filter(|&(b, _)| b != a))
+    {
+        *r = v;
+    }
+    rest
+}
+
+/// `x`'s first `k` entries with entry `a` moved to the end, as [`Active::moved_to_end`] moves
+/// rows.
+fn entry_to_end(x: &[Real; MAX_ACTIVE], a: usize, k: usize) -> [Real; MAX_ACTIVE] {
+    let mut moved = without_entry(x, a);
+    if let (Some(m), Some(&v)) = (moved.get_mut(k.wrapping_sub(1)), x.get(a)) {
+        *m = v;
+    }
+    moved
+}
+
+/// Whether soft row `row` is beyond its bound (never where no row is soft).
+#[inline(always)]
+fn is_beyond(beyond: &[bool; NC], row: usize) -> bool {
+    SOFT_FINISH && beyond.get(row).copied().unwrap_or(false)
+}
+
+/// Marks soft row `row` as beyond its bound or not.
+#[inline(always)]
+fn set_beyond(beyond: &mut [bool; NC], row: Option<&usize>, to: bool) {
+    if let Some(b) = row.and_then(|&row| beyond.get_mut(row)) {
+        *b = to;
+    }
+}
+
+/// The exact finish's view of a solver: its workspace, the QP's data and the iterate that a
+/// passing answer replaces.
+///
+/// With `L L' = 2H` precomputed and `M_A = L^-1 C_A'` built one active row at a time, the
+/// multipliers solve `(M_A' M_A) lambda = -b_A - M_A' L^-1 q` and the answer is
+/// `U = -L^-T (L^-1 q + M_A lambda)`, which meets stationarity `2H U + q + C_A' lambda = 0` by
+/// construction.
+///
+/// A soft row of the guess is either at its bound, an equality row whose multiplier must stay
+/// within `w1` (the slope of the penalty there), or beyond it (`beyond`), where its multiplier
+/// is the penalty's slope `+-(w1 + 2 w2 e)` at the violation `e`: the `w1` part is a known force
+/// `+-w1 c_i`, folded into `q`, and the rest `mu = +-2 w2 e` solves the row
+/// `c_i'U = b_i + mu / (2 w2)`, which adds `1 / (2 w2)` to its diagonal of the small system
+/// (with `w2 = 0`, `mu = 0` and the row drops out). With the violation as a slack `s >= 0`,
+/// these are the states of an active set over `(U, s)`: a row at its bound whose multiplier
+/// exceeds `w1` is the slack's bound with a multiplier of the wrong sign, and goes beyond; a
+/// row beyond whose violation turns negative is the slack's bound violated, and comes back.
+/// So each competes with the other repairs on the same measure, one change per repair.
+struct Finisher<'a> {
+    /// `M_A`'s columns; a column depends on its row alone, so it is kept from one repair, and
+    /// one solve, to the next.
+    columns: &'a mut [[[Real; NU]; HORIZON]; MAX_ACTIVE],
+    /// `M_A' M_A`: the factor in the lower triangle, a copy in the upper.
+    gram: &'a mut [[Real; MAX_ACTIVE]; MAX_ACTIVE],
+    /// The row of each of `columns` (`NC` for none).
+    column_rows: &'a mut [usize; MAX_ACTIVE],
+    /// The QP's linear term `q`.
+    q: &'a [[Real; NU]; HORIZON],
+    /// The rows' lower bounds.
+    lo: &'a [Real; NC],
+    /// The rows' upper bounds.
+    hi: &'a [Real; NC],
+    /// The iterate's `U`, replaced by a passing answer, as are the three below.
+    u: &'a mut [[Real; NU]; HORIZON],
+    /// The iterate's `z`.
+    z: &'a mut [Real; NC],
+    /// The iterate's `C U`.
+    cu: &'a mut [Real; NC],
+    /// The iterate's multipliers, which also say which soft rows start beyond their bounds.
+    y: &'a mut [Real; NC],
+}
+
+impl Finisher<'_> {
+    /// The exact finish on the guess `set`: `||C U - z||^2` of the polished answer, which then
+    /// replaces `U`, `z`, `C U` and `y`. A guess whose answer misses a bound by more than
+    /// `POLISH_TOL` relative, or has a multiplier of the wrong sign, is repaired up to
+    /// [`POLISH_REPAIRS`] times, one row at a time: while a multiplier has the wrong sign, the
+    /// row most so leaves the set; then, as in a dual active-set method, the row furthest
+    /// outside its bounds joins, and on the way to its bound the first multiplier to reach its
+    /// limit stops the step and its row leaves ([`partial_step`], [`Finisher::make_room`]), so
+    /// the multipliers keep their signs and the set does not cycle. Changing nothing, why not
+    /// when no set passes ([`Finish::Refused`]), one would have more than [`MAX_ACTIVE`] rows
+    /// ([`Finish::NoRoom`]) or the repairs or the work `left` run out ([`Finish::Budget`]).
+    fn polish(&mut self, mut set: Active, left: &mut u64) -> Result<Real, Finish> {
+        // A violated soft row's multiplier is above w1 (the z step makes it so), a hard row's
+        // w1 is infinite.
+        let mut beyond = [false; NC];
+        if SOFT_FINISH {
+            for (i, b) in beyond.iter_mut().enumerate() {
+                *b = abs(self.y[i]) > soft_weights(i).0;
+            }
+        }
+        let mut path: Option<Path> = None;
+        for _ in 0..=POLISH_REPAIRS {
+            // Charged before it runs, so no attempt spends more than it was given.
+            let cost = repair_work(set.len());
+            if cost > *left {
+                return Err(Finish::Budget);
+            }
+            *left -= cost;
+            let (u, lambda, floor) = match self.solve_on(&set, &beyond) {
+                Ok(answer) => answer,
+                Err(dependent) => {
+                    (set, path) = self
+                        .make_room(set, dependent, path.take(), &mut beyond)
+                        .ok_or(Finish::Refused)?;
+                    continue;
+                }
+            };
+            let k = set.len();
+            if let Some(on) = path.take() {
+                match partial_step(&mut set, &on, &lambda, &floor, &mut beyond) {
+                    Step::Arrived => {}
+                    Step::Stopped(on) => {
+                        path = Some(on);
+                        continue;
+                    }
+                    Step::Left => continue,
+                }
+            }
+            let mut cu = [0.0; NC];
+            c_mul(&u, &mut cu);
+            // One change per repair: the multiplier most of the wrong sign leaves, else the row
+            // most outside its bounds joins. `goes_beyond`, `coming` (the index of a soft row
+            // that comes back, `k` for none): the change is a soft row's state instead.
+            let (mut worst_sign, mut leaving) = (0.0, k);
+            let (mut goes_beyond, mut coming) = (false, k);
+            for a in 0..k {
+                if is_beyond(&beyond, set.rows[a]) {
+                    continue;
+                }
+                let wrong = if set.upper[a] { -lambda[a] } else { lambda[a] };
+                if wrong > floor[a] && wrong > worst_sign {
+                    (worst_sign, leaving, goes_beyond) = (wrong, a, false);
+                }
+                if SOFT_FINISH {
+                    // A soft row at its bound whose multiplier exceeds `w1` goes beyond it.
+                    let over = -wrong - soft_weights(set.rows[a]).0;
+                    if over > floor[a] && over > worst_sign {
+                        (worst_sign, leaving, goes_beyond) = (over, a, true);
+                    }
+                }
+            }
+            // Active rows at their bounds (else the multipliers are not the answer's).
+            for a in 0..k {
+                if is_beyond(&beyond, set.rows[a]) {
+                    continue;
+                }
+                let row = set.rows[a];
+                let (Some(&c), Some(&lo), Some(&hi)) =
+                    (cu.get(row), self.lo.get(row), self.hi.get(row))
+                else {
+                    return Err(Finish::Refused);
+                };
+                let at = if set.upper[a] { hi } else { lo };
+                if !(abs(c - at) <= POLISH_TOL * (1.0 + abs(c))) {
+                    return Err(Finish::Refused);
+                }
+            }
+            let (mut primal, mut worst_row, mut joining) = (0.0, 0.0, NC);
+            let mut z = [0.0; NC];
+            for i in 0..NC {
+                z[i] = if SOFT_FINISH && beyond[i] && set.contains(i) {
+                    cu[i]
+                } else {
+                    clamp(cu[i], self.lo[i], self.hi[i])
+                };
+                let r = cu[i] - z[i];
+                if r.is_nan() {
+                    return Err(Finish::Refused);
+                }
+                primal += r * r;
+                let excess = abs(r) - POLISH_TOL * (1.0 + abs(cu[i]));
+                if excess > worst_row {
+                    (worst_row, joining) = (excess, i);
+                }
+            }
+            if SOFT_FINISH {
+                // A soft row beyond its bound that is within it comes back.
+                for a in 0..k {
+                    let row = set.rows[a];
+                    if is_beyond(&beyond, row) {
+                        let (Some(&c), Some(&lo), Some(&hi)) =
+                            (cu.get(row), self.lo.get(row), self.hi.get(row))
+                        else {
+                            return Err(Finish::Refused);
+                        };
+                        let within = (if set.upper[a] { hi - c } else { c - lo })
+                            - POLISH_TOL * (1.0 + abs(c));
+                        if within > worst_row {
+                            (worst_row, joining, coming) = (within, row, a);
+                        }
+                    }
+                }
+            }
+            if leaving < k {
+                if goes_beyond {
+                    set_beyond(&mut beyond, set.rows.get(leaving), true);
+                } else {
+                    set = set.without(leaving);
+                }
+            } else if joining < NC {
+                if coming < k {
+                    // It joins as the last row, stepping from the multiplier it had beyond.
+                    set_beyond(&mut beyond, Some(&joining), false);
+                    set = set.moved_to_end(coming);
+                    path = Some(Path {
+                        mu: entry_to_end(&lambda, coming, k),
+                        returning: true,
+                    });
+                } else {
+                    let upper = cu
+                        .get(joining)
+                        .zip(self.hi.get(joining))
+                        .is_some_and(|(c, h)| c > h);
+                    if set.contains(joining) {
+                        return Err(Finish::Refused);
+                    }
+                    if !set.push(joining, upper) {
+                        return Err(Finish::NoRoom);
+                    }
+                    path = Some(Path {
+                        mu: lambda,
+                        returning: false,
+                    });
+                }
+            } else {
+                let mut y = [0.0; NC];
+                for (&row, &l) in set.rows.iter().zip(&lambda).take(k) {
+                    if let Some(v) = y.get_mut(row) {
+                        *v = l;
+                    }
+                }
+                *self.z = z;
+                *self.u = u;
+                *self.cu = cu;
+                *self.y = y;
+                return Ok(primal);
+            }
+        }
+        Err(Finish::Budget)
+    }
+
+    /// Room for row `j` of `set`, which depends on the rows before it (so the small system is
+    /// singular), and the multipliers on the way. When `j` is joining, on `path`, the step of
+    /// a dual active-set method without a primal part: its multiplier grows (a returning soft
+    /// row's shrinks toward zero), the others move along the dependence
+    /// `c_j = sum_p alpha_p c_p` so that stationarity still holds, and the first to reach its
+    /// bound's limit (zero, or a soft row's `w1`) gives way; a returning row whose own
+    /// multiplier reaches zero first is within its bound and leaves. With no such row the rows
+    /// cannot all hold, and the finish gives up (`None`). Otherwise row `j` adds nothing the
+    /// others do not say, and leaves.
+    fn make_room(
+        &self,
+        set: Active,
+        j: usize,
+        path: Option<Path>,
+        beyond: &mut [bool; NC],
+    ) -> Option<(Active, Option<Path>)> {
+        let Some(Path { mut mu, returning }) = path.filter(|_| j + 1 == set.len()) else {
+            return Some((set.without(j), None));
+        };
+        let j = if j < MAX_ACTIVE { j } else { MAX_ACTIVE };
+        let alpha = dependence(self.gram, j);
+        let big = max_abs(alpha.iter().take(j));
+        // Multipliers and rows signed so that each bound is `n_p'U <= b_p`, `mu_p >= 0`.
+        let side = |upper: bool| if upper { 1.0 } else { -1.0 };
+        let own = side(set.upper.get(j).copied().unwrap_or(false));
+        let joined = if returning { -own } else { own };
+        let (mut step, mut blocking) = (Real::INFINITY, j);
+        let mut switch = false;
+        for p in 0..j {
+            if is_beyond(beyond, set.rows[p]) {
+                continue;
+            }
+            let (r, m) = (
+                joined * side(set.upper[p]) * alpha[p],
+                side(set.upper[p]) * mu[p],
+            );
+            if r > POLISH_TOL * big && m / r < step {
+                (step, blocking) = (m / r, p);
+                switch = false;
+            }
+            if SOFT_FINISH {
+                // A soft row's multiplier reaching `w1` also blocks.
+                let w1 = soft_weights(set.rows[p]).0;
+                if -r > POLISH_TOL * big && (w1 - m) / -r < step {
+                    (step, blocking, switch) = ((w1 - m) / -r, p, true);
+                }
+            }
+        }
+        if returning && own * mu.get(j).copied().unwrap_or(0.0) <= step {
+            return Some((set.without(j), None));
+        }
+        if blocking == j {
+            return None;
+        }
+        for p in 0..j {
+            if is_beyond(beyond, set.rows[p]) {
+                continue;
+            }
+            mu[p] -= step * joined * alpha[p];
+        }
+        if let Some(m) = mu.get_mut(j) {
+            *m += joined * step;
+        }
+        if switch {
+            set_beyond(beyond, set.rows.get(blocking), true);
+            Some((set, Some(Path { mu, returning })))
+        } else {
+            let mu = without_entry(&mu, blocking);
+            Some((set.without(blocking), Some(Path { mu, returning })))
+        }
+    }
+
+    /// The equality-constrained QP on the rows of `set`: `(U, lambda)` and each multiplier's
+    /// sign floor ([`sign_floors`]), or `Err(a)` when its row `a` depends on the rows before
+    /// it. With `w = L^-1 q`, the multipliers solve `(M_A' M_A) lambda = -b_A - M_A' w` and
+    /// `U = -L^-T (w + M_A lambda)` (through the eigenbasis `V'` for `L^-1`, `V` for `L^-T`).
+    fn solve_on(&mut self, set: &Active, beyond: &[bool; NC]) -> Result<Answer, usize> {
+        let k = set.len();
+        for a in 0..k {
+            let row = set.rows[a];
+            if self.column_rows[a] == row {
+                continue;
+            }
+            // The rows before `a` have their columns in place, so a kept one is later.
+            if let Some(b) = (a + 1..MAX_ACTIVE).find(|&b| self.column_rows[b] == row) {
+                self.columns.swap(a, b);
+                self.column_rows.swap(a, b);
+                continue;
+            }
+            polish_column(row, &mut self.columns[a]);
+            self.column_rows[a] = row;
+        }
+        let unconstrained = if k == 0 {
+            polish_unconstrained(self.q)
+        } else {
+            None
+        };
+        if let Some(u) = unconstrained {
+            return Ok((u, [0.0; MAX_ACTIVE], [0.0; MAX_ACTIVE]));
+        }
+        let mut w = *self.q;
+        polish_half(&mut w);
+        if SOFT_FINISH {
+            // The known force `+-w1 c_i` of each soft row beyond its bound.
+            for a in 0..k {
+                let row = set.rows[a];
+                if is_beyond(beyond, row) {
+                    let w1 = soft_weights(row).0;
+                    let force = if set.upper[a] { w1 } else { -w1 };
+                    let column = self.columns[a].as_flattened();
+                    for (t, m) in w.as_flattened_mut().iter_mut().zip(column) {
+                        *t += force * *m;
+                    }
+                }
+            }
+        }
+        let mut lambda = [0.0; MAX_ACTIVE];
+        // Row a of the small system in its own scale: the size of its right-hand side's terms,
+        // and its diagonal. The upper triangle keeps `M_A' M_A`, which the in-place factor
+        // does not touch.
+        let (mut size, mut diagonal) = ([0.0; MAX_ACTIVE], [0.0; MAX_ACTIVE]);
+        for a in 0..k {
+            let ma = self.columns[a].as_flattened();
+            for c in 0..=a {
+                let s = dot(ma, self.columns[c].as_flattened());
+                self.gram[a][c] = s;
+                self.gram[c][a] = s;
+            }
+            let row = set.rows[a];
+            let at = if set.upper[a] {
+                self.hi.get(row)
+            } else {
+                self.lo.get(row)
+            };
+            let b = at.copied().unwrap_or(0.0);
+            lambda[a] = -b - dot(ma, w.as_flattened());
+            size[a] = abs(b) + abs_dot(ma, w.as_flattened());
+            diagonal[a] = self.gram[a][a];
+        }
+        if SOFT_FINISH {
+            // A soft row beyond its bound: its compliance `1 / (2 w2)` on the diagonal, or with
+            // no quadratic weight, no row at all (a unit row of the system, multiplier 0).
+            for a in 0..k {
+                if is_beyond(beyond, set.rows[a]) {
+                    let w2x2 = soft_weights(set.rows[a]).1;
+                    if w2x2 > 0.0 {
+                        self.gram[a][a] += 1.0 / w2x2;
+                    } else {
+                        for c in 0..a {
+                            self.gram[a][c] = 0.0;
+                        }
+                        for b in a + 1..k {
+                            self.gram[b][a] = 0.0;
+                        }
+                        self.gram[a][a] = 1.0;
+                        lambda[a] = 0.0;
+                    }
+                }
+            }
+        }
+        solve_gram(self.gram, &mut lambda, k)?;
+        let floor = sign_floors(self.gram, &lambda, &size, &diagonal, k);
+        for a in 0..k {
+            let ma = self.columns[a].as_flattened();
+            for (t, m) in w.as_flattened_mut().iter_mut().zip(ma) {
+                *t += *m * lambda[a];
+            }
+        }
+        polish_back(&mut w);
+        let mut u = [[0.0; NU]; HORIZON];
+        for (v, t) in u.as_flattened_mut().iter_mut().zip(w.as_flattened()) {
+            *v = -*t;
+        }
+        if SOFT_FINISH {
+            // The whole multiplier of a soft row beyond its bound: the penalty's slope.
+            for a in 0..k {
+                let row = set.rows[a];
+                if is_beyond(beyond, row) {
+                    let w1 = soft_weights(row).0;
+                    lambda[a] += if set.upper[a] { w1 } else { -w1 };
+                }
+            }
+        }
+        Ok((u, lambda, floor))
+    }
+}
+
+/// How far each multiplier of the small system's answer may be of the wrong sign and still
+/// count as zero: [`POLISH_TOL`] times the size of the terms of its own row (its right-hand
+/// side's, `size`, and its products `S_ac lambda_c`, from the copy of `S` in the upper triangle
+/// of `gram`), over its diagonal. Per row, because a floor scaled by the largest multiplier let
+/// a wrong-signed one pass on a row that hardly couples to it (a weight of 1e4 on one state hid
+/// a multiplier of 1.3e-5 of the wrong sign on an input of another, whose answer was then
+/// 2.5e-6 off).
+fn sign_floors(
+    gram: &[[Real; MAX_ACTIVE]; MAX_ACTIVE],
+    lambda: &[Real; MAX_ACTIVE],
+    size: &[Real; MAX_ACTIVE],
+    diagonal: &[Real; MAX_ACTIVE],
+    k: usize,
+) -> [Real; MAX_ACTIVE] {
+    let mut floor = [0.0; MAX_ACTIVE];
+    let k = if k < MAX_ACTIVE { k } else { MAX_ACTIVE };
+    for a in 0..k {
+        let mut terms = size[a] + abs(diagonal[a] * lambda[a]);
+        for c in 0..k {
+            if c != a {
+                let s = if c > a { gram[a][c] } else { gram[c][a] };
+                terms += abs(s * lambda[c]);
+            }
+        }
+        floor[a] = POLISH_TOL * terms / diagonal[a];
+    }
+    floor
+}
+
+/// A row joining the set (its last), and where the walk toward its answer has got to.
+#[derive(Clone, Copy, Debug)]
+struct Path {
+    /// The multipliers at the point reached on the way from the answer without the row (all
+    /// of the right sign) to the answer with it at its bound.
+    mu: [Real; MAX_ACTIVE],
+    /// The row is a soft row coming back to its bound from beyond it: its multiplier moves
+    /// from the penalty's slope toward zero (the slack's bound `s >= 0` joins), where a
+    /// joining hard row's grows from zero.
+    returning: bool,
+}
+
+/// Where a step toward the answer with a joining row ends.
+enum Step {
+    /// Nothing stopped it: the answer holds.
+    Arrived,
+    /// A multiplier reached its limit first, and its row left the set or went beyond its
+    /// bound: on from there.
+    Stopped(Path),
+    /// The returning row's own multiplier reached zero: it is within its bound and left.
+    Left,
+}
+
+/// The step of a joining row (the last of `set`) from the multipliers on `path`, all of the
+/// right sign, toward `lambda`, the answer with the row at its bound: the first multiplier to
+/// reach its limit on the way (zero, or a soft row's `w1`) stops it there, its row leaves the
+/// set (or goes beyond its bound), and the walk goes on from that point. A multiplier of the
+/// wrong sign by less than its `floor` counts as zero.
+fn partial_step(
+    set: &mut Active,
+    path: &Path,
+    lambda: &[Real; MAX_ACTIVE],
+    floor: &[Real; MAX_ACTIVE],
+    beyond: &mut [bool; NC],
+) -> Step {
+    let (mu, k) = (&path.mu, set.len());
+    let (mut step, mut blocking): (Real, usize) = (1.0, k);
+    let mut switch = false;
+    // A joining hard row's multiplier grows from zero; a returning row's may reach it.
+    let limited = if path.returning {
+        k
+    } else {
+        k.saturating_sub(1)
+    };
+    for a in 0..limited {
+        if is_beyond(beyond, set.rows[a]) {
+            continue;
+        }
+        let side = if set.upper[a] { 1.0 } else { -1.0 };
+        let (from, to) = (side * mu[a], side * lambda[a]);
+        if to < -floor[a] {
+            let t = if from > 0.0 { from / (from - to) } else { 0.0 };
+            if t < step {
+                (step, blocking) = (t, a);
+                switch = false;
+            }
+        }
+        if SOFT_FINISH && a + 1 < k {
+            let w1 = soft_weights(set.rows[a]).0;
+            if to > w1 + floor[a] {
+                let t = if from < w1 {
+                    (w1 - from) / (to - from)
+                } else {
+                    0.0
+                };
+                if t < step {
+                    (step, blocking, switch) = (t, a, true);
+                }
+            }
+        }
+    }
+    if blocking >= k {
+        return Step::Arrived;
+    }
+    if blocking + 1 == k {
+        *set = set.without(blocking);
+        return Step::Left;
+    }
+    let mut at = [0.0; MAX_ACTIVE];
+    for a in 0..k {
+        at[a] = mu[a] + step * (lambda[a] - mu[a]);
+    }
+    let returning = path.returning;
+    if switch {
+        set_beyond(beyond, set.rows.get(blocking), true);
+        Step::Stopped(Path { mu: at, returning })
+    } else {
+        *set = set.without(blocking);
+        let mu = without_entry(&at, blocking);
+        Step::Stopped(Path { mu, returning })
+    }
+}
