@@ -176,7 +176,7 @@ pub struct Settings {
     /// Whether the solver carries the exact finish (polish), on by default at run time.
     pub polish: bool,
     /// The most active rows the exact finish takes on, 1..=400 (at most `NV` are used): each
-    /// costs the `Solver` `NV + max_active` numbers of workspace. [`DEFAULT_MAX_ACTIVE`] by
+    /// costs the `Solver` `NV + max_active + 1` numbers of workspace. [`DEFAULT_MAX_ACTIVE`] by
     /// default.
     pub max_active: u32,
     /// Residual balancing threshold, > 1.

@@ -121,7 +121,7 @@ impl Costs {
                 PolishCosts {
                     table_bytes: polish::numbers(plan) * real,
                     inverse: e.factor.is_some_and(|(_, inverse)| inverse.is_some()),
-                    workspace_bytes: (k * n + k * k) * real + k * 8,
+                    workspace_bytes: polish::workspace_bytes(n, k, real),
                     max_active: k,
                     repairs: e.repairs,
                     base_macs: sweep_macs + product_macs + closed_loop,

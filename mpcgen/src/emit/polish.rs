@@ -61,6 +61,13 @@ impl<'a> Exact<'a> {
     }
 }
 
+/// The bytes of the finish's `Workspace` on a 64-bit target, for `n` variables, room for `k`
+/// rows and `real` bytes per scalar: `k` columns of `n`, the `k x k` system and `k` squares,
+/// `k + 2` indices and `k` flags, in a struct aligned to the larger of a scalar and an index.
+pub(super) fn workspace_bytes(n: usize, k: usize, real: usize) -> usize {
+    ((k * n + k * k + k) * real + (k + 2) * 8 + k).next_multiple_of(real.max(8))
+}
+
 /// The relative tolerance of the KKT check in the solver's scalar type.
 pub(super) fn tolerance(scalar: Scalar) -> f64 {
     match scalar {
@@ -75,11 +82,7 @@ pub(super) fn fields(plan: &Plan) -> Vec<Field> {
     if plan.exact.is_none() {
         return Vec::new();
     }
-    vec![
-        Field::new("columns", Ty::Columns, "The exact finish's columns `L^-1 c_i` of the active rows."),
-        Field::new("gram", Ty::Gram, "The exact finish's `M_A' M_A`, factorised in place."),
-        Field::new("column_rows", Ty::ColumnRows, "The row of each of `columns` (`NC` for none): a column depends on its row alone, so it is kept from one repair, and one solve, to the next."),
-    ]
+    vec![Field::new("workspace", Ty::Workspace, "What the exact finish keeps from one repair, and one solve, to the next.")]
 }
 
 /// `POLISH_FACTOR`, the packed `L` of `2H`, and where kept, `POLISH_INVERSE`, `(2H)^-1` (none
@@ -247,9 +250,7 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
             /// of the polished answer, which then replaces the iterate.
             fn polish(&mut self, set: Active, left: &mut u64) -> Result<Real, Finish> {
                 Finisher {
-                    columns: &mut self.columns,
-                    gram: &mut self.gram,
-                    column_rows: &mut self.column_rows,
+                    work: &mut self.workspace,
                     q: &self.q,
                     lo: &self.lo,
                     hi: &self.hi,
@@ -408,7 +409,16 @@ mod tests {
             b: &mut [Real; MAX_ACTIVE],
             k: usize,
         ) -> Result<(), usize> {
-            solve_gram(s, b, k)
+            factor_rows(s, 0, k)?;
+            substitute(s, b, k);
+            Ok(())
+        }
+        pub fn factor_from(
+            s: &mut [[Real; MAX_ACTIVE]; MAX_ACTIVE],
+            from: usize,
+            k: usize,
+        ) -> Result<(), usize> {
+            factor_rows(s, from, k)
         }
         pub fn dependence_of(s: &[[Real; MAX_ACTIVE]; MAX_ACTIVE], j: usize) -> [Real; MAX_ACTIVE] {
             dependence(s, j)
@@ -487,6 +497,25 @@ mod tests {
     }
 
     #[test]
+    fn a_factor_extended_row_by_row_is_the_factor_computed_anew() {
+        let mut rng = crate::testing::Lcg(11);
+        let m = DMatrix::from_fn(4, 6, |_, _| rng.uniform(-1.0, 1.0));
+        let s = &m * m.transpose();
+        let mut whole = [[0.0; 4]; 4];
+        for i in 0..4 {
+            for j in 0..4 {
+                whole[i][j] = s[(i, j)];
+            }
+        }
+        let mut grown = whole;
+        assert_eq!(algebra::factor_from(&mut whole, 0, 4), Ok(()));
+        for k in 1..=4 {
+            assert_eq!(algebra::factor_from(&mut grown, k - 1, k), Ok(()));
+        }
+        assert_eq!(whole, grown);
+    }
+
+    #[test]
     fn polish_false_leaves_the_finish_out() {
         let toml = "horizon = 5\n[model]\nA = [[1.0, 0.1], [0.0, 1.0]]\nB = [[0.0], [0.1]]\n\
                     [cost]\nQ = [1.0, 1.0]\nR = [0.1]\n[constraints]\nu_min = [-1.0]\n\
@@ -518,8 +547,8 @@ mod tests {
         let finish = c_on.polish.unwrap();
         assert!(c_off.polish.is_none());
         // 5 variables: a factor of 15 numbers and an inverse of 25; room for 6 rows (a full set
-        // and one that joins it): 6 columns of 5, a 6 x 6 system and the 6 columns' rows; 4
-        // repairs per row.
+        // and one that joins it): 6 columns of 5, a 6 x 6 system, 6 squares (72 numbers), the
+        // 6 columns' rows and 2 counts (64 bytes), 6 flags, to 648 bytes; 4 repairs per row.
         assert_eq!(
             (
                 finish.table_bytes,
@@ -527,7 +556,7 @@ mod tests {
                 finish.max_active,
                 finish.repairs
             ),
-            (320, 576, 6, 24)
+            (320, 648, 6, 24)
         );
         assert_eq!(c_on.table_bytes - c_off.table_bytes, finish.table_bytes);
         assert!(c_on.solver_bytes >= c_off.solver_bytes + finish.workspace_bytes);

@@ -31,12 +31,8 @@ pub(super) enum Ty {
     Index,
     /// `bool`.
     Flag,
-    /// `[[[Real; NU]; HORIZON]; MAX_ACTIVE]`: the exact finish's columns.
-    Columns,
-    /// `[[Real; MAX_ACTIVE]; MAX_ACTIVE]`: the exact finish's small system.
-    Gram,
-    /// `[usize; MAX_ACTIVE]`: the row of each of the finish's columns, `NC` for none.
-    ColumnRows,
+    /// The exact finish's `Workspace`.
+    Workspace,
 }
 
 impl Ty {
@@ -53,9 +49,7 @@ impl Ty {
             Ty::Settings => quote!(Settings),
             Ty::Index => quote!(usize),
             Ty::Flag => quote!(bool),
-            Ty::Columns => quote!([[[Real; NU]; HORIZON]; MAX_ACTIVE]),
-            Ty::Gram => quote!([[Real; MAX_ACTIVE]; MAX_ACTIVE]),
-            Ty::ColumnRows => quote!([usize; MAX_ACTIVE]),
+            Ty::Workspace => quote!(Workspace),
         }
     }
 
@@ -72,9 +66,7 @@ impl Ty {
             Ty::Settings => quote!(Settings::DEFAULT),
             Ty::Index => quote!(0),
             Ty::Flag => quote!(false),
-            Ty::Columns => quote!([[[0.0; NU]; HORIZON]; MAX_ACTIVE]),
-            Ty::Gram => quote!([[0.0; MAX_ACTIVE]; MAX_ACTIVE]),
-            Ty::ColumnRows => quote!([NC; MAX_ACTIVE]),
+            Ty::Workspace => quote!(Workspace::EMPTY),
         }
     }
 
@@ -95,9 +87,10 @@ impl Ty {
             Ty::Settings => settings,
             Ty::Index => (8, 8),
             Ty::Flag => (1, 1),
-            Ty::Columns => (active * qp.n_vars * real, real),
-            Ty::Gram => (active * active * real, real),
-            Ty::ColumnRows => (active * 8, 8),
+            Ty::Workspace => (
+                super::polish::workspace_bytes(qp.n_vars, active, real),
+                real.max(8),
+            ),
         }
     }
 }

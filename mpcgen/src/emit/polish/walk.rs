@@ -136,15 +136,36 @@ macro_rules! walk {
             /// the iterate's multipliers `y` (which say which soft rows start beyond their
             /// bounds): the answer `(U, y)`, or why not.
             pub fn run(guess: &[i8], y: &[f64]) -> Result<(Vec<f64>, Vec<f64>), Finish> {
+                let mut work = Workspace::EMPTY;
+                walk_on(&mut work, guess, y)
+            }
+
+            /// [`run`] with the workspace a walk from `first` (its guess and multipliers)
+            /// left behind, and `between` run after that walk, as a solver keeps it from one
+            /// solve to the next.
+            pub fn run_after(
+                first: (&[i8], &[f64]),
+                between: impl FnOnce(),
+                guess: &[i8],
+                y: &[f64],
+            ) -> Result<(Vec<f64>, Vec<f64>), Finish> {
+                let mut work = Workspace::EMPTY;
+                let _ = walk_on(&mut work, first.0, first.1);
+                between();
+                walk_on(&mut work, guess, y)
+            }
+
+            fn walk_on(
+                work: &mut Workspace,
+                guess: &[i8],
+                y: &[f64],
+            ) -> Result<(Vec<f64>, Vec<f64>), Finish> {
                 let mut set = Active::EMPTY;
                 for (i, &s) in guess.iter().enumerate() {
                     if s != 0 {
                         assert!(set.push(i, s > 0));
                     }
                 }
-                let mut columns = [[[0.0; NU]; HORIZON]; MAX_ACTIVE];
-                let mut gram = [[0.0; MAX_ACTIVE]; MAX_ACTIVE];
-                let mut column_rows = [NC; MAX_ACTIVE];
                 let (mut u, mut z, mut cu) = ([[0.0; NU]; HORIZON], [0.0; NC], [0.0; NC]);
                 let mut y_out = [0.0; NC];
                 y_out.copy_from_slice(y);
@@ -158,9 +179,7 @@ macro_rules! walk {
                 });
                 let mut left = u64::MAX;
                 Finisher {
-                    columns: &mut columns,
-                    gram: &mut gram,
-                    column_rows: &mut column_rows,
+                    work,
                     q: &q,
                     lo: &lo,
                     hi: &hi,
@@ -480,16 +499,7 @@ fn guessed_walks(seed: u64, trials: usize) {
         let kind = KINDS[trial % KINDS.len()];
         let qp = random_qp(&mut rng, kind);
         set(&qp, false);
-        // A guess as ADMM's can be wrong: random rows at random bounds, some infinite, some
-        // dependent; the iterate's multipliers put random soft rows beyond their bounds.
-        let guess: Vec<i8> = (0..M)
-            .map(|_| match rng.int(0, 5) {
-                0 => 1,
-                1 => -1,
-                _ => 0,
-            })
-            .collect();
-        let multipliers: Vec<f64> = (0..M).map(|_| rng.uniform(-3.0, 3.0)).collect();
+        let (guess, multipliers) = random_guess(&mut rng);
         if let Ok((u, y)) = soft_walk::run(&guess, &multipliers) {
             let e = kkt_error(&qp, &u, &y);
             assert!(
@@ -501,4 +511,44 @@ fn guessed_walks(seed: u64, trials: usize) {
     }
     println!("from a random guess: {solved} of {trials} answered");
     assert!(2 * solved >= trials, "only {solved} of {trials} answered");
+}
+
+/// A guess as ADMM's can be wrong: random rows at random bounds, some infinite, some
+/// dependent; the iterate's multipliers put random soft rows beyond their bounds.
+fn random_guess(rng: &mut Lcg) -> (Vec<i8>, Vec<f64>) {
+    let guess = (0..M)
+        .map(|_| match rng.int(0, 5) {
+            0 => 1,
+            1 => -1,
+            _ => 0,
+        })
+        .collect();
+    (guess, (0..M).map(|_| rng.uniform(-3.0, 3.0)).collect())
+}
+
+/// The workspace a solver keeps from one solve to the next (the same `C` and `H`, another `q`
+/// and other bounds) changes no answer: each walk gives, to the bit, what it gives from an
+/// empty workspace.
+#[test]
+fn a_kept_workspace_changes_no_answer_by_a_bit() {
+    let mut rng = Lcg(31);
+    let mut answered = 0;
+    for trial in 0..600 {
+        let kind = KINDS[trial % KINDS.len()];
+        let qp = random_qp(&mut rng, kind);
+        let mut next = qp.clone();
+        next.q = DVector::from_fn(N, |_, _| rng.uniform(-4.0, 4.0));
+        for i in 0..M {
+            let shift = rng.uniform(-0.3, 0.3);
+            (next.lo[i], next.hi[i]) = (qp.lo[i] + shift, qp.hi[i] + shift);
+        }
+        let (first, then) = (random_guess(&mut rng), random_guess(&mut rng));
+        set(&qp, false);
+        let kept =
+            soft_walk::run_after((&first.0, &first.1), || set(&next, false), &then.0, &then.1);
+        let fresh = soft_walk::run(&then.0, &then.1);
+        assert_eq!(kept, fresh, "trial {trial} ({kind:?})");
+        answered += usize::from(fresh.is_ok());
+    }
+    assert!(4 * answered >= 600, "only {answered} of 600 answered");
 }

@@ -34,31 +34,43 @@ fn abs_dot(a: &[Real], b: &[Real]) -> Real {
     total
 }
 
-/// Solves `S x = b` in place for the leading `k x k` block of `s` (its lower triangle), by
-/// Cholesky in place. `Err(j)`, leaving `x` unusable, when pivot `j` falls to rounding level
-/// (16 machine epsilons of its diagonal entry): active row `j` is then a combination of the
-/// rows before it, and its multiplier is not determined. Nearly dependent rows pass; the
-/// check of the answer judges them.
-fn solve_gram(s: &mut [[Real; MAX_ACTIVE]; MAX_ACTIVE], b: &mut [Real; MAX_ACTIVE], k: usize) -> Result<(), usize> {
+/// Factors rows `from..k` of `S` in place (its lower triangle, by Cholesky, row by row), the
+/// rows before `from` already factored. `Err(j)` when pivot `j` falls to rounding level (16
+/// machine epsilons of its diagonal entry): active row `j` is then a combination of the rows
+/// before it, and its multiplier is not determined; rows before `j` are factored, and row `j`
+/// holds the entries left of its pivot. Nearly dependent rows pass; the check of the answer
+/// judges them. Each entry is computed as a column-by-column Cholesky would, so a factor
+/// extended row by row is the factor computed anew, to the bit.
+fn factor_rows(
+    s: &mut [[Real; MAX_ACTIVE]; MAX_ACTIVE],
+    from: usize,
+    k: usize,
+) -> Result<(), usize> {
     let k = if k < MAX_ACTIVE { k } else { MAX_ACTIVE };
-    for j in 0..k {
-        let mut d = s[j][j];
-        for p in 0..j {
-            d -= s[j][p] * s[j][p];
-        }
-        if !(d > 16.0 * Real::EPSILON * s[j][j]) {
-            return Err(j);
-        }
-        let d = sqrt(d);
-        s[j][j] = d;
-        for i in j + 1..k {
+    for i in from..k {
+        for j in 0..i {
             let mut v = s[i][j];
             for p in 0..j {
                 v -= s[i][p] * s[j][p];
             }
-            s[i][j] = v / d;
+            s[i][j] = v / s[j][j];
         }
+        let mut d = s[i][i];
+        for p in 0..i {
+            d -= s[i][p] * s[i][p];
+        }
+        if !(d > 16.0 * Real::EPSILON * s[i][i]) {
+            return Err(i);
+        }
+        s[i][i] = sqrt(d);
     }
+    Ok(())
+}
+
+/// Solves `S x = b` in place for the leading `k x k` block of `S`, with its Cholesky factor in
+/// the lower triangle of `s` ([`factor_rows`]).
+fn substitute(s: &[[Real; MAX_ACTIVE]; MAX_ACTIVE], b: &mut [Real; MAX_ACTIVE], k: usize) {
+    let k = if k < MAX_ACTIVE { k } else { MAX_ACTIVE };
     for j in 0..k {
         let mut v = b[j];
         for p in 0..j {
@@ -73,10 +85,9 @@ fn solve_gram(s: &mut [[Real; MAX_ACTIVE]; MAX_ACTIVE], b: &mut [Real; MAX_ACTIV
         }
         b[j] = v / s[j][j];
     }
-    Ok(())
 }
 
-/// After [`solve_gram`] refused pivot `j`, the coefficients `alpha` of the dependence
+/// After [`factor_rows`] refused pivot `j`, the coefficients `alpha` of the dependence
 /// `m_j = sum_(p < j) alpha_p m_p` of its column on the columns before it: the factor of the
 /// leading `j x j` block is complete, and row `j` of it holds `L_j^-1 M_j' m_j`, so
 /// `alpha = L_j^-T` of that. Entries from `j` on are zero.

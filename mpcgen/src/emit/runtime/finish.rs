@@ -25,7 +25,9 @@ type Answer = (
 
 /// The multiply-adds of one repair on `k` rows, by the finish's cost model: two sweeps with
 /// the factor (or the basis) and one new column, `3 NV^2 / 2`; forming the small system,
-/// `NV k^2 / 2`, and applying its answer, `NV k`; factoring it, `k^3 / 6`.
+/// `NV k^2 / 2`, and applying its answer, `NV k`; factoring it, `k^3 / 6`. An upper bound:
+/// the [`Workspace`] keeps the products and factor rows a repair does not change, so most
+/// repairs form one row of the system and factor the rows from the first one that changed.
 const fn repair_work(k: usize) -> u64 {
     let (n, k) = (NV as u64, k as u64);
     3 * n * n / 2 + n * k * (k + 2) / 2 + k * k * k / 6
@@ -215,6 +217,84 @@ fn set_beyond(beyond: &mut [bool; NC], row: Option<&usize>, to: bool) {
     }
 }
 
+/// What the exact finish keeps from one repair, and one solve, to the next: the columns of
+/// `M_A`, their products, and the factor of the small system. A column depends on its row
+/// alone, a product on two columns, and row `a` of the factor on the products of the rows up
+/// to `a` (and on which of them are soft rows beyond their bounds): so a row that joins at the
+/// end costs one column, `a` products and one factor row, and one that leaves costs the factor
+/// rows after it. Kept parts are the parts computed anew, to the bit.
+#[derive(Clone, Copy, Debug)]
+struct Workspace {
+    /// `M_A`'s columns `L^-1 c_i`.
+    columns: [[[Real; NU]; HORIZON]; MAX_ACTIVE],
+    /// The row of each of `columns` (`NC` for none).
+    rows: [usize; MAX_ACTIVE],
+    /// The products `m_c'm_a` of the columns above the diagonal (`c < a`); the factor of the
+    /// small system on and below it.
+    gram: [[Real; MAX_ACTIVE]; MAX_ACTIVE],
+    /// The products `m_a'm_a`.
+    squares: [Real; MAX_ACTIVE],
+    /// Whether each factor row was built for a soft row beyond its bound.
+    beyond: [bool; MAX_ACTIVE],
+    /// The columns `0..known` have their products in place.
+    known: usize,
+    /// The rows `0..factored` of the factor are in place.
+    factored: usize,
+}
+
+impl Workspace {
+    /// Nothing computed.
+    const EMPTY: Workspace = Workspace {
+        columns: [[[0.0; NU]; HORIZON]; MAX_ACTIVE],
+        rows: [NC; MAX_ACTIVE],
+        gram: [[0.0; MAX_ACTIVE]; MAX_ACTIVE],
+        squares: [0.0; MAX_ACTIVE],
+        beyond: [false; MAX_ACTIVE],
+        known: 0,
+        factored: 0,
+    };
+
+    /// The product of columns `i != j`, kept above the diagonal.
+    fn product(&mut self, i: usize, j: usize) -> Option<&mut Real> {
+        let (r, c) = if i < j { (i, j) } else { (j, i) };
+        self.gram.get_mut(r).and_then(|row| row.get_mut(c))
+    }
+
+    /// Swaps columns `a < b`, with their products where both are known; the factor from `a`
+    /// on must be rebuilt.
+    fn swap(&mut self, a: usize, b: usize) {
+        if a >= b || b >= MAX_ACTIVE {
+            return;
+        }
+        self.columns.swap(a, b);
+        self.rows.swap(a, b);
+        let known = if self.known < MAX_ACTIVE {
+            self.known
+        } else {
+            MAX_ACTIVE
+        };
+        if b < known {
+            // The products with a third column c trade places; m_a'm_b stays.
+            for c in 0..known {
+                if c == a || c == b {
+                    continue;
+                }
+                let (with_a, with_b) = (self.product(c, a).copied(), self.product(c, b).copied());
+                if let (Some(v), Some(with_b)) = (self.product(c, a), with_b) {
+                    *v = with_b;
+                }
+                if let (Some(v), Some(with_a)) = (self.product(c, b), with_a) {
+                    *v = with_a;
+                }
+            }
+            self.squares.swap(a, b);
+        } else {
+            self.known = self.known.min(a);
+        }
+        self.factored = self.factored.min(a);
+    }
+}
+
 /// The exact finish's view of a solver: its workspace, the QP's data and the iterate that a
 /// passing answer replaces.
 ///
@@ -234,13 +314,8 @@ fn set_beyond(beyond: &mut [bool; NC], row: Option<&usize>, to: bool) {
 /// row beyond whose violation turns negative is the slack's bound violated, and comes back.
 /// So each competes with the other repairs on the same measure, one change per repair.
 struct Finisher<'a> {
-    /// `M_A`'s columns; a column depends on its row alone, so it is kept from one repair, and
-    /// one solve, to the next.
-    columns: &'a mut [[[Real; NU]; HORIZON]; MAX_ACTIVE],
-    /// `M_A' M_A`: the factor in the lower triangle, a copy in the upper.
-    gram: &'a mut [[Real; MAX_ACTIVE]; MAX_ACTIVE],
-    /// The row of each of `columns` (`NC` for none).
-    column_rows: &'a mut [usize; MAX_ACTIVE],
+    /// The columns, products and factor kept from earlier repairs.
+    work: &'a mut Workspace,
     /// The QP's linear term `q`.
     q: &'a [[Real; NU]; HORIZON],
     /// The rows' lower bounds.
@@ -448,7 +523,7 @@ impl Finisher<'_> {
             return Some((set.without(j), None));
         };
         let j = if j < MAX_ACTIVE { j } else { MAX_ACTIVE };
-        let alpha = dependence(self.gram, j);
+        let alpha = dependence(&self.work.gram, j);
         let big = max_abs(alpha.iter().take(j));
         // Multipliers and rows signed so that each bound is `n_p'U <= b_p`, `mu_p >= 0`.
         let side = |upper: bool| if upper { 1.0 } else { -1.0 };
@@ -506,19 +581,21 @@ impl Finisher<'_> {
     /// `U = -L^-T (w + M_A lambda)` (through the eigenbasis `V'` for `L^-1`, `V` for `L^-T`).
     fn solve_on(&mut self, set: &Active, beyond: &[bool; NC]) -> Result<Answer, usize> {
         let k = set.len();
+        let work = &mut *self.work;
         for a in 0..k {
             let row = set.rows[a];
-            if self.column_rows[a] == row {
+            if work.rows[a] == row {
                 continue;
             }
             // The rows before `a` have their columns in place, so a kept one is later.
-            if let Some(b) = (a + 1..MAX_ACTIVE).find(|&b| self.column_rows[b] == row) {
-                self.columns.swap(a, b);
-                self.column_rows.swap(a, b);
+            if let Some(b) = (a + 1..MAX_ACTIVE).find(|&b| work.rows[b] == row) {
+                work.swap(a, b);
                 continue;
             }
-            polish_column(row, &mut self.columns[a]);
-            self.column_rows[a] = row;
+            polish_column(row, &mut work.columns[a]);
+            work.rows[a] = row;
+            work.known = work.known.min(a);
+            work.factored = work.factored.min(a);
         }
         let unconstrained = if k == 0 {
             polish_unconstrained(self.q)
@@ -537,25 +614,66 @@ impl Finisher<'_> {
                 if is_beyond(beyond, row) {
                     let w1 = soft_weights(row).0;
                     let force = if set.upper[a] { w1 } else { -w1 };
-                    let column = self.columns[a].as_flattened();
+                    let column = work.columns[a].as_flattened();
                     for (t, m) in w.as_flattened_mut().iter_mut().zip(column) {
                         *t += force * *m;
                     }
                 }
             }
         }
-        let mut lambda = [0.0; MAX_ACTIVE];
-        // Row a of the small system in its own scale: the size of its right-hand side's terms,
-        // and its diagonal. The upper triangle keeps `M_A' M_A`, which the in-place factor
-        // does not touch.
-        let (mut size, mut diagonal) = ([0.0; MAX_ACTIVE], [0.0; MAX_ACTIVE]);
-        for a in 0..k {
-            let ma = self.columns[a].as_flattened();
-            for c in 0..=a {
-                let s = dot(ma, self.columns[c].as_flattened());
-                self.gram[a][c] = s;
-                self.gram[c][a] = s;
+        for a in work.known..k {
+            let ma = work.columns[a].as_flattened();
+            for c in 0..a {
+                work.gram[c][a] = dot(ma, work.columns[c].as_flattened());
             }
+            work.squares[a] = dot(ma, ma);
+        }
+        work.known = work.known.max(k);
+        // The factor is kept up to the first row whose soft state changed.
+        let mut from = work.factored.min(k);
+        for a in 0..from {
+            if work.beyond[a] != is_beyond(beyond, set.rows[a]) {
+                from = a;
+                break;
+            }
+        }
+        for a in from..k {
+            let out = is_beyond(beyond, set.rows[a]);
+            work.beyond[a] = out;
+            let w2x2 = if out {
+                soft_weights(set.rows[a]).1
+            } else {
+                0.0
+            };
+            for c in 0..a {
+                // A soft row beyond its bound with no quadratic weight is no row of the
+                // system: a unit row, multiplier 0.
+                let dropped = work.beyond[c] && soft_weights(set.rows[c]).1 <= 0.0;
+                work.gram[a][c] = if (out && w2x2 <= 0.0) || dropped {
+                    0.0
+                } else {
+                    work.gram[c][a]
+                };
+            }
+            // Beyond its bound, a soft row's compliance `1 / (2 w2)` joins its diagonal.
+            work.gram[a][a] = if !out {
+                work.squares[a]
+            } else if w2x2 > 0.0 {
+                work.squares[a] + 1.0 / w2x2
+            } else {
+                1.0
+            };
+        }
+        let factor = factor_rows(&mut work.gram, from, k);
+        work.factored = match factor {
+            Ok(()) => k,
+            Err(j) => j,
+        };
+        factor?;
+        // Row a of the small system in its own scale: the size of its right-hand side's terms.
+        let (mut lambda, mut size) = ([0.0; MAX_ACTIVE], [0.0; MAX_ACTIVE]);
+        for a in 0..k {
+            let ma = work.columns[a].as_flattened();
             let row = set.rows[a];
             let at = if set.upper[a] {
                 self.hi.get(row)
@@ -565,33 +683,14 @@ impl Finisher<'_> {
             let b = at.copied().unwrap_or(0.0);
             lambda[a] = -b - dot(ma, w.as_flattened());
             size[a] = abs(b) + abs_dot(ma, w.as_flattened());
-            diagonal[a] = self.gram[a][a];
-        }
-        if SOFT_FINISH {
-            // A soft row beyond its bound: its compliance `1 / (2 w2)` on the diagonal, or with
-            // no quadratic weight, no row at all (a unit row of the system, multiplier 0).
-            for a in 0..k {
-                if is_beyond(beyond, set.rows[a]) {
-                    let w2x2 = soft_weights(set.rows[a]).1;
-                    if w2x2 > 0.0 {
-                        self.gram[a][a] += 1.0 / w2x2;
-                    } else {
-                        for c in 0..a {
-                            self.gram[a][c] = 0.0;
-                        }
-                        for b in a + 1..k {
-                            self.gram[b][a] = 0.0;
-                        }
-                        self.gram[a][a] = 1.0;
-                        lambda[a] = 0.0;
-                    }
-                }
+            if is_beyond(beyond, row) && soft_weights(row).1 <= 0.0 {
+                lambda[a] = 0.0;
             }
         }
-        solve_gram(self.gram, &mut lambda, k)?;
-        let floor = sign_floors(self.gram, &lambda, &size, &diagonal, k);
+        substitute(&work.gram, &mut lambda, k);
+        let floor = sign_floors(&work.gram, &lambda, &size, &work.squares, k);
         for a in 0..k {
-            let ma = self.columns[a].as_flattened();
+            let ma = work.columns[a].as_flattened();
             for (t, m) in w.as_flattened_mut().iter_mut().zip(ma) {
                 *t += *m * lambda[a];
             }
