@@ -353,6 +353,8 @@ impl Finisher<'_> {
             }
         }
         let mut path: Option<Path> = None;
+        // `L^-1 q`, the same for every set: one sweep per attempt, not one per repair.
+        let mut half = None;
         for _ in 0..=POLISH_REPAIRS {
             // Charged before it runs, so no attempt spends more than it was given.
             let cost = repair_work(set.len());
@@ -360,7 +362,7 @@ impl Finisher<'_> {
                 return Err(Finish::Budget);
             }
             *left -= cost;
-            let (u, lambda, floor) = match self.solve_on(&set, &beyond) {
+            let (u, lambda, floor) = match self.solve_on(&set, &beyond, &mut half) {
                 Ok(answer) => answer,
                 Err(dependent) => {
                     (set, path) = self
@@ -577,9 +579,14 @@ impl Finisher<'_> {
 
     /// The equality-constrained QP on the rows of `set`: `(U, lambda)` and each multiplier's
     /// sign floor ([`sign_floors`]), or `Err(a)` when its row `a` depends on the rows before
-    /// it. With `w = L^-1 q`, the multipliers solve `(M_A' M_A) lambda = -b_A - M_A' w` and
+    /// it. With `w = L^-1 q` (`half`, computed once per attempt), the multipliers solve `(M_A' M_A) lambda = -b_A - M_A' w` and
     /// `U = -L^-T (w + M_A lambda)` (through the eigenbasis `V'` for `L^-1`, `V` for `L^-T`).
-    fn solve_on(&mut self, set: &Active, beyond: &[bool; NC]) -> Result<Answer, usize> {
+    fn solve_on(
+        &mut self,
+        set: &Active,
+        beyond: &[bool; NC],
+        half: &mut Option<[[Real; NU]; HORIZON]>,
+    ) -> Result<Answer, usize> {
         let k = set.len();
         let work = &mut *self.work;
         for a in 0..k {
@@ -605,8 +612,15 @@ impl Finisher<'_> {
         if let Some(u) = unconstrained {
             return Ok((u, [0.0; MAX_ACTIVE], [0.0; MAX_ACTIVE]));
         }
-        let mut w = *self.q;
-        polish_half(&mut w);
+        let mut w = match half {
+            Some(w) => *w,
+            None => {
+                let mut w = *self.q;
+                polish_half(&mut w);
+                *half = Some(w);
+                w
+            }
+        };
         if SOFT_FINISH {
             // The known force `+-w1 c_i` of each soft row beyond its bound.
             for a in 0..k {
