@@ -4,7 +4,9 @@
 //! landing point (z = 1), at rest. The reference of `quad.toml` is the landing point with a yaw
 //! of 1 rad. The plant is the controller's own linear model (`quad::predict`), 100 steps of
 //! 0.1 s; each step solves the MPC problem from the measured state and applies the first
-//! input.
+//! input, and says what answered: the exact finish on the previous step's active set shifted
+//! by one stage, the finish after repairing that guess, or ADMM iterations (then the finish on
+//! ADMM's guess, or ADMM alone).
 
 use generated_example::quad::{self, NX, Solver};
 
@@ -22,10 +24,13 @@ fn main() {
     let mut solver = Solver::new();
     solver.settings_mut().warm_start = true;
     let (mut total_iterations, mut unsolved) = (0u64, 0usize);
+    // Steps answered by the finish on its first guess, after repairs, after ADMM, by ADMM.
+    let mut answered = [0usize; 4];
+    let mut most_repairs = 0;
     // A bound can be missed by at most the primal residual ||C U - z|| (z lies in the box),
     // so each step's violations are measured against that step's residual.
     let (mut worst_input, mut worst_state, mut excess) = (0.0f64, 0.0f64, 0.0f64);
-    println!(" step   u1        u2        u3        u4        iters  rho       z");
+    println!(" step   u1        u2        u3        u4        z        answered by");
     for k in 0..STEPS {
         let info = match solver.solve(&x) {
             Ok(info) => info,
@@ -43,11 +48,26 @@ fn main() {
         for &ui in &u {
             step_worst = step_worst.max(U_MIN - ui).max(ui - U_MAX);
         }
+        let (kind, by) = if !info.polished {
+            (
+                3,
+                format!("ADMM, {} iterations ({:?})", info.iterations, info.status),
+            )
+        } else if info.iterations > 0 {
+            (
+                2,
+                format!("ADMM, {} iterations, then the finish", info.iterations),
+            )
+        } else if info.repairs > 0 {
+            (1, format!("the finish, after {} repairs", info.repairs))
+        } else {
+            (0, "the finish, on the shifted set".to_owned())
+        };
+        answered[kind] += 1;
+        most_repairs = most_repairs.max(info.repairs);
         println!(
-            "{k:5} {} {:6} {:9.4} {:7.4}",
+            "{k:5} {} {:7.4}  {by}",
             u.iter().map(|v| format!("{v:9.5}")).collect::<String>(),
-            info.iterations,
-            info.rho,
             x[5]
         );
         worst_input = worst_input.max(step_worst);
@@ -66,7 +86,15 @@ fn main() {
         .sqrt();
     println!();
     println!("steps                     {STEPS} ({unsolved} not solved to tolerance)");
-    println!("cumulative iterations     {total_iterations}");
+    println!(
+        "answered by the finish    {} on the shifted set, {} after repairs (at most {most_repairs})",
+        answered[0], answered[1]
+    );
+    println!(
+        "answered after ADMM       {} with the finish, {} by ADMM alone",
+        answered[2], answered[3]
+    );
+    println!("ADMM iterations, in all   {total_iterations}");
     println!("final distance to x_ref   {distance:.3e}");
     println!(
         "worst input bound excess  {:.1e} (positive = violated)",

@@ -187,6 +187,9 @@ pub(super) fn types(plan: &Plan) -> TokenStream {
             /// The multiply-adds the exact finish spent in this solve, by its cost model (0
             /// without it); each attempt spends at most `FINISH_WORK_LIMIT`.
             pub finish_work: u64,
+            /// The repairs the exact finish made to its guesses in this solve, over all its
+            /// attempts (see [`Finish`]): 0 when it answered on its first guess, or did not run.
+            pub repairs: u32,
         }
 
         /// What became of the exact finish in a solve: whether it answered, and where it did
@@ -385,6 +388,7 @@ pub(super) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) -> TokenS
                     polished: polished && status == Status::Solved,
                     finish,
                     finish_work,
+                    repairs,
                 })
             }
         }

@@ -136,6 +136,7 @@ pub(super) fn calls(plan: &Plan) -> (TokenStream, TokenStream) {
                 let polished = false;
                 let finish = Finish::LeftOut;
                 let finish_work = 0;
+                let repairs = 0;
             },
             quote!(),
         );
@@ -147,7 +148,7 @@ pub(super) fn calls(plan: &Plan) -> (TokenStream, TokenStream) {
             let (print, set) = #guess;
             if polishing.due(print, #now) {
                 let mut left = FINISH_WORK_LIMIT;
-                let answer = set.ok_or(Finish::NoRoom).and_then(|s| self.polish(s, &mut left));
+                let answer = set.ok_or(Finish::NoRoom).and_then(|s| self.polish(s, &mut left, &mut repairs));
                 finish_work += FINISH_WORK_LIMIT - left;
                 match answer {
                     Ok(primal) => {
@@ -180,6 +181,7 @@ pub(super) fn calls(plan: &Plan) -> (TokenStream, TokenStream) {
             let mut polished = false;
             let mut finish = if self.settings.polish { Finish::NotTried } else { Finish::Off };
             let mut finish_work = 0;
+            let mut repairs = 0;
             let mut polishing = Polishing::START;
             if self.settings.polish {
                 #first
@@ -248,7 +250,7 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
         impl Solver {
             /// The exact finish on the guess `set` (see [`Finisher::polish`]): `||C U - z||^2`
             /// of the polished answer, which then replaces the iterate.
-            fn polish(&mut self, set: Active, left: &mut u64) -> Result<Real, Finish> {
+            fn polish(&mut self, set: Active, left: &mut u64, repairs: &mut u32) -> Result<Real, Finish> {
                 Finisher {
                     work: &mut self.workspace,
                     q: &self.q,
@@ -259,7 +261,7 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
                     cu: &mut self.cu,
                     y: &mut self.y,
                 }
-                .polish(set, left)
+                .polish(set, left, repairs)
             }
         }
 

@@ -177,7 +177,7 @@ macro_rules! walk {
                     hi.copy_from_slice(&k.qp.hi);
                     (q, lo, hi)
                 });
-                let mut left = u64::MAX;
+                let (mut left, mut repairs) = (u64::MAX, 0);
                 Finisher {
                     work,
                     q: &q,
@@ -188,7 +188,7 @@ macro_rules! walk {
                     cu: &mut cu,
                     y: &mut y_out,
                 }
-                .polish(set, &mut left)?;
+                .polish(set, &mut left, &mut repairs)?;
                 Ok((u.as_flattened().to_vec(), y_out.to_vec()))
             }
         }

@@ -343,7 +343,13 @@ impl Finisher<'_> {
     /// the multipliers keep their signs and the set does not cycle. Changing nothing, why not
     /// when no set passes ([`Finish::Refused`]), one would have more than [`MAX_ACTIVE`] rows
     /// ([`Finish::NoRoom`]) or the repairs or the work `left` run out ([`Finish::Budget`]).
-    fn polish(&mut self, mut set: Active, left: &mut u64) -> Result<Real, Finish> {
+    /// Each repair adds one to `repairs`.
+    fn polish(
+        &mut self,
+        mut set: Active,
+        left: &mut u64,
+        repairs: &mut u32,
+    ) -> Result<Real, Finish> {
         // A violated soft row's multiplier is above w1 (the z step makes it so), a hard row's
         // w1 is infinite.
         let mut beyond = [false; NC];
@@ -355,13 +361,16 @@ impl Finisher<'_> {
         let mut path: Option<Path> = None;
         // `L^-1 q`, the same for every set: one sweep per attempt, not one per repair.
         let mut half = None;
-        for _ in 0..=POLISH_REPAIRS {
+        for repair in 0..=POLISH_REPAIRS {
             // Charged before it runs, so no attempt spends more than it was given.
             let cost = repair_work(set.len());
             if cost > *left {
                 return Err(Finish::Budget);
             }
             *left -= cost;
+            if repair > 0 {
+                *repairs = repairs.saturating_add(1);
+            }
             let (u, lambda, floor) = match self.solve_on(&set, &beyond, &mut half) {
                 Ok(answer) => answer,
                 Err(dependent) => {
