@@ -1,9 +1,14 @@
-//! Public benchmark plants nobody here tuned for, in closed loop against Clarabel.
+//! Public benchmark plants nobody here tuned for, in closed loop against Clarabel. Each has 90
+//! variables, and from states far from rest its QPs keep 30 and more input rows at a bound,
+//! more than the exact finish's default room of 24:
 //!
-//! The chain of masses of Wang and Boyd ("Fast model predictive control using online
-//! optimization", 2010; `fixtures/plants/chain_of_masses.toml`): 90 variables, and from states
-//! far from rest its QPs keep 30 and more input rows at a bound, more than the exact finish's
-//! default room of 24.
+//! - the chain of masses of Wang and Boyd ("Fast model predictive control using online
+//!   optimization", 2010; `fixtures/plants/chain_of_masses.toml`), 12 states, 3 inputs, with
+//!   position bounds;
+//! - the mass-spring chain of HPIPM's example (Frison and Diehl, 2020;
+//!   `fixtures/plants/mass_spring.toml`), 8 states, 3 inputs, input bounds only.
+//!
+//! Each file has a twin with room for as many rows as the QP has variables (`*_room.toml`).
 
 mod chain {
     pub mod default {
@@ -11,6 +16,15 @@ mod chain {
     }
     pub mod room {
         mpcgen_macros::mpc_solver!("fixtures/plants/chain_of_masses_room.toml");
+    }
+}
+
+mod spring {
+    pub mod default {
+        mpcgen_macros::mpc_solver!("fixtures/plants/mass_spring.toml");
+    }
+    pub mod room {
+        mpcgen_macros::mpc_solver!("fixtures/plants/mass_spring_room.toml");
     }
 }
 
@@ -23,93 +37,108 @@ fn saturated(plan: &[f64]) -> usize {
     plan.iter().filter(|u| u.abs() >= 0.5 - 1e-7).count()
 }
 
-/// The chain in closed loop from random states far from rest (the optimum's first input
-/// applied, so both solvers meet the same QPs), every QP classified by Clarabel. With the
-/// default room, the QPs whose active sets do not fit are left to ADMM: whatever ends `Solved`
-/// keeps the promise `Solved` makes. With room for as many rows as the QP has variables
-/// (`max_active = 91`), every QP is `Solved` by the exact finish, its first input within 1e-6
-/// of the optimum's, relative to max(1, |u|), and a cold solve's walk from no row counts a
-/// repair for every row it brought to a bound.
+/// A state with positions within `positions` and velocities within 1, `nx / 2` of each.
+fn far_from_rest(rng: &mut mpcgen_tests::Lcg, nx: usize, positions: f64) -> Vec<f64> {
+    (0..nx)
+        .map(|i| {
+            let r = if i < nx / 2 { positions } else { 1.0 };
+            rng.uniform(-r, r)
+        })
+        .collect()
+}
+
+/// The plant of module `$plant` (its `default` and `room` solvers, from `$file`) in closed loop
+/// from states far from rest, the optimum's first input applied so that both solvers meet the
+/// same QPs, every QP classified by Clarabel. With the default room, the QPs whose active sets
+/// do not fit are left to ADMM: whatever ends `Solved` keeps the promise `Solved` makes. With
+/// room for every independent set, every QP is `Solved` by the exact finish, its first input
+/// within 1e-6 of the optimum's, relative to max(1, |u|), and a cold solve's walk from no row
+/// counts a repair for every row it brought to a bound.
+macro_rules! closed_loop {
+    ($plant:ident, $file:literal, $positions:expr) => {{
+        use $plant::{default, room};
+        const NX: usize = default::NX;
+        let file = concat!("fixtures/plants/", $file);
+        let source =
+            std::fs::read_to_string(format!("{}/{file}", env!("CARGO_MANIFEST_DIR"))).unwrap();
+        let prepared = mpcgen::prepare(&source, file).unwrap();
+        let p = &prepared.problem;
+        let data = mpcgen_tests::sparse::Data::of(p);
+        let mut rng = mpcgen_tests::Lcg(0xc4a1);
+        let (mut most_saturated, mut outcomes) = (0, std::collections::BTreeMap::new());
+        let (mut default_polished, mut worst) = (0, 0.0f64);
+        for run in 0..LOOPS {
+            let mut x = far_from_rest(&mut rng, NX, $positions);
+            let (mut narrow, mut wide) = (default::Solver::new(), room::Solver::new());
+            for step in 0..STEPS {
+                let mpcgen_tests::sparse::Verdict::Feasible(exact) =
+                    mpcgen_tests::exact_plan(p, &data, &x)
+                else {
+                    panic!("{file} loop {run} step {step}: no reference plan from {x:?}");
+                };
+                most_saturated = most_saturated.max(saturated(&exact));
+                let state: [f64; NX] = x.as_slice().try_into().unwrap();
+                let info = narrow.solve(&state).unwrap();
+                *outcomes
+                    .entry(format!("default {:?} ({:?})", info.status, info.finish))
+                    .or_insert(0) += 1;
+                if info.status == default::Status::Solved {
+                    default_polished += usize::from(info.polished);
+                    let share = mpcgen_tests::share_of_promise(
+                        narrow.inputs().as_flattened(),
+                        &exact,
+                        default::NU,
+                        info.polished,
+                        mpcgen_tests::polished_accuracy(&prepared),
+                        p.settings.eps_abs,
+                    );
+                    assert!(share <= 1.0, "{file} loop {run} step {step}: {share:e}");
+                }
+                let info = wide.solve(&state).unwrap();
+                if step == 0 && info.iterations == 0 {
+                    // From no row (a cold start), each row at a bound joined in its own repair.
+                    let joined = saturated(&exact);
+                    assert!(
+                        info.repairs as usize >= joined,
+                        "{file} loop {run}: {info:?}, {joined} rows"
+                    );
+                }
+                *outcomes
+                    .entry(format!("room {:?} ({:?})", info.status, info.finish))
+                    .or_insert(0) += 1;
+                assert!(
+                    info.status == room::Status::Solved && info.polished,
+                    "{file} with room, loop {run} step {step}: {info:?}"
+                );
+                for (u, e) in wide.first_input().iter().zip(&exact) {
+                    let error = (u - e).abs() / e.abs().max(1.0);
+                    worst = worst.max(error);
+                    assert!(
+                        error <= 1e-6,
+                        "{file} with room, loop {run} step {step}: {error:e}"
+                    );
+                }
+                let u = nalgebra::DVector::from_column_slice(&exact[..default::NU]);
+                let next = &p.a * nalgebra::DVector::from_column_slice(&x) + &p.b * u;
+                x = next.as_slice().to_vec();
+            }
+        }
+        eprintln!(
+            "{file}: most input rows at a bound {most_saturated}, default room polished \
+             {default_polished} of {}, worst first input with room {worst:.1e}; {outcomes:?}",
+            LOOPS * STEPS
+        );
+        // The draw meets what it is for: active sets beyond the default room.
+        assert!(most_saturated >= 30, "{file}: {most_saturated}");
+    }};
+}
+
 #[test]
 fn the_chain_of_masses_is_exact_with_room_for_its_active_sets() {
-    use chain::{default, room};
-    let file = "fixtures/plants/chain_of_masses.toml";
-    let source = std::fs::read_to_string(format!("{}/{file}", env!("CARGO_MANIFEST_DIR"))).unwrap();
-    let prepared = mpcgen::prepare(&source, file).unwrap();
-    let p = &prepared.problem;
-    let data = mpcgen_tests::sparse::Data::of(p);
-    let mut rng = mpcgen_tests::Lcg(0xc4a1);
-    let (mut most_saturated, mut outcomes) = (0, std::collections::BTreeMap::new());
-    let (mut default_polished, mut worst) = (0, 0.0f64);
-    for run in 0..LOOPS {
-        let mut x: Vec<f64> = (0..12)
-            .map(|i| {
-                if i < 6 {
-                    rng.uniform(-3.5, 3.5)
-                } else {
-                    rng.uniform(-1.0, 1.0)
-                }
-            })
-            .collect();
-        let (mut narrow, mut wide) = (default::Solver::new(), room::Solver::new());
-        for step in 0..STEPS {
-            let mpcgen_tests::sparse::Verdict::Feasible(exact) =
-                mpcgen_tests::exact_plan(p, &data, &x)
-            else {
-                panic!("loop {run} step {step}: no reference plan from {x:?}");
-            };
-            most_saturated = most_saturated.max(saturated(&exact));
-            let state: [f64; 12] = x.as_slice().try_into().unwrap();
-            let info = narrow.solve(&state).unwrap();
-            *outcomes
-                .entry(format!("default {:?} ({:?})", info.status, info.finish))
-                .or_insert(0) += 1;
-            if info.status == default::Status::Solved {
-                default_polished += usize::from(info.polished);
-                let share = mpcgen_tests::share_of_promise(
-                    narrow.inputs().as_flattened(),
-                    &exact,
-                    3,
-                    info.polished,
-                    mpcgen_tests::polished_accuracy(&prepared),
-                    p.settings.eps_abs,
-                );
-                assert!(
-                    share <= 1.0,
-                    "default room, loop {run} step {step}: {share:e}"
-                );
-            }
-            let info = wide.solve(&state).unwrap();
-            if step == 0 && info.iterations == 0 {
-                // From no row (a cold start), each row at a bound joined in a repair of its own.
-                let joined = saturated(&exact);
-                assert!(
-                    info.repairs as usize >= joined,
-                    "loop {run}: {info:?}, {joined} rows"
-                );
-            }
-            *outcomes
-                .entry(format!("room {:?} ({:?})", info.status, info.finish))
-                .or_insert(0) += 1;
-            assert!(
-                info.status == room::Status::Solved && info.polished,
-                "room, loop {run} step {step}: {info:?}"
-            );
-            for (u, e) in wide.first_input().iter().zip(&exact) {
-                let error = (u - e).abs() / e.abs().max(1.0);
-                worst = worst.max(error);
-                assert!(error <= 1e-6, "room, loop {run} step {step}: {error:e}");
-            }
-            let u = nalgebra::DVector::from_column_slice(&exact[..3]);
-            let next = &p.a * nalgebra::DVector::from_column_slice(&x) + &p.b * u;
-            x = next.as_slice().to_vec();
-        }
-    }
-    eprintln!(
-        "chain of masses: most input rows at a bound {most_saturated}, default room polished \
-         {default_polished} of {}, worst first input with room {worst:.1e}; {outcomes:?}",
-        LOOPS * STEPS
-    );
-    // The draw meets what it is for: active sets beyond the default room.
-    assert!(most_saturated >= 30, "{most_saturated}");
+    closed_loop!(chain, "chain_of_masses.toml", 3.5);
+}
+
+#[test]
+fn the_mass_spring_chain_is_exact_with_room_for_its_active_sets() {
+    closed_loop!(spring, "mass_spring.toml", 4.0);
 }
