@@ -1,6 +1,8 @@
 //! One `solve` of the generated a-ADMM quadcopter solver at N = 10 and N = 40 (`cargo bench
 //! -p mpcgen-bench`) at eps 1e-4, on a state six steps into a closed loop from a random start
-//! of the benchmark's box: cold, and warm from the solution one step before, shifted.
+//! of the benchmark's box: cold, and warm from the solution one step before, shifted. And the
+//! hard ones: the first QP of each of the benchmark's 21 closed loops, solved cold, where the
+//! exact finish walks from no active row to sets of up to a dozen.
 
 use mpcgen_bench::generated::{aadmm_n10, aadmm_n40};
 use mpcgen_bench::{Generated, quad_starts};
@@ -57,4 +59,25 @@ fn warm_n10(bencher: divan::Bencher) {
 #[divan::bench]
 fn warm_n40(bencher: divan::Bencher) {
     warm::<aadmm_n40::Solver>(bencher);
+}
+
+/// The 21 first QPs of the closed loops (from hover and 20 random starts), each solved cold.
+fn first_qps<G: Generated>(bencher: divan::Bencher) {
+    let starts = quad_starts(20);
+    let mut solver = G::configured(Some((1e-4, 1e-4)), false, true);
+    bencher.bench_local(|| {
+        for x in &starts {
+            solver.solve(divan::black_box(x));
+        }
+    });
+}
+
+#[divan::bench]
+fn first_qps_n10(bencher: divan::Bencher) {
+    first_qps::<aadmm_n10::Solver>(bencher);
+}
+
+#[divan::bench]
+fn first_qps_n40(bencher: divan::Bencher) {
+    first_qps::<aadmm_n40::Solver>(bencher);
 }
