@@ -89,17 +89,17 @@ pub(super) fn settings_layout(plan: &Plan) -> (usize, usize) {
     state::struct_layout(settings_table(plan).iter().map(|t| t.1.layout(real)))
 }
 
-/// `Settings`, `Status`, `Info` and `SolveError`.
+/// `Settings`, `Status`, `Info`, `Finish` and `SolveError`.
 pub(super) fn types(plan: &Plan) -> TokenStream {
+    let mut t = settings_type(plan);
+    t.extend(outcome_types(plan));
+    t.extend(error_type(plan));
+    t
+}
+
+/// `Settings`, from the settings table.
+fn settings_type(plan: &Plan) -> TokenStream {
     let table = settings_table(plan);
-    let polished_doc = super::literal::attrs(&format!(
-        "Whether the answer is the exact finish's: the QP solved on ADMM's guess of the active \
-         rows, kept because it met every bound to a relative {:e} with multipliers of the right \
-         signs; then `primal_residual` is its distance to the bounds. Always false for a solver \
-         generated without the finish (`polish = false`, or cond(H) beyond the scalar type: see \
-         the [`Solver`] docs).",
-        super::polish::tolerance(plan.problem.settings.scalar)
-    ));
     let fields = table.iter().map(|(name, ty, doc, _)| {
         let (name, ty, doc) = (
             format_ident!("{name}"),
@@ -108,7 +108,6 @@ pub(super) fn types(plan: &Plan) -> TokenStream {
         );
         quote!(#doc pub #name: #ty,)
     });
-    let (extra_errors, extra_messages) = extra_errors(plan);
     let defaults = table.iter().map(|(name, _, _, value)| {
         let name = format_ident!("{name}");
         quote!(#name: #value,)
@@ -140,7 +139,20 @@ pub(super) fn types(plan: &Plan) -> TokenStream {
                 Self::DEFAULT
             }
         }
+    }
+}
 
+/// `Status`, `Info` and `Finish`: what a solve did.
+fn outcome_types(plan: &Plan) -> TokenStream {
+    let polished_doc = super::literal::attrs(&format!(
+        "Whether the answer is the exact finish's: the QP solved on ADMM's guess of the active \
+         rows, kept because it met every bound to a relative {:e} with multipliers of the right \
+         signs; then `primal_residual` is its distance to the bounds. Always false for a solver \
+         generated without the finish (`polish = false`, or cond(H) beyond the scalar type: see \
+         the [`Solver`] docs).",
+        super::polish::tolerance(plan.problem.settings.scalar)
+    ));
+    quote! {
         /// How a solve ended.
         #[derive(Clone, Copy, Debug, PartialEq, Eq)]
         #[non_exhaustive]
@@ -216,7 +228,13 @@ pub(super) fn types(plan: &Plan) -> TokenStream {
             /// or a number that is not finite.
             Refused,
         }
+    }
+}
 
+/// `SolveError`, with the variants only some problems have.
+fn error_type(plan: &Plan) -> TokenStream {
+    let (extra_errors, extra_messages) = extra_errors(plan);
+    quote! {
         /// Why a solve was refused. The solver's state is left as it was.
         #[derive(Clone, Copy, Debug, PartialEq, Eq)]
         #[non_exhaustive]

@@ -37,24 +37,6 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
             self.hi[k * NU + j] = #input_hi;
         }
     });
-    // With references per stage each stage has its feedforward; `x_0`'s reference is `x_1`'s.
-    let feedforward_pass = if plan.problem.runtime.trajectories {
-        quote! {
-            for k in 0..HORIZON {
-                let kr = nk_mul(&self.x_ref[if k > 0 { k - 1 } else { 0 }]);
-                for j in 0..NU {
-                    self.feedforward[k][j] = self.u_ref[k][j] - kr[j];
-                }
-            }
-        }
-    } else {
-        quote! {
-            let kr = nk_mul(&self.x_ref);
-            for j in 0..NU {
-                self.feedforward[j] = self.u_ref[j] - kr[j];
-            }
-        }
-    };
     let (start, stage, offset, to_v) = match plan.gain {
         None => (
             quote!(),
@@ -70,9 +52,12 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
             quote!(),
         ),
         Some(_) => (
-            quote! {
-                #feedforward_pass
-                let mut xo = *x0;
+            {
+                let feedforward_pass = feedforward_pass(plan);
+                quote! {
+                    #feedforward_pass
+                    let mut xo = *x0;
+                }
             },
             quote! {
                 let mut uf = nk_mul(&xf);
@@ -105,30 +90,7 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
         }
     });
     let rates = rates(plan);
-    // The output rows of stage k: `E x_k` of the free response shifts their bounds; with
-    // feedback `E (xf - xo)` is their offset.
-    let outputs = plan.outputs.map(|_| {
-        let offset = offset.map(|()| {
-            quote! {
-                let mut d = [0.0; NX];
-                for i in 0..NX {
-                    d[i] = xf[i] - xo[i];
-                }
-                let eo = e_mul(&d);
-            }
-        });
-        let offset_row = offset.as_ref().map(|_| quote!(self.offset[row] = eo[r];));
-        quote! {
-            let e = e_mul(&xf);
-            #offset
-            for r in 0..NE {
-                let row = OUTPUT_BASE + k * NE + r;
-                self.lo[row] = LO_INIT[row] - e[r];
-                self.hi[row] = HI_INIT[row] - e[r];
-                #offset_row
-            }
-        }
-    });
+    let outputs = outputs(plan, offset.is_some());
     let doc = match plan.gain {
         None => {
             "`q` and the bounds of this solve's QP, from one forward pass of the free response \
@@ -177,6 +139,55 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
             }
         }
     }
+}
+
+/// With feedback, the free input's feedforward `u_ref - K x_ref`: per stage with references
+/// per stage, where `x_0`'s reference is `x_1`'s.
+fn feedforward_pass(plan: &Plan) -> TokenStream {
+    if plan.problem.runtime.trajectories {
+        quote! {
+            for k in 0..HORIZON {
+                let kr = nk_mul(&self.x_ref[if k > 0 { k - 1 } else { 0 }]);
+                for j in 0..NU {
+                    self.feedforward[k][j] = self.u_ref[k][j] - kr[j];
+                }
+            }
+        }
+    } else {
+        quote! {
+            let kr = nk_mul(&self.x_ref);
+            for j in 0..NU {
+                self.feedforward[j] = self.u_ref[j] - kr[j];
+            }
+        }
+    }
+}
+
+/// The output rows of stage k: `E x_k` of the free response shifts their bounds; with feedback
+/// (`offset`) `E (xf - xo)` is their offset.
+fn outputs(plan: &Plan, offset: bool) -> Option<TokenStream> {
+    plan.outputs.map(|_| {
+        let offset = offset.then(|| {
+            quote! {
+                let mut d = [0.0; NX];
+                for i in 0..NX {
+                    d[i] = xf[i] - xo[i];
+                }
+                let eo = e_mul(&d);
+            }
+        });
+        let offset_row = offset.as_ref().map(|_| quote!(self.offset[row] = eo[r];));
+        quote! {
+            let e = e_mul(&xf);
+            #offset
+            for r in 0..NE {
+                let row = OUTPUT_BASE + k * NE + r;
+                self.lo[row] = LO_INIT[row] - e[r];
+                self.hi[row] = HI_INIT[row] - e[r];
+                #offset_row
+            }
+        }
+    })
 }
 
 /// The input rates' share of the setup: the rate rows' bounds, shifted by the rates of the free
