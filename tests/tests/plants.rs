@@ -9,6 +9,7 @@
 //!   `fixtures/plants/mass_spring.toml`), 8 states, 3 inputs, input bounds only.
 //!
 //! Each file has a twin with room for as many rows as the QP has variables (`*_room.toml`).
+//! And TinyMPC's quadrotor hover with a Riccati terminal cost (36 variables) at the defaults.
 
 mod chain {
     pub mod default {
@@ -141,4 +142,69 @@ fn the_chain_of_masses_is_exact_with_room_for_its_active_sets() {
 #[test]
 fn the_mass_spring_chain_is_exact_with_room_for_its_active_sets() {
     closed_loop!(spring, "mass_spring.toml", 4.0);
+}
+
+mod hover {
+    mpcgen_macros::mpc_solver!("fixtures/plants/hover_dare.toml");
+}
+
+/// TinyMPC's quadrotor hover (`fixtures/plants/hover_dare.toml`: a DARE terminal cost, thrusts
+/// within 0.4 of hover, states within 5) at the defaults, in closed loop from states far from
+/// hover with its own first inputs applied: every QP that Clarabel solves is `Solved` by the
+/// exact finish, its first input within 1e-6 of the optimum's; none that Clarabel finds
+/// infeasible is `Solved`.
+#[test]
+fn the_hover_with_a_riccati_terminal_cost_is_exact_at_the_defaults() {
+    let file = "fixtures/plants/hover_dare.toml";
+    let source = std::fs::read_to_string(format!("{}/{file}", env!("CARGO_MANIFEST_DIR"))).unwrap();
+    let prepared = mpcgen::prepare(&source, file).unwrap();
+    let p = &prepared.problem;
+    let data = mpcgen_tests::sparse::Data::of(p);
+    let mut rng = mpcgen_tests::Lcg(0x40fe);
+    let (mut feasible, mut infeasible, mut unknown, mut worst) = (0, 0, 0, 0.0f64);
+    let mut most_saturated = 0;
+    let mut outcomes = std::collections::BTreeMap::new();
+    for run in 0..6 {
+        // Up to 2 m off, tilted up to 0.3 (Rodrigues), moving up to 1 m/s and 2 rad/s.
+        let mut x: [f64; 12] = core::array::from_fn(|i| {
+            let r = [2.0, 0.3, 1.0, 2.0][i / 3];
+            rng.uniform(-r, r)
+        });
+        let mut s = hover::Solver::new();
+        for step in 0..30 {
+            let info = s.solve(&x).unwrap();
+            *outcomes
+                .entry(format!("{:?} ({:?})", info.status, info.finish))
+                .or_insert(0) += 1;
+            match mpcgen_tests::exact_plan(p, &data, &x) {
+                mpcgen_tests::sparse::Verdict::Feasible(exact) => {
+                    feasible += 1;
+                    most_saturated =
+                        most_saturated.max(exact.iter().filter(|u| u.abs() >= 0.4 - 1e-7).count());
+                    assert!(
+                        info.status == hover::Status::Solved && info.polished,
+                        "loop {run} step {step} from {x:?}: {info:?}"
+                    );
+                    for (u, e) in s.first_input().iter().zip(&exact) {
+                        let error = (u - e).abs() / e.abs().max(1.0);
+                        worst = worst.max(error);
+                        assert!(error <= 1e-6, "loop {run} step {step}: {error:e}");
+                    }
+                }
+                mpcgen_tests::sparse::Verdict::Infeasible => {
+                    infeasible += 1;
+                    assert_ne!(info.status, hover::Status::Solved, "loop {run} step {step}");
+                }
+                mpcgen_tests::sparse::Verdict::Unknown => unknown += 1,
+            }
+            x = hover::predict(&x, &s.first_input());
+        }
+    }
+    eprintln!(
+        "{file}: {feasible} feasible, {infeasible} infeasible, {unknown} unknown; most input \
+         rows at a bound {most_saturated}; worst first input {worst:.1e}; {outcomes:?}"
+    );
+    assert!(feasible >= 150, "{feasible}");
+    // The draw drives the thrusts to their bounds: many input rows active at once.
+    assert!(most_saturated >= 12, "{most_saturated}");
 }
