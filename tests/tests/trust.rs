@@ -363,6 +363,15 @@ mod afti {
     pub mod n60_lqr {
         mpcgen_macros::mpc_solver!("fixtures/trust/afti16/n60_lqr.toml");
     }
+    pub mod n10 {
+        mpcgen_macros::mpc_solver!("fixtures/trust/afti16/n10.toml");
+    }
+    pub mod n20 {
+        mpcgen_macros::mpc_solver!("fixtures/trust/afti16/n20.toml");
+    }
+    pub mod n20_room {
+        mpcgen_macros::mpc_solver!("fixtures/trust/afti16/n20_room.toml");
+    }
 }
 
 /// The validated AFTI-16 problem of `file` (in `fixtures/trust/afti16/`).
@@ -485,11 +494,14 @@ fn afti16_infeasible_qps_are_proved_so() {
 /// cases did), at N = 40 as a user writes it and at N = 60 prestabilised: every QP classified by
 /// the sparse reference, none `Solved` while infeasible, and every `Solved` plan's first input
 /// within 1e-6 of the optimum. (At N = 60 with feedback 4 of 150 QPs were `Solved` while
-/// infeasible, one plan 16.7 degrees off.)
+/// infeasible, one plan 16.7 degrees off.) At N = 10, and at N = 20 with room for every active
+/// set (`max_active = 41`), moreover, every QP the reference solves is `Solved` by the exact
+/// finish (`exact`); at N = 20 with the default room of 24 the first QP from level flight is
+/// not (`NoRoom`, then ADMM's 1000 iterations).
 #[test]
 fn afti16_in_closed_loop_says_solved_only_of_the_optimum() {
     macro_rules! fly {
-        ($m:path, $file:literal) => {{
+        ($m:path, $file:literal, $exact:expr) => {{
             use $m as m;
             let p = afti_problem($file);
             let mut s = m::Solver::new();
@@ -498,7 +510,15 @@ fn afti16_in_closed_loop_says_solved_only_of_the_optimum() {
             for step in 0..150 {
                 s.set_previous_input(&u_prev);
                 let info = s.solve(&x).unwrap();
-                match afti_reference(&p, &x, &u_prev) {
+                let reference = afti_reference(&p, &x, &u_prev);
+                if $exact && reference.is_some() {
+                    assert!(
+                        info.status == m::Status::Solved && info.polished,
+                        "{} step {step}: {info:?}",
+                        $file
+                    );
+                }
+                match reference {
                     Some(exact) if info.status == m::Status::Solved => {
                         solved += 1;
                         polished += usize::from(info.polished);
@@ -524,8 +544,11 @@ fn afti16_in_closed_loop_says_solved_only_of_the_optimum() {
             assert!(solved >= 100, "{}: {solved} solved", $file);
         }};
     }
-    fly!(afti::n40, "n40.toml");
-    fly!(afti::n60_lqr, "n60_lqr.toml");
+    fly!(afti::n10, "n10.toml", true);
+    fly!(afti::n20, "n20.toml", false);
+    fly!(afti::n20_room, "n20_room.toml", true);
+    fly!(afti::n40, "n40.toml", false);
+    fly!(afti::n60_lqr, "n60_lqr.toml", false);
 }
 
 #[allow(
