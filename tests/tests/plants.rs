@@ -33,9 +33,21 @@ mod spring {
 const LOOPS: usize = 4;
 const STEPS: usize = 12;
 
-/// Input rows of `plan` at a bound of `[-0.5, 0.5]`.
-fn saturated(plan: &[f64]) -> usize {
-    plan.iter().filter(|u| u.abs() >= 0.5 - 1e-7).count()
+/// Input rows of `plan` at a bound of `[-bound, bound]`.
+fn saturated(plan: &[f64], bound: f64) -> usize {
+    plan.iter().filter(|u| u.abs() >= bound - 1e-7).count()
+}
+
+/// The largest error of `first` against the optimum's first input `exact`, relative to
+/// max(1, |u|), after asserting that it is within 1e-6 (`what` says where).
+fn first_input_error(first: &[f64], exact: &[f64], what: &str) -> f64 {
+    let mut worst = 0.0f64;
+    for (u, e) in first.iter().zip(exact) {
+        let error = (u - e).abs() / e.abs().max(1.0);
+        assert!(error <= 1e-6, "{what}: first input {error:e} off");
+        worst = worst.max(error);
+    }
+    worst
 }
 
 /// A state with positions within `positions` and velocities within 1, `nx / 2` of each.
@@ -77,7 +89,7 @@ macro_rules! closed_loop {
                 else {
                     panic!("{file} loop {run} step {step}: no reference plan from {x:?}");
                 };
-                most_saturated = most_saturated.max(saturated(&exact));
+                most_saturated = most_saturated.max(saturated(&exact, 0.5));
                 let state: [f64; NX] = x.as_slice().try_into().unwrap();
                 let info = narrow.solve(&state).unwrap();
                 *outcomes
@@ -98,7 +110,7 @@ macro_rules! closed_loop {
                 let info = wide.solve(&state).unwrap();
                 if step == 0 && info.iterations == 0 {
                     // From no row (a cold start), each row at a bound joined in its own repair.
-                    let joined = saturated(&exact);
+                    let joined = saturated(&exact, 0.5);
                     assert!(
                         info.repairs as usize >= joined,
                         "{file} loop {run}: {info:?}, {joined} rows"
@@ -111,14 +123,8 @@ macro_rules! closed_loop {
                     info.status == room::Status::Solved && info.polished,
                     "{file} with room, loop {run} step {step}: {info:?}"
                 );
-                for (u, e) in wide.first_input().iter().zip(&exact) {
-                    let error = (u - e).abs() / e.abs().max(1.0);
-                    worst = worst.max(error);
-                    assert!(
-                        error <= 1e-6,
-                        "{file} with room, loop {run} step {step}: {error:e}"
-                    );
-                }
+                let what = format!("{file} with room, loop {run} step {step}");
+                worst = worst.max(first_input_error(&wide.first_input(), &exact, &what));
                 let u = nalgebra::DVector::from_column_slice(&exact[..default::NU]);
                 let next = &p.a * nalgebra::DVector::from_column_slice(&x) + &p.b * u;
                 x = next.as_slice().to_vec();
@@ -179,17 +185,13 @@ fn the_hover_with_a_riccati_terminal_cost_is_exact_at_the_defaults() {
             match mpcgen_tests::exact_plan(p, &data, &x) {
                 mpcgen_tests::sparse::Verdict::Feasible(exact) => {
                     feasible += 1;
-                    most_saturated =
-                        most_saturated.max(exact.iter().filter(|u| u.abs() >= 0.4 - 1e-7).count());
+                    most_saturated = most_saturated.max(saturated(&exact, 0.4));
                     assert!(
                         info.status == hover::Status::Solved && info.polished,
                         "loop {run} step {step} from {x:?}: {info:?}"
                     );
-                    for (u, e) in s.first_input().iter().zip(&exact) {
-                        let error = (u - e).abs() / e.abs().max(1.0);
-                        worst = worst.max(error);
-                        assert!(error <= 1e-6, "loop {run} step {step}: {error:e}");
-                    }
+                    let what = format!("loop {run} step {step}");
+                    worst = worst.max(first_input_error(&s.first_input(), &exact, &what));
                 }
                 mpcgen_tests::sparse::Verdict::Infeasible => {
                     infeasible += 1;
