@@ -39,7 +39,7 @@ pub const MAX_RUNGS: usize = 64;
 /// of them: without a limit a 20,000-row `E` over 200 stages made 4 million rows, a 192 MB
 /// `Solver` and a 149 MB file that took 47 s and 7.4 GB to emit. With the other limits this
 /// bounds the `Solver` too: the largest one they allow (392 bounded states, 8 inputs, N = 50,
-/// `max_active = 400`) takes 3.5 MB.
+/// the finish's default room of 400 rows) takes 3.5 MB.
 pub const MAX_ROWS: usize = 20_000;
 
 /// A problem that passed every check: sizes agree, numbers are finite where they must be,
@@ -147,10 +147,9 @@ pub enum Terminal {
     Given,
 }
 
-/// `solver.max_active` where the file does not set it: 12, 24, 40 and 160 gave the same
-/// iterations on the quadcopter's closed loops (BENCHMARKS.md). It also sizes the work one
-/// attempt of the exact finish may spend, whatever room the file gives it.
-pub const DEFAULT_MAX_ACTIVE: u32 = 24;
+/// The most rows `solver.max_active` may give the exact finish, and the most its default gives
+/// it: with [`MAX_VARIABLES`] this bounds the finish's workspace (about `2 k^2` numbers).
+pub const MAX_ROOM: u32 = MAX_VARIABLES as u32;
 
 /// `[solver]` with defaults applied.
 #[derive(Debug, Clone, PartialEq)]
@@ -175,10 +174,10 @@ pub struct Settings {
     pub warm_start: bool,
     /// Whether the solver carries the exact finish (polish), on by default at run time.
     pub polish: bool,
-    /// The most active rows the exact finish takes on, 1..=400 (at most `NV` are used): each
-    /// costs the `Solver` `NV + max_active + 1` numbers of workspace. [`DEFAULT_MAX_ACTIVE`] by
-    /// default.
-    pub max_active: u32,
+    /// The most active rows the exact finish takes on, 1..=[`MAX_ROOM`]; each costs the `Solver`
+    /// `NV + max_active + 1` numbers of workspace. `None` (the default): every row the QP can
+    /// hold, `NV` plus its soft rows plus one, up to [`MAX_ROOM`].
+    pub max_active: Option<u32>,
     /// Residual balancing threshold, > 1.
     pub mu: f64,
     /// Raise factor, > 1.
@@ -240,7 +239,7 @@ impl Default for Settings {
             max_iter: 1000,
             warm_start: true,
             polish: true,
-            max_active: DEFAULT_MAX_ACTIVE,
+            max_active: None,
             mu: 10.0,
             tau_incr: 2.0,
             tau_decr: 10.0,

@@ -1,32 +1,21 @@
-//! Public benchmark plants nobody here tuned for, in closed loop against Clarabel. Each has 90
-//! variables, and from states far from rest its QPs keep 30 and more input rows at a bound,
-//! more than the exact finish's default room of 24:
+//! Public benchmark plants nobody here tuned for, in closed loop against Clarabel, at the
+//! defaults. Two have 90 variables, and from states far from rest their QPs keep 30 and more
+//! input rows at a bound:
 //!
 //! - the chain of masses of Wang and Boyd ("Fast model predictive control using online
 //!   optimization", 2010; `fixtures/plants/chain_of_masses.toml`), 12 states, 3 inputs, with
 //!   position bounds;
 //! - the mass-spring chain of HPIPM's example (Frison and Diehl, 2020;
-//!   `fixtures/plants/mass_spring.toml`), 8 states, 3 inputs, input bounds only.
+//!   `fixtures/plants/mass_spring.toml`), 8 states, 3 inputs, input bounds only;
 //!
-//! Each file has a twin with room for as many rows as the QP has variables (`*_room.toml`).
-//! And TinyMPC's quadrotor hover with a Riccati terminal cost (36 variables) at the defaults.
+//! and TinyMPC's quadrotor hover with a Riccati terminal cost (36 variables).
 
 mod chain {
-    pub mod default {
-        mpcgen_macros::mpc_solver!("fixtures/plants/chain_of_masses.toml");
-    }
-    pub mod room {
-        mpcgen_macros::mpc_solver!("fixtures/plants/chain_of_masses_room.toml");
-    }
+    mpcgen_macros::mpc_solver!("fixtures/plants/chain_of_masses.toml");
 }
 
 mod spring {
-    pub mod default {
-        mpcgen_macros::mpc_solver!("fixtures/plants/mass_spring.toml");
-    }
-    pub mod room {
-        mpcgen_macros::mpc_solver!("fixtures/plants/mass_spring_room.toml");
-    }
+    mpcgen_macros::mpc_solver!("fixtures/plants/mass_spring.toml");
 }
 
 /// Loops from random starts, and steps per loop.
@@ -60,17 +49,14 @@ fn far_from_rest(rng: &mut mpcgen_tests::Lcg, nx: usize, positions: f64) -> Vec<
         .collect()
 }
 
-/// The plant of module `$plant` (its `default` and `room` solvers, from `$file`) in closed loop
-/// from states far from rest, the optimum's first input applied so that both solvers meet the
-/// same QPs, every QP classified by Clarabel. With the default room, the QPs whose active sets
-/// do not fit are left to ADMM: whatever ends `Solved` keeps the promise `Solved` makes. With
-/// room for every independent set, every QP is `Solved` by the exact finish, its first input
-/// within 1e-6 of the optimum's, relative to max(1, |u|), and a cold solve's walk from no row
-/// counts a repair for every row it brought to a bound.
+/// The plant of module `$plant` (its solver from `$file`) in closed loop from states far from
+/// rest, the optimum's first input applied, every QP classified by Clarabel: every one is
+/// `Solved` by the exact finish, whose default room holds every active set the QP can have,
+/// its first input within 1e-6 of the optimum's, relative to max(1, |u|); and a cold solve
+/// that the walk from no row answers counts a repair for every row it brought to a bound.
 macro_rules! closed_loop {
     ($plant:ident, $file:literal, $positions:expr) => {{
-        use $plant::{default, room};
-        const NX: usize = default::NX;
+        use $plant::{NU, NX, Solver, Status};
         let file = concat!("fixtures/plants/", $file);
         let source =
             std::fs::read_to_string(format!("{}/{file}", env!("CARGO_MANIFEST_DIR"))).unwrap();
@@ -78,11 +64,10 @@ macro_rules! closed_loop {
         let p = &prepared.problem;
         let data = mpcgen_tests::sparse::Data::of(p);
         let mut rng = mpcgen_tests::Lcg(0xc4a1);
-        let (mut most_saturated, mut outcomes) = (0, std::collections::BTreeMap::new());
-        let (mut default_polished, mut worst) = (0, 0.0f64);
+        let (mut most_saturated, mut most_repairs, mut worst) = (0, 0, 0.0f64);
         for run in 0..LOOPS {
             let mut x = far_from_rest(&mut rng, NX, $positions);
-            let (mut narrow, mut wide) = (default::Solver::new(), room::Solver::new());
+            let mut solver = Solver::new();
             for step in 0..STEPS {
                 let mpcgen_tests::sparse::Verdict::Feasible(exact) =
                     mpcgen_tests::exact_plan(p, &data, &x)
@@ -91,23 +76,11 @@ macro_rules! closed_loop {
                 };
                 most_saturated = most_saturated.max(saturated(&exact, 0.5));
                 let state: [f64; NX] = x.as_slice().try_into().unwrap();
-                let info = narrow.solve(&state).unwrap();
-                *outcomes
-                    .entry(format!("default {:?} ({:?})", info.status, info.finish))
-                    .or_insert(0) += 1;
-                if info.status == default::Status::Solved {
-                    default_polished += usize::from(info.polished);
-                    let share = mpcgen_tests::share_of_promise(
-                        narrow.inputs().as_flattened(),
-                        &exact,
-                        default::NU,
-                        info.polished,
-                        mpcgen_tests::polished_accuracy(&prepared),
-                        p.settings.eps_abs,
-                    );
-                    assert!(share <= 1.0, "{file} loop {run} step {step}: {share:e}");
-                }
-                let info = wide.solve(&state).unwrap();
+                let info = solver.solve(&state).unwrap();
+                assert!(
+                    info.status == Status::Solved && info.polished,
+                    "{file} loop {run} step {step}: {info:?}"
+                );
                 if step == 0 && info.iterations == 0 {
                     // From no row (a cold start), each row at a bound joined in its own repair.
                     let joined = saturated(&exact, 0.5);
@@ -116,37 +89,31 @@ macro_rules! closed_loop {
                         "{file} loop {run}: {info:?}, {joined} rows"
                     );
                 }
-                *outcomes
-                    .entry(format!("room {:?} ({:?})", info.status, info.finish))
-                    .or_insert(0) += 1;
-                assert!(
-                    info.status == room::Status::Solved && info.polished,
-                    "{file} with room, loop {run} step {step}: {info:?}"
-                );
-                let what = format!("{file} with room, loop {run} step {step}");
-                worst = worst.max(first_input_error(&wide.first_input(), &exact, &what));
-                let u = nalgebra::DVector::from_column_slice(&exact[..default::NU]);
+                most_repairs = most_repairs.max(info.repairs);
+                let what = format!("{file} loop {run} step {step}");
+                worst = worst.max(first_input_error(&solver.first_input(), &exact, &what));
+                let u = nalgebra::DVector::from_column_slice(&exact[..NU]);
                 let next = &p.a * nalgebra::DVector::from_column_slice(&x) + &p.b * u;
                 x = next.as_slice().to_vec();
             }
         }
         eprintln!(
-            "{file}: most input rows at a bound {most_saturated}, default room polished \
-             {default_polished} of {}, worst first input with room {worst:.1e}; {outcomes:?}",
+            "{file}: {} QPs polished, most input rows at a bound {most_saturated}, most repairs \
+             {most_repairs}, worst first input {worst:.1e}",
             LOOPS * STEPS
         );
-        // The draw meets what it is for: active sets beyond the default room.
+        // The draw meets what it is for: active sets of many rows.
         assert!(most_saturated >= 30, "{file}: {most_saturated}");
     }};
 }
 
 #[test]
-fn the_chain_of_masses_is_exact_with_room_for_its_active_sets() {
+fn the_chain_of_masses_is_exact_at_the_defaults() {
     closed_loop!(chain, "chain_of_masses.toml", 3.5);
 }
 
 #[test]
-fn the_mass_spring_chain_is_exact_with_room_for_its_active_sets() {
+fn the_mass_spring_chain_is_exact_at_the_defaults() {
     closed_loop!(spring, "mass_spring.toml", 4.0);
 }
 

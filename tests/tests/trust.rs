@@ -369,9 +369,6 @@ mod afti {
     pub mod n20 {
         mpcgen_macros::mpc_solver!("fixtures/trust/afti16/n20.toml");
     }
-    pub mod n20_room {
-        mpcgen_macros::mpc_solver!("fixtures/trust/afti16/n20_room.toml");
-    }
 }
 
 /// The validated AFTI-16 problem of `file` (in `fixtures/trust/afti16/`).
@@ -494,14 +491,14 @@ fn afti16_infeasible_qps_are_proved_so() {
 /// cases did), at N = 40 as a user writes it and at N = 60 prestabilised: every QP classified by
 /// the sparse reference, none `Solved` while infeasible, and every `Solved` plan's first input
 /// within 1e-6 of the optimum. (At N = 60 with feedback 4 of 150 QPs were `Solved` while
-/// infeasible, one plan 16.7 degrees off.) At N = 10, and at N = 20 with room for every active
-/// set (`max_active = 41`), moreover, every QP the reference solves is `Solved` by the exact
-/// finish (`exact`); at N = 20 with the default room of 24 the first QP from level flight is
-/// not (`NoRoom`, then ADMM's 1000 iterations).
+/// infeasible, one plan 16.7 degrees off.) Every QP the reference solves, moreover, is `Solved`
+/// by the exact finish, whose default room holds every active set (with room for 24 rows the
+/// first QP from level flight at N = 20 was not: `NoRoom`, then ADMM's 1000 iterations; at
+/// N = 40 and 60, 13 of 150 were left to ADMM).
 #[test]
 fn afti16_in_closed_loop_says_solved_only_of_the_optimum() {
     macro_rules! fly {
-        ($m:path, $file:literal, $exact:expr) => {{
+        ($m:path, $file:literal) => {{
             use $m as m;
             let p = afti_problem($file);
             let mut s = m::Solver::new();
@@ -511,7 +508,7 @@ fn afti16_in_closed_loop_says_solved_only_of_the_optimum() {
                 s.set_previous_input(&u_prev);
                 let info = s.solve(&x).unwrap();
                 let reference = afti_reference(&p, &x, &u_prev);
-                if $exact && reference.is_some() {
+                if reference.is_some() {
                     assert!(
                         info.status == m::Status::Solved && info.polished,
                         "{} step {step}: {info:?}",
@@ -544,11 +541,10 @@ fn afti16_in_closed_loop_says_solved_only_of_the_optimum() {
             assert!(solved >= 100, "{}: {solved} solved", $file);
         }};
     }
-    fly!(afti::n10, "n10.toml", true);
-    fly!(afti::n20, "n20.toml", false);
-    fly!(afti::n20_room, "n20_room.toml", true);
-    fly!(afti::n40, "n40.toml", false);
-    fly!(afti::n60_lqr, "n60_lqr.toml", false);
+    fly!(afti::n10, "n10.toml");
+    fly!(afti::n20, "n20.toml");
+    fly!(afti::n40, "n40.toml");
+    fly!(afti::n60_lqr, "n60_lqr.toml");
 }
 
 #[allow(
@@ -709,28 +705,30 @@ fn the_finish_is_as_exact_as_it_says_where_it_was_not() {
 }
 
 /// The AFTI-16 aircraft at N = 15 with soft output rows and rate bounds, with the default room
-/// for active rows and with `max_active = 64` (`tests/fixtures/trust/room`).
+/// for active rows (61, every set its QPs can have) and with `max_active = 24`
+/// (`tests/fixtures/trust/room`).
 mod room {
     pub mod default {
         mpcgen_macros::mpc_solver!("fixtures/trust/room/afti16_n15.toml");
     }
-    pub mod wide {
-        mpcgen_macros::mpc_solver!("fixtures/trust/room/afti16_n15_room64.toml");
+    pub mod narrow {
+        mpcgen_macros::mpc_solver!("fixtures/trust/room/afti16_n15_room24.toml");
     }
 }
 
-/// More room for the finish does not make its attempts costlier: with `max_active = 64` as
-/// with the default 24, an attempt spends at most `FINISH_WORK_LIMIT`, the same number for
-/// both, where a walk of up to 4 x 61 + 1 repairs on up to 61 rows once could spend 19 times
-/// as much (a failing cold solve took 90 ms against 2.75 with the default room). With one
+/// More room for the finish does not make its attempts costlier: with the default room of 61
+/// rows as with `max_active = 24`, an attempt spends at most `FINISH_WORK_LIMIT`, the same
+/// number for both, where a walk of up to 4 x 61 + 1 repairs on up to 61 rows once could spend
+/// 19 times as much (a failing cold solve took 90 ms against 2.75 with room for 24). With one
 /// iteration a solve makes at most two attempts, so its `finish_work` shows one attempt's
 /// cost nearly alone. Every polished answer, with either room, is the optimum's: its first
-/// input within 1e-5 of Clarabel's on the problem as written (soft rows and all).
+/// input within 1e-5 of Clarabel's on the problem as written (soft rows and all), and the
+/// default room polishes at least as many.
 #[test]
 fn more_room_does_not_make_the_finish_slower() {
-    use room::{default, wide};
-    assert_eq!(default::FINISH_WORK_LIMIT, wide::FINISH_WORK_LIMIT);
-    let limit = wide::FINISH_WORK_LIMIT;
+    use room::{default, narrow};
+    assert_eq!(default::FINISH_WORK_LIMIT, narrow::FINISH_WORK_LIMIT);
+    let limit = default::FINISH_WORK_LIMIT;
     let file = "fixtures/trust/room/afti16_n15.toml";
     let source = std::fs::read_to_string(format!("{}/{file}", env!("CARGO_MANIFEST_DIR"))).unwrap();
     let prepared = mpcgen::prepare(&source, file).unwrap();
@@ -787,12 +785,15 @@ fn more_room_does_not_make_the_finish_slower() {
             }};
         }
         solve!(default, 0);
-        solve!(wide, 1);
+        solve!(narrow, 1);
     }
     eprintln!(
         "FINISH_WORK_LIMIT {limit}; most spent by a solve of at most one iteration: {} with \
-         the default room, {} with 64 rows; polished {} and {}; {outcomes:?}",
+         the default room, {} with 24 rows; polished {} and {}; {outcomes:?}",
         most[0], most[1], polished[0], polished[1]
     );
-    assert!(polished[1] >= 20, "{polished:?}");
+    assert!(
+        polished[0] >= 20 && polished[0] >= polished[1],
+        "{polished:?}"
+    );
 }

@@ -219,7 +219,7 @@ fn outcome_types(plan: &Plan) -> TokenStream {
             /// No attempt was due: the solve ended first (infeasible, or not finite).
             NotTried,
             /// The active set it was given, or reached, has more rows than it has room for
-            /// (`solver.max_active`).
+            /// (`solver.max_active`; by default every row the QP can hold).
             NoRoom,
             /// Its repairs, or the work one attempt may spend (`FINISH_WORK_LIMIT`), ran out
             /// before a set passed.

@@ -116,7 +116,7 @@ impl<'a> Plan<'a> {
             },
             exact: p.ladder.exact.as_ref().map(|f| {
                 let soft = soft.as_ref().map_or(0, |s| s.rows(problem.horizon));
-                Exact::new(f, condensed.n_vars, soft, s.max_active as usize)
+                Exact::new(f, condensed.n_vars, soft, s.max_active.map(|k| k as usize))
             }),
             affine: problem.c.is_some(),
             strong_convexity: p.conditioning.strong_convexity,

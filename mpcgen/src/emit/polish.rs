@@ -17,7 +17,7 @@ use super::runtime;
 use super::state::{Field, Ty};
 use super::tables::{Table, Values};
 use crate::ladder::Finish;
-use crate::validate::{DEFAULT_MAX_ACTIVE, Scalar};
+use crate::validate::{MAX_ROOM, Scalar};
 
 /// Iterations the guess must stay the same before it is tried ahead of convergence.
 const STABLE_ITERATIONS: u32 = 3;
@@ -26,6 +26,12 @@ const STABLE_ITERATIONS: u32 = 3;
 /// BENCHMARKS.md, "The exact finish") the longest walk from ADMM's guess took 82 repairs, and
 /// 32, 48 and 64 repairs reached 23, 30 and 34 of its 37 answers, 84 all of them.
 const REPAIRS_PER_ROW: usize = 4;
+
+/// The rows one attempt's work is sized for (`POLISH_SIZED`, at most the problem's room): the
+/// walk of [`REPAIRS_PER_ROW`] repairs per row on a set of 24. 12, 24, 40 and 160 rows gave the
+/// same iterations on the quadcopter's closed loops (BENCHMARKS.md), which keep at most 12
+/// active; the chains of masses, which keep up to 48, are polished within it.
+const WORK_ROWS: usize = 24;
 
 /// What the plan knows about the finish.
 pub(super) struct Exact<'a> {
@@ -38,25 +44,26 @@ pub(super) struct Exact<'a> {
     pub max_active: usize,
     /// Repairs of one guess.
     pub repairs: usize,
-    /// The rows the default room holds for this problem, `min(DEFAULT_MAX_ACTIVE, n + soft +
-    /// 1)`: one attempt may spend what a walk in that room can, however much room it has.
+    /// The rows the work of one attempt is sized for, `min(WORK_ROWS, n + soft + 1)`: one
+    /// attempt may spend what a walk on that many rows can, however much room it has.
     pub sized: usize,
 }
 
 impl<'a> Exact<'a> {
     /// The finish the ladder stage prepared, for `n` variables, `soft` soft rows and at most
-    /// `max_active` rows (`solver.max_active`).
-    pub fn new(finish: &'a Finish, n: usize, soft: usize, max_active: usize) -> Self {
+    /// `max_active` rows (`solver.max_active`; by default every row the QP can hold, up to
+    /// [`MAX_ROOM`]).
+    pub fn new(finish: &'a Finish, n: usize, soft: usize, max_active: Option<usize>) -> Self {
         let factor = match finish {
             Finish::Factor { l, inverse, .. } => Some((l, inverse.as_ref())),
             Finish::Basis => None,
         };
-        let max_active = max_active.min(n + soft + 1);
+        let max_active = max_active.unwrap_or(MAX_ROOM as usize).min(n + soft + 1);
         Self {
             factor,
             max_active,
             repairs: REPAIRS_PER_ROW * max_active,
-            sized: (DEFAULT_MAX_ACTIVE as usize).min(n + soft + 1),
+            sized: WORK_ROWS.min(n + soft + 1),
         }
     }
 }
@@ -231,7 +238,8 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
         /// Repairs of a guess the finish tries before it gives up (see [`Finisher::polish`]).
         const POLISH_REPAIRS: usize = #repairs;
 
-        /// The rows the default room of `solver.max_active` holds for this problem.
+        /// The rows the work of one attempt is sized for: 24, or every row the QP can hold
+        /// where that is fewer.
         const POLISH_SIZED: usize = #sized;
 
         /// Whether some rows are soft, so that the finish tracks which are beyond their
@@ -239,12 +247,12 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
         const SOFT_FINISH: bool = #soft;
 
         /// The most multiply-adds one attempt of the exact finish spends, by the cost model
-        /// of `repair_work`: what a walk of `4 POLISH_SIZED + 1` repairs in the default room
+        /// of `repair_work`: what a walk of `4 POLISH_SIZED + 1` repairs on `POLISH_SIZED` rows
         /// can, so that more room (`solver.max_active`) never makes an attempt that fails
-        /// slower than that. An attempt that would exceed it ends [`Finish::Budget`]; with at
-        /// most the default room the repairs run out first. A solve makes at most one attempt
-        /// before its first iteration and one per iteration; [`Info::finish_work`] says what
-        /// they spent.
+        /// slower than that. An attempt that would exceed it ends [`Finish::Budget`]; with room
+        /// for at most `POLISH_SIZED` rows the repairs run out first. A solve makes at most one
+        /// attempt before its first iteration and one per iteration; [`Info::finish_work`] says
+        /// what they spent.
         pub const FINISH_WORK_LIMIT: u64 = (#per_row * POLISH_SIZED as u64 + 1) * repair_work(POLISH_SIZED);
 
         impl Solver {

@@ -108,13 +108,15 @@ pub(super) fn settings(cx: &mut Ctx, s: &SolverSpec) -> Option<Settings> {
         u32::MAX,
         &mut out.max_iter,
     );
+    let mut room = super::MAX_ROOM;
     ok &= integer(
         cx,
         "max_active",
         s.max_active.as_ref(),
-        super::MAX_VARIABLES as u32,
-        &mut out.max_active,
+        super::MAX_ROOM,
+        &mut room,
     );
+    out.max_active = s.max_active.is_some().then_some(room);
     ok &= integer(
         cx,
         "ladder.steps_per_decade",

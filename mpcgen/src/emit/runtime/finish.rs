@@ -779,6 +779,10 @@ struct Path {
 }
 
 /// Where a step toward the answer with a joining row ends.
+#[allow(
+    clippy::large_enum_variant,
+    reason = "the solver allocates nothing: a step's path is returned by value, once per repair"
+)]
 enum Step {
     /// Nothing stopped it: the answer holds.
     Arrived,
