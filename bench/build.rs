@@ -1,5 +1,6 @@
 //! Generates, with mpcgen, every solver the benchmark runs: the paper's three ADMM variants on
-//! the quadcopter at each horizon (and a-ADMM with `feedback = "lqr"`), and the larger problems of the scaling table. Each variant is
+//! the quadcopter at each horizon (and a-ADMM with `feedback = "lqr"`), the larger problems of
+//! the scaling table, and the tests' public plants as their files are. Each variant is
 //! `generated-example/quad.toml` with its horizon and `[solver]` table replaced, so the model is
 //! written once; the variant TOML files are written next to the code in `OUT_DIR` and their text
 //! is compiled in (`TOML`), so the benchmark condenses the same problem for Clarabel and OSQP.
@@ -11,6 +12,17 @@ use std::path::Path;
 mod random;
 
 const QUAD: &str = "../generated-example/quad.toml";
+
+/// (module, file): the public plants of the tests, at their files' defaults, for the peers'
+/// comparison (`peers`).
+const PLANTS: [(&str, &str); 3] = [
+    (
+        "plant_chain",
+        "../tests/fixtures/plants/chain_of_masses.toml",
+    ),
+    ("plant_spring", "../tests/fixtures/plants/mass_spring.toml"),
+    ("plant_hover", "../tests/fixtures/plants/hover_dare.toml"),
+];
 
 /// The paper's Table 1, shared by the three methods: eps_abs 1e-2, eps_rel 1e-4, 1000
 /// iterations, zero start (warm start is switched on at run time where a row asks for it).
@@ -172,6 +184,11 @@ fn main() {
                 toml::to_string(&t).unwrap(),
             ));
         }
+    }
+
+    for (module, file) in PLANTS {
+        println!("cargo::rerun-if-changed={file}");
+        variants.push((module.into(), std::fs::read_to_string(file).unwrap()));
     }
 
     let mut code = String::new();

@@ -1,7 +1,9 @@
 """The table of mpcgen against DAQP and qpOASES on the same QPs: python3 compare.py DIR RESULTS.
 
-Reads DIR/{mpcgen,daqp,qpoases}_nN.txt (and the turns run.sh kept, DIR/*_nN.txt.turnK: each
-QP's best time over them counts) and the exact first inputs in DIR/qp_nN.txt, and writes RESULTS/peers.md and RESULTS/peers.csv: per horizon and solver the median, p95 and max
+Reads, for every case of DIR/cases.txt, DIR/{mpcgen,daqp,qpoases}_CASE.txt (and the turns
+run.sh kept, DIR/*_CASE.txt.turnK: each QP's best time over them counts) and the exact first
+inputs in DIR/qp_CASE.txt, and writes RESULTS/peers.md and RESULTS/peers.csv: per case and
+solver the median, p95 and max
 time per QP, the worst first-input error, the share of QPs whose first input is within 1e-6 of
 the exact one, and mpcgen's time ratios to DAQP's own solve_time.
 """
@@ -12,7 +14,6 @@ from pathlib import Path
 
 import numpy as np
 
-HORIZONS = (10, 20, 30, 40)
 SOLVERS = ("mpcgen", "mpcgen_nopolish", "daqp", "daqp_internal", "qpoases")
 NAMES = {
     "mpcgen": "mpcgen a-ADMM (defaults: warm, polish)",
@@ -48,11 +49,12 @@ def main():
     out = Path(sys.argv[1] if len(sys.argv) > 1 else "bench/peers/out")
     dest = Path(sys.argv[2] if len(sys.argv) > 2 else "bench/results")
     table, lines = [], []
-    for horizon in HORIZONS:
-        exact = exact_inputs(out / f"qp_n{horizon}.txt")
+    for line in (out / "cases.txt").read_text().splitlines():
+        case, label = line.split("\t")
+        exact = exact_inputs(out / f"qp_{case}.txt")
         stats = {}
         for solver in SOLVERS:
-            path = out / f"{solver}_n{horizon}.txt"
+            path = out / f"{solver}_{case}.txt"
             if not path.exists():
                 continue
             micros, inputs = results(path)
@@ -71,9 +73,9 @@ def main():
             if "daqp_internal" in stats and solver.startswith("mpcgen"):
                 d = stats["daqp_internal"]
                 ratios = tuple(f"{a / b:.2f}" for a, b in zip((median, p95, worst), d[:3]))
-            table.append([horizon, NAMES[solver], f"{median:.2f}", f"{p95:.2f}", f"{worst:.2f}",
+            table.append([label, NAMES[solver], f"{median:.2f}", f"{p95:.2f}", f"{worst:.2f}",
                           f"{error:.1e}", f"{100 * exact_share:.1f}", *ratios])
-    header = ["N", "solver", "median µs", "p95 µs", "max µs", "worst |u0 - u0*|",
+    header = ["problem", "solver", "median µs", "p95 µs", "max µs", "worst |u0 - u0*|",
               "% within 1e-6", "median ÷ DAQP", "p95 ÷ DAQP", "max ÷ DAQP"]
     with open(dest / "peers.csv", "w", newline="") as f:
         writer = csv.writer(f)

@@ -1,10 +1,11 @@
 """DAQP on the benchmark's QPs: python3 daqp_solve.py DIR.
 
-Reads DIR/qp_nN.txt (written by `cargo run --release -p mpcgen-bench --bin peers`) and flies
+Reads DIR/qp_CASE.txt for every case of DIR/cases.txt (written by `cargo run --release -p
+mpcgen-bench --bin peers`) and flies
 each closed loop as DAQP's embedded interface is meant to be used: `Model.setup` once per loop
 (H and C do not change), then `update` of f and the bounds and `solve` for every QP, from
-DAQP's default cold start. Best of three rounds per QP, it writes DIR/daqp_nN.txt (the wall
-time of update + solve, which includes the Python call overhead) and DIR/daqp_internal_nN.txt
+DAQP's default cold start. Best of three rounds per QP, it writes DIR/daqp_CASE.txt (the wall
+time of update + solve, which includes the Python call overhead) and DIR/daqp_internal_CASE.txt
 (DAQP's own solve_time, which leaves out work done in update), each line the time in
 microseconds and the first input.
 """
@@ -17,7 +18,6 @@ import numpy as np
 import daqp
 
 ROUNDS = 3
-HORIZONS = (10, 20, 30, 40)
 # DAQP takes a large finite number for a missing bound.
 FREE = 1e30
 
@@ -35,10 +35,15 @@ def read(path):
     return n, nu, bool(identity), steps, h, c, problems
 
 
+def cases(out):
+    """The case names of DIR/cases.txt, in order."""
+    return [line.split("\t")[0] for line in (out / "cases.txt").read_text().splitlines()]
+
+
 def main():
     out = Path(sys.argv[1] if len(sys.argv) > 1 else "bench/peers/out")
-    for horizon in HORIZONS:
-        n, nu, identity, steps, h, c, problems = read(out / f"qp_n{horizon}.txt")
+    for case in cases(out):
+        n, nu, identity, steps, h, c, problems = read(out / f"qp_{case}.txt")
         # DAQP minimises x'Hx/2 + f'x: the QP's H is doubled. With the input rows of C the
         # identity, they are DAQP's simple bounds (its first len(bupper) - rows entries).
         a = np.ascontiguousarray(c[n:] if identity else c)
@@ -64,8 +69,8 @@ def main():
                     first[k] = x[:nu] if flag >= 1 else np.nan
         for name, times in (("daqp", wall), ("daqp_internal", internal)):
             lines = [" ".join(f"{v:e}" for v in [t, *u]) for t, u in zip(times, first)]
-            (out / f"{name}_n{horizon}.txt").write_text("\n".join(lines) + "\n")
-        print(f"DAQP, N = {horizon}: {len(problems)} QPs", file=sys.stderr)
+            (out / f"{name}_{case}.txt").write_text("\n".join(lines) + "\n")
+        print(f"DAQP, {case}: {len(problems)} QPs", file=sys.stderr)
 
 
 if __name__ == "__main__":

@@ -1,9 +1,10 @@
 // qpOASES on the benchmark's QPs: qpoases_solve DIR (built and run by run.sh).
 //
-// Reads DIR/qp_nN.txt (written by `cargo run --release -p mpcgen-bench --bin peers`) and flies
+// Reads DIR/qp_CASE.txt for every case of DIR/cases.txt (written by `cargo run --release -p
+// mpcgen-bench --bin peers`) and flies
 // each closed loop as qpOASES is meant to be used in MPC: `init` on a loop's first QP, then
 // `hotstart` from the previous active set (options `setToMPC`). Each call is timed with a
-// steady clock, best of three rounds per QP. Writes DIR/qpoases_nN.txt: per QP the time in
+// steady clock, best of three rounds per QP. Writes DIR/qpoases_CASE.txt: per QP the time in
 // microseconds and the first input (NaN where qpOASES reports failure).
 
 #include <qpOASES.hpp>
@@ -22,7 +23,6 @@ USING_NAMESPACE_QPOASES
 namespace {
 
 const int kRounds = 3;
-const int kHorizons[] = {10, 20, 30, 40};
 
 // Numbers as the exporter writes them, `inf` and `-inf` included (which `>>` does not read).
 std::vector<double> read_values(std::ifstream& in, std::size_t count) {
@@ -42,8 +42,11 @@ double clip(double x) { return std::fmax(-INFTY, std::fmin(INFTY, x)); }
 
 int main(int argc, char** argv) {
   const std::string dir = argc > 1 ? argv[1] : "bench/peers/out";
-  for (int horizon : kHorizons) {
-    const std::string name = dir + "/qp_n" + std::to_string(horizon) + ".txt";
+  std::ifstream list(dir + "/cases.txt");
+  std::string entry;
+  while (std::getline(list, entry)) {
+    const std::string case_name = entry.substr(0, entry.find('\t'));
+    const std::string name = dir + "/qp_" + case_name + ".txt";
     std::ifstream in(name);
     if (!in) {
       std::cerr << name << ": cannot read the file\n";
@@ -94,14 +97,14 @@ int main(int argc, char** argv) {
         }
       }
     }
-    std::ofstream out(dir + "/qpoases_n" + std::to_string(horizon) + ".txt");
+    std::ofstream out(dir + "/qpoases_" + case_name + ".txt");
     out.precision(17);
     for (std::size_t k = 0; k < qps; ++k) {
       out << best[k];
       for (double u : first[k]) out << ' ' << u;
       out << '\n';
     }
-    std::cerr << "qpOASES, N = " << horizon << ": " << qps << " QPs\n";
+    std::cerr << "qpOASES, " << case_name << ": " << qps << " QPs\n";
   }
   return 0;
 }

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# mpcgen against DAQP and qpOASES on the benchmark's 1050 closed-loop QPs per horizon, in one
-# run: bash bench/peers/run.sh (from the repository root). Needs python3 (with venv) and a C++
+# mpcgen against DAQP and qpOASES on the benchmark's 1050 closed-loop QPs per horizon and on the
+# tests' public plants (180 QPs each), in one run: bash bench/peers/run.sh (from the repository root). Needs python3 (with venv) and a C++
 # compiler; installs DAQP, numpy and qpOASES (the cmeel build of the C++ library) from PyPI
 # into bench/peers/.venv. Writes bench/results/peers.md, peers.csv and figure4_active_set.svg.
 set -euo pipefail
@@ -22,7 +22,7 @@ rm -f "$out"/*.txt.turn*
 for turn in 1 2 3; do
   cargo run --release -p mpcgen-bench --bin peers -- "$out"
   "$here/.venv/bin/python" "$here/daqp_solve.py" "$out"
-  for f in "$out"/mpcgen_n*.txt "$out"/mpcgen_nopolish_n*.txt "$out"/daqp_n*.txt "$out"/daqp_internal_n*.txt; do
+  for f in "$out"/mpcgen_*.txt "$out"/daqp_*.txt; do
     cp "$f" "$f.turn$turn"
   done
 done

@@ -1,13 +1,19 @@
 //! The QPs of the closed-loop benchmark for the active-set peers, and mpcgen's times on them:
 //! `cargo run --release -p mpcgen-bench --bin peers -- DIR` (run by `bench/peers/run.sh`).
 //!
-//! For each horizon N = 10, 20, 30, 40 it flies the benchmark's closed loops (the same 1050
-//! QPs as `compare`), then writes `DIR/qp_nN.txt`: the condensed QP `min V'HV + q'V,
-//! l <= CV <= u` once (`H`, `C`) and per QP `q`, `l`, `u` and the exact first input. It times
-//! mpcgen's a-ADMM at its defaults (eps 1e-4, warm start, exact finish) over every loop, best of
-//! three rounds per QP (alternating between the two variants), and writes `DIR/mpcgen_nN.txt`: per QP the time in µs and the first
-//! input; `DIR/mpcgen_nopolish_nN.txt` likewise with the exact finish switched off. DAQP and
-//! qpOASES (`bench/peers/`) read the first file and write theirs in the third's format.
+//! It flies closed loops under the exact MPC (Clarabel's first inputs applied) for each case:
+//! the quadcopter at N = 10, 20, 30, 40 (`n10` .. `n40`, the same 1050 QPs per horizon as
+//! `compare`), and three public plants at their test files' defaults (`tests/fixtures/plants`),
+//! 6 loops of 30 steps each from states far from rest: Wang and Boyd's chain of masses
+//! (`chain`), HPIPM's mass-spring chain (`spring`) and TinyMPC's quadrotor hover with a DARE
+//! terminal cost (`hover`). For each it writes `DIR/qp_CASE.txt`: the condensed QP
+//! `min V'HV + q'V, l <= CV <= u` once (`H`, `C`) and per QP `q`, `l`, `u` and the exact first
+//! input. It times mpcgen's a-ADMM at its defaults (eps 1e-4, warm start, exact finish) over
+//! every loop, best of three rounds per QP (alternating between the two variants), and writes
+//! `DIR/mpcgen_CASE.txt`: per QP the time in µs and the first input;
+//! `DIR/mpcgen_nopolish_CASE.txt` likewise with the exact finish switched off. `DIR/cases.txt`
+//! lists the cases, one per line with its label after a tab. DAQP and qpOASES
+//! (`bench/peers/`) read the first file and write theirs in the third's format.
 //!
 //! `peers plot DIR RESULTS` then draws `RESULTS/figure4_active_set.svg`: Figure 4 (cumulative
 //! solve time on the loop from x0 = 0) for mpcgen, DAQP and qpOASES from those files.
@@ -16,7 +22,9 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use mpcgen_bench::generated::{aadmm_n10, aadmm_n20, aadmm_n30, aadmm_n40};
+use mpcgen_bench::generated::{
+    aadmm_n10, aadmm_n20, aadmm_n30, aadmm_n40, plant_chain, plant_hover, plant_spring,
+};
 use mpcgen_bench::plot;
 use mpcgen_bench::{Generated, Trajectory, prepared, quad_starts};
 use mpcgen_tests::StateQp;
@@ -24,6 +32,9 @@ use mpcgen_tests::StateQp;
 const STEPS: usize = 50;
 const RANDOM_STARTS: usize = 20;
 const ROUNDS: usize = 3;
+/// Loops and steps per loop on the public plants.
+const PLANT_LOOPS: usize = 6;
+const PLANT_STEPS: usize = 30;
 
 fn line(out: &mut String, values: impl IntoIterator<Item = f64>) {
     let values: Vec<String> = values.into_iter().map(|v| format!("{v:e}")).collect();
@@ -31,10 +42,67 @@ fn line(out: &mut String, values: impl IntoIterator<Item = f64>) {
     out.push('\n');
 }
 
-fn horizon<G: Generated + 'static>(dir: &std::path::Path) {
-    let n = G::HORIZON;
+/// A start far from rest for a chain of `nx` states: positions (the first half) within
+/// `positions`, velocities within 1, as the plants' tests draw them.
+fn far_from_rest(rng: &mut mpcgen_tests::Lcg, nx: usize, positions: f64) -> Vec<f64> {
+    (0..nx)
+        .map(|i| {
+            let r = if i < nx / 2 { positions } else { 1.0 };
+            rng.uniform(-r, r)
+        })
+        .collect()
+}
+
+/// A start off hover: up to 2 m off, tilted up to 0.3 (Rodrigues), moving up to 1 m/s and
+/// 2 rad/s, as the hover's test draws them.
+fn off_hover(rng: &mut mpcgen_tests::Lcg) -> Vec<f64> {
+    (0..12)
+        .map(|i| {
+            let r = [2.0, 0.3, 1.0, 2.0][i / 3];
+            rng.uniform(-r, r)
+        })
+        .collect()
+}
+
+/// [`PLANT_LOOPS`] closed loops of [`PLANT_STEPS`] steps under the exact MPC of the plant `G`,
+/// by the tests' sparse reference (Clarabel on the uncondensed QP, which certifies
+/// infeasibility), from starts `draw` gives: a start whose loop meets a QP the reference does
+/// not solve is left out, so that every loop has all its steps.
+fn fly_plant<G: Generated>(p: &mpcgen::Prepared, mut draw: impl FnMut() -> Vec<f64>) -> Trajectory {
+    let data = mpcgen_tests::sparse::Data::of(&p.problem);
+    let nu = p.problem.nu();
+    let (mut states, mut exact, mut left_out) = (Vec::new(), Vec::new(), 0);
+    while states.len() < PLANT_LOOPS {
+        assert!(left_out < 4 * PLANT_LOOPS, "{left_out} starts left out");
+        let (mut xs, mut us) = (Vec::new(), Vec::new());
+        let mut x = draw();
+        for _ in 0..PLANT_STEPS {
+            let mpcgen_tests::sparse::Verdict::Feasible(plan) =
+                mpcgen_tests::exact_plan(&p.problem, &data, &x)
+            else {
+                break;
+            };
+            let u = plan[..nu].to_vec();
+            let next = G::predict(&x, &u);
+            xs.push(std::mem::replace(&mut x, next));
+            us.push(u);
+        }
+        if xs.len() < PLANT_STEPS {
+            left_out += 1;
+            continue;
+        }
+        states.push(xs);
+        exact.push(us);
+    }
+    if left_out > 0 {
+        eprintln!("{left_out} starts left out: their loops met a QP the reference does not solve");
+    }
+    Trajectory { states, exact }
+}
+
+/// Writes case `name`'s QPs and mpcgen's results on the loops `t` of `steps` steps.
+fn case<G: Generated + 'static>(dir: &std::path::Path, name: &str, t: &Trajectory, steps: usize) {
     let p = prepared::<G>();
-    let t = Trajectory::fly(&p, &quad_starts(RANDOM_STARTS), STEPS, G::predict);
     let qp = StateQp::new(&p, p.problem.x_ref.as_slice(), p.problem.u_ref.as_slice());
     let (dense, nu) = (&qp.dense, p.problem.nu());
     let qps = t.states.iter().map(Vec::len).sum::<usize>();
@@ -44,7 +112,7 @@ fn horizon<G: Generated + 'static>(dir: &std::path::Path) {
     let identity = p.problem.gain.is_none();
     writeln!(
         text,
-        "{} {} {qps} {nu} {} {STEPS}",
+        "{} {} {qps} {nu} {} {steps}",
         dense.n_vars,
         dense.n_rows(),
         u8::from(identity)
@@ -65,7 +133,7 @@ fn horizon<G: Generated + 'static>(dir: &std::path::Path) {
             line(&mut text, u0.iter().copied());
         }
     }
-    std::fs::write(dir.join(format!("qp_n{n}.txt")), text).unwrap();
+    std::fs::write(dir.join(format!("qp_{name}.txt")), text).unwrap();
 
     // mpcgen at its defaults (eps 1e-4, warm, polish), and without the exact finish, in
     // alternating rounds so that a drift of the machine's speed touches both alike.
@@ -73,7 +141,7 @@ fn horizon<G: Generated + 'static>(dir: &std::path::Path) {
     let mut times = variants.map(|_| Timed::new(qps));
     for _ in 0..ROUNDS {
         for (timed, &(polish, _)) in times.iter_mut().zip(&variants) {
-            timed.round::<G>(&t, polish);
+            timed.round::<G>(t, polish);
         }
     }
     for (timed, &(polish, file)) in times.iter().zip(&variants) {
@@ -84,12 +152,12 @@ fn horizon<G: Generated + 'static>(dir: &std::path::Path) {
                 std::iter::once(*micros).chain(u0.iter().copied()),
             );
         }
-        std::fs::write(dir.join(format!("{file}_n{n}.txt")), text).unwrap();
+        std::fs::write(dir.join(format!("{file}_{name}.txt")), text).unwrap();
         if polish {
-            eprintln!("N = {n}: {} of {qps} answers polished", timed.polished);
+            eprintln!("{name}: {} of {qps} answers polished", timed.polished);
         }
     }
-    eprintln!("N = {n}: {qps} QPs written");
+    eprintln!("{name}: {qps} QPs written");
 }
 
 /// One variant's results: per QP the best time in µs over the rounds and the first input, and
@@ -178,8 +246,44 @@ fn main() {
         .cloned()
         .unwrap_or_else(|| "bench/peers/out".into());
     std::fs::create_dir_all(&dir).unwrap();
-    horizon::<aadmm_n10::Solver>(&dir);
-    horizon::<aadmm_n20::Solver>(&dir);
-    horizon::<aadmm_n30::Solver>(&dir);
-    horizon::<aadmm_n40::Solver>(&dir);
+    fn quad<G: Generated + 'static>(dir: &std::path::Path, name: &str) {
+        let t = Trajectory::fly(
+            &prepared::<G>(),
+            &quad_starts(RANDOM_STARTS),
+            STEPS,
+            G::predict,
+        );
+        case::<G>(dir, name, &t, STEPS);
+    }
+    fn plant<G: Generated + 'static>(
+        dir: &std::path::Path,
+        name: &str,
+        draw: impl FnMut() -> Vec<f64>,
+    ) {
+        let t = fly_plant::<G>(&prepared::<G>(), draw);
+        case::<G>(dir, name, &t, PLANT_STEPS);
+    }
+    quad::<aadmm_n10::Solver>(&dir, "n10");
+    quad::<aadmm_n20::Solver>(&dir, "n20");
+    quad::<aadmm_n30::Solver>(&dir, "n30");
+    quad::<aadmm_n40::Solver>(&dir, "n40");
+    let mut rng = mpcgen_tests::Lcg(0xc4a1);
+    plant::<plant_chain::Solver>(&dir, "chain", || far_from_rest(&mut rng, 12, 3.5));
+    plant::<plant_spring::Solver>(&dir, "spring", || far_from_rest(&mut rng, 8, 4.0));
+    let mut rng = mpcgen_tests::Lcg(0x40fe);
+    plant::<plant_hover::Solver>(&dir, "hover", || off_hover(&mut rng));
+    let cases = [
+        ("n10", "quadcopter, N = 10"),
+        ("n20", "quadcopter, N = 20"),
+        ("n30", "quadcopter, N = 30"),
+        ("n40", "quadcopter, N = 40"),
+        ("chain", "chain of masses (Wang and Boyd), N = 30"),
+        ("spring", "mass-spring chain (HPIPM), N = 30"),
+        (
+            "hover",
+            "quadrotor hover, DARE terminal cost (TinyMPC), N = 9",
+        ),
+    ];
+    let list: String = cases.iter().map(|(c, l)| format!("{c}\t{l}\n")).collect();
+    std::fs::write(dir.join("cases.txt"), list).unwrap();
 }
