@@ -11,7 +11,7 @@ use nalgebra::{DMatrix, DVector};
 
 pub mod random;
 pub mod sparse;
-pub use random::{Lcg, quadcopter_starts, quadcopter_state};
+pub use random::{Lcg, chain_state, hover_state, quadcopter_starts, quadcopter_state};
 
 /// The state reference of `generated-example/quad.toml`: yaw 1 rad, everything else 0.
 pub const QUADCOPTER_X_REF: [f64; 12] =

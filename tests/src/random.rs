@@ -40,6 +40,26 @@ pub fn quadcopter_state(rng: &mut Lcg) -> [f64; 12] {
     x
 }
 
+/// A state of a chain of masses far from rest: the `nx / 2` positions within `positions`, the
+/// velocities within 1.
+pub fn chain_state(rng: &mut Lcg, nx: usize, positions: f64) -> Vec<f64> {
+    (0..nx)
+        .map(|i| {
+            let r = if i < nx / 2 { positions } else { 1.0 };
+            rng.uniform(-r, r)
+        })
+        .collect()
+}
+
+/// A quadrotor state far from hover: up to 2 m off, tilted up to 0.3 (Rodrigues parameters),
+/// moving up to 1 m/s and 2 rad/s.
+pub fn hover_state(rng: &mut Lcg) -> [f64; 12] {
+    core::array::from_fn(|i| {
+        let r = [2.0, 0.3, 1.0, 2.0][i / 3];
+        rng.uniform(-r, r)
+    })
+}
+
 /// The quadcopter benchmark's starts: x0 = 0, then `random` states drawn with seed 2024.
 pub fn quadcopter_starts(random: usize) -> Vec<[f64; 12]> {
     let mut rng = Lcg(2024);

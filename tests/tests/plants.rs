@@ -39,16 +39,6 @@ fn first_input_error(first: &[f64], exact: &[f64], what: &str) -> f64 {
     worst
 }
 
-/// A state with positions within `positions` and velocities within 1, `nx / 2` of each.
-fn far_from_rest(rng: &mut mpcgen_tests::Lcg, nx: usize, positions: f64) -> Vec<f64> {
-    (0..nx)
-        .map(|i| {
-            let r = if i < nx / 2 { positions } else { 1.0 };
-            rng.uniform(-r, r)
-        })
-        .collect()
-}
-
 /// The plant of module `$plant` (its solver from `$file`) in closed loop from states far from
 /// rest, the optimum's first input applied, every QP classified by Clarabel: every one is
 /// `Solved` by the exact finish, whose default room holds every active set the QP can have,
@@ -66,7 +56,7 @@ macro_rules! closed_loop {
         let mut rng = mpcgen_tests::Lcg(0xc4a1);
         let (mut most_saturated, mut most_repairs, mut worst) = (0, 0, 0.0f64);
         for run in 0..LOOPS {
-            let mut x = far_from_rest(&mut rng, NX, $positions);
+            let mut x = mpcgen_tests::chain_state(&mut rng, NX, $positions);
             let mut solver = Solver::new();
             for step in 0..STEPS {
                 let mpcgen_tests::sparse::Verdict::Feasible(exact) =
@@ -138,11 +128,7 @@ fn the_hover_with_a_riccati_terminal_cost_is_exact_at_the_defaults() {
     let mut most_saturated = 0;
     let mut outcomes = std::collections::BTreeMap::new();
     for run in 0..6 {
-        // Up to 2 m off, tilted up to 0.3 (Rodrigues), moving up to 1 m/s and 2 rad/s.
-        let mut x: [f64; 12] = core::array::from_fn(|i| {
-            let r = [2.0, 0.3, 1.0, 2.0][i / 3];
-            rng.uniform(-r, r)
-        });
+        let mut x = mpcgen_tests::hover_state(&mut rng);
         let mut s = hover::Solver::new();
         for step in 0..30 {
             let info = s.solve(&x).unwrap();

@@ -42,28 +42,6 @@ fn line(out: &mut String, values: impl IntoIterator<Item = f64>) {
     out.push('\n');
 }
 
-/// A start far from rest for a chain of `nx` states: positions (the first half) within
-/// `positions`, velocities within 1, as the plants' tests draw them.
-fn far_from_rest(rng: &mut mpcgen_tests::Lcg, nx: usize, positions: f64) -> Vec<f64> {
-    (0..nx)
-        .map(|i| {
-            let r = if i < nx / 2 { positions } else { 1.0 };
-            rng.uniform(-r, r)
-        })
-        .collect()
-}
-
-/// A start off hover: up to 2 m off, tilted up to 0.3 (Rodrigues), moving up to 1 m/s and
-/// 2 rad/s, as the hover's test draws them.
-fn off_hover(rng: &mut mpcgen_tests::Lcg) -> Vec<f64> {
-    (0..12)
-        .map(|i| {
-            let r = [2.0, 0.3, 1.0, 2.0][i / 3];
-            rng.uniform(-r, r)
-        })
-        .collect()
-}
-
 /// [`PLANT_LOOPS`] closed loops of [`PLANT_STEPS`] steps under the exact MPC of the plant `G`,
 /// by the tests' sparse reference (Clarabel on the uncondensed QP, which certifies
 /// infeasibility), from starts `draw` gives: a start whose loop meets a QP the reference does
@@ -268,10 +246,16 @@ fn main() {
     quad::<aadmm_n30::Solver>(&dir, "n30");
     quad::<aadmm_n40::Solver>(&dir, "n40");
     let mut rng = mpcgen_tests::Lcg(0xc4a1);
-    plant::<plant_chain::Solver>(&dir, "chain", || far_from_rest(&mut rng, 12, 3.5));
-    plant::<plant_spring::Solver>(&dir, "spring", || far_from_rest(&mut rng, 8, 4.0));
+    plant::<plant_chain::Solver>(&dir, "chain", || {
+        mpcgen_tests::chain_state(&mut rng, 12, 3.5)
+    });
+    plant::<plant_spring::Solver>(&dir, "spring", || {
+        mpcgen_tests::chain_state(&mut rng, 8, 4.0)
+    });
     let mut rng = mpcgen_tests::Lcg(0x40fe);
-    plant::<plant_hover::Solver>(&dir, "hover", || off_hover(&mut rng));
+    plant::<plant_hover::Solver>(&dir, "hover", || {
+        mpcgen_tests::hover_state(&mut rng).to_vec()
+    });
     let cases = [
         ("n10", "quadcopter, N = 10"),
         ("n20", "quadcopter, N = 20"),
