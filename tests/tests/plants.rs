@@ -163,3 +163,79 @@ fn the_hover_with_a_riccati_terminal_cost_is_exact_at_the_defaults() {
     // The draw drives the thrusts to their bounds: many input rows active at once.
     assert!(most_saturated >= 12, "{most_saturated}");
 }
+
+/// The three plants in f32 (`fixtures/plants/*_f32.toml`; `check` warns about none of them,
+/// and applies `feedback = "lqr"` to the hover, whose open-loop cond(H) f32 does not resolve).
+#[allow(
+    deprecated,
+    reason = "mpcgen says where it prestabilised a file; that is the point"
+)]
+mod single {
+    pub mod chain {
+        mpcgen_macros::mpc_solver!("fixtures/plants/chain_of_masses_f32.toml");
+    }
+    pub mod spring {
+        mpcgen_macros::mpc_solver!("fixtures/plants/mass_spring_f32.toml");
+    }
+    pub mod hover {
+        mpcgen_macros::mpc_solver!("fixtures/plants/hover_dare_f32.toml");
+    }
+}
+
+/// In f32 the exact finish answers as it does in f64: from the same far-off states as above,
+/// the plant driven by the f64 solver's first input, the f32 solver polishes every QP, its
+/// first input within 1e-4 of the f64 one, relative to max(1, |u|).
+#[test]
+fn in_f32_the_plants_polished_inputs_are_the_f64_ones() {
+    macro_rules! compare {
+        ($double:path, $single:path, $seed:expr, $draw:expr) => {{
+            use $double as d;
+            use $single as s;
+            let mut rng = mpcgen_tests::Lcg($seed);
+            let (mut polished, mut total, mut worst) = (0, 0, 0.0f64);
+            let mut outcomes = std::collections::BTreeMap::new();
+            for run in 0..LOOPS {
+                let mut x: [f64; d::NX] = $draw(&mut rng).as_slice().try_into().unwrap();
+                let (mut double, mut single) = (d::Solver::new(), s::Solver::new());
+                for step in 0..STEPS {
+                    let info = double.solve(&x).unwrap();
+                    assert!(
+                        info.polished,
+                        "{} loop {run} step {step}: {info:?}",
+                        stringify!($double)
+                    );
+                    let info = single.solve(&x.map(|v| v as f32)).unwrap();
+                    *outcomes
+                        .entry(format!("{:?} ({:?})", info.status, info.finish))
+                        .or_insert(0) += 1;
+                    total += 1;
+                    if info.polished {
+                        polished += 1;
+                        for (a, b) in single.first_input().iter().zip(double.first_input()) {
+                            let error = (f64::from(*a) - b).abs() / b.abs().max(1.0);
+                            assert!(
+                                error <= 1e-4,
+                                "{} loop {run} step {step}: {error:e} off",
+                                stringify!($single)
+                            );
+                            worst = worst.max(error);
+                        }
+                    }
+                    x = d::predict(&x, &double.first_input());
+                }
+            }
+            eprintln!(
+                "{}: {polished} of {total} polished in f32, worst first input against f64 \
+                 {worst:.1e}; {outcomes:?}",
+                stringify!($single)
+            );
+            assert_eq!(polished, total, "{}: {outcomes:?}", stringify!($single));
+        }};
+    }
+    let masses = |rng: &mut mpcgen_tests::Lcg| mpcgen_tests::chain_state(rng, 12, 3.5);
+    let springs = |rng: &mut mpcgen_tests::Lcg| mpcgen_tests::chain_state(rng, 8, 4.0);
+    let off_hover = |rng: &mut mpcgen_tests::Lcg| mpcgen_tests::hover_state(rng).to_vec();
+    compare!(chain, single::chain, 0xc4a1, masses);
+    compare!(spring, single::spring, 0xc4a1, springs);
+    compare!(hover, single::hover, 0x40fe, off_hover);
+}

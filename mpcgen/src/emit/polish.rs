@@ -27,8 +27,8 @@ const STABLE_ITERATIONS: u32 = 3;
 /// 32, 48 and 64 repairs reached 23, 30 and 34 of its 37 answers, 84 all of them.
 const REPAIRS_PER_ROW: usize = 4;
 
-/// The rows one attempt's work is sized for (`POLISH_SIZED`, at most the problem's room): the
-/// walk of [`REPAIRS_PER_ROW`] repairs per row on a set of 24. 12, 24, 40 and 160 rows gave the
+/// The rows one attempt's work is sized for (`POLISH_SIZED`, fewer where the QP cannot hold
+/// as many): the walk of [`REPAIRS_PER_ROW`] repairs per row on a set of 24. 12, 24, 40 and 160 rows gave the
 /// same iterations on the quadcopter's closed loops (BENCHMARKS.md), which keep at most 12
 /// active; the chains of masses, which keep up to 48, are polished within it.
 const WORK_ROWS: usize = 24;
