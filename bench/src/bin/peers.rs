@@ -78,10 +78,18 @@ fn fly_plant<G: Generated>(p: &mpcgen::Prepared, mut draw: impl FnMut() -> Vec<f
     Trajectory { states, exact }
 }
 
-/// Writes case `name`'s QPs and mpcgen's results on the loops `t` of `steps` steps.
-fn case<G: Generated + 'static>(dir: &std::path::Path, name: &str, t: &Trajectory, steps: usize) {
-    let p = prepared::<G>();
-    let qp = StateQp::new(&p, p.problem.x_ref.as_slice(), p.problem.u_ref.as_slice());
+/// Writes case `name`'s QPs and mpcgen's results on the loops `t` of `steps` steps of the
+/// problem `p`, and adds the case with its `label` to `cases`, the lines of `cases.txt`.
+fn case<G: Generated + 'static>(
+    dir: &std::path::Path,
+    (name, label): (&str, &str),
+    p: &mpcgen::Prepared,
+    t: &Trajectory,
+    steps: usize,
+    cases: &mut String,
+) {
+    writeln!(cases, "{name}\t{label}").unwrap();
+    let qp = StateQp::new(p, p.problem.x_ref.as_slice(), p.problem.u_ref.as_slice());
     let (dense, nu) = (&qp.dense, p.problem.nu());
     let qps = t.states.iter().map(Vec::len).sum::<usize>();
     let mut text = String::new();
@@ -224,50 +232,43 @@ fn main() {
         .cloned()
         .unwrap_or_else(|| "bench/peers/out".into());
     std::fs::create_dir_all(&dir).unwrap();
-    fn quad<G: Generated + 'static>(dir: &std::path::Path, name: &str) {
-        let t = Trajectory::fly(
-            &prepared::<G>(),
-            &quad_starts(RANDOM_STARTS),
-            STEPS,
-            G::predict,
-        );
-        case::<G>(dir, name, &t, STEPS);
+    fn quad<G: Generated + 'static>(
+        dir: &std::path::Path,
+        named: (&str, &str),
+        cases: &mut String,
+    ) {
+        let p = prepared::<G>();
+        let t = Trajectory::fly(&p, &quad_starts(RANDOM_STARTS), STEPS, G::predict);
+        case::<G>(dir, named, &p, &t, STEPS, cases);
     }
     fn plant<G: Generated + 'static>(
         dir: &std::path::Path,
-        name: &str,
+        named: (&str, &str),
         draw: impl FnMut() -> Vec<f64>,
+        cases: &mut String,
     ) {
-        let t = fly_plant::<G>(&prepared::<G>(), draw);
-        case::<G>(dir, name, &t, PLANT_STEPS);
+        let p = prepared::<G>();
+        let t = fly_plant::<G>(&p, draw);
+        case::<G>(dir, named, &p, &t, PLANT_STEPS, cases);
     }
-    quad::<aadmm_n10::Solver>(&dir, "n10");
-    quad::<aadmm_n20::Solver>(&dir, "n20");
-    quad::<aadmm_n30::Solver>(&dir, "n30");
-    quad::<aadmm_n40::Solver>(&dir, "n40");
+    let mut list = String::new();
+    quad::<aadmm_n10::Solver>(&dir, ("n10", "quadcopter, N = 10"), &mut list);
+    quad::<aadmm_n20::Solver>(&dir, ("n20", "quadcopter, N = 20"), &mut list);
+    quad::<aadmm_n30::Solver>(&dir, ("n30", "quadcopter, N = 30"), &mut list);
+    quad::<aadmm_n40::Solver>(&dir, ("n40", "quadcopter, N = 40"), &mut list);
     let mut rng = mpcgen_tests::Lcg(0xc4a1);
-    plant::<plant_chain::Solver>(&dir, "chain", || {
-        mpcgen_tests::chain_state(&mut rng, 12, 3.5)
-    });
-    plant::<plant_spring::Solver>(&dir, "spring", || {
-        mpcgen_tests::chain_state(&mut rng, 8, 4.0)
-    });
+    let chain = ("chain", "chain of masses (Wang and Boyd), N = 30");
+    let masses = || mpcgen_tests::chain_state(&mut rng, 12, 3.5);
+    plant::<plant_chain::Solver>(&dir, chain, masses, &mut list);
+    let spring = ("spring", "mass-spring chain (HPIPM), N = 30");
+    let springs = || mpcgen_tests::chain_state(&mut rng, 8, 4.0);
+    plant::<plant_spring::Solver>(&dir, spring, springs, &mut list);
     let mut rng = mpcgen_tests::Lcg(0x40fe);
-    plant::<plant_hover::Solver>(&dir, "hover", || {
-        mpcgen_tests::hover_state(&mut rng).to_vec()
-    });
-    let cases = [
-        ("n10", "quadcopter, N = 10"),
-        ("n20", "quadcopter, N = 20"),
-        ("n30", "quadcopter, N = 30"),
-        ("n40", "quadcopter, N = 40"),
-        ("chain", "chain of masses (Wang and Boyd), N = 30"),
-        ("spring", "mass-spring chain (HPIPM), N = 30"),
-        (
-            "hover",
-            "quadrotor hover, DARE terminal cost (TinyMPC), N = 9",
-        ),
-    ];
-    let list: String = cases.iter().map(|(c, l)| format!("{c}\t{l}\n")).collect();
+    let hover = (
+        "hover",
+        "quadrotor hover, DARE terminal cost (TinyMPC), N = 9",
+    );
+    let off_hover = || mpcgen_tests::hover_state(&mut rng).to_vec();
+    plant::<plant_hover::Solver>(&dir, hover, off_hover, &mut list);
     std::fs::write(dir.join("cases.txt"), list).unwrap();
 }
