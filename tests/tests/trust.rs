@@ -386,6 +386,7 @@ fn afti_problem(file: &str) -> mpcgen::validate::Problem {
 /// its first input.
 struct Flight {
     status: String,
+    finish: String,
     iterations: u32,
     plan: Vec<f64>,
 }
@@ -398,6 +399,7 @@ macro_rules! afti_solve {
         let info = s.solve(&$x0).unwrap();
         Flight {
             status: format!("{:?}", info.status),
+            finish: format!("{:?}", info.finish),
             iterations: info.iterations,
             plan: s.inputs().as_flattened().to_vec(),
         }
@@ -429,6 +431,7 @@ fn afti16_is_solved_only_at_its_optimum() {
         ("n30_open.toml", afti_solve!(afti::n30_open, x0, u_prev)),
         ("n40_lqr.toml", afti_solve!(afti::n40_lqr, x0, u_prev)),
         ("n60_lqr.toml", afti_solve!(afti::n60_lqr, x0, u_prev)),
+        ("n30_open.toml", afti_solve!(afti::n30_open, x0, u_prev)),
     ];
     for (file, flight) in flights {
         let p = afti_problem(file);
@@ -448,8 +451,10 @@ fn afti16_is_solved_only_at_its_optimum() {
 
 /// The second AFTI-16 case: infeasible (an LP needs the attack bound relaxed by 1.2 degrees),
 /// yet `Solved` at N = 30 and 40 with an attack angle of 125.8 degrees predicted. Now proved
-/// `PrimalInfeasible` within 1000 iterations (the box certificate weighs the output rows), and
-/// never `Solved` even condensed in the inputs at N = 30, where ADMM is too slow to prove it.
+/// `PrimalInfeasible` within 1000 iterations at every horizon, prestabilised or condensed in
+/// the inputs as written (`n30_open.toml`, where ADMM alone ran its 1000 iterations without a
+/// proof): by the exact finish, whose walk ends in a direction of unbounded multipliers, checked
+/// as ADMM's certificate is, or by ADMM's own certificate.
 #[test]
 fn afti16_infeasible_qps_are_proved_so() {
     let x0 = [
@@ -465,11 +470,12 @@ fn afti16_infeasible_qps_are_proved_so() {
         ("n40.toml", afti_solve!(afti::n40, x0, u_prev)),
         ("n40_lqr.toml", afti_solve!(afti::n40_lqr, x0, u_prev)),
         ("n60_lqr.toml", afti_solve!(afti::n60_lqr, x0, u_prev)),
+        ("n30_open.toml", afti_solve!(afti::n30_open, x0, u_prev)),
     ];
     for (file, flight) in flights {
         eprintln!(
-            "{file}: {} after {} iterations",
-            flight.status, flight.iterations
+            "{file}: {} after {} iterations (finish: {})",
+            flight.status, flight.iterations, flight.finish
         );
         assert!(
             flight.status == "PrimalInfeasible" && flight.iterations <= 1000,
@@ -478,12 +484,6 @@ fn afti16_infeasible_qps_are_proved_so() {
             flight.iterations
         );
     }
-    let open = afti_solve!(afti::n30_open, x0, u_prev);
-    eprintln!(
-        "n30_open.toml: {} after {} iterations",
-        open.status, open.iterations
-    );
-    assert_ne!(open.status, "Solved");
 }
 
 /// AFTI-16 in closed loop, 150 steps of 0.05 s to the 10-degree pitch reference from level

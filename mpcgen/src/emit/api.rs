@@ -165,12 +165,17 @@ fn outcome_types(plan: &Plan) -> TokenStream {
             Solved,
             /// `max_iter` iterations ran first; the last iterate is still available.
             MaxIterations,
-            /// No input sequence meets the bounds from this state: the change `dy` of the dual
-            /// iterate over the last few iterations is a certificate, checked every few
-            /// iterations: Banjac et al. 2019, `||C' dy|| <= eps ||dy||` and
+            /// No input sequence meets the bounds from this state: a direction `dy` of the
+            /// multipliers is a certificate by Banjac et al.'s test (Banjac, Goulart, Stellato
+            /// and Boyd, "Infeasibility detection in the alternating direction method of
+            /// multipliers for convex optimization", 2019), `||C' dy|| <= eps ||dy||` and
             /// `u' max(dy, 0) + l' min(dy, 0) < -eps ||dy||` (infinity norms), or, when every
-            /// input is bounded, the state rows of `dy` alone conflict with the input box. The
-            /// last iterate is still available; the next solve starts cold.
+            /// input is bounded, the state rows of `dy` alone conflict with the input box.
+            /// `dy` is the change of ADMM's dual iterate over the last few iterations, checked
+            /// every few iterations, or the direction along which the exact finish's
+            /// multipliers grow without bound ([`Finish::Infeasible`]). The inputs are then
+            /// ADMM's last iterate, or the finish's last plan on its way (the QP's minimiser
+            /// with only the rows it had taken in, which it meets); the next solve starts cold.
             PrimalInfeasible,
             /// A NaN or an infinity appeared in the iteration: the state, a reference or a
             /// weight is too large for this scalar type. The inputs are `u_ref` within the
@@ -187,7 +192,8 @@ fn outcome_types(plan: &Plan) -> TokenStream {
             pub iterations: u32,
             /// The penalty in use at the end.
             pub rho: Real,
-            /// Final `||C U - z||`.
+            /// Final `||C U - z||`: the polished answer's where polished, 0 where the exact finish
+            /// proved the QP infeasible before the first iteration.
             pub primal_residual: Real,
             /// Final `||rho C'(z - z_prev)||`; 0 when polished, as the polished answer solves
             /// the optimality conditions of its active rows exactly (up to rounding).
@@ -224,9 +230,14 @@ fn outcome_types(plan: &Plan) -> TokenStream {
             /// Its repairs, or the work one attempt may spend (`FINISH_WORK_LIMIT`), ran out
             /// before a set passed.
             Budget,
-            /// No set passed its check: rows that cannot all hold, an active row off its bound,
-            /// or a number that is not finite.
+            /// No set passed its check: an active row off its bound, a number that is not
+            /// finite, or rows that cannot all hold whose proof did not pass the certificate
+            /// test of [`Status::PrimalInfeasible`].
             Refused,
+            /// It proved the QP infeasible ([`Status::PrimalInfeasible`]): the rows it was
+            /// walking toward cannot all hold, and the direction of their multipliers passed
+            /// the same certificate test as ADMM's.
+            Infeasible,
         }
     }
 }
@@ -369,7 +380,8 @@ pub(super) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) -> TokenS
                 }
                 let mut checkpoint = (self.y, self.cty);
                 #balancing
-                while !polished && iterations < self.settings.max_iter {
+                // The finish's first attempt may have ended the solve, polished or infeasible.
+                while status == Status::MaxIterations && iterations < self.settings.max_iter {
                     iterations += 1;
                     last = self.iterate();
                     if !last.finite() {

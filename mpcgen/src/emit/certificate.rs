@@ -1,5 +1,6 @@
 //! Primal infeasibility certificates, tried every few iterations on the dual step `dy` since
-//! the previous check (which averages out the oscillation of single steps). By Farkas' lemma any
+//! the previous check (which averages out the oscillation of single steps), and on the
+//! direction in which the exact finish's multipliers grow without bound. By Farkas' lemma any
 //! such `dy` proves infeasibility, however it was found.
 //!
 //! Two tests: Banjac et al.'s (the one OSQP uses), and, when every input is bounded, a sharper
@@ -11,8 +12,8 @@ use quote::quote;
 
 use super::plan::Plan;
 
-/// `INFEASIBILITY_CHECK_EVERY`, `Solver::primal_infeasible` and, for bounded inputs,
-/// `Solver::infeasible_in_box`.
+/// `INFEASIBILITY_CHECK_EVERY`, `Solver::primal_infeasible`, `Solver::certifies` and, for
+/// bounded inputs, `Solver::infeasible_in_box`.
 pub(super) fn items(plan: &Plan) -> TokenStream {
     // A soft row can always be met (at a price), so it takes no part in a certificate: its
     // `dy` is projected to zero like that of a row with no bound.
@@ -34,17 +35,28 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
         const INFEASIBILITY_CHECK_EVERY: u32 = 10;
 
         impl Solver {
-            /// Whether the dual step `dy = y - y_old` proves the QP infeasible. `dy` is first
-            /// projected on the cone the bounds allow (no positive part where the upper bound is
-            /// infinite, no negative part where the lower one is); then Banjac et al.'s test,
-            /// `||C' dy|| <= eps ||dy||` and `hi' max(dy, 0) + lo' min(dy, 0) < -eps ||dy||`
-            /// (infinity norms), and, when every input is bounded, the box test.
-            fn primal_infeasible(&self, #x0: &[Real; NX], y_old: &[Real; NC], cty_old: &[[Real; NU]; HORIZON]) -> bool {
+            /// Whether the dual step `dy = y - y_old` proves the QP infeasible
+            /// ([`Solver::certifies`]).
+            fn primal_infeasible(&self, x0: &[Real; NX], y_old: &[Real; NC], cty_old: &[[Real; NU]; HORIZON]) -> bool {
                 let mut dy = [0.0; NC];
+                for i in 0..NC {
+                    dy[i] = self.y[i] - y_old[i];
+                }
+                self.certifies(x0, dy, Some(cty_old))
+            }
+
+            /// Whether `dy` proves the QP infeasible. `dy` is first projected on the cone the
+            /// bounds allow (no positive part where the upper bound is infinite, no negative
+            /// part where the lower one is); then Banjac et al.'s test,
+            /// `||C' dy|| <= eps ||dy||` and `hi' max(dy, 0) + lo' min(dy, 0) < -eps ||dy||`
+            /// (infinity norms), and, when every input is bounded, the box test. `C' dy` is
+            /// `C' y - cty_old` where `dy` is the step of ADMM's `y` from a point where `C' y`
+            /// was `cty_old`, unless the projection changed it.
+            fn certifies(&self, #x0: &[Real; NX], mut dy: [Real; NC], cty_old: Option<&[[Real; NU]; HORIZON]>) -> bool {
                 let mut projected = false;
                 let (mut dy_max, mut support) = (0.0, 0.0);
                 for i in 0..NC {
-                    let mut d = self.y[i] - y_old[i];
+                    let mut d = dy[i];
                     if (d > 0.0 && self.hi[i] == Real::INFINITY) || (d < 0.0 && self.lo[i] == Real::NEG_INFINITY) #soft {
                         d = 0.0;
                         projected = true;
@@ -60,14 +72,15 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
                 if support < -eps {
                     // C' dy from the C'y already computed, unless the projection changed dy.
                     let mut ct_dy = [[0.0; NU]; HORIZON];
-                    if projected {
-                        ct_mul(&dy, &mut ct_dy);
-                    } else {
-                        for k in 0..HORIZON {
-                            for j in 0..NU {
-                                ct_dy[k][j] = self.cty[k][j] - cty_old[k][j];
+                    match cty_old {
+                        Some(old) if !projected => {
+                            for k in 0..HORIZON {
+                                for j in 0..NU {
+                                    ct_dy[k][j] = self.cty[k][j] - old[k][j];
+                                }
                             }
                         }
+                        _ => ct_mul(&dy, &mut ct_dy),
                     }
                     if ct_dy.as_flattened().iter().all(|v| abs(*v) <= eps) {
                         return true;

@@ -155,7 +155,7 @@ pub(super) fn calls(plan: &Plan) -> (TokenStream, TokenStream) {
             let (print, set) = #guess;
             if polishing.due(print, #now) {
                 let mut left = FINISH_WORK_LIMIT;
-                let answer = set.ok_or(Finish::NoRoom).and_then(|s| self.polish(s, &mut left, &mut repairs));
+                let answer = set.ok_or(Finish::NoRoom).and_then(|s| self.polish(s, &mut left, &mut repairs, &mut conflict));
                 finish_work += FINISH_WORK_LIMIT - left;
                 match answer {
                     Ok(primal) => {
@@ -165,6 +165,17 @@ pub(super) fn calls(plan: &Plan) -> (TokenStream, TokenStream) {
                         finish = Finish::Polished;
                         status = Status::Solved;
                         #then
+                    }
+                    // The walk's proof is held to the test ADMM's must pass.
+                    Err(Finish::Infeasible) => {
+                        if self.certifies(x0, conflict.ray, None) {
+                            self.u = conflict.plan;
+                            finish = Finish::Infeasible;
+                            status = Status::PrimalInfeasible;
+                            #then
+                        } else {
+                            finish = Finish::Refused;
+                        }
                     }
                     Err(why) => finish = why,
                 }
@@ -190,6 +201,7 @@ pub(super) fn calls(plan: &Plan) -> (TokenStream, TokenStream) {
             let mut finish_work = 0;
             let mut repairs = 0;
             let mut polishing = Polishing::START;
+            let mut conflict = Conflict::NONE;
             if self.settings.polish {
                 #first
             }
@@ -257,8 +269,9 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
 
         impl Solver {
             /// The exact finish on the guess `set` (see [`Finisher::polish`]): `||C U - z||^2`
-            /// of the polished answer, which then replaces the iterate.
-            fn polish(&mut self, set: Active, left: &mut u64, repairs: &mut u32) -> Result<Real, Finish> {
+            /// of the polished answer, which then replaces the iterate; where the walk finds the
+            /// QP infeasible, its proof and plan in `conflict`.
+            fn polish(&mut self, set: Active, left: &mut u64, repairs: &mut u32, conflict: &mut Conflict) -> Result<Real, Finish> {
                 Finisher {
                     work: &mut self.workspace,
                     q: &self.q,
@@ -268,6 +281,7 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
                     z: &mut self.z,
                     cu: &mut self.cu,
                     y: &mut self.y,
+                    conflict,
                 }
                 .polish(set, left, repairs)
             }

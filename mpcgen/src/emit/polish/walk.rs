@@ -74,7 +74,12 @@ macro_rules! walk {
                 NoRoom,
                 Budget,
                 Refused,
+                Infeasible,
             }
+
+            /// Why a walk gave no answer, and where it ended [`Finish::Infeasible`], the
+            /// direction it found.
+            pub type Failed = (Finish, Option<Vec<f64>>);
 
             include!("../runtime/scalar.rs");
             include!("../runtime/dot.rs");
@@ -135,7 +140,7 @@ macro_rules! walk {
             /// The walk from `guess` (per row: `1` upper, `-1` lower, `0` not active), with
             /// the iterate's multipliers `y` (which say which soft rows start beyond their
             /// bounds): the answer `(U, y)`, or why not.
-            pub fn run(guess: &[i8], y: &[f64]) -> Result<(Vec<f64>, Vec<f64>), Finish> {
+            pub fn run(guess: &[i8], y: &[f64]) -> Result<(Vec<f64>, Vec<f64>), Failed> {
                 let mut work = Workspace::EMPTY;
                 walk_on(&mut work, guess, y)
             }
@@ -148,7 +153,7 @@ macro_rules! walk {
                 between: impl FnOnce(),
                 guess: &[i8],
                 y: &[f64],
-            ) -> Result<(Vec<f64>, Vec<f64>), Finish> {
+            ) -> Result<(Vec<f64>, Vec<f64>), Failed> {
                 let mut work = Workspace::EMPTY;
                 let _ = walk_on(&mut work, first.0, first.1);
                 between();
@@ -159,7 +164,7 @@ macro_rules! walk {
                 work: &mut Workspace,
                 guess: &[i8],
                 y: &[f64],
-            ) -> Result<(Vec<f64>, Vec<f64>), Finish> {
+            ) -> Result<(Vec<f64>, Vec<f64>), Failed> {
                 let mut set = Active::EMPTY;
                 for (i, &s) in guess.iter().enumerate() {
                     if s != 0 {
@@ -178,6 +183,7 @@ macro_rules! walk {
                     (q, lo, hi)
                 });
                 let (mut left, mut repairs) = (u64::MAX, 0);
+                let mut conflict = Conflict::NONE;
                 Finisher {
                     work,
                     q: &q,
@@ -187,8 +193,15 @@ macro_rules! walk {
                     z: &mut z,
                     cu: &mut cu,
                     y: &mut y_out,
+                    conflict: &mut conflict,
                 }
-                .polish(set, &mut left, &mut repairs)?;
+                .polish(set, &mut left, &mut repairs)
+                .map_err(|why| {
+                    (
+                        why,
+                        (why == Finish::Infeasible).then(|| conflict.ray.to_vec()),
+                    )
+                })?;
                 Ok((u.as_flattened().to_vec(), y_out.to_vec()))
             }
         }
@@ -426,6 +439,30 @@ fn has_solution(qp: &Qp) -> bool {
     })
 }
 
+/// How far `dy` is from proving the hard rows of `qp` inconsistent (Farkas): negative when
+/// `C' dy = 0` (to rounding, relative to `||dy||` and `C`), `dy` is positive only at finite
+/// upper bounds and negative only at finite lower ones of hard rows, and the bounds' support
+/// `hi' max(dy, 0) + lo' min(dy, 0)` is negative: the support, relative to `||dy||`, or
+/// infinity where `dy` is not such a direction.
+fn farkas_shortfall(qp: &Qp, dy: &[f64]) -> f64 {
+    let size = dy.iter().fold(0.0f64, |a, d| a.max(d.abs()));
+    let mut support = 0.0;
+    for (i, &d) in dy.iter().enumerate() {
+        let bound = if d > 0.0 { qp.hi[i] } else { qp.lo[i] };
+        if d != 0.0 {
+            if !bound.is_finite() || qp.w1[i].is_finite() {
+                return f64::INFINITY;
+            }
+            support += d * bound;
+        }
+    }
+    let ct_dy = qp.c.transpose() * DVector::from_column_slice(dy);
+    if !(size > 0.0) || ct_dy.amax() > 1e-9 * size * qp.c.amax() {
+        return f64::INFINITY;
+    }
+    support / size
+}
+
 #[test]
 fn from_no_row_the_walk_solves_every_qp_that_has_a_solution_and_refuses_the_others() {
     cold_walks(2026, 600);
@@ -448,7 +485,7 @@ fn soak_of_walks() {
 /// the others refused.
 fn cold_walks(seed: u64, trials: usize) {
     let mut rng = Lcg(seed);
-    let (mut solved, mut refused) = ([0usize; 6], [0usize; 6]);
+    let (mut solved, mut refused, mut proved) = ([0usize; 6], [0usize; 6], [0usize; 6]);
     for trial in 0..trials {
         let kind = KINDS[trial % KINDS.len()];
         let qp = random_qp(&mut rng, kind);
@@ -464,12 +501,21 @@ fn cold_walks(seed: u64, trials: usize) {
                 );
                 solved[trial % KINDS.len()] += 1;
             }
-            Err(why) => {
+            Err((why, ray)) => {
                 assert!(
                     !has_solution(&hard_part(&qp)),
                     "trial {trial} ({kind:?}): {why:?} on a QP with a solution\n{qp:?}"
                 );
                 refused[trial % KINDS.len()] += 1;
+                // A direction the walk hands out is Farkas' certificate for the hard rows.
+                if let Some(ray) = ray {
+                    let shortfall = farkas_shortfall(&qp, ray);
+                    assert!(
+                        shortfall < 0.0 || matches!(kind, Kind::Soft),
+                        "trial {trial} ({kind:?}): {ray:?} proves nothing ({shortfall:e})\n{qp:?}"
+                    );
+                    proved[trial % KINDS.len()] += usize::from(shortfall < 0.0);
+                }
             }
         }
         if !matches!(kind, Kind::Soft) {
@@ -482,7 +528,10 @@ fn cold_walks(seed: u64, trials: usize) {
             );
         }
     }
-    println!("from no row, per kind {KINDS:?}: solved {solved:?}, refused {refused:?}");
+    println!(
+        "from no row, per kind {KINDS:?}: solved {solved:?}, refused {refused:?}, of which \
+         proved infeasible {proved:?}"
+    );
     // Enough of each kind solved, and some refused, for the test to mean something.
     for (k, kind) in KINDS.iter().enumerate() {
         let (s, r) = (solved[k], refused[k]);

@@ -330,6 +330,26 @@ struct Finisher<'a> {
     cu: &'a mut [Real; NC],
     /// The iterate's multipliers, which also say which soft rows start beyond their bounds.
     y: &'a mut [Real; NC],
+    /// What the walk hands out where it ends [`Finish::Infeasible`].
+    conflict: &'a mut Conflict,
+}
+
+/// Where the walk finds that the rows cannot all hold: the proof, for the solver's certificate
+/// test, and the plan it had reached.
+struct Conflict {
+    /// The direction in which the multipliers grow without bound.
+    ray: [Real; NC],
+    /// The last answer on the walk's way: the QP's minimiser with only the rows of its set,
+    /// which it meets; a plan for the actuator that holds the rows the walk took in.
+    plan: [[Real; NU]; HORIZON],
+}
+
+impl Conflict {
+    /// Nothing found yet.
+    const NONE: Self = Self {
+        ray: [0.0; NC],
+        plan: [[0.0; NU]; HORIZON],
+    };
 }
 
 impl Finisher<'_> {
@@ -341,7 +361,8 @@ impl Finisher<'_> {
     /// outside its bounds joins, and on the way to its bound the first multiplier to reach its
     /// limit stops the step and its row leaves ([`partial_step`], [`Finisher::make_room`]), so
     /// the multipliers keep their signs and the set does not cycle. Changing nothing, why not
-    /// when no set passes ([`Finish::Refused`]), one would have more than [`MAX_ACTIVE`] rows
+    /// when the rows cannot all hold ([`Finish::Infeasible`], the proof in `conflict`), no set
+    /// passes ([`Finish::Refused`]), one would have more than [`MAX_ACTIVE`] rows
     /// ([`Finish::NoRoom`]) or the repairs or the work `left` run out ([`Finish::Budget`]).
     /// Each repair adds one to `repairs`.
     fn polish(
@@ -376,10 +397,11 @@ impl Finisher<'_> {
                 Err(dependent) => {
                     (set, path) = self
                         .make_room(set, dependent, path.take(), &mut beyond)
-                        .ok_or(Finish::Refused)?;
+                        .ok_or(Finish::Infeasible)?;
                     continue;
                 }
             };
+            self.conflict.plan = u;
             let k = set.len();
             if let Some(on) = path.take() {
                 match partial_step(&mut set, &on, &lambda, &floor, &mut beyond) {
@@ -520,11 +542,13 @@ impl Finisher<'_> {
     /// row's shrinks toward zero), the others move along the dependence
     /// `c_j = sum_p alpha_p c_p` so that stationarity still holds, and the first to reach its
     /// bound's limit (zero, or a soft row's `w1`) gives way; a returning row whose own
-    /// multiplier reaches zero first is within its bound and leaves. With no such row the rows
-    /// cannot all hold, and the finish gives up (`None`). Otherwise row `j` adds nothing the
-    /// others do not say, and leaves.
+    /// multiplier reaches zero first is within its bound and leaves. With no such row the
+    /// multipliers grow without bound along a direction `dy` with `C' dy = 0` that weighs the
+    /// violated row against bounds the others hold (Goldfarb and Idnani's test): the rows
+    /// cannot all hold, and the finish writes `dy` to the conflict's ray and gives up (`None`). Otherwise
+    /// row `j` adds nothing the others do not say, and leaves.
     fn make_room(
-        &self,
+        &mut self,
         set: Active,
         j: usize,
         path: Option<Path>,
@@ -566,6 +590,19 @@ impl Finisher<'_> {
             return Some((set.without(j), None));
         }
         if blocking == j {
+            // Rows beyond their bounds are no bounds; whatever they would add, the solver's
+            // test of `ray` judges.
+            let ray = &mut self.conflict.ray;
+            *ray = [0.0; NC];
+            for p in 0..j {
+                let row = set.rows[p];
+                if let (false, Some(d)) = (is_beyond(beyond, row), ray.get_mut(row)) {
+                    *d = -joined * alpha[p];
+                }
+            }
+            if let Some(d) = set.rows.get(j).and_then(|&row| ray.get_mut(row)) {
+                *d = joined;
+            }
             return None;
         }
         for p in 0..j {

@@ -1,6 +1,6 @@
 // Scalar helpers every generated solver carries, copied verbatim. Plain Rust over the
 // generated module's `Real`, compiled, linted and checked by mpcgen's own tests
-// (`emit::runtime_tests`). Line comments do not reach the generated code; doc comments do.
+// (`emit::runtime::tests`). Line comments do not reach the generated code; doc comments do.
 
 /// Square root for `core`-only code (no `std`): an exponent-halving first guess and five
 /// Newton steps, to full precision for the stopping thresholds. Zero for zero and negative
