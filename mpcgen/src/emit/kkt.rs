@@ -223,6 +223,9 @@ mod tests {
                     forward_sweep(l, b);
                     backward_sweep(l, b);
                 }
+                pub fn forward_from(l: &[Real; PACKED], b: &mut [Real], start: usize) {
+                    forward_sweep_from(l, b, start);
+                }
             }
         };
     }
@@ -258,6 +261,33 @@ mod tests {
         check!(odd, 1);
         check!(even, 2);
         check!(one, 3);
+    }
+
+    /// A sweep of a unit vector from its one nonzero entry gives the full sweep's result, to
+    /// the bit, at every entry (even and odd, so both ways the pairs fall) and past the end.
+    macro_rules! from {
+        ($m:ident, $seed:expr) => {{
+            let k = spd($m::NV, $seed);
+            let packed: Vec<f64> = super::packed_factor(&k.cholesky().unwrap().l());
+            let packed: [f64; $m::PACKED] = packed.try_into().unwrap();
+            for i in 0..=$m::NV {
+                let (mut full, mut from) = ([0.0; $m::NV], [0.0; $m::NV]);
+                if i < $m::NV {
+                    (full[i], from[i]) = (1.0, 1.0);
+                }
+                $m::forward_from(&packed, &mut full, 0);
+                $m::forward_from(&packed, &mut from, i);
+                let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&full), bits(&from), "{} from {i}", stringify!($m));
+            }
+        }};
+    }
+
+    #[test]
+    fn a_unit_vector_swept_from_its_entry_is_swept_in_full() {
+        from!(odd, 4);
+        from!(even, 5);
+        from!(one, 6);
     }
 
     /// The eigenbasis solve of `runtime/basis.rs`, compiled as ordinary code over a basis and

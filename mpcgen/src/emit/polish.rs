@@ -69,10 +69,11 @@ impl<'a> Exact<'a> {
 }
 
 /// The bytes of the finish's `Workspace` on a 64-bit target, for `n` variables, room for `k`
-/// rows and `real` bytes per scalar: `k` columns of `n`, the `k x k` system and `k` squares,
-/// `k + 2` indices and `k` flags, in a struct aligned to the larger of a scalar and an index.
+/// rows and `real` bytes per scalar: `k` columns of `n`, the `k x k` system, `k` squares and
+/// `k` pairs of products with the right-hand side, `k + 3` indices and `k` flags, in a struct
+/// aligned to the larger of a scalar and an index.
 pub(super) fn workspace_bytes(n: usize, k: usize, real: usize) -> usize {
-    ((k * n + k * k + k) * real + (k + 2) * 8 + k).next_multiple_of(real.max(8))
+    ((k * n + k * k + 3 * k) * real + (k + 3) * 8 + k).next_multiple_of(real.max(8))
 }
 
 /// The relative tolerance of the KKT check in the solver's scalar type.
@@ -167,16 +168,15 @@ pub(super) fn calls(plan: &Plan) -> (TokenStream, TokenStream) {
                         #then
                     }
                     // The walk's proof is held to the test ADMM's must pass.
-                    Err(Finish::Infeasible) => {
-                        if self.certifies(x0, conflict.ray, None) {
-                            self.u = conflict.plan;
+                    Err(Finish::Infeasible) => match conflict.take() {
+                        Some(found) if self.certifies(x0, found.ray, None) => {
+                            self.u = found.plan;
                             finish = Finish::Infeasible;
                             status = Status::PrimalInfeasible;
                             #then
-                        } else {
-                            finish = Finish::Refused;
                         }
-                    }
+                        _ => finish = Finish::Refused,
+                    },
                     Err(why) => finish = why,
                 }
             }
@@ -201,7 +201,7 @@ pub(super) fn calls(plan: &Plan) -> (TokenStream, TokenStream) {
             let mut finish_work = 0;
             let mut repairs = 0;
             let mut polishing = Polishing::START;
-            let mut conflict = Conflict::NONE;
+            let mut conflict = None;
             if self.settings.polish {
                 #first
             }
@@ -271,7 +271,7 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
             /// The exact finish on the guess `set` (see [`Finisher::polish`]): `||C U - z||^2`
             /// of the polished answer, which then replaces the iterate; where the walk finds the
             /// QP infeasible, its proof and plan in `conflict`.
-            fn polish(&mut self, set: Active, left: &mut u64, repairs: &mut u32, conflict: &mut Conflict) -> Result<Real, Finish> {
+            fn polish(&mut self, set: Active, left: &mut u64, repairs: &mut u32, conflict: &mut Option<Conflict>) -> Result<Real, Finish> {
                 Finisher {
                     work: &mut self.workspace,
                     q: &self.q,
@@ -331,11 +331,12 @@ fn kernels(plan: &Plan, exact: &Exact) -> TokenStream {
                 if let Some(v) = w.as_flattened_mut().get_mut(row) {
                     *v = 1.0;
                 }
+                forward_sweep_from(&POLISH_FACTOR, w.as_flattened_mut(), row);
             } else {
                 #unit
                 ct_mul(&e, w);
+                polish_half(w);
             }
-            polish_half(w);
         },
         (false, false) => quote! {
             if row < NV {
@@ -571,8 +572,9 @@ mod tests {
         let finish = c_on.polish.unwrap();
         assert!(c_off.polish.is_none());
         // 5 variables: a factor of 15 numbers and an inverse of 25; room for 6 rows (a full set
-        // and one that joins it): 6 columns of 5, a 6 x 6 system, 6 squares (72 numbers), the
-        // 6 columns' rows and 2 counts (64 bytes), 6 flags, to 648 bytes; 4 repairs per row.
+        // and one that joins it): 6 columns of 5, a 6 x 6 system, 6 squares, 6 pairs of
+        // right-hand-side products (84 numbers), the 6 columns' rows and 3 counts (72 bytes),
+        // 6 flags, to 752 bytes; 4 repairs per row.
         assert_eq!(
             (
                 finish.table_bytes,
@@ -580,7 +582,7 @@ mod tests {
                 finish.max_active,
                 finish.repairs
             ),
-            (320, 648, 6, 24)
+            (320, 752, 6, 24)
         );
         assert_eq!(c_on.table_bytes - c_off.table_bytes, finish.table_bytes);
         assert!(c_on.solver_bytes >= c_off.solver_bytes + finish.workspace_bytes);

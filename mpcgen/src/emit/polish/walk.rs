@@ -183,7 +183,7 @@ macro_rules! walk {
                     (q, lo, hi)
                 });
                 let (mut left, mut repairs) = (u64::MAX, 0);
-                let mut conflict = Conflict::NONE;
+                let mut conflict = None;
                 Finisher {
                     work,
                     q: &q,
@@ -196,12 +196,7 @@ macro_rules! walk {
                     conflict: &mut conflict,
                 }
                 .polish(set, &mut left, &mut repairs)
-                .map_err(|why| {
-                    (
-                        why,
-                        (why == Finish::Infeasible).then(|| conflict.ray.to_vec()),
-                    )
-                })?;
+                .map_err(|why| (why, conflict.map(|found| found.ray.to_vec())))?;
                 Ok((u.as_flattened().to_vec(), y_out.to_vec()))
             }
         }

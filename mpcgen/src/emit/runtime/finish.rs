@@ -236,10 +236,15 @@ struct Workspace {
     squares: [Real; MAX_ACTIVE],
     /// Whether each factor row was built for a soft row beyond its bound.
     beyond: [bool; MAX_ACTIVE],
+    /// The products `m_a'w` of the columns with `w = L^-1 q` of this attempt, and their sizes
+    /// `|m_a|'|w|`.
+    along: [(Real, Real); MAX_ACTIVE],
     /// The columns `0..known` have their products in place.
     known: usize,
     /// The rows `0..factored` of the factor are in place.
     factored: usize,
+    /// The columns `0..dotted` have their `along` in place.
+    dotted: usize,
 }
 
 impl Workspace {
@@ -250,8 +255,10 @@ impl Workspace {
         gram: [[0.0; MAX_ACTIVE]; MAX_ACTIVE],
         squares: [0.0; MAX_ACTIVE],
         beyond: [false; MAX_ACTIVE],
+        along: [(0.0, 0.0); MAX_ACTIVE],
         known: 0,
         factored: 0,
+        dotted: 0,
     };
 
     /// The product of columns `i != j`, kept above the diagonal.
@@ -268,6 +275,11 @@ impl Workspace {
         }
         self.columns.swap(a, b);
         self.rows.swap(a, b);
+        if b < self.dotted {
+            self.along.swap(a, b);
+        } else {
+            self.dotted = self.dotted.min(a);
+        }
         let known = if self.known < MAX_ACTIVE {
             self.known
         } else {
@@ -331,7 +343,7 @@ struct Finisher<'a> {
     /// The iterate's multipliers, which also say which soft rows start beyond their bounds.
     y: &'a mut [Real; NC],
     /// What the walk hands out where it ends [`Finish::Infeasible`].
-    conflict: &'a mut Conflict,
+    conflict: &'a mut Option<Conflict>,
 }
 
 /// Where the walk finds that the rows cannot all hold: the proof, for the solver's certificate
@@ -342,14 +354,6 @@ struct Conflict {
     /// The last answer on the walk's way: the QP's minimiser with only the rows of its set,
     /// which it meets; a plan for the actuator that holds the rows the walk took in.
     plan: [[Real; NU]; HORIZON],
-}
-
-impl Conflict {
-    /// Nothing found yet.
-    const NONE: Self = Self {
-        ray: [0.0; NC],
-        plan: [[0.0; NU]; HORIZON],
-    };
 }
 
 impl Finisher<'_> {
@@ -382,6 +386,8 @@ impl Finisher<'_> {
         let mut path: Option<Path> = None;
         // `L^-1 q`, the same for every set: one sweep per attempt, not one per repair.
         let mut half = None;
+        // The plan of the last set solved, for a conflict.
+        let mut reached = *self.u;
         for repair in 0..=POLISH_REPAIRS {
             // Charged before it runs, so no attempt spends more than it was given.
             let cost = repair_work(set.len());
@@ -394,14 +400,18 @@ impl Finisher<'_> {
             }
             let (u, lambda, floor) = match self.solve_on(&set, &beyond, &mut half) {
                 Ok(answer) => answer,
-                Err(dependent) => {
-                    (set, path) = self
-                        .make_room(set, dependent, path.take(), &mut beyond)
-                        .ok_or(Finish::Infeasible)?;
-                    continue;
-                }
+                Err(dependent) => match self.make_room(set, dependent, path.take(), &mut beyond) {
+                    Ok(next) => {
+                        (set, path) = next;
+                        continue;
+                    }
+                    Err(ray) => {
+                        *self.conflict = Some(Conflict { ray, plan: reached });
+                        return Err(Finish::Infeasible);
+                    }
+                },
             };
-            self.conflict.plan = u;
+            reached = u;
             let k = set.len();
             if let Some(on) = path.take() {
                 match partial_step(&mut set, &on, &lambda, &floor, &mut beyond) {
@@ -545,17 +555,21 @@ impl Finisher<'_> {
     /// multiplier reaches zero first is within its bound and leaves. With no such row the
     /// multipliers grow without bound along a direction `dy` with `C' dy = 0` that weighs the
     /// violated row against bounds the others hold (Goldfarb and Idnani's test): the rows
-    /// cannot all hold, and the finish writes `dy` to the conflict's ray and gives up (`None`). Otherwise
-    /// row `j` adds nothing the others do not say, and leaves.
+    /// cannot all hold, and the finish gives up with `dy` (`Err`). Otherwise row `j` adds
+    /// nothing the others do not say, and leaves.
+    #[allow(
+        clippy::result_large_err,
+        reason = "the solver allocates nothing: the ray is returned by value, once per solve at most"
+    )]
     fn make_room(
-        &mut self,
+        &self,
         set: Active,
         j: usize,
         path: Option<Path>,
         beyond: &mut [bool; NC],
-    ) -> Option<(Active, Option<Path>)> {
+    ) -> Result<(Active, Option<Path>), [Real; NC]> {
         let Some(Path { mut mu, returning }) = path.filter(|_| j + 1 == set.len()) else {
-            return Some((set.without(j), None));
+            return Ok((set.without(j), None));
         };
         let j = if j < MAX_ACTIVE { j } else { MAX_ACTIVE };
         let alpha = dependence(&self.work.gram, j);
@@ -587,13 +601,12 @@ impl Finisher<'_> {
             }
         }
         if returning && own * mu.get(j).copied().unwrap_or(0.0) <= step {
-            return Some((set.without(j), None));
+            return Ok((set.without(j), None));
         }
         if blocking == j {
             // Rows beyond their bounds are no bounds; whatever they would add, the solver's
-            // test of `ray` judges.
-            let ray = &mut self.conflict.ray;
-            *ray = [0.0; NC];
+            // test of the ray judges.
+            let mut ray = [0.0; NC];
             for p in 0..j {
                 let row = set.rows[p];
                 if let (false, Some(d)) = (is_beyond(beyond, row), ray.get_mut(row)) {
@@ -603,7 +616,7 @@ impl Finisher<'_> {
             if let Some(d) = set.rows.get(j).and_then(|&row| ray.get_mut(row)) {
                 *d = joined;
             }
-            return None;
+            return Err(ray);
         }
         for p in 0..j {
             if is_beyond(beyond, set.rows[p]) {
@@ -616,10 +629,10 @@ impl Finisher<'_> {
         }
         if switch {
             set_beyond(beyond, set.rows.get(blocking), true);
-            Some((set, Some(Path { mu, returning })))
+            Ok((set, Some(Path { mu, returning })))
         } else {
             let mu = without_entry(&mu, blocking);
-            Some((set.without(blocking), Some(Path { mu, returning })))
+            Ok((set.without(blocking), Some(Path { mu, returning })))
         }
     }
 
@@ -648,6 +661,7 @@ impl Finisher<'_> {
             polish_column(row, &mut work.columns[a]);
             work.rows[a] = row;
             work.known = work.known.min(a);
+            work.dotted = work.dotted.min(a);
             work.factored = work.factored.min(a);
         }
         let unconstrained = if k == 0 {
@@ -664,9 +678,14 @@ impl Finisher<'_> {
                 let mut w = *self.q;
                 polish_half(&mut w);
                 *half = Some(w);
+                // A new `w`: no product with it is known.
+                work.dotted = 0;
                 w
             }
         };
+        // Where no soft row of the set is beyond its bound, `w` is this attempt's `L^-1 q`,
+        // whose products with the columns are kept.
+        let plain = !SOFT_FINISH || !set.rows.iter().take(k).any(|&row| is_beyond(beyond, row));
         if SOFT_FINISH {
             // The known force `+-w1 c_i` of each soft row beyond its bound.
             for a in 0..k {
@@ -741,11 +760,22 @@ impl Finisher<'_> {
                 self.lo.get(row)
             };
             let b = at.copied().unwrap_or(0.0);
-            lambda[a] = -b - dot(ma, w.as_flattened());
-            size[a] = abs(b) + abs_dot(ma, w.as_flattened());
+            let (along, across) = if plain && a < work.dotted {
+                work.along[a]
+            } else {
+                (dot(ma, w.as_flattened()), abs_dot(ma, w.as_flattened()))
+            };
+            if plain {
+                work.along[a] = (along, across);
+            }
+            lambda[a] = -b - along;
+            size[a] = abs(b) + across;
             if is_beyond(beyond, row) && soft_weights(row).1 <= 0.0 {
                 lambda[a] = 0.0;
             }
+        }
+        if plain {
+            work.dotted = k;
         }
         substitute(&work.gram, &mut lambda, k);
         let floor = sign_floors(&work.gram, &lambda, &size, &work.squares, k);

@@ -12,8 +12,20 @@
 /// sweeps have no panic path.
 #[inline(always)]
 fn forward_sweep(l: &[Real; PACKED], b: &mut [Real]) {
-    let mut rest: &[Real] = l;
-    let mut j = 0;
+    forward_sweep_from(l, b, 0);
+}
+
+/// [`forward_sweep`] of a `b` that is zero before entry `start`: the columns before it
+/// subtract only zeros, so the sweep starts at the pair of columns that holds `start`, with
+/// the full sweep's pairs and result (the exact finish's column of an input row, a unit
+/// vector, costs `(NV - start)^2 / 2`, not `NV^2 / 2`).
+#[inline(always)]
+fn forward_sweep_from(l: &[Real; PACKED], b: &mut [Real], start: usize) {
+    let mut j = if start < NV { start - start % 2 } else { NV };
+    // Columns 0..j of the packed factor hold `j NV - j (j - 1) / 2` entries.
+    let Some(mut rest) = l.get(j * NV - j * j.saturating_sub(1) / 2..) else {
+        return;
+    };
     while j + 1 < NV {
         let Some((c0, tail)) = rest.split_at_checked(NV - j) else {
             return;
@@ -102,7 +114,12 @@ struct Pair<'a, 'b> {
 
 /// The pair of columns `c0`, `c1` with `b` from row `j` on.
 #[inline(always)]
-fn split_pair<'a, 'b>(c0: &'a [Real], c1: &'a [Real], b: &'b mut [Real], j: usize) -> Option<Pair<'a, 'b>> {
+fn split_pair<'a, 'b>(
+    c0: &'a [Real],
+    c1: &'a [Real],
+    b: &'b mut [Real],
+    j: usize,
+) -> Option<Pair<'a, 'b>> {
     let ((d0, below0), (d1, below1)) = (c0.split_first()?, c1.split_first()?);
     let (l10, below0) = below0.split_first()?;
     let [b0, b1, after @ ..] = b.get_mut(j..)? else {
