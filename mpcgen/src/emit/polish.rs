@@ -424,8 +424,13 @@ mod tests {
         #![allow(dead_code, reason = "only the algebra is exercised")]
         pub type Real = f64;
         pub const MAX_ACTIVE: usize = 4;
+        pub const NV: usize = 4;
         include!("runtime/scalar.rs");
+        include!("runtime/dot.rs");
         include!("runtime/exact.rs");
+        pub fn dots(a: &[Real], b: &[Real]) -> (Real, (Real, Real)) {
+            (dot(a, b), dot_and_size(a, b))
+        }
         pub fn side(z: Real, w: Real, lo: Real, hi: Real) -> i8 {
             side_of(z, w, lo, hi)
         }
@@ -447,6 +452,21 @@ mod tests {
         }
         pub fn dependence_of(s: &[[Real; MAX_ACTIVE]; MAX_ACTIVE], j: usize) -> [Real; MAX_ACTIVE] {
             dependence(s, j)
+        }
+    }
+
+    /// The finish's fused product is `dot` to the bit, and its size `sum |a_i| |b_i|`, at
+    /// every length about the chunks of four.
+    #[test]
+    fn the_fused_product_is_the_dot_product_and_its_size() {
+        let mut rng = crate::testing::Lcg(17);
+        for n in 0..=13 {
+            let a: Vec<f64> = (0..n).map(|_| rng.uniform(-3.0, 3.0)).collect();
+            let b: Vec<f64> = (0..n).map(|_| rng.uniform(-3.0, 3.0)).collect();
+            let (plain, (fused, size)) = algebra::dots(&a, &b);
+            assert_eq!(plain.to_bits(), fused.to_bits(), "n = {n}");
+            let exact: f64 = a.iter().zip(&b).map(|(x, y)| (x * y).abs()).sum();
+            assert!((size - exact).abs() <= 1e-14 * exact.max(1.0), "n = {n}");
         }
     }
 

@@ -25,13 +25,28 @@ fn max_abs<'a>(x: impl IntoIterator<Item = &'a Real>) -> Real {
     largest
 }
 
-/// `sum |a_i| |b_i|`: the size of the terms of a dot product, for a rounding scale.
-fn abs_dot(a: &[Real], b: &[Real]) -> Real {
-    let mut total = 0.0;
-    for (x, y) in a.iter().zip(b) {
-        total += abs(*x) * abs(*y);
+/// `(a'b, sum |a_i| |b_i|)`: a dot product, accumulated as `dot` does (so to the same bits),
+/// and the size of its terms, for a rounding scale, in one pass with four independent sums
+/// each, which vectorise (a single running sum waits on each addition).
+fn dot_and_size(a: &[Real], b: &[Real]) -> (Real, Real) {
+    let (ac, ar) = a.as_chunks::<4>();
+    let (bc, br) = b.as_chunks::<4>();
+    let (mut sum, mut size) = ([0.0; 4], [0.0; 4]);
+    for (x, y) in ac.iter().zip(bc) {
+        for t in 0..4 {
+            sum[t] += x[t] * y[t];
+            size[t] += abs(x[t]) * abs(y[t]);
+        }
     }
-    total
+    let (mut sum_tail, mut size_tail) = (0.0, 0.0);
+    for (x, y) in ar.iter().zip(br) {
+        sum_tail += x * y;
+        size_tail += abs(*x) * abs(*y);
+    }
+    (
+        (sum[0] + sum[2]) + (sum[1] + sum[3]) + sum_tail,
+        (size[0] + size[2]) + (size[1] + size[3]) + size_tail,
+    )
 }
 
 /// Factors rows `from..k` of `S` in place (its lower triangle, by Cholesky, row by row), the

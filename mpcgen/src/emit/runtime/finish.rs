@@ -763,7 +763,7 @@ impl Finisher<'_> {
             let (along, across) = if plain && a < work.dotted {
                 work.along[a]
             } else {
-                (dot(ma, w.as_flattened()), abs_dot(ma, w.as_flattened()))
+                dot_and_size(ma, w.as_flattened())
             };
             if plain {
                 work.along[a] = (along, across);
