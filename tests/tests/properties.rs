@@ -229,8 +229,9 @@ fn random_problems_with_every_feature_match_the_problem_as_written() {
 /// Random open-loop unstable plants (spectral radius 1.05-1.3, N = 20-60, output rows, states
 /// near their bounds; `src/random.rs`), at the defaults, every QP classified by Clarabel: no
 /// `Solved` on an infeasible QP (one not even within the tolerances), no `PrimalInfeasible` on
-/// a feasible one, and no `Solved` plan further from the optimum than stated (polished: first input within 1e-6 relative; ADMM's:
-/// `||U - U*||_2 <= sqrt(eps_abs) (1 + max |u|)`), with the exact finish and with ADMM alone.
+/// a feasible one, and no `Solved` plan further from the optimum than stated (polished: first
+/// input within 1e-6 relative; ADMM's: `||U - U*||_2 <= sqrt(eps_abs) (1 + max |u|)`), with the
+/// exact finish and with ADMM alone.
 /// 200 states per problem, each solved with and without the finish: 4,000 QPs (about 15 s).
 #[test]
 fn unstable_plants_keep_what_solved_promises() {

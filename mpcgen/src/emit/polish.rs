@@ -28,9 +28,9 @@ const STABLE_ITERATIONS: u32 = 3;
 const REPAIRS_PER_ROW: usize = 4;
 
 /// The rows one attempt's work is sized for (`POLISH_SIZED`, fewer where the QP cannot hold
-/// as many): the walk of [`REPAIRS_PER_ROW`] repairs per row on a set of 24. 12, 24, 40 and 160 rows gave the
-/// same iterations on the quadcopter's closed loops (BENCHMARKS.md), which keep at most 12
-/// active; the chains of masses, which keep up to 48, are polished within it.
+/// as many): the walk of [`REPAIRS_PER_ROW`] repairs per row on a set of 24. 12, 24, 40 and
+/// 160 rows gave the same iterations on the quadcopter's closed loops (BENCHMARKS.md), which
+/// keep at most 12 active; the chains of masses, which keep up to 48, are polished within it.
 const WORK_ROWS: usize = 24;
 
 /// What the plan knows about the finish.
@@ -156,7 +156,7 @@ pub(super) fn calls(plan: &Plan) -> (TokenStream, TokenStream) {
             let (print, set) = #guess;
             if polishing.due(print, #now) {
                 let mut left = FINISH_WORK_LIMIT;
-                let answer = set.ok_or(Finish::NoRoom).and_then(|s| self.polish(s, &mut left, &mut repairs, &mut conflict));
+                let answer = set.ok_or(Finish::NoRoom).and_then(|s| self.polish(x0, s, &mut left, &mut repairs));
                 finish_work += FINISH_WORK_LIMIT - left;
                 match answer {
                     Ok(primal) => {
@@ -167,16 +167,11 @@ pub(super) fn calls(plan: &Plan) -> (TokenStream, TokenStream) {
                         status = Status::Solved;
                         #then
                     }
-                    // The walk's proof is held to the test ADMM's must pass.
-                    Err(Finish::Infeasible) => match conflict.take() {
-                        Some(found) if self.certifies(x0, found.ray, None) => {
-                            self.u = found.plan;
-                            finish = Finish::Infeasible;
-                            status = Status::PrimalInfeasible;
-                            #then
-                        }
-                        _ => finish = Finish::Refused,
-                    },
+                    Err(Finish::Infeasible) => {
+                        finish = Finish::Infeasible;
+                        status = Status::PrimalInfeasible;
+                        #then
+                    }
                     Err(why) => finish = why,
                 }
             }
@@ -201,7 +196,6 @@ pub(super) fn calls(plan: &Plan) -> (TokenStream, TokenStream) {
             let mut finish_work = 0;
             let mut repairs = 0;
             let mut polishing = Polishing::START;
-            let mut conflict = None;
             if self.settings.polish {
                 #first
             }
@@ -268,11 +262,14 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
         pub const FINISH_WORK_LIMIT: u64 = (#per_row * POLISH_SIZED as u64 + 1) * repair_work(POLISH_SIZED);
 
         impl Solver {
-            /// The exact finish on the guess `set` (see [`Finisher::polish`]): `||C U - z||^2`
-            /// of the polished answer, which then replaces the iterate; where the walk finds the
-            /// QP infeasible, its proof and plan in `conflict`.
-            fn polish(&mut self, set: Active, left: &mut u64, repairs: &mut u32, conflict: &mut Option<Conflict>) -> Result<Real, Finish> {
-                Finisher {
+            /// The exact finish on the guess `set` from `x0` (see [`Finisher::polish`]):
+            /// `||C U - z||^2` of the polished answer, which then replaces the iterate. Where the
+            /// walk finds the QP infeasible, its proof is held to the test ADMM's must pass: if
+            /// it passes, the walk's plan replaces `U` and the answer is [`Finish::Infeasible`],
+            /// else [`Finish::Refused`].
+            fn polish(&mut self, x0: &[Real; NX], set: Active, left: &mut u64, repairs: &mut u32) -> Result<Real, Finish> {
+                let mut conflict = None;
+                let answer = Finisher {
                     work: &mut self.workspace,
                     q: &self.q,
                     lo: &self.lo,
@@ -281,9 +278,17 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
                     z: &mut self.z,
                     cu: &mut self.cu,
                     y: &mut self.y,
-                    conflict,
+                    conflict: &mut conflict,
                 }
-                .polish(set, left, repairs)
+                .polish(set, left, repairs);
+                match (answer, conflict) {
+                    (Err(Finish::Infeasible), Some(found)) if self.certifies(x0, found.ray, None) => {
+                        self.u = found.plan;
+                        Err(Finish::Infeasible)
+                    }
+                    (Err(Finish::Infeasible), _) => Err(Finish::Refused),
+                    (answer, _) => answer,
+                }
             }
         }
 
