@@ -70,10 +70,10 @@ impl<'a> Exact<'a> {
 
 /// The bytes of the finish's `Workspace` on a 64-bit target, for `n` variables, room for `k`
 /// rows and `real` bytes per scalar: `k` columns of `n`, the `k x k` system, `k` squares and
-/// `k` pairs of products with the right-hand side, `k + 3` indices and `k` flags, in a struct
+/// `k` pairs of products with the right-hand side, `k + 4` indices and `k` flags, in a struct
 /// aligned to the larger of a scalar and an index.
 pub(super) fn workspace_bytes(n: usize, k: usize, real: usize) -> usize {
-    ((k * n + k * k + 3 * k) * real + (k + 3) * 8 + k).next_multiple_of(real.max(8))
+    ((k * n + k * k + 3 * k) * real + (k + 4) * 8 + k).next_multiple_of(real.max(8))
 }
 
 /// The relative tolerance of the KKT check in the solver's scalar type.
@@ -598,8 +598,8 @@ mod tests {
         assert!(c_off.polish.is_none());
         // 5 variables: a factor of 15 numbers and an inverse of 25; room for 6 rows (a full set
         // and one that joins it): 6 columns of 5, a 6 x 6 system, 6 squares, 6 pairs of
-        // right-hand-side products (84 numbers), the 6 columns' rows and 3 counts (72 bytes),
-        // 6 flags, to 752 bytes; 4 repairs per row.
+        // right-hand-side products (84 numbers), the 6 columns' rows and 4 counts (80 bytes),
+        // 6 flags, to 760 bytes; 4 repairs per row.
         assert_eq!(
             (
                 finish.table_bytes,
@@ -607,7 +607,7 @@ mod tests {
                 finish.max_active,
                 finish.repairs
             ),
-            (320, 752, 6, 24)
+            (320, 760, 6, 24)
         );
         assert_eq!(c_on.table_bytes - c_off.table_bytes, finish.table_bytes);
         assert!(c_on.solver_bytes >= c_off.solver_bytes + finish.workspace_bytes);

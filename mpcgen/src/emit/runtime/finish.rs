@@ -245,6 +245,9 @@ struct Workspace {
     factored: usize,
     /// The columns `0..dotted` have their `along` in place.
     dotted: usize,
+    /// The slots `0..held` may hold a column; the rest never did (their row is `NC`), so a
+    /// search for a kept column stops there, not at `MAX_ACTIVE`.
+    held: usize,
 }
 
 impl Workspace {
@@ -259,6 +262,7 @@ impl Workspace {
         known: 0,
         factored: 0,
         dotted: 0,
+        held: 0,
     };
 
     /// The product of columns `i != j`, kept above the diagonal.
@@ -654,12 +658,13 @@ impl Finisher<'_> {
                 continue;
             }
             // The rows before `a` have their columns in place, so a kept one is later.
-            if let Some(b) = (a + 1..MAX_ACTIVE).find(|&b| work.rows[b] == row) {
+            if let Some(b) = (a + 1..work.held.min(MAX_ACTIVE)).find(|&b| work.rows[b] == row) {
                 work.swap(a, b);
                 continue;
             }
             polish_column(row, &mut work.columns[a]);
             work.rows[a] = row;
+            work.held = work.held.max(a + 1);
             work.known = work.known.min(a);
             work.dotted = work.dotted.min(a);
             work.factored = work.factored.min(a);
