@@ -199,6 +199,37 @@ macro_rules! walk {
                 .map_err(|why| (why, conflict.map(|found| found.ray.to_vec())))?;
                 Ok((u.as_flattened().to_vec(), y_out.to_vec()))
             }
+
+            /// A workspace holding `columns` (of `N` entries each, slot `s` for row `s`) with
+            /// their products and factor, and then, with `leaving`, the same after that slot is
+            /// rotated out ([`Workspace::rotate_out`]): its rows, its `gram` (products above
+            /// the diagonal, factor on and below it), and its `known` and `factored` counts.
+            pub fn kept(
+                columns: &[Vec<f64>],
+                leaving: Option<usize>,
+            ) -> (Vec<usize>, Vec<Vec<f64>>, usize, usize) {
+                let k = columns.len();
+                let mut work = Workspace::EMPTY;
+                for (s, c) in columns.iter().enumerate() {
+                    work.columns[s].as_flattened_mut().copy_from_slice(c);
+                    work.rows[s] = s;
+                }
+                for i in 0..k {
+                    for c in 0..i {
+                        work.gram[c][i] = dot(columns[i].as_slice(), columns[c].as_slice());
+                        work.gram[i][c] = work.gram[c][i];
+                    }
+                    work.squares[i] = dot(columns[i].as_slice(), columns[i].as_slice());
+                    work.gram[i][i] = work.squares[i];
+                }
+                factor_rows(&mut work.gram, 0, k).expect("independent columns");
+                (work.held, work.known, work.factored) = (k, k, k);
+                if let Some(a) = leaving {
+                    work.rotate_out(a, k);
+                }
+                let gram = work.gram[..k].iter().map(|row| row[..k].to_vec()).collect();
+                (work.rows[..k].to_vec(), gram, work.known, work.factored)
+            }
         }
     };
 }
@@ -570,13 +601,38 @@ fn random_guess(rng: &mut Lcg) -> (Vec<i8>, Vec<f64>) {
     (guess, (0..M).map(|_| rng.uniform(-3.0, 3.0)).collect())
 }
 
+/// Whether two walks' outcomes agree to rounding: the same verdict, and answers (or rays) that
+/// differ by at most `1e-10` relative to their size.
+fn same_to_rounding(
+    a: &Result<(Vec<f64>, Vec<f64>), soft_walk::Failed>,
+    b: &Result<(Vec<f64>, Vec<f64>), soft_walk::Failed>,
+) -> bool {
+    let close = |x: &[f64], y: &[f64]| {
+        let size = x.iter().chain(y).fold(1.0_f64, |m, v| m.max(v.abs()));
+        x.len() == y.len() && x.iter().zip(y).all(|(p, q)| (p - q).abs() <= 1e-10 * size)
+    };
+    match (a, b) {
+        (Ok((u, y)), Ok((v, z))) => close(u, v) && close(y, z),
+        (Err((f, r)), Err((g, s))) => {
+            f == g
+                && match (r, s) {
+                    (Some(r), Some(s)) => close(r, s),
+                    (r, s) => r.is_none() && s.is_none(),
+                }
+        }
+        _ => false,
+    }
+}
+
 /// The workspace a solver keeps from one solve to the next (the same `C` and `H`, another `q`
-/// and other bounds) changes no answer: each walk gives, to the bit, what it gives from an
-/// empty workspace.
+/// and other bounds) changes no answer: each walk gives, to rounding, what it gives from an
+/// empty workspace, and where a verdict on the edge of a tolerance goes the other way (at most
+/// 1 in 100), any answer given is the QP's. (Not to the bit: where a row leaves, the kept
+/// factor is updated for its loss, which rounds differently from a factor built anew.)
 #[test]
-fn a_kept_workspace_changes_no_answer_by_a_bit() {
+fn a_kept_workspace_changes_no_answer() {
     let mut rng = Lcg(31);
-    let mut answered = 0;
+    let (mut answered, mut differed) = (0, 0);
     for trial in 0..600 {
         let kind = KINDS[trial % KINDS.len()];
         let qp = random_qp(&mut rng, kind);
@@ -591,8 +647,65 @@ fn a_kept_workspace_changes_no_answer_by_a_bit() {
         let kept =
             soft_walk::run_after((&first.0, &first.1), || set(&next, false), &then.0, &then.1);
         let fresh = soft_walk::run(&then.0, &then.1);
-        assert_eq!(kept, fresh, "trial {trial} ({kind:?})");
+        if !same_to_rounding(&kept, &fresh) {
+            // A verdict at the edge of a tolerance may go either way, and dependent rows leave
+            // the multipliers free; but an answer given is the QP's.
+            for answer in [&kept, &fresh] {
+                if let Ok((u, y)) = answer {
+                    let e = kkt_error(&next, u, y);
+                    assert!(
+                        e < 1e-8,
+                        "trial {trial} ({kind:?}): {answer:?} off by {e:e}"
+                    );
+                }
+            }
+            differed += 1;
+        }
         answered += usize::from(fresh.is_ok());
     }
     assert!(4 * answered >= 600, "only {answered} of 600 answered");
+    println!("{differed} of 600 walks differed beyond rounding with the kept workspace");
+    assert!(
+        differed <= 6,
+        "{differed} of 600 walks differed beyond rounding"
+    );
+}
+
+/// A row leaving the set: the kept workspace with its slot rotated out holds the other columns
+/// in order, their products, and the factor of their Gram matrix, to rounding, as one built
+/// without it (the update by plane rotations against the factor computed anew).
+#[test]
+fn a_row_that_leaves_takes_its_part_of_the_factor_with_it() {
+    let mut rng = Lcg(5);
+    for trial in 0..200 {
+        // At most N independent columns of N entries.
+        let k = 2 + trial % (N - 1);
+        let columns: Vec<Vec<f64>> = (0..k)
+            .map(|_| (0..N).map(|_| rng.uniform(-2.0, 2.0)).collect())
+            .collect();
+        let a = trial % k;
+        let (rows, gram, known, factored) = hard_walk::kept(&columns, Some(a));
+        let mut rest = columns.clone();
+        rest.remove(a);
+        let (_, fresh, _, _) = hard_walk::kept(&rest, None);
+        let expected: Vec<usize> = (0..k).filter(|&s| s != a).chain([a]).collect();
+        assert_eq!(rows, expected, "trial {trial}: the slots");
+        // The last column moves nowhere and keeps its products and factor row.
+        let counts = if a + 1 == k { k } else { k - 1 };
+        assert_eq!(
+            (known, factored),
+            (counts, counts),
+            "trial {trial}: the counts"
+        );
+        let size = fresh.iter().flatten().fold(1.0_f64, |m, v| m.max(v.abs()));
+        for i in 0..k - 1 {
+            for j in 0..k - 1 {
+                let e = (gram[i][j] - fresh[i][j]).abs();
+                assert!(
+                    e <= 1e-12 * size,
+                    "trial {trial}: entry ({i}, {j}) off by {e:e}"
+                );
+            }
+        }
+    }
 }

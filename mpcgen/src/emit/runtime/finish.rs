@@ -180,6 +180,25 @@ impl Active {
     }
 }
 
+/// Moves `x[a]` to `x[end - 1]`, the entries between one place up (nothing where `a..end`
+/// is not within `x`).
+fn to_end<T: Copy>(x: &mut [T], a: usize, end: usize) {
+    // A loop, not `rotate_left`, whose general algorithm the optimiser does not prove
+    // panic-free.
+    let Some(part) = x.get_mut(a..end) else {
+        return;
+    };
+    let Some(&moved) = part.first() else {
+        return;
+    };
+    for i in 1..part.len() {
+        part[i - 1] = part[i];
+    }
+    if let Some(last) = part.last_mut() {
+        *last = moved;
+    }
+}
+
 /// `x` without its entry `a`, the later ones moved up: the rows of an [`Active`] set and the
 /// multipliers that go with them.
 fn without_entry<T: Copy + Default>(x: &[T; MAX_ACTIVE], a: usize) -> [T; MAX_ACTIVE] {
@@ -221,8 +240,9 @@ fn set_beyond(beyond: &mut [bool; NC], row: Option<&usize>, to: bool) {
 /// `M_A`, their products, and the factor of the small system. A column depends on its row
 /// alone, a product on two columns, and row `a` of the factor on the products of the rows up
 /// to `a` (and on which of them are soft rows beyond their bounds): so a row that joins at the
-/// end costs one column, `a` products and one factor row, and one that leaves costs the factor
-/// rows after it. Kept parts are the parts computed anew, to the bit.
+/// end costs one column, `a` products and one factor row, and one that leaves an update of the
+/// factor rows after it ([`Workspace::rotate_out`]). Kept parts are the parts computed anew,
+/// to the bit, but for that update, which is to rounding.
 #[derive(Clone, Copy, Debug)]
 struct Workspace {
     /// `M_A`'s columns `L^-1 c_i`.
@@ -265,10 +285,88 @@ impl Workspace {
         held: 0,
     };
 
+    /// Entry `(i, j)` of `gram` (0 outside it).
+    fn at(&self, i: usize, j: usize) -> Real {
+        self.gram
+            .get(i)
+            .and_then(|row| row.get(j))
+            .copied()
+            .unwrap_or(0.0)
+    }
+
+    /// Sets entry `(i, j)` of `gram` (nothing outside it).
+    fn put(&mut self, i: usize, j: usize, v: Real) {
+        if let Some(e) = self.gram.get_mut(i).and_then(|row| row.get_mut(j)) {
+            *e = v;
+        }
+    }
+
     /// The product of columns `i != j`, kept above the diagonal.
     fn product(&mut self, i: usize, j: usize) -> Option<&mut Real> {
         let (r, c) = if i < j { (i, j) } else { (j, i) };
         self.gram.get_mut(r).and_then(|row| row.get_mut(c))
+    }
+
+    /// Moves the column in slot `a` to slot `end - 1`, those between one slot up, as when row
+    /// `a` of the set leaves it (or goes to its end): the products move with their columns,
+    /// and the factor of the rows after `a` is updated for the loss of row `a`, not built
+    /// anew: `O(f^2)` for `f` factored rows instead of `O(f^3)`. Writing the factor as
+    /// `[L11 0 0; l' d 0; L31 m L33]`, the factor without row and column `a` is `[L11 0; L31 T]`
+    /// with `T T' = L33 L33' + m m'`, a rank-one update by plane rotations (the answer is the
+    /// same to rounding, not to the bit). The moved column keeps its entries, not its products.
+    fn rotate_out(&mut self, a: usize, end: usize) {
+        let end = end.min(self.held).min(MAX_ACTIVE);
+        if a >= end || end - a < 2 {
+            return;
+        }
+        to_end(&mut self.columns, a, end);
+        to_end(&mut self.rows, a, end);
+        to_end(&mut self.beyond, a, end);
+        let dotted = self.dotted.min(end);
+        to_end(&mut self.along, a, dotted);
+        self.dotted = if dotted > a { dotted - 1 } else { dotted };
+        let known = self.known.min(end);
+        if known > a {
+            to_end(&mut self.squares, a, known);
+            // Column d > a moves to d - 1, and with it its products above the diagonal.
+            for d in a + 1..known {
+                for c in (0..d).filter(|&c| c != a) {
+                    let v = self.at(c, d);
+                    self.put(if c > a { c - 1 } else { c }, d - 1, v);
+                }
+            }
+        }
+        self.known = if known > a { known - 1 } else { known };
+        let f = self.factored.min(end);
+        if f > a {
+            // Rows after `a` move up one, their entries right of column `a` one left; `m`, the
+            // entries in column `a`, then goes into the trailing block.
+            let mut m = [0.0; MAX_ACTIVE];
+            for i in a + 1..f {
+                if let Some(v) = m.get_mut(i - 1) {
+                    *v = self.at(i, a);
+                }
+                for j in (0..i + 1).filter(|&j| j != a) {
+                    let v = self.at(i, j);
+                    self.put(i - 1, if j > a { j - 1 } else { j }, v);
+                }
+            }
+            for j in a..f - 1 {
+                let (pivot, mj) = (self.at(j, j), m.get(j).copied().unwrap_or(0.0));
+                let r = sqrt(pivot * pivot + mj * mj);
+                let (cos, sin) = (r / pivot, mj / pivot);
+                self.put(j, j, r);
+                for i in j + 1..f - 1 {
+                    let Some(mi) = m.get_mut(i) else {
+                        break;
+                    };
+                    let l = (self.at(i, j) + sin * *mi) / cos;
+                    *mi = cos * *mi - sin * l;
+                    self.put(i, j, l);
+                }
+            }
+        }
+        self.factored = if f > a { f - 1 } else { f };
     }
 
     /// Swaps columns `a < b`, with their products where both are known; the factor from `a`
@@ -654,6 +752,11 @@ impl Finisher<'_> {
         let work = &mut *self.work;
         for a in 0..k {
             let row = set.rows[a];
+            // A row that left the set, or went to its end: the rows after it move up one
+            // slot, so the factor is updated for its loss rather than built anew from `a`.
+            if work.rows[a] != row && work.rows.get(a + 1) == Some(&row) {
+                work.rotate_out(a, k + 1);
+            }
             if work.rows[a] == row {
                 continue;
             }
