@@ -212,16 +212,6 @@ fn without_entry<T: Copy + Default>(x: &[T; MAX_ACTIVE], a: usize) -> [T; MAX_AC
     rest
 }
 
-/// `x`'s first `k` entries with entry `a` moved to the end, as [`Active::moved_to_end`] moves
-/// rows.
-fn entry_to_end(x: &[Real; MAX_ACTIVE], a: usize, k: usize) -> [Real; MAX_ACTIVE] {
-    let mut moved = without_entry(x, a);
-    if let (Some(m), Some(&v)) = (moved.get_mut(k.wrapping_sub(1)), x.get(a)) {
-        *m = v;
-    }
-    moved
-}
-
 /// Whether soft row `row` is beyond its bound (never where no row is soft).
 #[inline(always)]
 fn is_beyond(beyond: &[bool; NC], row: usize) -> bool {
@@ -611,8 +601,10 @@ impl Finisher<'_> {
                     // It joins as the last row, stepping from the multiplier it had beyond.
                     set_beyond(&mut beyond, Some(&joining), false);
                     set = set.moved_to_end(coming);
+                    let mut mu = lambda;
+                    to_end(&mut mu, coming, k);
                     path = Some(Path {
-                        mu: entry_to_end(&lambda, coming, k),
+                        mu,
                         returning: true,
                     });
                 } else {
