@@ -89,11 +89,13 @@ impl Builder {
         let source = std::fs::read_to_string(&self.problem)
             .map_err(|e| BuildError(format!("{shown}: cannot read the file: {e}")))?;
         println!("cargo:rerun-if-changed={shown}");
-        let generated = crate::generate(&source, &shown).map_err(|e| BuildError(e.to_string()))?;
+        let generated =
+            crate::generate::generate(&source, &shown).map_err(|e| BuildError(e.to_string()))?;
         for w in &generated.warnings {
             println!("cargo:warning={shown}: {w}");
         }
-        let code = crate::render(generated.items, &shown).map_err(|e| BuildError(e.to_string()))?;
+        let code = crate::format::render(generated.items, &shown)
+            .map_err(|e| BuildError(e.to_string()))?;
         let dir = match &self.out_dir {
             Some(dir) => dir.clone(),
             None => std::env::var_os("OUT_DIR").map(PathBuf::from).ok_or_else(|| {

@@ -56,7 +56,7 @@ pub fn run(args: &Args) -> Result<Done, String> {
     match &args.command {
         Command::Check { file } => {
             let (source, name) = read(file)?;
-            let prepared = crate::prepare(&source, &name).map_err(|e| e.to_string())?;
+            let prepared = crate::prepare::prepare(&source, &name).map_err(|e| e.to_string())?;
             Ok(Done {
                 out: format!("{}\n", crate::summary::Summary::of(&prepared)),
                 warnings: Vec::new(),
@@ -69,13 +69,13 @@ pub fn run(args: &Args) -> Result<Done, String> {
         } => {
             let (source, name) = read(file)?;
             let written_to = check.as_deref().or(output.as_deref().filter(|o| *o != "-"));
-            let generated = crate::generate(&source, &name).map_err(|e| e.to_string())?;
+            let generated = crate::generate::generate(&source, &name).map_err(|e| e.to_string())?;
             let warnings = generated
                 .warnings
                 .iter()
                 .map(|w| format!("warning: {name}: {w}"))
                 .collect();
-            let code = crate::render(generated.items, &header_name(file, written_to))
+            let code = crate::format::render(generated.items, &header_name(file, written_to))
                 .map_err(|e| e.to_string())?;
             if let Some(existing) = check {
                 let shown = existing.display();

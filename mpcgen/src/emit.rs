@@ -5,8 +5,10 @@
 //! `C` and `C'` run through the dynamics recursion. It uses `core` only and never allocates.
 //!
 //! `emit/plan.rs` makes every choice once; each other file emits one part of the solver, with
-//! its variants side by side, and [`emit`] calls them in the order they appear in the output
-//! (the crate docs list them). Tables go last, so that a generated file reads code first.
+//! its variants side by side, and hands over the `Solver` fields and the tables it needs
+//! (`emit/part.rs`). Only this file lists the parts: it collects their fields and tables and
+//! calls their items in the order they appear in the output (the crate docs list them). Tables
+//! go last, so that a generated file reads code first.
 
 mod api;
 mod certificate;
@@ -18,6 +20,7 @@ mod iteration;
 mod kkt;
 mod literal;
 mod model;
+mod part;
 mod penalty;
 mod plan;
 mod polish;
@@ -33,28 +36,42 @@ mod warm_start;
 use proc_macro2::TokenStream;
 use quote::quote;
 
-use crate::Prepared;
+use crate::error::Error;
+use crate::prepare::Prepared;
 pub use costs::{Costs, PolishCosts};
 pub use docs::warnings;
 pub use literal::Literals;
+use part::{Field, Table};
 use plan::Plan;
 pub use plan::UNROLL_MAX_VARIABLES;
 
 /// The sizes and costs of what [`emit`] produces for `p`.
 pub fn costs(p: &Prepared) -> Costs {
-    Costs::of(&Plan::new(p))
+    let plan = Plan::new(p);
+    let (fields, tables) = parts(&plan);
+    Costs::of(&plan, &fields, &tables)
+}
+
+/// The `Solver` fields and the tables of every part, in the order they are declared.
+fn parts(plan: &Plan) -> (Vec<Field>, Vec<Table>) {
+    let mut fields = state::fields(plan);
+    fields.extend(data::fields(plan));
+    fields.extend(polish::fields(plan));
+    fields.extend(penalty::fields(plan));
+    let mut tables = penalty::tables(plan);
+    tables.extend(tables::tables(plan));
+    tables.extend(kkt::tables(plan));
+    tables.extend(polish::tables(plan));
+    (fields, tables)
 }
 
 /// Emits the solver items (to be placed inside a module) for a prepared problem. Fails only
 /// for a solver whose computed constants (factors, scaled weights) are not finite in its scalar
 /// type.
-pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
+pub fn emit(p: &Prepared) -> Result<TokenStream, Error> {
     let plan = Plan::new(p);
-    let costs = Costs::of(&plan);
-    let fields = state::fields(&plan);
-    let mut tables = tables::tables(&plan);
-    tables.extend(kkt::tables(&plan));
-    tables.extend(polish::tables(&plan));
+    let (fields, tables) = parts(&plan);
+    let costs = Costs::of(&plan, &fields, &tables);
     let sections = [
         consts::sizes(&plan, &costs),
         api::types(&plan),
@@ -65,14 +82,14 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, crate::Error> {
         stopping::items(&plan),
         verdict::items(&plan),
         certificate::items(&plan),
-        polish::items(&plan)?,
+        polish::items(&plan),
         warm_start::items(&plan, &fields),
         products::items(&plan),
-        kkt::items(&plan)?,
-        runtime::scalar(&p.problem.locations.r.file)?,
+        kkt::items(&plan),
+        runtime::scalar(),
         data::helpers(&plan),
         match plan.soft {
-            Some(_) => runtime::soft(&p.problem.locations.r.file)?,
+            Some(_) => runtime::soft(),
             None => TokenStream::new(),
         },
         model::items(&plan),

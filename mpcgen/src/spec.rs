@@ -1,10 +1,10 @@
 //! Stage 1: the TOML file as written, before any checking.
 //!
-//! These structs mirror the problem file's schema (the README's "The problem file") one to one. Every value a later stage may
-//! want to complain about is wrapped in [`Spanned`] so that its byte range in the file survives
-//! deserialisation; `deny_unknown_fields` turns a typo into an error instead of a silently
-//! ignored key. Nothing here judges values: that is [`crate::validate`]'s job, which can then
-//! report every problem at once.
+//! These structs mirror the problem file's schema (`docs/problem-file.md`) one to one. Every value
+//! a later stage may want to complain about is wrapped in [`Spanned`] so that its byte range in the
+//! file survives deserialisation; `deny_unknown_fields` turns a typo into an error instead of a
+//! silently ignored key. Nothing here judges values: that is [`crate::validate`]'s job, which can
+//! then report every problem at once.
 
 use std::fmt;
 

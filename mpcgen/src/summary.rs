@@ -2,7 +2,7 @@
 
 use std::fmt;
 
-use crate::Prepared;
+use crate::prepare::Prepared;
 
 /// Sizes and numbers a control engineer wants to see before generating code.
 #[derive(Debug, Clone, PartialEq)]

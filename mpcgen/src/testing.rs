@@ -64,7 +64,7 @@ pub fn random_problem(rng: &mut Lcg, trial: usize) -> Problem {
         vec!["-1.0"; nu].join(", "),
         vec!["1.0"; nu].join(", "),
     );
-    crate::prepare(&toml, "random.toml")
+    crate::prepare::prepare(&toml, "random.toml")
         .unwrap_or_else(|e| panic!("{e}\n{toml}"))
         .problem
 }

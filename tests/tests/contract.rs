@@ -1,5 +1,5 @@
-//! The generated code's promises (README, "What the generated code promises") that are about
-//! behaviour rather than numbers.
+//! The generated code's promises (`docs/generated-solver.md`) that are about behaviour rather
+//! than numbers.
 
 use mpcgen_tests::{Lcg, quadcopter_state};
 

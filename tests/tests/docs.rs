@@ -1,5 +1,6 @@
 //! The generated code is for people too: every item of every generated module is documented
-//! (public or not), and the code comes before the tables of numbers.
+//! (public or not), and the code comes before the tables of numbers. And the user's docs hold:
+//! every problem file in `docs/problem-file.md` generates a solver.
 
 use std::path::Path;
 
@@ -145,4 +146,68 @@ fn the_quadcopter_file_reads_code_first() {
     let table_lines = code.lines().count() - first;
     let p = mpcgen::prepare(&std::fs::read_to_string(&path).unwrap(), "quad.toml").unwrap();
     assert!(table_lines * 3 < p.ladder.numbers(p.condensed.n_vars));
+}
+
+/// The TOML blocks of a markdown file, in order.
+fn toml_blocks(markdown: &str) -> Vec<String> {
+    let mut blocks = Vec::new();
+    let mut open: Option<String> = None;
+    for line in markdown.lines() {
+        match (&mut open, line) {
+            (None, "```toml") => open = Some(String::new()),
+            (Some(b), "```") => {
+                blocks.push(std::mem::take(b));
+                open = None;
+            }
+            (Some(b), l) => {
+                b.push_str(l);
+                b.push('\n');
+            }
+            (None, _) => {}
+        }
+    }
+    blocks
+}
+
+/// `base` with the tables and keys of `extra` added (nested tables merged).
+fn merged(mut base: toml::Table, extra: toml::Table) -> toml::Table {
+    for (key, value) in extra {
+        match (base.get_mut(&key), value) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(e)) => {
+                *b = merged(std::mem::take(b), e);
+            }
+            (_, value) => {
+                base.insert(key, value);
+            }
+        }
+    }
+    base
+}
+
+#[test]
+fn every_problem_file_of_the_docs_generates_a_solver() {
+    let page = include_str!("../../docs/problem-file.md");
+    let blocks = toml_blocks(page);
+    // The key list, the double integrator, and an example per feature section.
+    let features = page.lines().filter(|l| l.starts_with("## ")).count();
+    assert_eq!(
+        blocks.len(),
+        2 + features,
+        "a feature section without its example"
+    );
+    let parse = |b: &str| {
+        b.parse::<toml::Table>()
+            .expect("a block of the docs is TOML")
+    };
+    let base = parse(&blocks[1]);
+    let files = [blocks[0].clone(), blocks[1].clone()].into_iter().chain(
+        blocks[2..]
+            .iter()
+            .map(|b| toml::to_string(&merged(base.clone(), parse(b))).unwrap()),
+    );
+    for (k, file) in files.enumerate() {
+        if let Err(e) = mpcgen::generate(&file, "problem-file.md") {
+            panic!("block {k} of docs/problem-file.md does not generate:\n{file}\n{e}");
+        }
+    }
 }

@@ -13,6 +13,7 @@ mod extensions;
 mod feedback;
 mod fuzz;
 mod infeasible;
+mod layers;
 mod plants;
 mod properties;
 mod rebuild;

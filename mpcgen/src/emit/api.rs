@@ -5,8 +5,9 @@
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
+use super::part::Field;
 use super::plan::Plan;
-use super::state::{self, Field};
+use super::state;
 
 /// The type of a run-time setting.
 #[derive(Clone, Copy)]

@@ -1,8 +1,10 @@
 //! What a solver costs: multiply-adds per iteration and bytes, counted from the same plan,
 //! field table and tables the code is emitted from.
 
-use super::plan::{Kkt, Plan};
-use super::{api, iteration, kkt, penalty, polish, products, state, tables};
+use super::part::{Field, Table};
+use super::plan::{Kkt, Plan, workspace_bytes};
+use super::{api, iteration, kkt, penalty, polish, products, state};
+use crate::ladder::Ladder;
 
 /// Counts the emitter reports in the generated docs (and `mpcgen check` prints).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -80,25 +82,19 @@ impl PolishCosts {
 
 impl Costs {
     /// Counts for `plan`.
-    pub(super) fn of(plan: &Plan) -> Self {
+    pub(super) fn of(plan: &Plan, fields: &[Field], tables: &[Table]) -> Self {
         let real = plan.lits.bytes();
         let sweep_macs = kkt::macs(plan);
         let (product_macs, feedback_macs) = products::macs(plan);
         // C U, C'z and C'y; with feedback C V runs in closed loop and the right-hand side takes
         // one more closed-loop recursion, T'.
         let (products, feedbacks) = if plan.gain.is_some() { (4, 2) } else { (3, 0) };
-        let numbers: usize = tables::tables(plan)
-            .iter()
-            .map(tables::Table::len)
-            .sum::<usize>()
-            + kkt::factor_numbers(plan)
-            + polish::numbers(plan);
+        let numbers = tables.iter().map(Table::len).sum::<usize>() + kkt::inline_numbers(plan);
         let iteration_macs = sweep_macs
             + products * product_macs
             + feedbacks * feedback_macs
             + iteration::vector_macs(plan);
-        let solver_bytes =
-            state::bytes(plan, &state::fields(plan), real, api::settings_layout(plan));
+        let solver_bytes = state::bytes(plan, fields, real, api::settings_layout(plan));
         Self {
             sweep_macs,
             product_macs,
@@ -107,7 +103,7 @@ impl Costs {
             iteration_macs,
             table_bytes: numbers * real,
             solver_bytes,
-            backends: backends(plan, numbers * real, solver_bytes, iteration_macs),
+            backends: backends(plan, fields, numbers * real, solver_bytes, iteration_macs),
             polish: plan.exact.as_ref().map(|e| {
                 let (n, k) = (plan.condensed.n_vars, e.max_active);
                 let closed_loop = if plan.gain.is_some() {
@@ -121,7 +117,7 @@ impl Costs {
                 PolishCosts {
                     table_bytes: polish::numbers(plan) * real,
                     inverse: e.factor.is_some_and(|(_, inverse)| inverse.is_some()),
-                    workspace_bytes: polish::workspace_bytes(n, k, real),
+                    workspace_bytes: workspace_bytes(n, k, real),
                     max_active: k,
                     repairs: e.repairs,
                     base_macs: sweep_macs + product_macs + closed_loop,
@@ -136,9 +132,15 @@ impl Costs {
 /// rungs' `RHO_LADDER`, `INV_RHO`, and the exact finish's factor of `2H` and its inverse where
 /// kept, which the eigenbasis replaces), the `Solver`'s rho (a rung, or rho and `NV` shrink
 /// factors) and the solve's multiply-adds (`n^2` for two sweeps, `2 n^2 + n` through the basis).
-fn backends(plan: &Plan, table_bytes: usize, solver_bytes: usize, macs: usize) -> [Backend; 2] {
+fn backends(
+    plan: &Plan,
+    fields: &[Field],
+    table_bytes: usize,
+    solver_bytes: usize,
+    macs: usize,
+) -> [Backend; 2] {
     let (n, real) = (plan.condensed.n_vars, plan.lits.bytes());
-    let packed = crate::Ladder::packed_len(n);
+    let packed = Ladder::packed_len(n);
     let finish = usize::from(plan.exact.is_some());
     // The ladder the same file would get with the default [solver.ladder].
     let rungs = if plan.kkt == Kkt::Eigen {
@@ -172,11 +174,14 @@ fn backends(plan: &Plan, table_bytes: usize, solver_bytes: usize, macs: usize) -
         macs - kkt::macs(plan) + 2 * n * n + n,
     );
     // The same fields with the other form of rho.
-    let mut other = state::fields(plan);
-    let own = penalty::fields(plan.kkt == Kkt::Eigen);
-    other.retain(|f| own.iter().all(|o| o.name != f.name));
-    other.extend(penalty::fields(plan.kkt != Kkt::Eigen));
-    let other = state::bytes(plan, &other, real, api::settings_layout(plan));
+    let (own, others) = (
+        penalty::fields(plan),
+        penalty::rho_fields(plan.kkt != Kkt::Eigen),
+    );
+    let kept = fields
+        .iter()
+        .filter(|f| own.iter().all(|o| o.name != f.name));
+    let other = state::bytes(plan, kept.chain(&others), real, api::settings_layout(plan));
     let (ladder_solver, eigen_solver) = if plan.kkt == Kkt::Eigen {
         (other, solver_bytes)
     } else {

@@ -7,8 +7,8 @@
 use proc_macro2::TokenStream;
 use quote::quote;
 
+use super::part::{Field, Ty};
 use super::plan::Plan;
-use super::state::{Field, Ty};
 
 /// How the other sections read the references and the bounds, as expressions that may use the
 /// stage `k` and the input `j` of the stage (the kept states' bounds: [`Access::state_bounds`]).
@@ -70,8 +70,19 @@ impl Access {
     }
 }
 
+/// The run-time data's fields: the references, the feedforward of `feedback = "lqr"`, and the
+/// rest of `[runtime]`.
+pub(super) fn fields(plan: &Plan) -> Vec<Field> {
+    let mut fields = reference_fields(plan);
+    if plan.gain.is_some() {
+        fields.push(feedforward_field(plan));
+    }
+    fields.extend(other_fields(plan));
+    fields
+}
+
 /// The reference fields: one value, or one per stage.
-pub(super) fn reference_fields(plan: &Plan) -> Vec<Field> {
+fn reference_fields(plan: &Plan) -> Vec<Field> {
     let (problem, lits) = (plan.problem, &plan.lits);
     let x_ref = lits.list(problem.x_ref.iter().copied());
     let u_ref = lits.list(problem.u_ref.iter().copied());
@@ -112,7 +123,7 @@ pub(super) fn reference_fields(plan: &Plan) -> Vec<Field> {
 }
 
 /// The feedforward field of `feedback = "lqr"`.
-pub(super) fn feedforward_field(plan: &Plan) -> Field {
+fn feedforward_field(plan: &Plan) -> Field {
     if plan.problem.runtime.trajectories {
         Field::new(
             "feedforward",
@@ -130,7 +141,7 @@ pub(super) fn feedforward_field(plan: &Plan) -> Field {
 }
 
 /// The fields of settable bounds and of the predicted states.
-pub(super) fn other_fields(plan: &Plan) -> Vec<Field> {
+fn other_fields(plan: &Plan) -> Vec<Field> {
     let (problem, lits) = (plan.problem, &plan.lits);
     let mut out = Vec::new();
     if problem.runtime.bounds {

@@ -3,7 +3,7 @@
 
 use super::costs::Costs;
 use super::plan::{Kkt, Plan};
-use crate::Prepared;
+use crate::prepare::Prepared;
 use crate::validate::{Feedback, Scalar, Terminal, count};
 
 /// What a user should know before trusting this solver, one sentence each (none for a
@@ -338,7 +338,7 @@ fn method(plan: &Plan) -> String {
 
 fn memory(plan: &Plan, costs: &Costs) -> String {
     let ladder = plan.ladder;
-    let packed = crate::Ladder::packed_len(plan.condensed.n_vars);
+    let packed = crate::ladder::Ladder::packed_len(plan.condensed.n_vars);
     let factors = match plan.kkt {
         Kkt::Packed => format!("{} packed factors of {} entries", ladder.len(), packed),
         Kkt::Unrolled => format!(

@@ -6,16 +6,16 @@ use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
 use super::model::{sparse_terms, sum};
+use super::part::{Table, Values};
 use super::plan::{Kkt, Plan};
 use super::runtime;
-use super::tables::{Table, Values};
 
 /// The KKT items: the solve, and for packed factors the sweeps and their sizes.
-pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
-    Ok(match plan.kkt {
+pub(super) fn items(plan: &Plan) -> TokenStream {
+    match plan.kkt {
         Kkt::Unrolled => unrolled(plan),
         Kkt::Packed => {
-            let sweeps = packed_sweeps(plan)?;
+            let sweeps = packed_sweeps();
             quote! {
                 /// Solves `L L' x = b` in place with one packed factor.
                 fn solve_kkt(l: &[Real; PACKED], b: &mut [[Real; NU]; HORIZON]) {
@@ -26,18 +26,18 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
                 #sweeps
             }
         }
-        Kkt::Eigen => runtime::basis(&plan.problem.locations.r.file)?,
-    })
+        Kkt::Eigen => runtime::basis(),
+    }
 }
 
 /// `PACKED` and the sweeps with a packed factor, which the exact finish shares.
-pub(super) fn packed_sweeps(plan: &Plan) -> Result<TokenStream, crate::Error> {
-    let sweeps = runtime::sweeps(&plan.problem.locations.r.file)?;
-    Ok(quote! {
+pub(super) fn packed_sweeps() -> TokenStream {
+    let sweeps = runtime::sweeps();
+    quote! {
         /// Entries of one packed factor, `NV (NV + 1) / 2`.
         const PACKED: usize = NV * (NV + 1) / 2;
         #sweeps
-    })
+    }
 }
 
 /// The statement that solves in place for `self.ut` with the factor of `rung`.
@@ -89,9 +89,12 @@ pub(super) fn tables(plan: &Plan) -> Vec<Table> {
     }
 }
 
-/// Numbers the KKT solve takes, as tables or inline in the code.
-pub(super) fn factor_numbers(plan: &Plan) -> usize {
-    plan.ladder.numbers(plan.condensed.n_vars)
+/// Numbers the KKT solve takes inline in the code (the unrolled factors), not in [`tables`].
+pub(super) fn inline_numbers(plan: &Plan) -> usize {
+    match plan.kkt {
+        Kkt::Unrolled => plan.ladder.numbers(plan.condensed.n_vars),
+        Kkt::Packed | Kkt::Eigen => 0,
+    }
 }
 
 /// Multiply-adds of the KKT solve: two triangular sweeps, or two products with the basis and

@@ -6,18 +6,22 @@
 use proc_macro2::TokenStream;
 use quote::quote;
 
+use super::part::{Field, Table, Ty};
 use super::plan::{Kkt, Plan};
-use super::state::{Field, Ty};
-use super::tables::Table;
 
 /// Whether rho is a number rather than a rung.
 fn continuous(plan: &Plan) -> bool {
     plan.kkt == Kkt::Eigen
 }
 
+/// The fields that hold rho for this plan.
+pub(super) fn fields(plan: &Plan) -> Vec<Field> {
+    rho_fields(continuous(plan))
+}
+
 /// The fields that hold rho, as a number (`continuous`) or a rung.
 #[rustfmt::skip]
-pub(super) fn fields(continuous: bool) -> Vec<Field> {
+pub(super) fn rho_fields(continuous: bool) -> Vec<Field> {
     if continuous {
         vec![
             Field::new("rho", Ty::Real, "The current penalty rho.").init(quote!(RHO_INIT)).cold(),

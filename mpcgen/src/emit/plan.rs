@@ -8,9 +8,10 @@ use proc_macro2::{Literal, TokenStream};
 use quote::quote;
 
 use super::literal::Literals;
-use super::polish::Exact;
-use crate::validate::{Method, Problem, Scalar};
-use crate::{Condensed, Ladder, Prepared};
+use crate::condense::Condensed;
+use crate::ladder::{Finish, Ladder};
+use crate::prepare::Prepared;
+use crate::validate::{MAX_ROOM, Method, Problem, Scalar};
 
 /// Largest number of decision variables for which the triangular solves are emitted as
 /// straight-line code with the factors inline (one block per rung); above it they are loops
@@ -221,4 +222,58 @@ impl Soft {
     pub fn rows(&self, horizon: usize) -> usize {
         horizon * self.weights.iter().chain(&self.outputs).flatten().count()
     }
+}
+
+/// Repairs of one guess per row the active set can hold. On the cart-pendulum (21 rows;
+/// BENCHMARKS.md, "The exact finish") the longest walk from ADMM's guess took 82 repairs, and
+/// 32, 48 and 64 repairs reached 23, 30 and 34 of its 37 answers, 84 all of them.
+pub(super) const REPAIRS_PER_ROW: usize = 4;
+
+/// The rows one attempt's work is sized for (`POLISH_SIZED`, fewer where the QP cannot hold
+/// as many): the walk of [`REPAIRS_PER_ROW`] repairs per row on a set of 24. 12, 24, 40 and
+/// 160 rows gave the same iterations on the quadcopter's closed loops (BENCHMARKS.md), which
+/// keep at most 12 active; the chains of masses, which keep up to 48, are polished within it.
+const WORK_ROWS: usize = 24;
+
+/// What the plan knows about the finish.
+pub(super) struct Exact<'a> {
+    /// `L` with `L L' = 2H` and, where the ladder stage kept it, the inverse `(2H)^-1`; `None`
+    /// when the finish solves through the eigenbasis.
+    pub factor: Option<(&'a DMatrix<f64>, Option<&'a DMatrix<f64>>)>,
+    /// The bound on the active set, at most `NV` plus the soft rows, plus one: more equality
+    /// rows than variables are dependent (a soft row beyond its bound is no equality row), and
+    /// the one more is room for a row to join a full set and, found dependent, make room.
+    pub max_active: usize,
+    /// Repairs of one guess.
+    pub repairs: usize,
+    /// The rows the work of one attempt is sized for, `min(WORK_ROWS, n + soft + 1)`: one
+    /// attempt may spend what a walk on that many rows can, however much room it has.
+    pub sized: usize,
+}
+
+impl<'a> Exact<'a> {
+    /// The finish the ladder stage prepared, for `n` variables, `soft` soft rows and at most
+    /// `max_active` rows (`solver.max_active`; by default every row the QP can hold, up to
+    /// [`MAX_ROOM`]).
+    pub fn new(finish: &'a Finish, n: usize, soft: usize, max_active: Option<usize>) -> Self {
+        let factor = match finish {
+            Finish::Factor { l, inverse, .. } => Some((l, inverse.as_ref())),
+            Finish::Basis => None,
+        };
+        let max_active = max_active.unwrap_or(MAX_ROOM as usize).min(n + soft + 1);
+        Self {
+            factor,
+            max_active,
+            repairs: REPAIRS_PER_ROW * max_active,
+            sized: WORK_ROWS.min(n + soft + 1),
+        }
+    }
+}
+
+/// The bytes of the finish's `Workspace` on a 64-bit target, for `n` variables, room for `k`
+/// rows and `real` bytes per scalar: `k` columns of `n`, the `k x k` system, `k` squares and
+/// `k` pairs of products with the right-hand side, `k + 4` indices and `k` flags, in a struct
+/// aligned to the larger of a scalar and an index.
+pub(super) fn workspace_bytes(n: usize, k: usize, real: usize) -> usize {
+    ((k * n + k * k + 3 * k) * real + (k + 4) * 8 + k).next_multiple_of(real.max(8))
 }

@@ -8,73 +8,16 @@
 //! the unconstrained answer from a dense `(2H)^-1` where it pays), the tables, the workspace
 //! fields and the calls from `solve`.
 
-use nalgebra::DMatrix;
 use proc_macro2::TokenStream;
 use quote::quote;
 
-use super::plan::{Kkt, Plan};
+use super::part::{Field, Table, Ty, Values};
+use super::plan::{Exact, Kkt, Plan, REPAIRS_PER_ROW};
 use super::runtime;
-use super::state::{Field, Ty};
-use super::tables::{Table, Values};
-use crate::ladder::Finish;
-use crate::validate::{MAX_ROOM, Scalar};
+use crate::validate::Scalar;
 
 /// Iterations the guess must stay the same before it is tried ahead of convergence.
 const STABLE_ITERATIONS: u32 = 3;
-
-/// Repairs of one guess per row the active set can hold. On the cart-pendulum (21 rows;
-/// BENCHMARKS.md, "The exact finish") the longest walk from ADMM's guess took 82 repairs, and
-/// 32, 48 and 64 repairs reached 23, 30 and 34 of its 37 answers, 84 all of them.
-const REPAIRS_PER_ROW: usize = 4;
-
-/// The rows one attempt's work is sized for (`POLISH_SIZED`, fewer where the QP cannot hold
-/// as many): the walk of [`REPAIRS_PER_ROW`] repairs per row on a set of 24. 12, 24, 40 and
-/// 160 rows gave the same iterations on the quadcopter's closed loops (BENCHMARKS.md), which
-/// keep at most 12 active; the chains of masses, which keep up to 48, are polished within it.
-const WORK_ROWS: usize = 24;
-
-/// What the plan knows about the finish.
-pub(super) struct Exact<'a> {
-    /// `L` with `L L' = 2H` and, where the ladder stage kept it, the inverse `(2H)^-1`; `None`
-    /// when the finish solves through the eigenbasis.
-    pub factor: Option<(&'a DMatrix<f64>, Option<&'a DMatrix<f64>>)>,
-    /// The bound on the active set, at most `NV` plus the soft rows, plus one: more equality
-    /// rows than variables are dependent (a soft row beyond its bound is no equality row), and
-    /// the one more is room for a row to join a full set and, found dependent, make room.
-    pub max_active: usize,
-    /// Repairs of one guess.
-    pub repairs: usize,
-    /// The rows the work of one attempt is sized for, `min(WORK_ROWS, n + soft + 1)`: one
-    /// attempt may spend what a walk on that many rows can, however much room it has.
-    pub sized: usize,
-}
-
-impl<'a> Exact<'a> {
-    /// The finish the ladder stage prepared, for `n` variables, `soft` soft rows and at most
-    /// `max_active` rows (`solver.max_active`; by default every row the QP can hold, up to
-    /// [`MAX_ROOM`]).
-    pub fn new(finish: &'a Finish, n: usize, soft: usize, max_active: Option<usize>) -> Self {
-        let factor = match finish {
-            Finish::Factor { l, inverse, .. } => Some((l, inverse.as_ref())),
-            Finish::Basis => None,
-        };
-        let max_active = max_active.unwrap_or(MAX_ROOM as usize).min(n + soft + 1);
-        Self {
-            factor,
-            max_active,
-            repairs: REPAIRS_PER_ROW * max_active,
-            sized: WORK_ROWS.min(n + soft + 1),
-        }
-    }
-}
-
-/// The bytes of the finish's `Workspace` on a 64-bit target, for `n` variables, room for `k`
-/// rows and `real` bytes per scalar: `k` columns of `n`, the `k x k` system, `k` squares and
-/// `k` pairs of products with the right-hand side, `k + 4` indices and `k` flags, in a struct
-/// aligned to the larger of a scalar and an index.
-pub(super) fn workspace_bytes(n: usize, k: usize, real: usize) -> usize {
-    ((k * n + k * k + 3 * k) * real + (k + 4) * 8 + k).next_multiple_of(real.max(8))
-}
 
 /// The relative tolerance of the KKT check in the solver's scalar type.
 pub(super) fn tolerance(scalar: Scalar) -> f64 {
@@ -210,9 +153,9 @@ pub(super) fn calls(plan: &Plan) -> (TokenStream, TokenStream) {
 
 /// The constants, the problem's kernels and `Solver::polish`, over the walk of
 /// `runtime/finish.rs`.
-pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
+pub(super) fn items(plan: &Plan) -> TokenStream {
     let Some(exact) = &plan.exact else {
-        return Ok(quote!());
+        return quote!();
     };
     let max_active = Plan::int(exact.max_active);
     let tol = plan.lits.real(tolerance(plan.problem.settings.scalar));
@@ -221,16 +164,15 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
     let per_row = Plan::int(REPAIRS_PER_ROW);
     let stable = proc_macro2::Literal::u32_unsuffixed(STABLE_ITERATIONS);
     let soft = plan.soft.is_some();
-    let file = &plan.problem.locations.r.file;
-    let mut walk = runtime::exact(file)?;
-    walk.extend(runtime::finish(file)?);
+    let mut walk = runtime::exact();
+    walk.extend(runtime::finish());
     // Unrolled KKT solves leave the packed sweeps to the finish.
     let sweeps = match plan.kkt {
-        Kkt::Unrolled => super::kkt::packed_sweeps(plan)?,
+        Kkt::Unrolled => super::kkt::packed_sweeps(),
         Kkt::Packed | Kkt::Eigen => quote!(),
     };
     let kernels = kernels(plan, exact);
-    Ok(quote! {
+    quote! {
         /// Most rows the exact finish takes as active; a guess with more is not tried.
         const MAX_ACTIVE: usize = #max_active;
 
@@ -295,7 +237,7 @@ pub(super) fn items(plan: &Plan) -> Result<TokenStream, crate::Error> {
         #kernels
         #walk
         #sweeps
-    })
+    }
 }
 
 /// The problem's side of the finish, behind the signatures `runtime/finish.rs` calls.

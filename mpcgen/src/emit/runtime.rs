@@ -4,50 +4,46 @@
 
 use proc_macro2::TokenStream;
 
-use crate::error::{Error, Location};
-
 /// `sqrt`, `clamp`, `abs` and `support_of`.
-pub(super) fn scalar(file: &str) -> Result<TokenStream, Error> {
-    parse(include_str!("runtime/scalar.rs"), "scalar.rs", file)
+pub(super) fn scalar() -> TokenStream {
+    parse(include_str!("runtime/scalar.rs"))
 }
 
 /// The triangular sweeps with a packed factor, and the dot products.
-pub(super) fn sweeps(file: &str) -> Result<TokenStream, Error> {
-    let mut t = parse(include_str!("runtime/sweeps.rs"), "sweeps.rs", file)?;
-    t.extend(parse(include_str!("runtime/dot.rs"), "dot.rs", file)?);
-    Ok(t)
+pub(super) fn sweeps() -> TokenStream {
+    let mut t = parse(include_str!("runtime/sweeps.rs"));
+    t.extend(parse(include_str!("runtime/dot.rs")));
+    t
 }
 
 /// The products with the eigenbasis and the KKT solve through it, and the dot products.
-pub(super) fn basis(file: &str) -> Result<TokenStream, Error> {
-    let mut t = parse(include_str!("runtime/basis.rs"), "basis.rs", file)?;
-    t.extend(parse(include_str!("runtime/dot.rs"), "dot.rs", file)?);
-    Ok(t)
+pub(super) fn basis() -> TokenStream {
+    let mut t = parse(include_str!("runtime/basis.rs"));
+    t.extend(parse(include_str!("runtime/dot.rs")));
+    t
 }
 
 /// The z step of soft rows.
-pub(super) fn soft(file: &str) -> Result<TokenStream, Error> {
-    parse(include_str!("runtime/soft.rs"), "soft.rs", file)
+pub(super) fn soft() -> TokenStream {
+    parse(include_str!("runtime/soft.rs"))
 }
 
 /// The exact finish's guess and small solve.
-pub(super) fn exact(file: &str) -> Result<TokenStream, Error> {
-    parse(include_str!("runtime/exact.rs"), "exact.rs", file)
+pub(super) fn exact() -> TokenStream {
+    parse(include_str!("runtime/exact.rs"))
 }
 
 /// The exact finish's walk over the problem's kernels.
-pub(super) fn finish(file: &str) -> Result<TokenStream, Error> {
-    parse(include_str!("runtime/finish.rs"), "finish.rs", file)
+pub(super) fn finish() -> TokenStream {
+    parse(include_str!("runtime/finish.rs"))
 }
 
-fn parse(source: &str, name: &str, file: &str) -> Result<TokenStream, Error> {
-    source.parse().map_err(|e| {
-        Location::whole_file(file)
-            .error(format!(
-                "internal error: mpcgen's runtime file {name} does not parse ({e}); please report"
-            ))
-            .into()
-    })
+/// The tokens of a runtime file. It cannot fail: the files are Rust that the tests below
+/// compile, and Rust source always lexes.
+fn parse(source: &str) -> TokenStream {
+    source
+        .parse()
+        .expect("the runtime files are Rust, which the tests compile")
 }
 
 #[cfg(test)]
@@ -182,13 +178,14 @@ mod tests {
     #[test]
     fn runtime_files_parse_as_items() {
         for tokens in [
-            super::scalar("t.toml"),
-            super::sweeps("t.toml"),
-            super::exact("t.toml"),
-            super::finish("t.toml"),
-            super::soft("t.toml"),
+            super::scalar(),
+            super::sweeps(),
+            super::basis(),
+            super::exact(),
+            super::finish(),
+            super::soft(),
         ] {
-            syn::parse2::<syn::File>(tokens.unwrap()).unwrap();
+            syn::parse2::<syn::File>(tokens).unwrap();
         }
     }
 }

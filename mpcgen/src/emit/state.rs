@@ -2,118 +2,19 @@
 //! all come from it, so a field cannot be added to one and forgotten in another.
 
 use proc_macro2::TokenStream;
-use quote::{format_ident, quote};
+use quote::quote;
 
+use super::part::{Field, Ty};
 use super::plan::Plan;
 
-/// The type of a field.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(super) enum Ty {
-    /// `[[Real; NU]; HORIZON]`: one value per decision variable, stage by stage.
-    Stages,
-    /// `[Real; NC]`: one value per constraint row.
-    Rows,
-    /// `[Real; NX]`.
-    State,
-    /// `[[Real; NX]; HORIZON]`: one state per stage.
-    StateStages,
-    /// `[Real; NS]`: one value per kept state.
-    Kept,
-    /// `[Real; NU]`.
-    Input,
-    /// `[Real; NV]`: one value per decision variable, flat.
-    Variables,
-    /// `Real`.
-    Real,
-    /// The run-time `Settings`.
-    Settings,
-    /// `usize`.
-    Index,
-    /// `bool`.
-    Flag,
-    /// The exact finish's `Workspace`.
-    Workspace,
-}
-
-impl Ty {
-    fn tokens(self) -> TokenStream {
-        match self {
-            Ty::Stages => quote!([[Real; NU]; HORIZON]),
-            Ty::Rows => quote!([Real; NC]),
-            Ty::State => quote!([Real; NX]),
-            Ty::StateStages => quote!([[Real; NX]; HORIZON]),
-            Ty::Kept => quote!([Real; NS]),
-            Ty::Input => quote!([Real; NU]),
-            Ty::Variables => quote!([Real; NV]),
-            Ty::Real => quote!(Real),
-            Ty::Settings => quote!(Settings),
-            Ty::Index => quote!(usize),
-            Ty::Flag => quote!(bool),
-            Ty::Workspace => quote!(Workspace),
-        }
-    }
-
-    fn default_value(self) -> TokenStream {
-        match self {
-            Ty::Stages => quote!([[0.0; NU]; HORIZON]),
-            Ty::Rows => quote!([0.0; NC]),
-            Ty::State => quote!([0.0; NX]),
-            Ty::StateStages => quote!([[0.0; NX]; HORIZON]),
-            Ty::Kept => quote!([0.0; NS]),
-            Ty::Input => quote!([0.0; NU]),
-            Ty::Variables => quote!([0.0; NV]),
-            Ty::Real => quote!(0.0),
-            Ty::Settings => quote!(Settings::DEFAULT),
-            Ty::Index => quote!(0),
-            Ty::Flag => quote!(false),
-            Ty::Workspace => quote!(Workspace::EMPTY),
-        }
-    }
-
-    /// `(size, alignment)` in bytes on a 64-bit target, with `real` bytes per scalar and
-    /// `settings` the layout of `Settings`.
-    fn layout(self, plan: &Plan, real: usize, settings: (usize, usize)) -> (usize, usize) {
-        let qp = plan.condensed;
-        let active = plan.exact.as_ref().map_or(0, |e| e.max_active);
-        match self {
-            Ty::Stages => (qp.n_vars * real, real),
-            Ty::Rows => (qp.n_rows() * real, real),
-            Ty::State => (plan.problem.nx() * real, real),
-            Ty::StateStages => (plan.problem.horizon * plan.problem.nx() * real, real),
-            Ty::Kept => (qp.kept_states.len() * real, real),
-            Ty::Input => (plan.problem.nu() * real, real),
-            Ty::Variables => (qp.n_vars * real, real),
-            Ty::Real => (real, real),
-            Ty::Settings => settings,
-            Ty::Index => (8, 8),
-            Ty::Flag => (1, 1),
-            Ty::Workspace => (
-                super::polish::workspace_bytes(qp.n_vars, active, real),
-                real.max(8),
-            ),
-        }
-    }
-}
-
-/// One field of `Solver`.
-pub(super) struct Field {
-    pub name: &'static str,
-    pub ty: Ty,
-    pub doc: &'static str,
-    /// Its value in `new()`; `None` is zero.
-    pub init: Option<TokenStream>,
-    /// Whether a cold start resets it to that value.
-    pub cold: bool,
-}
-
-/// The fields of this variant, in declaration order.
+/// The iterate's fields and the ones the solve keeps from one call to the next; the other parts
+/// add theirs (collected in [`super::emit`]).
 #[rustfmt::skip]
 pub(super) fn fields(plan: &Plan) -> Vec<Field> {
     let (problem, lits) = (plan.problem, &plan.lits);
     let field = Field::new;
-    let mut fields = vec![field("settings", Ty::Settings, "The run-time settings.")];
-    fields.extend(super::data::reference_fields(plan));
-    fields.extend([
+    let mut fields = vec![
+        field("settings", Ty::Settings, "The run-time settings."),
         field("u", Ty::Stages, "The decision variable `U` (or `V` with feedback).").cold(),
         field("out", Ty::Stages, "The last solve's inputs within their bounds: what `inputs` returns."),
         field("ut", Ty::Stages, "`U~`, the KKT solution of the iteration (its right-hand side before)."),
@@ -126,7 +27,7 @@ pub(super) fn fields(plan: &Plan) -> Vec<Field> {
         field("zt", Ty::Rows, "`z~ = C U~`."),
         field("lo", Ty::Rows, "Lower bounds of the rows for this solve's x0.").init(quote!(LO_INIT)),
         field("hi", Ty::Rows, "Upper bounds of the rows for this solve's x0.").init(quote!(HI_INIT)),
-    ]);
+    ];
     if let Some(c) = &problem.c {
         let c = lits.list(c.iter().copied());
         fields.push(field("c", Ty::State, "The affine term `c` of the dynamics, kept up to date by `set_affine_term`.").init(quote!([#c])));
@@ -137,50 +38,10 @@ pub(super) fn fields(plan: &Plan) -> Vec<Field> {
     if plan.gain.is_some() {
         fields.extend([
             field("offset", Ty::Rows, "`C U_free`: the open-loop rows of the free input, by which this form's rows differ from those of the QP in the inputs."),
-            super::data::feedforward_field(plan),
         ]);
     }
-    fields.extend(super::polish::fields(plan));
-    fields.extend(super::penalty::fields(plan.kkt == super::plan::Kkt::Eigen));
-    fields.extend(super::data::other_fields(plan));
-    fields.extend([
-        field("warm", Ty::Flag, "Whether the last solve ended `Solved`, so that a warm start may use it."),
-    ]);
+    fields.push(field("warm", Ty::Flag, "Whether the last solve ended `Solved`, so that a warm start may use it."));
     fields
-}
-
-impl Field {
-    /// A field initialised to zero (or its type's default) and kept by a cold start.
-    pub(super) fn new(name: &'static str, ty: Ty, doc: &'static str) -> Self {
-        Self {
-            name,
-            ty,
-            doc,
-            init: None,
-            cold: false,
-        }
-    }
-
-    /// With `value` in `new()`.
-    pub(super) fn init(self, value: TokenStream) -> Self {
-        Self {
-            init: Some(value),
-            ..self
-        }
-    }
-
-    /// Reset to its initial value by a cold start.
-    pub(super) fn cold(self) -> Self {
-        Self { cold: true, ..self }
-    }
-
-    fn ident(&self) -> proc_macro2::Ident {
-        format_ident!("{}", self.name)
-    }
-
-    fn value(&self) -> TokenStream {
-        self.init.clone().unwrap_or_else(|| self.ty.default_value())
-    }
 }
 
 /// The field declarations of `pub struct Solver { ... }`.
@@ -223,6 +84,16 @@ pub(super) fn struct_layout(fields: impl Iterator<Item = (usize, usize)>) -> (us
 }
 
 /// Bytes of `Solver` with these fields.
-pub(super) fn bytes(plan: &Plan, fields: &[Field], real: usize, settings: (usize, usize)) -> usize {
-    struct_layout(fields.iter().map(|f| f.ty.layout(plan, real, settings))).0
+pub(super) fn bytes<'f>(
+    plan: &Plan,
+    fields: impl IntoIterator<Item = &'f Field>,
+    real: usize,
+    settings: (usize, usize),
+) -> usize {
+    struct_layout(
+        fields
+            .into_iter()
+            .map(|f| f.ty.layout(plan, real, settings)),
+    )
+    .0
 }

@@ -4,7 +4,8 @@
 use proc_macro2::TokenStream;
 use quote::quote;
 
-use super::state::{self, Field};
+use super::part::Field;
+use super::state;
 
 /// `Solver::cold_start`, `Solver::shift` and `Solver::shifted_rows`.
 pub(super) fn items(plan: &super::plan::Plan, fields: &[Field]) -> TokenStream {
