@@ -10,40 +10,30 @@
 //! calls their items in the order they appear in the output (the crate docs list them). Tables
 //! go last, so that a generated file reads code first.
 
-mod api;
-mod certificate;
-mod consts;
-mod costs;
-mod data;
-mod docs;
-mod iteration;
-mod kkt;
+mod algebra;
 mod literal;
-mod model;
 mod part;
-mod penalty;
 mod plan;
-mod polish;
-mod products;
-mod runtime;
-mod setup;
-mod state;
-mod stopping;
-mod tables;
-mod verdict;
-mod warm_start;
+mod report;
+mod solver;
 
 use proc_macro2::TokenStream;
 use quote::quote;
 
 use crate::error::Error;
 use crate::prepare::Prepared;
-pub use costs::{Costs, PolishCosts};
-pub use docs::warnings;
+use algebra::{kkt, model, runtime};
 pub use literal::Literals;
 use part::{Field, Table};
 use plan::Plan;
 pub use plan::UNROLL_MAX_VARIABLES;
+pub use report::costs::{Costs, PolishCosts};
+pub use report::docs::warnings;
+use report::{consts, docs};
+use solver::{
+    api, certificate, data, iteration, penalty, polish, products, setup, state, stopping, tables,
+    verdict, warm_start,
+};
 
 /// The sizes and costs of what [`emit`] produces for `p`.
 pub fn costs(p: &Prepared) -> Costs {

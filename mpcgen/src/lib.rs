@@ -11,12 +11,15 @@
 //! | condense | `condense.rs` ([`condense`]) | `H`, `C'C` and the bounds of the QP in the inputs, or in `v` of `u = -Kx + v` ([`Condensed`]) |
 //! | precompute | `ladder.rs` ([`ladder`]) | the rho ladder, one Cholesky factor per rung and the exact finish's factor of `2H`, or the eigenbasis of `kkt = "eigen"` ([`Ladder`]) |
 //! | (all four) | `prepare.rs` ([`prepare`]) | the problem carried through the stages above ([`Prepared`]) |
-//! | emit | `emit.rs`, `emit/*.rs` ([`emit`]) | the solver module as tokens, one file per part of the solver |
+//! | emit | `emit.rs`, `emit/` ([`emit`]) | the solver module as tokens, one file per part of the solver |
 //! | format | `format.rs` | the emitted file laid out for people ([`render`]) |
 //! | generate | `generate.rs` | [`generate`] and [`emit_source`], behind the macro, the CLI and [`Builder`] |
 //!
-//! Each stage imports only the ones before it, and the emitter's parts import the plan and the
-//! shared types, not each other's collections (the test suite's `layers` module checks both).
+//! Each stage imports only the ones before it. The emitter is layered the same way: the plan and
+//! the field and table types (`emit/plan.rs`, `emit/part.rs`) at the bottom, the algebra
+//! kernels (`emit/algebra/`), the solver's parts (`emit/solver/`), and the counts, sizes and
+//! docs over them (`emit/report/`); only `emit.rs` lists the parts. The test suite's `layers`
+//! module checks both.
 //!
 //! The emitter's files, in the order their parts appear in a generated module:
 //!
@@ -24,21 +27,21 @@
 //! |---|---|
 //! | `emit/plan.rs` | nothing: every choice about the problem, made once |
 //! | `emit/part.rs` | nothing: a `Solver` field and a table, as every part hands them over |
-//! | `emit/consts.rs` | `Real`, the sizes, the scalar constants; the tables, last |
-//! | `emit/api.rs` | `Settings`, `Status`, `Info`, `SolveError`, `Solver` and its public methods |
-//! | `emit/state.rs` | the iterate's fields; from every part's, the struct, `new()`, cold start, bytes |
-//! | `emit/setup.rs` | `q` and the shifted bounds from x0 |
-//! | `emit/iteration.rs` | one ADMM iteration and its residuals |
-//! | `emit/stopping.rs` | the stopping test and rho adaptation |
-//! | `emit/penalty.rs` | rho as a rung of the ladder, or continuous with the eigenbasis |
-//! | `emit/certificate.rs` | the primal infeasibility certificates |
-//! | `emit/polish.rs` | the exact finish: the active-set guess, its equality solve, check and repair |
-//! | `emit/warm_start.rs` | the cold start and the warm start's shift |
-//! | `emit/products.rs` | `C` and `C'` through the dynamics recursion |
-//! | `emit/kkt.rs` | the KKT solve, unrolled, over packed factors, or through the eigenbasis |
-//! | `emit/runtime/*.rs` | the fixed helpers (sweeps, the basis products, dot products, `sqrt`, `clamp`, the finish's small solve) as plain Rust files |
-//! | `emit/model.rs` | `predict` and the sparse products with the model's matrices |
-//! | `emit/costs.rs`, `emit/docs.rs` | the multiply-add and byte counts; the `Solver` docs |
+//! | `emit/report/consts.rs` | `Real`, the sizes, the scalar constants; the tables, last |
+//! | `emit/solver/api.rs` | `Settings`, `Status`, `Info`, `SolveError`, `Solver` and its public methods |
+//! | `emit/solver/state.rs` | the iterate's fields; from every part's, the struct, `new()`, cold start, bytes |
+//! | `emit/solver/setup.rs` | `q` and the shifted bounds from x0 |
+//! | `emit/solver/iteration.rs` | one ADMM iteration and its residuals |
+//! | `emit/solver/stopping.rs` | the stopping test and rho adaptation |
+//! | `emit/solver/penalty.rs` | rho as a rung of the ladder, or continuous with the eigenbasis |
+//! | `emit/solver/certificate.rs` | the primal infeasibility certificates |
+//! | `emit/solver/polish.rs` | the exact finish: the active-set guess, its equality solve, check and repair |
+//! | `emit/solver/warm_start.rs` | the cold start and the warm start's shift |
+//! | `emit/solver/products.rs` | `C` and `C'` through the dynamics recursion |
+//! | `emit/algebra/kkt.rs` | the KKT solve, unrolled, over packed factors, or through the eigenbasis |
+//! | `emit/algebra/runtime/*.rs` | the fixed helpers (sweeps, the basis products, dot products, `sqrt`, `clamp`, the finish's small solve) as plain Rust files |
+//! | `emit/algebra/model.rs` | `predict` and the sparse products with the model's matrices |
+//! | `emit/report/costs.rs`, `emit/report/docs.rs` | the multiply-add and byte counts; the `Solver` docs |
 //!
 //! [`prepare`] runs them all; every error points into the TOML file:
 //!

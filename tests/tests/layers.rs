@@ -1,5 +1,6 @@
 //! The library's modules import each other in one direction only: along the pipeline's
-//! stages, and within the emitter from the parts of the solver down to the plan they read.
+//! stages, and within the emitter from the report down through the solver's parts and the
+//! algebra kernels to the plan they all read.
 //!
 //! Every file of `mpcgen/src` is parsed and each path that names a module of the crate
 //! (`use crate::..`, `super::..`, and paths in code) is an arrow from the file's module to the
@@ -32,12 +33,15 @@ const STAGES: &[&str] = &[
     "cli",
 ];
 
-/// The emitter's modules every part reads: they import none of the parts.
-const EMIT_LEAVES: &[&str] = &["literal", "plan", "part"];
+/// The emitter's modules from the bottom up, each importing only those before it: the literals,
+/// the plan and the field and table types that every part reads, then the algebra kernels, the
+/// solver's parts, and the report (counts, sizes, docs) over the parts.
+const EMIT_LAYERS: &[&str] = &["literal", "plan", "part", "algebra", "solver", "report"];
 
 type Module = Vec<String>;
 
-/// The module path of each source file (`emit/polish/walk.rs` is `emit::polish::walk`).
+/// The module path of each source file: `emit/solver/polish/walk.rs` is
+/// `emit::solver::polish::walk`.
 fn modules(src: &Path) -> BTreeMap<Module, PathBuf> {
     let mut found = BTreeMap::new();
     let mut dirs = vec![src.to_path_buf()];
@@ -269,30 +273,34 @@ fn no_module_imports_in_a_circle() {
     }
 }
 
-#[test]
-fn the_stages_import_only_earlier_stages() {
-    let rank = |m: &str| STAGES.iter().position(|&s| s == m);
-    for (parent, from, to) in arrows() {
-        if !parent.is_empty() {
+/// Each arrow between the rooms of `parent` runs from a later module of `order` to an earlier one.
+fn in_order(parent: &[&str], order: &[&str]) {
+    let rank = |m: &str| order.iter().position(|&s| s == m);
+    let at = parent.join("::");
+    for (p, from, to) in arrows() {
+        if p != parent {
             continue;
         }
         let (Some(a), Some(b)) = (rank(&from), rank(&to)) else {
-            panic!("`{from}` imports `{to}`: every top-level module needs its place in STAGES");
+            panic!(
+                "`{at}::{from}` imports `{at}::{to}`: every module here needs its place in the order"
+            );
         };
-        assert!(b < a, "`{from}` imports `{to}`, a later stage");
+        assert!(
+            b < a,
+            "`{at}::{from}` imports `{at}::{to}`, which comes after it"
+        );
     }
 }
 
 #[test]
-fn the_emitters_shared_modules_import_no_part() {
-    for (parent, from, to) in arrows() {
-        if parent == ["emit"] && EMIT_LEAVES.contains(&from.as_str()) {
-            assert!(
-                EMIT_LEAVES.contains(&to.as_str()),
-                "emit::{from}, which every part reads, imports the part emit::{to}"
-            );
-        }
-    }
+fn the_stages_import_only_earlier_stages() {
+    in_order(&[], STAGES);
+}
+
+#[test]
+fn the_emitters_layers_import_only_lower_ones() {
+    in_order(&["emit"], EMIT_LAYERS);
 }
 
 /// The scan sees an arrow where one is written: a check of the checker.
@@ -302,8 +310,13 @@ fn the_scan_finds_the_arrows_that_are_there() {
     for (parent, from, to) in [
         (vec![], "prepare", "ladder"),
         (vec![], "emit", "prepare"),
-        (vec!["emit".to_owned()], "polish", "plan"),
-        (vec!["emit".to_owned()], "costs", "state"),
+        (vec!["emit".to_owned()], "solver", "plan"),
+        (vec!["emit".to_owned()], "report", "solver"),
+        (
+            vec!["emit".to_owned(), "solver".to_owned()],
+            "polish",
+            "penalty",
+        ),
     ] {
         assert!(
             arrows.contains(&(parent.clone(), from.to_owned(), to.to_owned())),

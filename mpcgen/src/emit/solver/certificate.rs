@@ -10,11 +10,11 @@
 use proc_macro2::TokenStream;
 use quote::quote;
 
-use super::plan::Plan;
+use crate::emit::plan::Plan;
 
 /// `INFEASIBILITY_CHECK_EVERY`, `Solver::primal_infeasible`, `Solver::certifies` and, for
 /// bounded inputs, `Solver::infeasible_in_box`.
-pub(super) fn items(plan: &Plan) -> TokenStream {
+pub(in crate::emit) fn items(plan: &Plan) -> TokenStream {
     // A soft row can always be met (at a price), so it takes no part in a certificate: its
     // `dy` is projected to zero like that of a row with no bound.
     let soft = plan

@@ -4,13 +4,13 @@
 use proc_macro2::TokenStream;
 use quote::quote;
 
-use super::part::{Field, Ty};
-use super::plan::Plan;
+use crate::emit::part::{Field, Ty};
+use crate::emit::plan::Plan;
 
 /// The iterate's fields and the ones the solve keeps from one call to the next; the other parts
 /// add theirs (collected in [`super::emit`]).
 #[rustfmt::skip]
-pub(super) fn fields(plan: &Plan) -> Vec<Field> {
+pub(in crate::emit) fn fields(plan: &Plan) -> Vec<Field> {
     let (problem, lits) = (plan.problem, &plan.lits);
     let field = Field::new;
     let mut fields = vec![
@@ -45,18 +45,18 @@ pub(super) fn fields(plan: &Plan) -> Vec<Field> {
 }
 
 /// The field declarations of `pub struct Solver { ... }`.
-pub(super) fn declarations(fields: &[Field]) -> TokenStream {
+pub(in crate::emit) fn declarations(fields: &[Field]) -> TokenStream {
     fields
         .iter()
         .map(|f| {
-            let (name, ty, doc) = (f.ident(), f.ty.tokens(), super::literal::attrs(f.doc));
+            let (name, ty, doc) = (f.ident(), f.ty.tokens(), crate::emit::literal::attrs(f.doc));
             quote!(#doc #name: #ty,)
         })
         .collect()
 }
 
 /// The body of `new()`: every field at its initial value.
-pub(super) fn initial_values(fields: &[Field]) -> TokenStream {
+pub(in crate::emit) fn initial_values(fields: &[Field]) -> TokenStream {
     let inits = fields.iter().map(|f| {
         let (name, value) = (f.ident(), f.value());
         quote!(#name: #value,)
@@ -65,7 +65,7 @@ pub(super) fn initial_values(fields: &[Field]) -> TokenStream {
 }
 
 /// The statements of a cold start: the iterate's fields back to their initial values.
-pub(super) fn cold_resets(fields: &[Field]) -> TokenStream {
+pub(in crate::emit) fn cold_resets(fields: &[Field]) -> TokenStream {
     fields
         .iter()
         .filter(|f| f.cold)
@@ -78,13 +78,15 @@ pub(super) fn cold_resets(fields: &[Field]) -> TokenStream {
 
 /// `(size, alignment)` of a struct with fields of these layouts: rustc orders the fields by
 /// alignment, so only the tail is padded.
-pub(super) fn struct_layout(fields: impl Iterator<Item = (usize, usize)>) -> (usize, usize) {
+pub(in crate::emit) fn struct_layout(
+    fields: impl Iterator<Item = (usize, usize)>,
+) -> (usize, usize) {
     let (size, align) = fields.fold((0, 1), |(size, align), f| (size + f.0, align.max(f.1)));
     (size.next_multiple_of(align), align)
 }
 
 /// Bytes of `Solver` with these fields.
-pub(super) fn bytes<'f>(
+pub(in crate::emit) fn bytes<'f>(
     plan: &Plan,
     fields: impl IntoIterator<Item = &'f Field>,
     real: usize,

@@ -8,10 +8,10 @@
 use proc_macro2::TokenStream;
 use quote::quote;
 
-use super::plan::Plan;
+use crate::emit::plan::Plan;
 
 /// `c_mul`, `ct_mul`, with feedback `tt_mul`, and `Solver::planned_inputs`.
-pub(super) fn items(plan: &Plan) -> TokenStream {
+pub(in crate::emit) fn items(plan: &Plan) -> TokenStream {
     let base = plan.kept.base();
     let c_rows = plan
         .kept
@@ -109,7 +109,7 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
             },
         ),
     };
-    let c_doc = super::literal::attrs(c_doc);
+    let c_doc = crate::emit::literal::attrs(c_doc);
     quote! {
         #c_doc
         fn c_mul(u: &[[Real; NU]; HORIZON], out: &mut [Real; NC]) {
@@ -147,7 +147,7 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
 /// The adjoint recursion over the stages, last first: `lam = A' lam` plus what `rows` adds
 /// for the kept state rows of stage `k`, then `g = B' lam`, which `per_input` uses for each
 /// input `j` of stage `k`.
-pub(super) fn adjoint_pass(
+pub(in crate::emit) fn adjoint_pass(
     plan: &Plan,
     rows: &TokenStream,
     per_input: &TokenStream,
@@ -193,7 +193,7 @@ fn closed_loop() -> TokenStream {
 
 /// Multiply-adds of one product with `C` or `C'` of the QP in the inputs, and of the feedback
 /// `-K x` along one closed-loop recursion.
-pub(super) fn macs(plan: &Plan) -> (usize, usize) {
+pub(in crate::emit) fn macs(plan: &Plan) -> (usize, usize) {
     let nnz = |a: &nalgebra::DMatrix<f64>| a.iter().filter(|&&x| x != 0.0).count();
     let problem = plan.problem;
     (

@@ -1,9 +1,10 @@
 //! What a solver costs: multiply-adds per iteration and bytes, counted from the same plan,
 //! field table and tables the code is emitted from.
 
-use super::part::{Field, Table};
-use super::plan::{Kkt, Plan, workspace_bytes};
-use super::{api, iteration, kkt, penalty, polish, products, state};
+use crate::emit::algebra::kkt;
+use crate::emit::part::{Field, Table};
+use crate::emit::plan::{Kkt, Plan, workspace_bytes};
+use crate::emit::solver::{api, iteration, penalty, polish, products, state};
 use crate::ladder::Ladder;
 
 /// Counts the emitter reports in the generated docs (and `mpcgen check` prints).
@@ -82,7 +83,7 @@ impl PolishCosts {
 
 impl Costs {
     /// Counts for `plan`.
-    pub(super) fn of(plan: &Plan, fields: &[Field], tables: &[Table]) -> Self {
+    pub(in crate::emit) fn of(plan: &Plan, fields: &[Field], tables: &[Table]) -> Self {
         let real = plan.lits.bytes();
         let sweep_macs = kkt::macs(plan);
         let (product_macs, feedback_macs) = products::macs(plan);

@@ -7,12 +7,12 @@
 use proc_macro2::TokenStream;
 use quote::quote;
 
-use super::part::{Field, Ty};
-use super::plan::Plan;
+use crate::emit::part::{Field, Ty};
+use crate::emit::plan::Plan;
 
 /// How the other sections read the references and the bounds, as expressions that may use the
 /// stage `k` and the input `j` of the stage (the kept states' bounds: [`Access::state_bounds`]).
-pub(super) struct Access {
+pub(in crate::emit) struct Access {
     /// The state reference of the stage's state, indexed by `[i]`.
     pub x_ref: TokenStream,
     /// The input reference of the stage, indexed by `[j]`.
@@ -72,7 +72,7 @@ impl Access {
 
 /// The run-time data's fields: the references, the feedforward of `feedback = "lqr"`, and the
 /// rest of `[runtime]`.
-pub(super) fn fields(plan: &Plan) -> Vec<Field> {
+pub(in crate::emit) fn fields(plan: &Plan) -> Vec<Field> {
     let mut fields = reference_fields(plan);
     if plan.gain.is_some() {
         fields.push(feedforward_field(plan));
@@ -189,7 +189,7 @@ fn other_fields(plan: &Plan) -> Vec<Field> {
 }
 
 /// The `SolveError` variants of settable bounds: `(variants, messages)`.
-pub(super) fn errors(plan: &Plan) -> (TokenStream, TokenStream) {
+pub(in crate::emit) fn errors(plan: &Plan) -> (TokenStream, TokenStream) {
     if !plan.problem.runtime.bounds {
         return (quote!(), quote!());
     }
@@ -210,7 +210,7 @@ pub(super) fn errors(plan: &Plan) -> (TokenStream, TokenStream) {
 }
 
 /// The finiteness test of the references in `solve`.
-pub(super) fn references_finite(plan: &Plan) -> TokenStream {
+pub(in crate::emit) fn references_finite(plan: &Plan) -> TokenStream {
     if plan.problem.runtime.trajectories {
         quote!(
             self.x_ref
@@ -230,7 +230,7 @@ pub(super) fn references_finite(plan: &Plan) -> TokenStream {
 }
 
 /// The statement `solve` ends with to keep what `predicted_states` needs.
-pub(super) fn keep_state(plan: &Plan) -> TokenStream {
+pub(in crate::emit) fn keep_state(plan: &Plan) -> TokenStream {
     if plan.problem.runtime.predicted_states {
         quote!(self.x0 = *x0;)
     } else {
@@ -239,7 +239,7 @@ pub(super) fn keep_state(plan: &Plan) -> TokenStream {
 }
 
 /// The setters of the references and bounds, and `predicted_states`.
-pub(super) fn methods(plan: &Plan) -> TokenStream {
+pub(in crate::emit) fn methods(plan: &Plan) -> TokenStream {
     let runtime = plan.problem.runtime;
     let references = if runtime.trajectories {
         quote! {
@@ -367,7 +367,7 @@ fn bound_setters(plan: &Plan) -> TokenStream {
 }
 
 /// `bounds_valid`, the check of bounds given at run time.
-pub(super) fn helpers(plan: &Plan) -> TokenStream {
+pub(in crate::emit) fn helpers(plan: &Plan) -> TokenStream {
     if !plan.problem.runtime.bounds {
         return quote!();
     }

@@ -4,11 +4,11 @@
 use proc_macro2::TokenStream;
 use quote::quote;
 
-use super::part::Table;
-use super::plan::Plan;
+use crate::emit::part::Table;
+use crate::emit::plan::Plan;
 
 /// The bounds' tables.
-pub(super) fn tables(plan: &Plan) -> Vec<Table> {
+pub(in crate::emit) fn tables(plan: &Plan) -> Vec<Table> {
     let (problem, qp) = (plan.problem, plan.condensed);
     let kept = |b: &nalgebra::DVector<f64>| qp.kept_states.iter().map(|&i| b[i]).collect();
     let mut tables = vec![
@@ -66,6 +66,6 @@ pub(super) fn tables(plan: &Plan) -> Vec<Table> {
 }
 
 /// The tables as items, in order.
-pub(super) fn items(plan: &Plan, tables: &[Table]) -> TokenStream {
+pub(in crate::emit) fn items(plan: &Plan, tables: &[Table]) -> TokenStream {
     tables.iter().map(|t| t.item(plan)).collect()
 }

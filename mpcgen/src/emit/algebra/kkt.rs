@@ -6,12 +6,12 @@ use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
 use super::model::{sparse_terms, sum};
-use super::part::{Table, Values};
-use super::plan::{Kkt, Plan};
 use super::runtime;
+use crate::emit::part::{Table, Values};
+use crate::emit::plan::{Kkt, Plan};
 
 /// The KKT items: the solve, and for packed factors the sweeps and their sizes.
-pub(super) fn items(plan: &Plan) -> TokenStream {
+pub(in crate::emit) fn items(plan: &Plan) -> TokenStream {
     match plan.kkt {
         Kkt::Unrolled => unrolled(plan),
         Kkt::Packed => {
@@ -31,7 +31,7 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
 }
 
 /// `PACKED` and the sweeps with a packed factor, which the exact finish shares.
-pub(super) fn packed_sweeps() -> TokenStream {
+pub(in crate::emit) fn packed_sweeps() -> TokenStream {
     let sweeps = runtime::sweeps();
     quote! {
         /// Entries of one packed factor, `NV (NV + 1) / 2`.
@@ -41,7 +41,7 @@ pub(super) fn packed_sweeps() -> TokenStream {
 }
 
 /// The statement that solves in place for `self.ut` with the factor of `rung`.
-pub(super) fn call(plan: &Plan) -> TokenStream {
+pub(in crate::emit) fn call(plan: &Plan) -> TokenStream {
     match plan.kkt {
         Kkt::Unrolled => quote!(solve_kkt(rung, &mut self.ut);),
         Kkt::Packed => quote!(solve_kkt(&FACTORS[rung], &mut self.ut);),
@@ -51,7 +51,7 @@ pub(super) fn call(plan: &Plan) -> TokenStream {
 
 /// The factor table, where the factors are data rather than code, or the basis and its
 /// eigenvalues.
-pub(super) fn tables(plan: &Plan) -> Vec<Table> {
+pub(in crate::emit) fn tables(plan: &Plan) -> Vec<Table> {
     match (plan.kkt, &plan.ladder.basis) {
         (Kkt::Packed, _) => vec![Table {
             name: "FACTORS",
@@ -90,7 +90,7 @@ pub(super) fn tables(plan: &Plan) -> Vec<Table> {
 }
 
 /// Numbers the KKT solve takes inline in the code (the unrolled factors), not in [`tables`].
-pub(super) fn inline_numbers(plan: &Plan) -> usize {
+pub(in crate::emit) fn inline_numbers(plan: &Plan) -> usize {
     match plan.kkt {
         Kkt::Unrolled => plan.ladder.numbers(plan.condensed.n_vars),
         Kkt::Packed | Kkt::Eigen => 0,
@@ -99,7 +99,7 @@ pub(super) fn inline_numbers(plan: &Plan) -> usize {
 
 /// Multiply-adds of the KKT solve: two triangular sweeps, or two products with the basis and
 /// the diagonal between them.
-pub(super) fn macs(plan: &Plan) -> usize {
+pub(in crate::emit) fn macs(plan: &Plan) -> usize {
     let n = plan.condensed.n_vars;
     match plan.kkt {
         Kkt::Unrolled | Kkt::Packed => n * n,
@@ -108,7 +108,7 @@ pub(super) fn macs(plan: &Plan) -> usize {
 }
 
 /// The packed, column-major factor of one rung with reciprocal diagonal.
-pub(super) fn packed_factor(l: &DMatrix<f64>) -> Vec<f64> {
+pub(in crate::emit) fn packed_factor(l: &DMatrix<f64>) -> Vec<f64> {
     let n = l.nrows();
     let mut out = Vec::with_capacity(n * (n + 1) / 2);
     for j in 0..n {

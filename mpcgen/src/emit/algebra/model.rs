@@ -6,11 +6,11 @@ use nalgebra::DMatrix;
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
-use super::literal::Literals;
-use super::plan::Plan;
+use crate::emit::literal::Literals;
+use crate::emit::plan::Plan;
 
 /// The signed terms of `sum coef * operand` over the nonzero coefficients: `(negative, term)`.
-pub(super) fn sparse_terms(
+pub(in crate::emit) fn sparse_terms(
     lits: &Literals,
     pairs: impl Iterator<Item = (f64, TokenStream)>,
 ) -> Vec<(bool, TokenStream)> {
@@ -46,7 +46,7 @@ fn row_terms(
 
 /// Joins signed terms into `a - 0.1 * b + ...` (IEEE negation is exact, so subtracting is the
 /// same number as adding the negated product); no terms is `0.0`.
-pub(super) fn sum(terms: Vec<(bool, TokenStream)>) -> TokenStream {
+pub(in crate::emit) fn sum(terms: Vec<(bool, TokenStream)>) -> TokenStream {
     let mut out = TokenStream::new();
     for (negative, term) in terms {
         out.extend(match (out.is_empty(), negative) {
@@ -80,7 +80,7 @@ fn matvec_fn(
     let exprs = m
         .row_iter()
         .map(|row| sum(row_terms(lits, row.iter().copied(), &v)));
-    let doc = super::literal::attrs(doc);
+    let doc = crate::emit::literal::attrs(doc);
     // An all-zero matrix (say, Q = 0) does not read its argument.
     let param = if m.iter().all(|&x| x == 0.0) {
         quote!(_v)
@@ -97,7 +97,7 @@ fn matvec_fn(
 }
 
 /// `predict` (public) and the private products the other sections call.
-pub(super) fn items(plan: &Plan) -> TokenStream {
+pub(in crate::emit) fn items(plan: &Plan) -> TokenStream {
     let (problem, lits) = (plan.problem, &plan.lits);
     let (x, u) = (quote!(x), quote!(u));
     let steps = (0..problem.nx()).map(|i| {
@@ -141,7 +141,7 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
         )
     });
     let predict_doc = if plan.affine {
-        super::literal::attrs(
+        crate::emit::literal::attrs(
             "One step of the model's linear part, `A x + B u`, without the affine term `c` \
              (which the `Solver` keeps: add it for the full step); the model's zero entries are \
              left out.",

@@ -10,14 +10,14 @@
 use proc_macro2::TokenStream;
 use quote::quote;
 
-use super::plan::{Kkt, Plan};
+use crate::emit::plan::{Kkt, Plan};
 
 /// Iterations of a solve under the paper's residual balancing, before it is damped (measured:
 /// BENCHMARKS.md, "Rho cycles").
 const FREE_ITERATIONS: u32 = 50;
 
 /// `Solver::converged`, and with adaptive rho `Solver::adapt` and its constants.
-pub(super) fn items(plan: &Plan) -> TokenStream {
+pub(in crate::emit) fn items(plan: &Plan) -> TokenStream {
     let adapt = plan.adaptive.then(|| {
         let s = &plan.problem.settings;
         let mu2 = plan.lits.real(s.mu * s.mu);
@@ -114,7 +114,7 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
 
 /// The statements that start residual balancing before the first iteration, and that adapt
 /// rho after each (none with fixed rho).
-pub(super) fn adapt_calls(plan: &Plan) -> (TokenStream, TokenStream) {
+pub(in crate::emit) fn adapt_calls(plan: &Plan) -> (TokenStream, TokenStream) {
     if plan.adaptive {
         (
             quote!(let mut balancing = Balancing::START;),

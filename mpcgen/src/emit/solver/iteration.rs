@@ -11,12 +11,12 @@
 use proc_macro2::TokenStream;
 use quote::quote;
 
-use super::plan::Plan;
+use crate::emit::plan::Plan;
 
 /// `Residuals` and `Solver::iterate`.
-pub(super) fn items(plan: &Plan) -> TokenStream {
+pub(in crate::emit) fn items(plan: &Plan) -> TokenStream {
     let rhs = right_hand_side(plan);
-    let kkt = super::kkt::call(plan);
+    let kkt = crate::emit::algebra::kkt::call(plan);
     let current = super::penalty::current(plan);
     let (relax_u, relax_row) = relaxation(plan);
     let project = match plan.soft {
@@ -169,7 +169,7 @@ fn relaxation(plan: &Plan) -> (TokenStream, TokenStream) {
 /// Multiply-adds of the vector work: right-hand side (3 per variable), projection, dual update
 /// and norms (about 6 per row), dual-residual norms (2 per variable), and with relaxation 2 per
 /// variable and 4 per row.
-pub(super) fn vector_macs(plan: &Plan) -> usize {
+pub(in crate::emit) fn vector_macs(plan: &Plan) -> usize {
     let (n, m) = (plan.condensed.n_vars, plan.condensed.n_rows());
     5 * n + 6 * m + plan.relaxation.map_or(0, |_| 2 * n + 4 * m)
 }

@@ -2,7 +2,7 @@
 //! solve gives the QP's exact solution, kept only when it passes the KKT check; a guess that
 //! fails is repaired one row at a time by the steps of a dual active-set method.
 //!
-//! The algorithm is plain Rust in `runtime/finish.rs`, the same in every solver and tested as
+//! The algorithm is plain Rust in `algebra/runtime/finish.rs`, the same in every solver and tested as
 //! ordinary code (`walk`); this file emits what differs by problem: the constants, the
 //! kernels the walk calls (a row's column `L^-1 c_i`, the sweeps or the eigenbasis products,
 //! the unconstrained answer from a dense `(2H)^-1` where it pays), the tables, the workspace
@@ -11,16 +11,16 @@
 use proc_macro2::TokenStream;
 use quote::quote;
 
-use super::part::{Field, Table, Ty, Values};
-use super::plan::{Exact, Kkt, Plan, REPAIRS_PER_ROW};
-use super::runtime;
+use crate::emit::algebra::runtime;
+use crate::emit::part::{Field, Table, Ty, Values};
+use crate::emit::plan::{Exact, Kkt, Plan, REPAIRS_PER_ROW};
 use crate::validate::Scalar;
 
 /// Iterations the guess must stay the same before it is tried ahead of convergence.
 const STABLE_ITERATIONS: u32 = 3;
 
 /// The relative tolerance of the KKT check in the solver's scalar type.
-pub(super) fn tolerance(scalar: Scalar) -> f64 {
+pub(in crate::emit) fn tolerance(scalar: Scalar) -> f64 {
     match scalar {
         Scalar::F64 => 1e-9,
         Scalar::F32 => 1e-4,
@@ -29,7 +29,7 @@ pub(super) fn tolerance(scalar: Scalar) -> f64 {
 
 /// The solver's workspace for the finish.
 #[rustfmt::skip]
-pub(super) fn fields(plan: &Plan) -> Vec<Field> {
+pub(in crate::emit) fn fields(plan: &Plan) -> Vec<Field> {
     if plan.exact.is_none() {
         return Vec::new();
     }
@@ -38,7 +38,7 @@ pub(super) fn fields(plan: &Plan) -> Vec<Field> {
 
 /// `POLISH_FACTOR`, the packed `L` of `2H`, and where kept, `POLISH_INVERSE`, `(2H)^-1` (none
 /// through the eigenbasis).
-pub(super) fn tables(plan: &Plan) -> Vec<Table> {
+pub(in crate::emit) fn tables(plan: &Plan) -> Vec<Table> {
     let Some((l, inverse)) = plan.exact.as_ref().and_then(|e| e.factor) else {
         return Vec::new();
     };
@@ -49,7 +49,7 @@ pub(super) fn tables(plan: &Plan) -> Vec<Table> {
               reciprocal of its diagonal entry.",
         public: false,
         ty: quote!([Real; PACKED]),
-        values: Values::Long(super::kkt::packed_factor(l)),
+        values: Values::Long(crate::emit::algebra::kkt::packed_factor(l)),
         bounds: false,
     }];
     if let Some(inverse) = inverse {
@@ -70,7 +70,7 @@ pub(super) fn tables(plan: &Plan) -> Vec<Table> {
 }
 
 /// Numbers of [`tables`].
-pub(super) fn numbers(plan: &Plan) -> usize {
+pub(in crate::emit) fn numbers(plan: &Plan) -> usize {
     tables(plan).iter().map(Table::len).sum()
 }
 
@@ -80,7 +80,7 @@ pub(super) fn numbers(plan: &Plan) -> usize {
 /// it is the empty set, whose answer is the unconstrained minimum, where a dual active-set
 /// method starts and the repairs walk on from. Either way, when that passes, no ADMM iteration
 /// runs (on the quadcopter the cold medians fell from 2.5-31 µs to those of warm solves).
-pub(super) fn calls(plan: &Plan) -> (TokenStream, TokenStream) {
+pub(in crate::emit) fn calls(plan: &Plan) -> (TokenStream, TokenStream) {
     if plan.exact.is_none() {
         return (
             quote! {
@@ -152,8 +152,8 @@ pub(super) fn calls(plan: &Plan) -> (TokenStream, TokenStream) {
 }
 
 /// The constants, the problem's kernels and `Solver::polish`, over the walk of
-/// `runtime/finish.rs`.
-pub(super) fn items(plan: &Plan) -> TokenStream {
+/// `algebra/runtime/finish.rs`.
+pub(in crate::emit) fn items(plan: &Plan) -> TokenStream {
     let Some(exact) = &plan.exact else {
         return quote!();
     };
@@ -168,7 +168,7 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
     walk.extend(runtime::finish());
     // Unrolled KKT solves leave the packed sweeps to the finish.
     let sweeps = match plan.kkt {
-        Kkt::Unrolled => super::kkt::packed_sweeps(),
+        Kkt::Unrolled => crate::emit::algebra::kkt::packed_sweeps(),
         Kkt::Packed | Kkt::Eigen => quote!(),
     };
     let kernels = kernels(plan, exact);
@@ -240,7 +240,7 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
     }
 }
 
-/// The problem's side of the finish, behind the signatures `runtime/finish.rs` calls.
+/// The problem's side of the finish, behind the signatures `algebra/runtime/finish.rs` calls.
 fn kernels(plan: &Plan, exact: &Exact) -> TokenStream {
     // The row's `c_i = C' e_i` in the decision variable: an input row is a unit vector, unless
     // the feedback mixes the stages.
@@ -327,7 +327,7 @@ fn kernels(plan: &Plan, exact: &Exact) -> TokenStream {
         format!("`w <- {m_a} w`."),
         format!("`w <- {back_is} w`."),
     ]
-    .map(|d| super::literal::attrs(&d));
+    .map(|d| crate::emit::literal::attrs(&d));
     let [column_doc, half_doc, back_doc] = docs;
     quote! {
         #column_doc
@@ -372,9 +372,9 @@ mod tests {
         pub type Real = f64;
         pub const MAX_ACTIVE: usize = 4;
         pub const NV: usize = 4;
-        include!("runtime/scalar.rs");
-        include!("runtime/dot.rs");
-        include!("runtime/exact.rs");
+        include!("../algebra/runtime/scalar.rs");
+        include!("../algebra/runtime/dot.rs");
+        include!("../algebra/runtime/exact.rs");
         pub fn dots(a: &[Real], b: &[Real]) -> (Real, (Real, Real)) {
             (dot(a, b), dot_and_size(a, b))
         }

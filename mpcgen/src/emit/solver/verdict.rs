@@ -23,10 +23,10 @@
 use proc_macro2::TokenStream;
 use quote::quote;
 
-use super::plan::{Kkt, Plan};
+use crate::emit::plan::{Kkt, Plan};
 
 /// `Solver::certified` and `Solver::gradient`.
-pub(super) fn items(plan: &Plan) -> TokenStream {
+pub(in crate::emit) fn items(plan: &Plan) -> TokenStream {
     let affine = plan.add_affine(quote!(x));
     let checks = bound_checks(plan);
     let gradient = gradient(plan);

@@ -1,4 +1,4 @@
-//! The finish's walk (`runtime/finish.rs`) compiled as ordinary code over dense kernels, and
+//! The finish's walk (`algebra/runtime/finish.rs`) compiled as ordinary code over dense kernels, and
 //! checked on random small QPs with every degenerate kind a solver meets: rows duplicated (an
 //! output row that repeats an input's bound), rows that depend on others, equal bounds, bounds
 //! through the unconstrained optimum (zero multipliers), soft rows, and QPs with no solution.
@@ -81,10 +81,10 @@ macro_rules! walk {
             /// direction it found.
             pub type Failed = (Finish, Option<Vec<f64>>);
 
-            include!("../runtime/scalar.rs");
-            include!("../runtime/dot.rs");
-            include!("../runtime/exact.rs");
-            include!("../runtime/finish.rs");
+            include!("../../algebra/runtime/scalar.rs");
+            include!("../../algebra/runtime/dot.rs");
+            include!("../../algebra/runtime/exact.rs");
+            include!("../../algebra/runtime/finish.rs");
 
             fn polish_column(row: usize, w: &mut [[Real; NU]; HORIZON]) {
                 with(|k| {

@@ -5,9 +5,9 @@
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
-use super::part::Field;
-use super::plan::Plan;
 use super::state;
+use crate::emit::part::Field;
+use crate::emit::plan::Plan;
 
 /// The type of a run-time setting.
 #[derive(Clone, Copy)]
@@ -85,13 +85,13 @@ fn settings_table(plan: &Plan) -> Vec<(&'static str, SettingTy, &'static str, To
 }
 
 /// `(size, alignment)` of `Settings`, from the same table the struct is emitted from.
-pub(super) fn settings_layout(plan: &Plan) -> (usize, usize) {
+pub(in crate::emit) fn settings_layout(plan: &Plan) -> (usize, usize) {
     let real = plan.lits.bytes();
     state::struct_layout(settings_table(plan).iter().map(|t| t.1.layout(real)))
 }
 
 /// `Settings`, `Status`, `Info`, `Finish` and `SolveError`.
-pub(super) fn types(plan: &Plan) -> TokenStream {
+pub(in crate::emit) fn types(plan: &Plan) -> TokenStream {
     let mut t = settings_type(plan);
     t.extend(outcome_types(plan));
     t.extend(error_type(plan));
@@ -105,7 +105,7 @@ fn settings_type(plan: &Plan) -> TokenStream {
         let (name, ty, doc) = (
             format_ident!("{name}"),
             ty.tokens(),
-            super::literal::attrs(doc),
+            crate::emit::literal::attrs(doc),
         );
         quote!(#doc pub #name: #ty,)
     });
@@ -145,7 +145,7 @@ fn settings_type(plan: &Plan) -> TokenStream {
 
 /// `Status`, `Info` and `Finish`: what a solve did.
 fn outcome_types(plan: &Plan) -> TokenStream {
-    let polished_doc = super::literal::attrs(&format!(
+    let polished_doc = crate::emit::literal::attrs(&format!(
         "Whether the answer is the exact finish's: the QP solved on ADMM's guess of the active \
          rows, kept because it met every bound to a relative {:e} with multipliers of the right \
          signs; then `primal_residual` is its distance to the bounds. Always false for a solver \
@@ -300,7 +300,7 @@ fn extra_errors(plan: &Plan) -> (TokenStream, TokenStream) {
 }
 
 /// `Solver`: its documentation, fields, `new` and the public methods.
-pub(super) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) -> TokenStream {
+pub(in crate::emit) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) -> TokenStream {
     let declarations = state::declarations(fields);
     let initial = state::initial_values(fields);
     let (balancing, adapt) = super::stopping::adapt_calls(plan);
@@ -427,7 +427,7 @@ pub(super) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) -> TokenS
 }
 
 /// The getters and setters, and the bookkeeping `solve` calls at its ends.
-pub(super) fn accessors(plan: &Plan) -> TokenStream {
+pub(in crate::emit) fn accessors(plan: &Plan) -> TokenStream {
     let penalty = super::penalty::methods(plan);
     let data = super::data::methods(plan);
     let super::data::Access {

@@ -6,8 +6,8 @@
 use proc_macro2::TokenStream;
 use quote::quote;
 
-use super::part::{Field, Table, Ty};
-use super::plan::{Kkt, Plan};
+use crate::emit::part::{Field, Table, Ty};
+use crate::emit::plan::{Kkt, Plan};
 
 /// Whether rho is a number rather than a rung.
 fn continuous(plan: &Plan) -> bool {
@@ -15,13 +15,13 @@ fn continuous(plan: &Plan) -> bool {
 }
 
 /// The fields that hold rho for this plan.
-pub(super) fn fields(plan: &Plan) -> Vec<Field> {
+pub(in crate::emit) fn fields(plan: &Plan) -> Vec<Field> {
     rho_fields(continuous(plan))
 }
 
 /// The fields that hold rho, as a number (`continuous`) or a rung.
 #[rustfmt::skip]
-pub(super) fn rho_fields(continuous: bool) -> Vec<Field> {
+pub(in crate::emit) fn rho_fields(continuous: bool) -> Vec<Field> {
     if continuous {
         vec![
             Field::new("rho", Ty::Real, "The current penalty rho.").init(quote!(RHO_INIT)).cold(),
@@ -35,7 +35,7 @@ pub(super) fn rho_fields(continuous: bool) -> Vec<Field> {
 }
 
 /// The public count of rungs (after `NS`), none for a continuous rho.
-pub(super) fn rungs_const(plan: &Plan) -> TokenStream {
+pub(in crate::emit) fn rungs_const(plan: &Plan) -> TokenStream {
     if continuous(plan) {
         return quote!();
     }
@@ -47,7 +47,7 @@ pub(super) fn rungs_const(plan: &Plan) -> TokenStream {
 }
 
 /// Where a cold start begins: the rung nearest the problem file's rho, or rho itself.
-pub(super) fn initial_const(plan: &Plan) -> TokenStream {
+pub(in crate::emit) fn initial_const(plan: &Plan) -> TokenStream {
     if continuous(plan) {
         let rho = plan.lits.real(plan.problem.settings.rho);
         let s = &plan.problem.settings;
@@ -70,7 +70,7 @@ pub(super) fn initial_const(plan: &Plan) -> TokenStream {
 }
 
 /// `RHO_LADDER` and `INV_RHO`, for the ladder.
-pub(super) fn tables(plan: &Plan) -> Vec<Table> {
+pub(in crate::emit) fn tables(plan: &Plan) -> Vec<Table> {
     if continuous(plan) {
         return Vec::new();
     }
@@ -95,7 +95,7 @@ pub(super) fn tables(plan: &Plan) -> Vec<Table> {
 }
 
 /// The statements at the start of an iteration that bind `rho` and `inv_rho` (and `rung`).
-pub(super) fn current(plan: &Plan) -> TokenStream {
+pub(in crate::emit) fn current(plan: &Plan) -> TokenStream {
     if continuous(plan) {
         quote! {
             let rho = self.rho;
@@ -111,7 +111,7 @@ pub(super) fn current(plan: &Plan) -> TokenStream {
 }
 
 /// `1 / rho`, as an expression on `self`.
-pub(super) fn inv_rho(plan: &Plan) -> TokenStream {
+pub(in crate::emit) fn inv_rho(plan: &Plan) -> TokenStream {
     if continuous(plan) {
         quote!(1.0 / self.rho)
     } else {
@@ -120,7 +120,7 @@ pub(super) fn inv_rho(plan: &Plan) -> TokenStream {
 }
 
 /// rho, as an expression on `self`.
-pub(super) fn value(plan: &Plan) -> TokenStream {
+pub(in crate::emit) fn value(plan: &Plan) -> TokenStream {
     if continuous(plan) {
         quote!(self.rho)
     } else {
@@ -129,7 +129,7 @@ pub(super) fn value(plan: &Plan) -> TokenStream {
 }
 
 /// `Solver::rung`, or `Solver::set_rho`, for the body of an `impl Solver`.
-pub(super) fn methods(plan: &Plan) -> TokenStream {
+pub(in crate::emit) fn methods(plan: &Plan) -> TokenStream {
     if continuous(plan) {
         quote! {
             /// Moves to `rho` (the shrink factors only when it changes).
@@ -152,7 +152,7 @@ pub(super) fn methods(plan: &Plan) -> TokenStream {
 
 /// Residual balancing's moves: the constants, then the statements that bind `(up, down)`
 /// from `damped`, raise rho and lower it (see `Solver::adapt`).
-pub(super) fn moves(plan: &Plan) -> (TokenStream, TokenStream, TokenStream, TokenStream) {
+pub(in crate::emit) fn moves(plan: &Plan) -> (TokenStream, TokenStream, TokenStream, TokenStream) {
     let (ladder, s) = (plan.ladder, &plan.problem.settings);
     if continuous(plan) {
         let (incr, decr) = (plan.lits.real(s.tau_incr), plan.lits.real(s.tau_decr));
@@ -180,12 +180,12 @@ pub(super) fn moves(plan: &Plan) -> (TokenStream, TokenStream, TokenStream, Toke
         let steps_up = Plan::int(ladder.steps_up);
         let steps_down = Plan::int(ladder.steps_down);
         let (up_doc, down_doc) = (
-            super::literal::attrs(&format!(
+            crate::emit::literal::attrs(&format!(
                 "Rungs one raise moves up: rho times {:.4} (asked: tau_incr = {}).",
                 ladder.effective_tau_incr(),
                 s.tau_incr
             )),
-            super::literal::attrs(&format!(
+            crate::emit::literal::attrs(&format!(
                 "Rungs one lowering moves down: rho divided by {:.4} (asked: tau_decr = {}).",
                 ladder.effective_tau_decr(),
                 s.tau_decr

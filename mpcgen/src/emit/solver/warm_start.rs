@@ -4,11 +4,11 @@
 use proc_macro2::TokenStream;
 use quote::quote;
 
-use super::part::Field;
 use super::state;
+use crate::emit::part::Field;
 
 /// `Solver::cold_start`, `Solver::shift` and `Solver::shifted_rows`.
-pub(super) fn items(plan: &super::plan::Plan, fields: &[Field]) -> TokenStream {
+pub(in crate::emit) fn items(plan: &crate::emit::plan::Plan, fields: &[Field]) -> TokenStream {
     let resets = state::cold_resets(fields);
     // The row blocks after the input rows, each `(first row, rows per stage)`: the state rows,
     // then the rate and the output rows where there are; each shifts by its own stage.

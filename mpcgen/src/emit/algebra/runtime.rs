@@ -5,36 +5,36 @@
 use proc_macro2::TokenStream;
 
 /// `sqrt`, `clamp`, `abs` and `support_of`.
-pub(super) fn scalar() -> TokenStream {
+pub(in crate::emit) fn scalar() -> TokenStream {
     parse(include_str!("runtime/scalar.rs"))
 }
 
 /// The triangular sweeps with a packed factor, and the dot products.
-pub(super) fn sweeps() -> TokenStream {
+pub(in crate::emit) fn sweeps() -> TokenStream {
     let mut t = parse(include_str!("runtime/sweeps.rs"));
     t.extend(parse(include_str!("runtime/dot.rs")));
     t
 }
 
 /// The products with the eigenbasis and the KKT solve through it, and the dot products.
-pub(super) fn basis() -> TokenStream {
+pub(in crate::emit) fn basis() -> TokenStream {
     let mut t = parse(include_str!("runtime/basis.rs"));
     t.extend(parse(include_str!("runtime/dot.rs")));
     t
 }
 
 /// The z step of soft rows.
-pub(super) fn soft() -> TokenStream {
+pub(in crate::emit) fn soft() -> TokenStream {
     parse(include_str!("runtime/soft.rs"))
 }
 
 /// The exact finish's guess and small solve.
-pub(super) fn exact() -> TokenStream {
+pub(in crate::emit) fn exact() -> TokenStream {
     parse(include_str!("runtime/exact.rs"))
 }
 
 /// The exact finish's walk over the problem's kernels.
-pub(super) fn finish() -> TokenStream {
+pub(in crate::emit) fn finish() -> TokenStream {
     parse(include_str!("runtime/finish.rs"))
 }
 

@@ -8,10 +8,10 @@
 use proc_macro2::TokenStream;
 use quote::quote;
 
-use super::plan::Plan;
+use crate::emit::plan::Plan;
 
 /// `fn setup` in its own `impl Solver`.
-pub(super) fn items(plan: &Plan) -> TokenStream {
+pub(in crate::emit) fn items(plan: &Plan) -> TokenStream {
     let base = plan.kept.base();
     let terminal = plan.terminal_weight_fn();
     let stage_weight = if plan.terminal_is_stage {
@@ -104,7 +104,7 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
              the rows in `v` differ from those in the inputs."
         }
     };
-    let doc = super::literal::attrs(doc);
+    let doc = crate::emit::literal::attrs(doc);
     quote! {
         impl Solver {
             #doc
