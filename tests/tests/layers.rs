@@ -5,8 +5,8 @@
 //! Every file of `mpcgen/src` is parsed and each path that names a module of the crate
 //! (`use crate::..`, `super::..`, and paths in code) is an arrow from the file's module to the
 //! module named. A module and the modules inside it are one room: their arrows to each other
-//! do not count. Code inside macro calls (`quote!`) is generated code, and `#[cfg(test)]`
-//! items are tests; neither counts.
+//! do not count. The code inside `quote!` calls is generated code, and `#[cfg(test)]` items are
+//! tests; neither counts.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -73,7 +73,7 @@ fn is_test_only(attrs: &[syn::Attribute]) -> bool {
 }
 
 /// Every path of `tokens` that starts with `crate`, `super` or `self`, as its segments, outside
-/// macro calls.
+/// `quote!` calls.
 fn paths_in(tokens: TokenStream, out: &mut Vec<Vec<String>>) {
     let tokens: Vec<TokenTree> = tokens.into_iter().collect();
     let mut i = 0;
@@ -99,9 +99,11 @@ fn paths_in(tokens: TokenStream, out: &mut Vec<Vec<String>>) {
                 out.push(path);
                 i = j;
             }
-            TokenTree::Ident(_) if matches!(tokens.get(i + 1), Some(TokenTree::Punct(p)) if p.as_char() == '!') =>
+            TokenTree::Ident(id)
+                if ["quote", "quote_spanned"].contains(&id.to_string().as_str())
+                    && matches!(tokens.get(i + 1), Some(TokenTree::Punct(p)) if p.as_char() == '!') =>
             {
-                // A macro call: its tokens are not this module's code.
+                // The generated code a `quote!` holds is not this module's code.
                 i += 3;
             }
             TokenTree::Group(g) => {

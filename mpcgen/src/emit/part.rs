@@ -1,7 +1,7 @@
 //! What a part of the solver hands the emitter besides its code: the `Solver` fields it keeps
-//! and the tables of numbers it reads. [`super::emit`] collects them from every part, the
+//! and the tables of numbers it reads. [`super::emit`] collects them from every part; the
 //! struct, `new()`, the cold start and the byte count are rendered from the one list of fields
-//! (`state.rs`), and the tables go last in the module (`tables.rs`).
+//! (`solver/state.rs`), and the tables go last in the module (`solver/tables.rs`).
 
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};

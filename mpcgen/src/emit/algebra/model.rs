@@ -6,6 +6,7 @@ use nalgebra::DMatrix;
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
+use crate::emit::literal;
 use crate::emit::literal::Literals;
 use crate::emit::plan::Plan;
 
@@ -80,7 +81,7 @@ fn matvec_fn(
     let exprs = m
         .row_iter()
         .map(|row| sum(row_terms(lits, row.iter().copied(), &v)));
-    let doc = crate::emit::literal::attrs(doc);
+    let doc = literal::attrs(doc);
     // An all-zero matrix (say, Q = 0) does not read its argument.
     let param = if m.iter().all(|&x| x == 0.0) {
         quote!(_v)
@@ -141,7 +142,7 @@ pub(in crate::emit) fn items(plan: &Plan) -> TokenStream {
         )
     });
     let predict_doc = if plan.affine {
-        crate::emit::literal::attrs(
+        literal::attrs(
             "One step of the model's linear part, `A x + B u`, without the affine term `c` \
              (which the `Solver` keeps: add it for the full step); the model's zero entries are \
              left out.",

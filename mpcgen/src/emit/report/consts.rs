@@ -5,6 +5,7 @@ use quote::quote;
 
 use super::costs::Costs;
 use crate::emit::plan::Plan;
+use crate::emit::solver::penalty;
 
 /// The public sizes and the private scalars of the iteration.
 pub(in crate::emit) fn sizes(plan: &Plan, costs: &Costs) -> TokenStream {
@@ -12,10 +13,10 @@ pub(in crate::emit) fn sizes(plan: &Plan, costs: &Costs) -> TokenStream {
     let int = Plan::int;
     let (nx, nu, horizon) = (int(problem.nx()), int(problem.nu()), int(problem.horizon));
     let (nv, nc, ns) = (int(qp.n_vars), int(qp.n_rows()), int(qp.kept_states.len()));
-    let rungs = crate::emit::solver::penalty::rungs_const(plan);
+    let rungs = penalty::rungs_const(plan);
     let (table_bytes, solver_bytes) = (int(costs.table_bytes), int(costs.solver_bytes));
     let macs = int(costs.iteration_macs);
-    let initial = crate::emit::solver::penalty::initial_const(plan);
+    let initial = penalty::initial_const(plan);
     let sigma = (problem.settings.sigma > 0.0).then(|| {
         let sigma = lits.real(problem.settings.sigma);
         quote! {

@@ -2,7 +2,9 @@
 //! generated module explains itself without any other file.
 
 use super::costs::Costs;
+use crate::emit::literal;
 use crate::emit::plan::{Kkt, Plan};
+use crate::emit::solver::polish;
 use crate::prepare::Prepared;
 use crate::validate::{Feedback, Scalar, Terminal, count};
 
@@ -117,7 +119,7 @@ pub(in crate::emit) fn solver_doc(
     for w in warnings(p) {
         text.push(format!("Precision: {w}."));
     }
-    crate::emit::literal::attrs(&text.join("\n\n"))
+    literal::attrs(&text.join("\n\n"))
 }
 
 fn problem(plan: &Plan) -> String {
@@ -269,7 +271,7 @@ fn formulation(plan: &Plan) -> String {
 fn promise(plan: &Plan, p: &Prepared) -> String {
     let s = &plan.problem.settings;
     let finish = if plan.exact.is_some() {
-        let tol = crate::emit::solver::polish::tolerance(s.scalar);
+        let tol = polish::tolerance(s.scalar);
         format!(
             "the exact finish answered (`Info::finish` is `Polished`): the QP's minimiser for \
              this `H` to about max(cond(H) eps, {tol:e}) = {:.0e}, relative (measured within \

@@ -6,6 +6,7 @@ use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
 use super::state;
+use crate::emit::literal;
 use crate::emit::part::Field;
 use crate::emit::plan::Plan;
 
@@ -102,11 +103,7 @@ pub(in crate::emit) fn types(plan: &Plan) -> TokenStream {
 fn settings_type(plan: &Plan) -> TokenStream {
     let table = settings_table(plan);
     let fields = table.iter().map(|(name, ty, doc, _)| {
-        let (name, ty, doc) = (
-            format_ident!("{name}"),
-            ty.tokens(),
-            crate::emit::literal::attrs(doc),
-        );
+        let (name, ty, doc) = (format_ident!("{name}"), ty.tokens(), literal::attrs(doc));
         quote!(#doc pub #name: #ty,)
     });
     let defaults = table.iter().map(|(name, _, _, value)| {
@@ -145,7 +142,7 @@ fn settings_type(plan: &Plan) -> TokenStream {
 
 /// `Status`, `Info` and `Finish`: what a solve did.
 fn outcome_types(plan: &Plan) -> TokenStream {
-    let polished_doc = crate::emit::literal::attrs(&format!(
+    let polished_doc = literal::attrs(&format!(
         "Whether the answer is the exact finish's: the QP solved on ADMM's guess of the active \
          rows, kept because it met every bound to a relative {:e} with multipliers of the right \
          signs; then `primal_residual` is its distance to the bounds. Always false for a solver \

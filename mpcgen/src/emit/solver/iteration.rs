@@ -11,12 +11,13 @@
 use proc_macro2::TokenStream;
 use quote::quote;
 
+use crate::emit::algebra::kkt;
 use crate::emit::plan::Plan;
 
 /// `Residuals` and `Solver::iterate`.
 pub(in crate::emit) fn items(plan: &Plan) -> TokenStream {
     let rhs = right_hand_side(plan);
-    let kkt = crate::emit::algebra::kkt::call(plan);
+    let kkt = kkt::call(plan);
     let current = super::penalty::current(plan);
     let (relax_u, relax_row) = relaxation(plan);
     let project = match plan.soft {

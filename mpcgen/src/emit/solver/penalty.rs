@@ -6,6 +6,7 @@
 use proc_macro2::TokenStream;
 use quote::quote;
 
+use crate::emit::literal;
 use crate::emit::part::{Field, Table, Ty};
 use crate::emit::plan::{Kkt, Plan};
 
@@ -180,12 +181,12 @@ pub(in crate::emit) fn moves(plan: &Plan) -> (TokenStream, TokenStream, TokenStr
         let steps_up = Plan::int(ladder.steps_up);
         let steps_down = Plan::int(ladder.steps_down);
         let (up_doc, down_doc) = (
-            crate::emit::literal::attrs(&format!(
+            literal::attrs(&format!(
                 "Rungs one raise moves up: rho times {:.4} (asked: tau_incr = {}).",
                 ladder.effective_tau_incr(),
                 s.tau_incr
             )),
-            crate::emit::literal::attrs(&format!(
+            literal::attrs(&format!(
                 "Rungs one lowering moves down: rho divided by {:.4} (asked: tau_decr = {}).",
                 ladder.effective_tau_decr(),
                 s.tau_decr

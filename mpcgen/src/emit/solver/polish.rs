@@ -2,8 +2,8 @@
 //! solve gives the QP's exact solution, kept only when it passes the KKT check; a guess that
 //! fails is repaired one row at a time by the steps of a dual active-set method.
 //!
-//! The algorithm is plain Rust in `algebra/runtime/finish.rs`, the same in every solver and tested as
-//! ordinary code (`walk`); this file emits what differs by problem: the constants, the
+//! The algorithm is plain Rust in `algebra/runtime/finish.rs`, the same in every solver and
+//! tested as ordinary code (`walk`); this file emits what differs by problem: the constants, the
 //! kernels the walk calls (a row's column `L^-1 c_i`, the sweeps or the eigenbasis products,
 //! the unconstrained answer from a dense `(2H)^-1` where it pays), the tables, the workspace
 //! fields and the calls from `solve`.
@@ -11,7 +11,9 @@
 use proc_macro2::TokenStream;
 use quote::quote;
 
+use crate::emit::algebra::kkt;
 use crate::emit::algebra::runtime;
+use crate::emit::literal;
 use crate::emit::part::{Field, Table, Ty, Values};
 use crate::emit::plan::{Exact, Kkt, Plan, REPAIRS_PER_ROW};
 use crate::validate::Scalar;
@@ -49,7 +51,7 @@ pub(in crate::emit) fn tables(plan: &Plan) -> Vec<Table> {
               reciprocal of its diagonal entry.",
         public: false,
         ty: quote!([Real; PACKED]),
-        values: Values::Long(crate::emit::algebra::kkt::packed_factor(l)),
+        values: Values::Long(kkt::packed_factor(l)),
         bounds: false,
     }];
     if let Some(inverse) = inverse {
@@ -168,7 +170,7 @@ pub(in crate::emit) fn items(plan: &Plan) -> TokenStream {
     walk.extend(runtime::finish());
     // Unrolled KKT solves leave the packed sweeps to the finish.
     let sweeps = match plan.kkt {
-        Kkt::Unrolled => crate::emit::algebra::kkt::packed_sweeps(),
+        Kkt::Unrolled => kkt::packed_sweeps(),
         Kkt::Packed | Kkt::Eigen => quote!(),
     };
     let kernels = kernels(plan, exact);
@@ -327,7 +329,7 @@ fn kernels(plan: &Plan, exact: &Exact) -> TokenStream {
         format!("`w <- {m_a} w`."),
         format!("`w <- {back_is} w`."),
     ]
-    .map(|d| crate::emit::literal::attrs(&d));
+    .map(|d| literal::attrs(&d));
     let [column_doc, half_doc, back_doc] = docs;
     quote! {
         #column_doc

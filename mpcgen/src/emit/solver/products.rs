@@ -8,6 +8,7 @@
 use proc_macro2::TokenStream;
 use quote::quote;
 
+use crate::emit::literal;
 use crate::emit::plan::Plan;
 
 /// `c_mul`, `ct_mul`, with feedback `tt_mul`, and `Solver::planned_inputs`.
@@ -109,7 +110,7 @@ pub(in crate::emit) fn items(plan: &Plan) -> TokenStream {
             },
         ),
     };
-    let c_doc = crate::emit::literal::attrs(c_doc);
+    let c_doc = literal::attrs(c_doc);
     quote! {
         #c_doc
         fn c_mul(u: &[[Real; NU]; HORIZON], out: &mut [Real; NC]) {

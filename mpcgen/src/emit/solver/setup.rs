@@ -8,6 +8,7 @@
 use proc_macro2::TokenStream;
 use quote::quote;
 
+use crate::emit::literal;
 use crate::emit::plan::Plan;
 
 /// `fn setup` in its own `impl Solver`.
@@ -104,7 +105,7 @@ pub(in crate::emit) fn items(plan: &Plan) -> TokenStream {
              the rows in `v` differ from those in the inputs."
         }
     };
-    let doc = crate::emit::literal::attrs(doc);
+    let doc = literal::attrs(doc);
     quote! {
         impl Solver {
             #doc

@@ -4,6 +4,7 @@
 use proc_macro2::TokenStream;
 use quote::quote;
 
+use crate::emit::literal;
 use crate::emit::part::{Field, Ty};
 use crate::emit::plan::Plan;
 
@@ -49,7 +50,7 @@ pub(in crate::emit) fn declarations(fields: &[Field]) -> TokenStream {
     fields
         .iter()
         .map(|f| {
-            let (name, ty, doc) = (f.ident(), f.ty.tokens(), crate::emit::literal::attrs(f.doc));
+            let (name, ty, doc) = (f.ident(), f.ty.tokens(), literal::attrs(f.doc));
             quote!(#doc #name: #ty,)
         })
         .collect()

@@ -6,9 +6,10 @@ use quote::quote;
 
 use super::state;
 use crate::emit::part::Field;
+use crate::emit::plan::Plan;
 
 /// `Solver::cold_start`, `Solver::shift` and `Solver::shifted_rows`.
-pub(in crate::emit) fn items(plan: &crate::emit::plan::Plan, fields: &[Field]) -> TokenStream {
+pub(in crate::emit) fn items(plan: &Plan, fields: &[Field]) -> TokenStream {
     let resets = state::cold_resets(fields);
     // The row blocks after the input rows, each `(first row, rows per stage)`: the state rows,
     // then the rate and the output rows where there are; each shifts by its own stage.

@@ -1,5 +1,5 @@
-//! The finish's walk (`algebra/runtime/finish.rs`) compiled as ordinary code over dense kernels, and
-//! checked on random small QPs with every degenerate kind a solver meets: rows duplicated (an
+//! The finish's walk (`algebra/runtime/finish.rs`) compiled as ordinary code over dense kernels,
+//! and checked on random small QPs with every degenerate kind a solver meets: rows duplicated (an
 //! output row that repeats an input's bound), rows that depend on others, equal bounds, bounds
 //! through the unconstrained optimum (zero multipliers), soft rows, and QPs with no solution.
 //!
