@@ -193,7 +193,12 @@ fn main() {
 
     let mut code = String::new();
     let mut for_tests = String::new();
-    for (module, toml) in &variants {
+    // Without the `solvers` feature only the tested solver is compiled, so only it is generated.
+    let every_variant = std::env::var_os("CARGO_FEATURE_SOLVERS").is_some();
+    for (module, toml) in variants
+        .iter()
+        .filter(|(module, _)| every_variant || module == TESTED)
+    {
         let file = format!("{module}.toml");
         std::fs::write(Path::new(&out_dir).join(&file), toml).unwrap();
         let source = mpcgen::emit_source(toml, &file).unwrap_or_else(|e| panic!("{e}"));
@@ -205,7 +210,7 @@ fn main() {
              /// The TOML this solver was generated from.\npub const TOML: &str = {toml:?};\n{body}\n}}\n\
              crate::generated_solver!({module});\n"
         );
-        if module == TESTED {
+        if *module == TESTED {
             for_tests.push_str(&item);
         }
         code.push_str(&item);

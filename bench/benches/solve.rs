@@ -1,8 +1,8 @@
 //! One `solve` of the generated a-ADMM quadcopter solver at N = 10 and N = 40 (`cargo bench
-//! -p mpcgen-bench`) at eps 1e-4, on a state six steps into a closed loop from a random start
-//! of the benchmark's box: cold, and warm from the solution one step before, shifted. And the
-//! hard ones: the first QP of each of the benchmark's 21 closed loops, solved cold, where the
-//! exact finish walks from no active row to sets of up to a dozen.
+//! -p mpcgen-bench --features solvers`) at eps 1e-4, on a state six steps into a closed loop
+//! from a random start of the benchmark's box: cold, and warm from the solution one step
+//! before, shifted. And the hard ones: the first QP of each of the benchmark's 21 closed loops,
+//! solved cold, where the exact finish walks from no active row to sets of up to a dozen.
 
 use mpcgen_bench::generated::{aadmm_n10, aadmm_n40};
 use mpcgen_bench::{Generated, quad_starts};

@@ -20,7 +20,7 @@ c++ -O2 -std=c++17 -I"$prefix/include" "$here/qpoases_solve.cpp" -L"$prefix/lib"
 # each QP's best time over the turns (each turn is itself a best of three rounds).
 rm -f "$out"/*.txt.turn*
 for turn in 1 2 3; do
-  cargo run --release -p mpcgen-bench --bin peers -- "$out"
+  cargo run --release -p mpcgen-bench --features solvers --bin peers -- "$out"
   "$here/.venv/bin/python" "$here/daqp_solve.py" "$out"
   for f in "$out"/mpcgen_*.txt "$out"/daqp_*.txt; do
     cp "$f" "$f.turn$turn"
@@ -28,4 +28,4 @@ for turn in 1 2 3; do
 done
 "$out/qpoases_solve" "$out"
 "$here/.venv/bin/python" "$here/compare.py" "$out" bench/results
-cargo run --release -p mpcgen-bench --bin peers -- plot "$out" bench/results
+cargo run --release -p mpcgen-bench --features solvers --bin peers -- plot "$out" bench/results

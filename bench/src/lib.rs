@@ -29,17 +29,18 @@ pub mod tiny;
 #[cfg(feature = "osqp")]
 pub mod osqp;
 
-/// The solvers mpcgen generates for the benchmark (see `build.rs`); the unit tests are compiled
-/// with the one they drive.
+/// The solvers mpcgen generates for the benchmark (see `build.rs`): every variant with the
+/// `solvers` feature, which the programs require; the unit tests, and the library without the
+/// feature, have the one the tests drive.
 #[allow(
     dead_code,
     missing_docs,
     reason = "generated modules carry their own docs; not every item is used"
 )]
 pub mod generated {
-    #[cfg(not(test))]
+    #[cfg(all(feature = "solvers", not(test)))]
     include!(concat!(env!("OUT_DIR"), "/solvers.rs"));
-    #[cfg(test)]
+    #[cfg(any(test, not(feature = "solvers")))]
     include!(concat!(env!("OUT_DIR"), "/solvers_for_tests.rs"));
 }
 

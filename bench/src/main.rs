@@ -1,5 +1,5 @@
-//! The paper's experiment, one run: `cargo run --release -p mpcgen-bench` (add
-//! `--features osqp` for OSQP, which needs cmake). Writes `bench/results/`: `comparison.csv`,
+//! The paper's experiment, one run: `cargo run --release -p mpcgen-bench --features solvers`
+//! (or `--features osqp`, which adds OSQP and needs cmake). Writes `bench/results/`: `comparison.csv`,
 //! `comparison.md`, `steps.csv` (the x0 = 0 loop step by step), `scaling.csv`, `scaling.md`
 //! and the SVG Figures 4 and 5.
 //!
@@ -290,7 +290,7 @@ fn main() {
         if cfg!(feature = "osqp") {
             " --features osqp"
         } else {
-            ""
+            " --features solvers"
         },
     );
     let mut steps = String::from("horizon,solver,step,micros,iterations\n");

@@ -1,4 +1,4 @@
-//! The two KKT back ends side by side: `cargo run --release -p mpcgen-bench --bin backends`
+//! The two KKT back ends side by side: `cargo run --release -p mpcgen-bench --features solvers --bin backends`
 //! writes `bench/results/backends.md` (or `DIR/backends.md` for an argument `DIR`).
 //!
 //! - Memory: tables and `Solver` bytes of the quadcopter at N = 10, 20, 40 and 80 with
@@ -192,7 +192,7 @@ fn main() {
     );
     std::fs::create_dir_all(&out).expect("create the results folder");
     let mut md = String::from(
-        "# The two KKT back ends\n\nWritten by `cargo run --release -p mpcgen-bench --bin backends`.\n\n\
+        "# The two KKT back ends\n\nWritten by `cargo run --release -p mpcgen-bench --features solvers --bin backends`.\n\n\
          ## Memory (bytes, as the emitter counts them)\n\n\
          The quadcopter at the defaults (18 rungs through rho = 0.7 for the ladder, exact finish \
          on), f64 without feedback and f32 with `feedback = \"lqr\"`.\n\n",

@@ -1,5 +1,5 @@
 //! What each problem-file feature costs on the quadcopter at N = 10 and 40 (a-ADMM, ladder):
-//! `cargo run --release -p mpcgen-bench --bin features` writes `bench/results/features.md` (or
+//! `cargo run --release -p mpcgen-bench --features solvers --bin features` writes `bench/results/features.md` (or
 //! `DIR/features.md` for an argument `DIR`): per feature the bytes of tables and of a
 //! `Solver`, the multiply-adds per iteration the emitter counts, and the measured time per
 //! iteration over the benchmark's closed loops (cold starts, no exact finish, the best of three
@@ -85,7 +85,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
          40: bytes of tables and of a `Solver` as the emitter counts them, multiply-adds per \
          iteration, and the measured time per iteration on this machine (cold starts over the \
          benchmark's closed loops, no exact finish, best of three rounds and of three turns over \
-         all the solvers; the ratio is to the plain solver's). Written by `cargo run --release -p mpcgen-bench --bin features`.\n\n\
+         all the solvers; the ratio is to the plain solver's). Written by `cargo run --release -p mpcgen-bench --features solvers --bin features`.\n\n\
          | feature | N | tables (B) | Solver (B) | MACs/iter | µs/iter | time / plain |\n\
          |---|---|---|---|---|---|---|\n",
     );

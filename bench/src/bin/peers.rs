@@ -1,5 +1,5 @@
 //! The QPs of the closed-loop benchmark for the active-set peers, and mpcgen's times on them:
-//! `cargo run --release -p mpcgen-bench --bin peers -- DIR` (run by `bench/peers/run.sh`).
+//! `cargo run --release -p mpcgen-bench --features solvers --bin peers -- DIR` (run by `bench/peers/run.sh`).
 //!
 //! It flies closed loops under the exact MPC (Clarabel's first inputs applied) for each case:
 //! the quadcopter at N = 10, 20, 30, 40 (`n10` .. `n40`, the same 1050 QPs per horizon as
