@@ -28,6 +28,7 @@ pub struct Builder {
     problem: PathBuf,
     out_dir: Option<PathBuf>,
     file_name: Option<String>,
+    c_header: Option<String>,
 }
 
 /// Why [`Builder::generate`] failed. `Debug` prints the same report as `Display`, so that a
@@ -57,6 +58,7 @@ impl Builder {
             problem: problem.into(),
             out_dir: None,
             file_name: None,
+            c_header: None,
         }
     }
 
@@ -69,6 +71,13 @@ impl Builder {
     /// Names the written file `name` instead of the problem file's stem with `.rs`.
     pub fn file_name(mut self, name: impl Into<String>) -> Self {
         self.file_name = Some(name.into());
+        self
+    }
+
+    /// Also writes the C header of the solver's C interface (the problem file needs a
+    /// `[c_api]` table) as `name` beside the solver: what `mpcgen emit --c-header` writes.
+    pub fn c_header(mut self, name: impl Into<String>) -> Self {
+        self.c_header = Some(name.into());
         self
     }
 
@@ -107,13 +116,24 @@ impl Builder {
             None => stem(&self.problem)? + ".rs",
         };
         let path = dir.join(name);
-        if std::fs::read_to_string(&path).ok().as_deref() != Some(code.as_str()) {
-            std::fs::write(&path, &code).map_err(|e| {
-                BuildError(format!("{}: cannot write the file: {e}", path.display()))
-            })?;
+        write_if_changed(&path, &code)?;
+        if let Some(header) = &self.c_header {
+            let text = crate::generate::c_header(&source, &shown)
+                .map_err(|e| BuildError(e.to_string()))?;
+            write_if_changed(&dir.join(header), &text)?;
         }
         Ok(path)
     }
+}
+
+/// Writes `text` to `path` unless it holds that already, so that nothing downstream rebuilds
+/// for nothing.
+fn write_if_changed(path: &Path, text: &str) -> Result<(), BuildError> {
+    if std::fs::read_to_string(path).ok().as_deref() != Some(text) {
+        std::fs::write(path, text)
+            .map_err(|e| BuildError(format!("{}: cannot write the file: {e}", path.display())))?;
+    }
+    Ok(())
 }
 
 /// The problem file's name without its extension.

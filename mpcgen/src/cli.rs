@@ -1,5 +1,6 @@
 //! The `mpcgen` command line, kept apart from `main.rs` so it can be tested as a library.
 
+use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use clap::{Parser, Subcommand};
@@ -36,6 +37,10 @@ pub enum Command {
         /// generated (for CI of projects that keep the generated file).
         #[arg(long, value_name = "OUT.rs", conflicts_with = "output")]
         check: Option<PathBuf>,
+        /// Also write the C header of the solver's C interface to this file (the problem file
+        /// needs a `[c_api]` table); with `--check`, check it instead.
+        #[arg(long, value_name = "OUT.h")]
+        c_header: Option<PathBuf>,
     },
 }
 
@@ -66,8 +71,20 @@ pub fn run(args: &Args) -> Result<Done, String> {
             file,
             output,
             check,
+            c_header,
         } => {
             let (source, name) = read(file)?;
+            let header = c_header
+                .as_deref()
+                .map(|h| {
+                    let prepared =
+                        crate::prepare::prepare(&source, &name).map_err(|e| e.to_string())?;
+                    let text =
+                        crate::generate::header_of(&prepared, &name, &header_name(file, Some(h)))
+                            .map_err(|e| e.to_string())?;
+                    Ok::<_, String>((h, text))
+                })
+                .transpose()?;
             let written_to = check.as_deref().or(output.as_deref().filter(|o| *o != "-"));
             let generated = crate::generate::generate(&source, &name).map_err(|e| e.to_string())?;
             let warnings = generated
@@ -78,19 +95,30 @@ pub fn run(args: &Args) -> Result<Done, String> {
             let code = crate::format::render(generated.items, &header_name(file, written_to))
                 .map_err(|e| e.to_string())?;
             if let Some(existing) = check {
-                let shown = existing.display();
-                let current = std::fs::read_to_string(existing)
-                    .map_err(|e| format!("{shown}: cannot read the file: {e}"))?;
-                return if current == code {
-                    Ok(Done {
-                        out: format!("{shown} is up to date with {name}\n"),
-                        warnings,
-                    })
-                } else {
-                    Err(format!(
-                        "{shown} is out of date with {name}; regenerate it with `mpcgen emit {name} -o {shown}`"
-                    ))
-                };
+                let mut out = String::new();
+                let header = header.as_ref().map(|(h, text)| (*h, text.as_str()));
+                for (path, text) in
+                    std::iter::once((existing.as_path(), code.as_str())).chain(header)
+                {
+                    let shown = path.display();
+                    let current = std::fs::read_to_string(path)
+                        .map_err(|e| format!("{shown}: cannot read the file: {e}"))?;
+                    if current != text {
+                        return Err(format!(
+                            "{shown} is out of date with {name}; regenerate it with `mpcgen emit {name} {}`",
+                            match header {
+                                Some((h, _)) =>
+                                    format!("-o {} --c-header {}", existing.display(), h.display()),
+                                None => format!("-o {shown}"),
+                            }
+                        ));
+                    }
+                    let _ = writeln!(out, "{shown} is up to date with {name}");
+                }
+                return Ok(Done { out, warnings });
+            }
+            if let Some((h, text)) = &header {
+                write_replacing(file, h, text)?;
             }
             let out = match output {
                 Some(out) if out.as_os_str() != "-" => {

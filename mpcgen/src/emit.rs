@@ -31,8 +31,8 @@ pub use report::costs::{Costs, PolishCosts};
 pub use report::docs::warnings;
 use report::{consts, docs};
 use solver::{
-    api, certificate, data, iteration, penalty, polish, products, setup, state, stopping, tables,
-    verdict, warm_start,
+    api, c_api, certificate, data, iteration, penalty, polish, products, setup, state, stopping,
+    tables, verdict, warm_start,
 };
 
 /// The sizes and costs of what [`emit`] produces for `p`.
@@ -40,6 +40,14 @@ pub fn costs(p: &Prepared) -> Costs {
     let plan = Plan::new(p);
     let (fields, tables) = parts(&plan);
     Costs::of(&plan, &fields, &tables)
+}
+
+/// The C header of `p`'s solver (`[c_api]`), naming `file` as its problem file; `None` where
+/// the file has no `[c_api]`.
+pub fn c_header(p: &Prepared, file: &str) -> Option<String> {
+    let plan = Plan::new(p);
+    let (fields, tables) = parts(&plan);
+    report::header::header(&plan, &fields, &Costs::of(&plan, &fields, &tables), file)
 }
 
 /// The `Solver` fields and the tables of every part, in the order they are declared.
@@ -67,6 +75,7 @@ pub fn emit(p: &Prepared) -> Result<TokenStream, Error> {
         api::types(&plan),
         api::solver(&plan, &fields, &docs::solver_doc(&plan, p, &costs)),
         api::accessors(&plan),
+        c_api::items(&plan, &fields),
         setup::items(&plan),
         iteration::items(&plan),
         stopping::items(&plan),

@@ -117,7 +117,7 @@ pub use condense::Condensed;
 pub use conditioning::Conditioning;
 pub use error::{Diagnostic, Error, Location};
 pub use format::render;
-pub use generate::{Generated, emit_source, generate};
+pub use generate::{Generated, c_header, emit_source, generate};
 pub use ladder::Ladder;
 pub use prepare::{Prepared, prepare};
 pub use riccati::{riccati_residual, solve_dare};

@@ -35,6 +35,16 @@ pub struct Spec {
     /// `[runtime]`: which data beyond `x0` and the references the solver takes at run time.
     #[serde(default)]
     pub runtime: RuntimeSpec,
+    /// `[c_api]`: a C interface for the solver, with its names' prefix.
+    pub c_api: Option<Spanned<CApiSpec>>,
+}
+
+/// `[c_api]`: the solver's functions exported for C, each named `PREFIX_...`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CApiSpec {
+    /// The prefix of every C name: `quad` gives `quad_solve`, `quad_solver`, `QUAD_NX`.
+    pub prefix: Spanned<String>,
 }
 
 /// `[runtime]`; every key optional, false by default (each costs memory or time).

@@ -98,6 +98,8 @@ pub struct Problem {
     pub settings: Settings,
     /// The run-time data the solver takes (`[runtime]`).
     pub runtime: Runtime,
+    /// The prefix of the C interface's names (`c_api.prefix`), when the file asks for one.
+    pub c_prefix: Option<String>,
     /// Places in the file that later stages may need to point at.
     pub locations: Locations,
 }
@@ -297,6 +299,9 @@ pub fn validate(spec: &Spec, source: &str, file: &str) -> Result<Problem, Error>
     if let Some(name) = &spec.name {
         check_name(&mut cx, name);
     }
+    if let Some(c_api) = &spec.c_api {
+        check_c_prefix(&mut cx, &c_api.get_ref().prefix);
+    }
     let a = matrix::matrix(&mut cx, "model.A", &model.a, false);
     let nx = state_count(&mut cx, a.as_ref(), &model.a);
     let b = matrix::matrix(&mut cx, "model.B", &model.b, false);
@@ -486,6 +491,10 @@ pub fn validate(spec: &Spec, source: &str, file: &str) -> Result<Problem, Error>
                 bounds: spec.runtime.bounds.unwrap_or(false),
                 predicted_states: spec.runtime.predicted_states.unwrap_or(false),
             },
+            c_prefix: spec
+                .c_api
+                .as_ref()
+                .map(|c| c.get_ref().prefix.get_ref().clone()),
             locations,
         })
     };
@@ -509,6 +518,40 @@ fn check_name(cx: &mut Ctx, name: &Spanned<String>) {
                 u32::from(c)
             ),
         );
+    }
+}
+
+/// The C names are the prefix and a suffix, in C and in the symbols the linker sees: it must
+/// be an identifier that C leaves to programs (not `_` and a capital or `__`, which C reserves)
+/// and short enough for the linkers of small targets.
+fn check_c_prefix(cx: &mut Ctx, prefix: &Spanned<String>) {
+    const MAX: usize = 24;
+    let p = prefix.get_ref();
+    let identifier = p.starts_with(|c: char| c.is_ascii_alphabetic() || c == '_')
+        && p.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+    let problem = if !identifier {
+        Some(format!(
+            "c_api.prefix must be a C identifier (ASCII letters, digits and `_`, not starting \
+             with a digit), but it is {p:?}"
+        ))
+    } else if p
+        .strip_prefix('_')
+        .is_some_and(|rest| rest.starts_with(|c: char| c == '_' || c.is_ascii_uppercase()))
+    {
+        Some(format!(
+            "c_api.prefix {p:?} starts with `__` or `_` and a capital, which C reserves for the \
+             implementation; start it with a letter"
+        ))
+    } else if p.len() > MAX {
+        Some(format!(
+            "c_api.prefix is {} characters long; at most {MAX} keep every C name short",
+            p.len()
+        ))
+    } else {
+        None
+    };
+    if let Some(message) = problem {
+        cx.err(prefix.span(), message);
     }
 }
 

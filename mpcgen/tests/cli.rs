@@ -170,6 +170,78 @@ fn emit_check_detects_drift() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// `--c-header` writes the header `mpcgen::c_header` gives, naming the problem file relative to
+/// it; `--check` holds both files to the problem file; a file without `[c_api]` is refused.
+#[test]
+fn emit_writes_and_checks_the_c_header() {
+    let dir = std::env::temp_dir().join(format!("mpcgen-cli-header-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (rs, h) = (dir.join("di.rs"), dir.join("di.h"));
+    let (rs_s, h_s) = (rs.to_str().unwrap(), h.to_str().unwrap());
+    let file = "generated-example/c/di.toml";
+    let written = mpcgen(&["emit", file, "-o", rs_s, "--c-header", h_s]);
+    assert!(written.status.success(), "{}", stderr(&written));
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let source = std::fs::read_to_string(root.join(file)).unwrap();
+    let shown = format!("{}/{file}", relative_root(&dir, &root));
+    let header = std::fs::read_to_string(&h).unwrap();
+    assert_eq!(header, mpcgen::c_header(&source, &shown).unwrap());
+    assert!(
+        header.contains(
+            "int32_t di_solve(di_solver *solver, const di_real x0[DI_NX], di_info *info);"
+        )
+    );
+    let fresh = mpcgen(&["emit", "--check", rs_s, file, "--c-header", h_s]);
+    assert!(fresh.status.success(), "{}", stderr(&fresh));
+    assert_eq!(stdout(&fresh).lines().count(), 2, "{}", stdout(&fresh));
+    std::fs::write(&h, header.replacen("DI_NX 2", "DI_NX 3", 1)).unwrap();
+    let stale = mpcgen(&["emit", "--check", rs_s, file, "--c-header", h_s]);
+    assert_eq!(stale.status.code(), Some(1));
+    assert!(
+        stderr(&stale).contains("di.h is out of date"),
+        "{}",
+        stderr(&stale)
+    );
+    let none = mpcgen(&[
+        "emit",
+        "tests/fixtures/double_integrator.toml",
+        "--c-header",
+        h_s,
+    ]);
+    assert_eq!(none.status.code(), Some(1));
+    assert!(
+        stderr(&none)
+            .starts_with("tests/fixtures/double_integrator.toml: the file has no [c_api] table"),
+        "{}",
+        stderr(&none)
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The path from `dir` up to the root of the checkout, as `mpcgen emit` writes it.
+fn relative_root(dir: &Path, root: &Path) -> String {
+    let (dir, root) = (
+        std::fs::canonicalize(dir).unwrap(),
+        std::fs::canonicalize(root).unwrap(),
+    );
+    let common = dir
+        .components()
+        .zip(root.components())
+        .take_while(|(a, b)| a == b)
+        .count();
+    let up = vec![".."; dir.components().count() - common];
+    let down: Vec<String> = root
+        .components()
+        .skip(common)
+        .map(|c| c.as_os_str().to_string_lossy().into_owned())
+        .collect();
+    up.into_iter()
+        .map(str::to_owned)
+        .chain(down)
+        .collect::<Vec<_>>()
+        .join("/")
+}
+
 #[test]
 fn help_texts() {
     for (name, args) in [
@@ -418,7 +490,8 @@ fn a_failed_write_to_standard_output_is_an_error() {
 /// The emitted files failed `cargo clippy -- -D warnings` in a user's crate (4 times
 /// `clippy::neg_cmp_op_on_partial_ord` in each): the workspace's own lint settings had hidden it
 /// from the macro route. Every valid fixture, emitted by the CLI (the build script writes the
-/// same bytes), is linted in a crate of its own outside the workspace.
+/// same bytes), is linted in a crate of its own outside the workspace, with the C interface of
+/// `generated-example/c/di.toml`.
 #[test]
 fn emitted_files_pass_clippy_in_a_crate_of_their_own() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
@@ -441,6 +514,8 @@ fn emitted_files_pass_clippy_in_a_crate_of_their_own() {
         }
     }
     fixtures.sort();
+    // And the C interface, which only a file with `[c_api]` has.
+    fixtures.push(root.join("generated-example/c/di.toml"));
     for (i, path) in fixtures.iter().enumerate() {
         let out = src.join(format!("m{i}.rs"));
         let emitted = mpcgen(&["emit", path.to_str().unwrap(), "-o", out.to_str().unwrap()]);

@@ -135,6 +135,57 @@ mod extensions_checked {
     }
 }
 
+/// Every function of the C interface, on a solver that has each kind (`[c_api]` with soft
+/// bounds, rates, an affine term and every run-time datum): nothing may unwind into C.
+mod c_solver {
+    mpcgen_macros::mpc_solver!("../../generated-example/c/di.toml");
+}
+
+#[allow(
+    unsafe_code,
+    reason = "calls of the C functions, with the pointers they check"
+)]
+mod c_checked {
+    use no_panic::no_panic;
+
+    use super::c_solver::Solver;
+    use super::c_solver::c_api::*;
+
+    /// `extern "C"` functions under `no_panic`, each with its own parameters.
+    macro_rules! checked {
+        ($($name:ident => $c:ident($($arg:ident: $ty:ty),*);)*) => {
+            $(
+                #[no_panic]
+                pub fn $name($($arg: $ty),*) -> i32 {
+                    // SAFETY: the callers below pass valid pointers, NULL, or misaligned ones,
+                    // all of which the functions take.
+                    unsafe { $c($($arg),*) }
+                }
+            )*
+        };
+    }
+
+    checked! {
+        init => di_init(s: *mut Solver);
+        solve => di_solve(s: *mut Solver, x0: *const f64, info: *mut CInfo);
+        first_input => di_first_input(s: *const Solver, u: *mut f64);
+        inputs => di_inputs(s: *const Solver, u: *mut f64);
+        duals => di_constraint_duals(s: *const Solver, y: *mut f64);
+        state_reference => di_set_state_reference(s: *mut Solver, x: *const f64);
+        input_reference => di_set_input_reference(s: *mut Solver, u: *const f64);
+        state_trajectory => di_set_state_reference_trajectory(s: *mut Solver, x: *const f64);
+        input_trajectory => di_set_input_reference_trajectory(s: *mut Solver, u: *const f64);
+        input_bounds => di_set_input_bounds(s: *mut Solver, lo: *const f64, hi: *const f64);
+        state_bounds => di_set_state_bounds(s: *mut Solver, lo: *const f64, hi: *const f64);
+        predicted => di_predicted_states(s: *const Solver, x: *mut f64);
+        previous => di_set_previous_input(s: *mut Solver, u: *const f64);
+        affine => di_set_affine_term(s: *mut Solver, c: *const f64);
+        get_settings => di_get_settings(s: *const Solver, out: *mut CSettings);
+        set_settings => di_set_settings(s: *mut Solver, new: *const CSettings);
+        predict => di_predict(x: *const f64, u: *const f64, next: *mut f64);
+    }
+}
+
 /// Calls every wrapper of a `proven!` module once (a wrapper that is never called might not
 /// be linked, and then not proven), from the state `x`.
 macro_rules! run_all {
@@ -150,6 +201,43 @@ macro_rules! run_all {
         assert_eq!($checked::first_input(&s), $checked::inputs(&s)[0]);
         let _ = ($checked::duals(&s), $checked::step(&$x, &[0.0; $m::NU]));
     }};
+}
+
+#[test]
+fn checked_c_functions_run() {
+    use c_checked as c;
+    use c_solver::{HORIZON, NC, NX};
+    let mut s = core::mem::MaybeUninit::<c_solver::Solver>::uninit();
+    let s = s.as_mut_ptr();
+    let (x, mut u) = ([0.2, 0.1], [0.0]);
+    let (mut plan, mut states, mut duals) = ([0.0; HORIZON], [0.0; HORIZON * NX], [0.0; NC]);
+    let mut info = core::mem::MaybeUninit::<c_solver::c_api::CInfo>::uninit();
+    let mut settings = core::mem::MaybeUninit::<c_solver::c_api::CSettings>::uninit();
+    assert_eq!(c::init(s), 0);
+    assert_eq!(c::get_settings(s, settings.as_mut_ptr()), 0);
+    assert_eq!(c::set_settings(s, settings.as_ptr()), 0);
+    assert_eq!(c::state_reference(s, x.as_ptr()), 0);
+    assert_eq!(c::input_reference(s, u.as_ptr()), 0);
+    assert_eq!(c::state_trajectory(s, states.as_ptr()), 0);
+    assert_eq!(c::input_trajectory(s, plan.as_ptr()), 0);
+    assert_eq!(c::input_bounds(s, [-1.0].as_ptr(), [1.0].as_ptr()), 0);
+    assert_eq!(
+        c::state_bounds(s, [1.0, 0.0].as_ptr(), [0.0, 0.0].as_ptr()),
+        -5
+    );
+    assert_eq!(c::previous(s, u.as_ptr()), 0);
+    assert_eq!(c::affine(s, [0.0, 0.0].as_ptr()), 0);
+    assert_eq!(c::solve(s, x.as_ptr(), info.as_mut_ptr()), 0);
+    assert_eq!(
+        c::solve(s, [f64::NAN, 0.0].as_ptr(), core::ptr::null_mut()),
+        -2
+    );
+    assert_eq!(c::first_input(s, u.as_mut_ptr()), 0);
+    assert_eq!(c::inputs(s, plan.as_mut_ptr()), 0);
+    assert_eq!(c::duals(s, duals.as_mut_ptr()), 0);
+    assert_eq!(c::predicted(s, states.as_mut_ptr()), 0);
+    assert_eq!(c::predict(x.as_ptr(), u.as_ptr(), states.as_mut_ptr()), 0);
+    assert_eq!(c::first_input(core::ptr::null(), u.as_mut_ptr()), -1);
 }
 
 #[test]

@@ -102,6 +102,19 @@ impl Ty {
     }
 }
 
+/// One variant of `SolveError`: a refused solve or setter.
+pub(super) struct Refusal {
+    /// The variant.
+    pub name: &'static str,
+    /// Its doc comment, line by line.
+    pub doc: &'static [&'static str],
+    /// What `Display` prints.
+    pub message: &'static str,
+    /// Its return code in the C interface: fixed per variant, so that a code means the same in
+    /// every generated header (0 is success, -1 a null or misaligned pointer).
+    pub code: i32,
+}
+
 /// One field of `Solver`.
 pub(super) struct Field {
     pub name: &'static str,

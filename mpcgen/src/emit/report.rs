@@ -4,3 +4,4 @@
 pub(super) mod consts;
 pub(super) mod costs;
 pub(super) mod docs;
+pub(super) mod header;

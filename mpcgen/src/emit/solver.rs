@@ -2,6 +2,7 @@
 //! `Solver` fields and the tables it needs.
 
 pub(super) mod api;
+pub(super) mod c_api;
 pub(super) mod certificate;
 pub(super) mod data;
 pub(super) mod iteration;

@@ -7,19 +7,19 @@ use quote::{format_ident, quote};
 
 use super::state;
 use crate::emit::literal;
-use crate::emit::part::Field;
+use crate::emit::part::{Field, Refusal};
 use crate::emit::plan::Plan;
 
 /// The type of a run-time setting.
 #[derive(Clone, Copy)]
-enum SettingTy {
+pub(in crate::emit) enum SettingTy {
     Real,
     Count,
     Flag,
 }
 
 impl SettingTy {
-    fn tokens(self) -> TokenStream {
+    pub(in crate::emit) fn tokens(self) -> TokenStream {
         match self {
             SettingTy::Real => quote!(Real),
             SettingTy::Count => quote!(u32),
@@ -38,7 +38,9 @@ impl SettingTy {
 }
 
 /// `(name, type, doc, value in the problem file)` of each run-time setting.
-fn settings_table(plan: &Plan) -> Vec<(&'static str, SettingTy, &'static str, TokenStream)> {
+pub(in crate::emit) fn settings_table(
+    plan: &Plan,
+) -> Vec<(&'static str, SettingTy, &'static str, TokenStream)> {
     let (s, lits) = (&plan.problem.settings, &plan.lits);
     let max_iter = proc_macro2::Literal::u32_unsuffixed(s.max_iter);
     let warm_start = s.warm_start;
@@ -240,30 +242,71 @@ fn outcome_types(plan: &Plan) -> TokenStream {
     }
 }
 
-/// `SolveError`, with the variants only some problems have.
+/// Every `SolveError` variant of this problem, the ones only some problems have last.
+pub(in crate::emit) fn refusals(plan: &Plan) -> Vec<Refusal> {
+    let mut all = vec![
+        Refusal {
+            name: "NonFiniteState",
+            doc: &[" The initial state has a NaN or infinite entry."],
+            message: "the initial state is not finite",
+            code: -2,
+        },
+        Refusal {
+            name: "NonFiniteReference",
+            doc: &[" A reference set at run time has a NaN or infinite entry."],
+            message: "a reference is not finite",
+            code: -3,
+        },
+        Refusal {
+            name: "InvalidSettings",
+            doc: &[" The run-time settings are out of range (see [`Settings::is_valid`])."],
+            message: "the solver settings are out of range",
+            code: -4,
+        },
+    ];
+    all.extend(super::data::refusals(plan));
+    if plan.previous_input() {
+        all.push(Refusal {
+            name: "NonFinitePreviousInput",
+            doc: &[" The previous input set at run time has a NaN or infinite entry."],
+            message: "the previous input is not finite",
+            code: -7,
+        });
+    }
+    if plan.affine {
+        all.push(Refusal {
+            name: "NonFiniteAffineTerm",
+            doc: &[" The affine term set at run time has a NaN or infinite entry."],
+            message: "the affine term is not finite",
+            code: -8,
+        });
+    }
+    all
+}
+
+/// `SolveError`, from [`refusals`].
 fn error_type(plan: &Plan) -> TokenStream {
-    let (extra_errors, extra_messages) = extra_errors(plan);
+    let refusals = refusals(plan);
+    let variants = refusals.iter().map(|r| {
+        let (name, doc) = (format_ident!("{}", r.name), r.doc);
+        quote!(#(#[doc = #doc])* #name,)
+    });
+    let messages = refusals.iter().map(|r| {
+        let (name, message) = (format_ident!("{}", r.name), r.message);
+        quote!(SolveError::#name => #message,)
+    });
     quote! {
         /// Why a solve was refused. The solver's state is left as it was.
         #[derive(Clone, Copy, Debug, PartialEq, Eq)]
         #[non_exhaustive]
         pub enum SolveError {
-            /// The initial state has a NaN or infinite entry.
-            NonFiniteState,
-            /// A reference set at run time has a NaN or infinite entry.
-            NonFiniteReference,
-            /// The run-time settings are out of range (see [`Settings::is_valid`]).
-            InvalidSettings,
-            #extra_errors
+            #(#variants)*
         }
 
         impl ::core::fmt::Display for SolveError {
             fn fmt(&self, f: &mut ::core::fmt::Formatter<'_>) -> ::core::fmt::Result {
                 f.write_str(match self {
-                    SolveError::NonFiniteState => "the initial state is not finite",
-                    SolveError::NonFiniteReference => "a reference is not finite",
-                    SolveError::InvalidSettings => "the solver settings are out of range",
-                    #extra_messages
+                    #(#messages)*
                 })
             }
         }
@@ -271,29 +314,6 @@ fn error_type(plan: &Plan) -> TokenStream {
         /// So that `?` carries a refused solve into `Box<dyn Error>` and other error types.
         impl ::core::error::Error for SolveError {}
     }
-}
-
-/// The `SolveError` variants and their messages that only some problems have.
-fn extra_errors(plan: &Plan) -> (TokenStream, TokenStream) {
-    let (mut variants, mut messages) = super::data::errors(plan);
-    if plan.previous_input() {
-        variants.extend(quote! {
-            /// The previous input set at run time has a NaN or infinite entry.
-            NonFinitePreviousInput,
-        });
-        messages.extend(
-            quote!(SolveError::NonFinitePreviousInput => "the previous input is not finite",),
-        );
-    }
-    if plan.affine {
-        variants.extend(quote! {
-            /// The affine term set at run time has a NaN or infinite entry.
-            NonFiniteAffineTerm,
-        });
-        messages
-            .extend(quote!(SolveError::NonFiniteAffineTerm => "the affine term is not finite",));
-    }
-    (variants, messages)
 }
 
 /// `Solver`: its documentation, fields, `new` and the public methods.

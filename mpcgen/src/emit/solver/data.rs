@@ -7,7 +7,7 @@
 use proc_macro2::TokenStream;
 use quote::quote;
 
-use crate::emit::part::{Field, Ty};
+use crate::emit::part::{Field, Refusal, Ty};
 use crate::emit::plan::Plan;
 
 /// How the other sections read the references and the bounds, as expressions that may use the
@@ -188,25 +188,31 @@ fn other_fields(plan: &Plan) -> Vec<Field> {
     out
 }
 
-/// The `SolveError` variants of settable bounds: `(variants, messages)`.
-pub(in crate::emit) fn errors(plan: &Plan) -> (TokenStream, TokenStream) {
+/// The `SolveError` variants of settable bounds.
+pub(in crate::emit) fn refusals(plan: &Plan) -> Vec<Refusal> {
     if !plan.problem.runtime.bounds {
-        return (quote!(), quote!());
+        return Vec::new();
     }
-    (
-        quote! {
-            /// Bounds given at run time with a NaN, a lower bound above its upper bound, or a
-            /// bound no value can meet (a lower one of `inf`, an upper one of `-inf`).
-            InvalidBounds,
-            /// A finite bound given at run time for a state that has no row: its bounds were
-            /// infinite on both sides in the problem file, so the QP was generated without it.
-            NoStateRow,
+    vec![
+        Refusal {
+            name: "InvalidBounds",
+            doc: &[
+                " Bounds given at run time with a NaN, a lower bound above its upper bound, or a",
+                " bound no value can meet (a lower one of `inf`, an upper one of `-inf`).",
+            ],
+            message: "a bound is NaN, above its upper bound, or unsatisfiable",
+            code: -5,
         },
-        quote! {
-            SolveError::InvalidBounds => "a bound is NaN, above its upper bound, or unsatisfiable",
-            SolveError::NoStateRow => "this state has no row: its bounds in the problem file are infinite",
+        Refusal {
+            name: "NoStateRow",
+            doc: &[
+                " A finite bound given at run time for a state that has no row: its bounds were",
+                " infinite on both sides in the problem file, so the QP was generated without it.",
+            ],
+            message: "this state has no row: its bounds in the problem file are infinite",
+            code: -6,
         },
-    )
+    ]
 }
 
 /// The finiteness test of the references in `solve`.
