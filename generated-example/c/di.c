@@ -1,6 +1,6 @@
 /*
  * Every function of the C interface of di.toml (a double integrator with soft bounds, rates,
- * an affine term and every run-time datum), in a closed loop of 60 steps and with each
+ * an affine term and every run-time datum), in a closed loop of 100 steps and with each
  * refusal: the tests run the same sequence through the Rust API and hold this program's
  * output to it line by line. Each line is a label, the function's return code and what it
  * wrote, numbers as the bits of their doubles in hexadecimal.
@@ -12,7 +12,7 @@
 
 #include "di.h"
 
-#define STEPS 60
+#define STEPS 100
 
 static di_solver solver;
 

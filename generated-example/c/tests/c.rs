@@ -99,30 +99,37 @@ fn hex(values: &[f64]) -> String {
         .collect()
 }
 
-/// The C codes of the statuses and finishes, as the header numbers them.
-fn status_code(s: quad::Status) -> i32 {
-    match s {
-        quad::Status::Solved => 0,
-        quad::Status::MaxIterations => 1,
-        quad::Status::PrimalInfeasible => 2,
-        quad::Status::NonFinite => 3,
-        _ => unreachable!("a status the header has no code for"),
-    }
+/// The C codes of a module's statuses and finishes, as the header numbers them.
+macro_rules! c_codes {
+    ($status:ident, $finish:ident, $m:ident) => {
+        fn $status(s: $m::Status) -> i32 {
+            match s {
+                $m::Status::Solved => 0,
+                $m::Status::MaxIterations => 1,
+                $m::Status::PrimalInfeasible => 2,
+                $m::Status::NonFinite => 3,
+                _ => unreachable!("a status the header has no code for"),
+            }
+        }
+
+        fn $finish(f: $m::Finish) -> i32 {
+            match f {
+                $m::Finish::Polished => 0,
+                $m::Finish::LeftOut => 1,
+                $m::Finish::Off => 2,
+                $m::Finish::NotTried => 3,
+                $m::Finish::NoRoom => 4,
+                $m::Finish::Budget => 5,
+                $m::Finish::Refused => 6,
+                $m::Finish::Infeasible => 7,
+                _ => unreachable!("a finish the header has no code for"),
+            }
+        }
+    };
 }
 
-fn finish_code(f: quad::Finish) -> i32 {
-    match f {
-        quad::Finish::Polished => 0,
-        quad::Finish::LeftOut => 1,
-        quad::Finish::Off => 2,
-        quad::Finish::NotTried => 3,
-        quad::Finish::NoRoom => 4,
-        quad::Finish::Budget => 5,
-        quad::Finish::Refused => 6,
-        quad::Finish::Infeasible => 7,
-        _ => unreachable!("a finish the header has no code for"),
-    }
-}
+c_codes!(status_code, finish_code, quad);
+c_codes!(status_code_di, finish_code_di, di);
 
 /// `main.c`'s landing through the Rust API.
 fn landing() -> String {
@@ -236,30 +243,6 @@ impl Transcript {
     }
 }
 
-fn status_code_di(s: di::Status) -> i32 {
-    match s {
-        di::Status::Solved => 0,
-        di::Status::MaxIterations => 1,
-        di::Status::PrimalInfeasible => 2,
-        di::Status::NonFinite => 3,
-        _ => unreachable!("a status the header has no code for"),
-    }
-}
-
-fn finish_code_di(f: di::Finish) -> i32 {
-    match f {
-        di::Finish::Polished => 0,
-        di::Finish::LeftOut => 1,
-        di::Finish::Off => 2,
-        di::Finish::NotTried => 3,
-        di::Finish::NoRoom => 4,
-        di::Finish::Budget => 5,
-        di::Finish::Refused => 6,
-        di::Finish::Infeasible => 7,
-        _ => unreachable!("a finish the header has no code for"),
-    }
-}
-
 fn every_function() -> String {
     let mut t = Transcript {
         solver: di::Solver::new(),
@@ -312,7 +295,7 @@ fn every_function() -> String {
     t.solver.set_affine_term(&[0.0, -0.001]);
     t.line("set_affine_term", 0, &[]);
     let mut u = [0.0];
-    for _ in 0..60 {
+    for _ in 0..100 {
         t.solve(&x);
         u = t.solver.first_input();
         x = di::predict(&x, &u);
@@ -345,7 +328,7 @@ fn every_c_function_answers_as_the_rust_api() {
     let Some(cc) = c_compiler() else { return };
     let c = run(&build(&cc, "di.c"));
     let rust = every_function();
-    assert!(rust.lines().filter(|l| l.starts_with("solve ")).count() >= 60);
+    assert!(rust.lines().filter(|l| l.starts_with("solve ")).count() >= 100);
     assert_same(&c, &rust, "di.c");
 }
 

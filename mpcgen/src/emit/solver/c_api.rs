@@ -309,6 +309,14 @@ fn function(name: &'static str, doc: &str, params: &[Param], body: TokenStream) 
 
 /// Every function of the C interface of this problem, in the header's order.
 pub(in crate::emit) fn functions(plan: &Plan, fields: &[Field]) -> Vec<Function> {
+    let mut all = solver_functions(fields);
+    all.extend(feature_functions(plan));
+    all.extend(settings_and_model());
+    all
+}
+
+/// `init`, `solve`, the getters of the solution and the setters of the references.
+fn solver_functions(fields: &[Field]) -> Vec<Function> {
     use Len::*;
     use Param::*;
     let writes = fields.iter().map(|f| {
@@ -317,7 +325,7 @@ pub(in crate::emit) fn functions(plan: &Plan, fields: &[Field]) -> Vec<Function>
         // a `Solver`; each field is written once, in place, without reading the old bytes.
         quote!(unsafe { (&raw mut (*solver).#name).write(#value) };)
     });
-    let mut all = vec![
+    vec![
         function(
             "init",
             "Makes the memory at `solver` a solver with the problem file's settings and \
@@ -382,7 +390,15 @@ pub(in crate::emit) fn functions(plan: &Plan, fields: &[Field]) -> Vec<Function>
             &[SolverMut, In("u_ref", Input)],
             quote!(solver.set_input_reference(&u_ref); #OK),
         ),
-    ];
+    ]
+}
+
+/// The setters and getters of `[runtime]`, the rates and the affine term, where the problem has
+/// them.
+fn feature_functions(plan: &Plan) -> Vec<Function> {
+    use Len::*;
+    use Param::*;
+    let mut all = Vec::new();
     let runtime = plan.problem.runtime;
     if runtime.trajectories {
         all.push(function(
@@ -456,13 +472,21 @@ pub(in crate::emit) fn functions(plan: &Plan, fields: &[Field]) -> Vec<Function>
             quote!(solver.set_affine_term(&c); #OK),
         ));
     }
-    all.push(function(
+    all
+}
+
+/// The settings' getter and setter, and the model's step.
+fn settings_and_model() -> Vec<Function> {
+    use Len::*;
+    use Param::*;
+    vec![
+        function(
         "get_settings",
         "Writes the solver's run-time settings.",
         &[Solver, SettingsOut],
         quote!(*settings = CSettings::of(&solver.settings); #OK),
-    ));
-    all.push(function(
+    ),
+        function(
         "set_settings",
         "Changes the run-time settings. Refused, changing nothing, with the settings error \
          where a tolerance is not positive and finite or max_iter is 0.",
@@ -475,46 +499,68 @@ pub(in crate::emit) fn functions(plan: &Plan, fields: &[Field]) -> Vec<Function>
             solver.settings = settings;
             #OK
         },
-    ));
-    all.push(function(
+    ),
+        function(
         "predict",
         "Writes the model's next state from x and u (x_next may be x).",
         &[In("x", State), In("u", Input), Out("x_next", State)],
         quote!(*x_next = predict(&x, &u); #OK),
-    ));
-    all
+    ),
+    ]
 }
 
-/// The module `c_api`, when the problem file asks for one.
-pub(in crate::emit) fn items(plan: &Plan, fields: &[Field]) -> TokenStream {
-    let Some(prefix) = &plan.problem.c_prefix else {
-        return TokenStream::new();
-    };
+/// The `extern "C"` function of `f`: its parameters checked and bound, then its body.
+fn wrapper(prefix: &str, f: Function) -> TokenStream {
+    let symbol = format_ident!("{prefix}_{}", f.name);
+    let doc = format!(
+        " `{prefix}_{}` in the C header: {}\n\n # Safety\n\n Each pointer is NULL, or aligned \
+         and pointing to what the header says (an initialised solver but for `{prefix}_init`), \
+         and no array overlaps the solver; NULL or a misaligned pointer returns -1 and changes \
+         nothing.",
+        f.name, f.doc
+    );
+    let params = f.params.iter().map(|p| {
+        let (name, ty) = (format_ident!("{}", p.name()), p.rust_type());
+        quote!(#name: #ty)
+    });
+    let binds = f.params.iter().map(|p| p.bind());
+    let body = f.body;
+    quote! {
+        #[doc = #doc]
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn #symbol(#(#params),*) -> i32 {
+            #(#binds)*
+            #body
+        }
+    }
+}
+
+/// `CInfo` and `CSettings`, the structs C sees, and their conversions.
+fn structs(plan: &Plan) -> TokenStream {
     let settings = settings_table(plan);
     let setting_fields = settings.iter().map(|(name, ty, doc, _)| {
         let (name, ty, doc) = (format_ident!("{name}"), ty.tokens(), literal::attrs(doc));
         quote!(#doc pub #name: #ty,)
     });
+    let setting_names: Vec<_> = settings
+        .iter()
+        .map(|(name, ..)| format_ident!("{name}"))
+        .collect();
     let info_fields = INFO.iter().map(|(name, ty, doc)| {
         let (name, ty, doc) = (format_ident!("{name}"), ty.rust(), literal::attrs(doc));
         quote!(#doc pub #name: #ty,)
     });
-    let statuses: Vec<_> = STATUSES
-        .iter()
-        .zip(0i32..)
-        .map(|((name, _), code)| {
-            let name = format_ident!("{name}");
-            quote!(Status::#name => #code,)
-        })
-        .collect();
-    let finishes: Vec<_> = FINISHES
-        .iter()
-        .zip(0i32..)
-        .map(|((name, _), code)| {
-            let name = format_ident!("{name}");
-            quote!(Finish::#name => #code,)
-        })
-        .collect();
+    let arms = |ty: TokenStream, names: &[(&str, &str)]| -> Vec<TokenStream> {
+        names
+            .iter()
+            .zip(0i32..)
+            .map(|((name, _), code)| {
+                let name = format_ident!("{name}");
+                quote!(#ty::#name => #code,)
+            })
+            .collect()
+    };
+    let (statuses, finishes) = (arms(quote!(Status), &STATUSES), arms(quote!(Finish), &FINISHES));
     let info_values = INFO.iter().map(|(name, ..)| {
         let field = format_ident!("{name}");
         match *name {
@@ -523,38 +569,100 @@ pub(in crate::emit) fn items(plan: &Plan, fields: &[Field]) -> TokenStream {
             _ => quote!(#field: i.#field,),
         }
     });
-    let setting_names: Vec<_> = settings
-        .iter()
-        .map(|(name, ..)| format_ident!("{name}"))
-        .collect();
+    quote! {
+        /// `PREFIX_info`: what a solve did, as [`Info`] says.
+        #[repr(C)]
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub struct CInfo {
+            #(#info_fields)*
+        }
+
+        impl CInfo {
+            fn of(i: &Info) -> Self {
+                Self { #(#info_values)* }
+            }
+        }
+
+        /// `PREFIX_settings`: the run-time settings (see [`Settings`]).
+        #[repr(C)]
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub struct CSettings {
+            #(#setting_fields)*
+        }
+
+        impl CSettings {
+            fn of(s: &Settings) -> Self {
+                Self { #(#setting_names: s.#setting_names,)* }
+            }
+
+            fn rust(&self) -> Settings {
+                Settings { #(#setting_names: self.#setting_names,)* }
+            }
+        }
+    }
+}
+
+/// The checks every wrapper makes of its pointers before it reads or writes through them.
+fn pointers() -> TokenStream {
+    quote! {
+        /// `p` as a shared reference: `None` where it is null or misaligned.
+        ///
+        /// # Safety
+        ///
+        /// Where it is neither, `p` points to a valid `T` that nothing changes meanwhile.
+        unsafe fn shared<'a, T>(p: *const T) -> Option<&'a T> {
+            if p.is_aligned() {
+                // SAFETY: the caller's contract, and `as_ref` maps null to `None`.
+                unsafe { p.as_ref() }
+            } else {
+                None
+            }
+        }
+
+        /// `p` as an exclusive reference: `None` where it is null or misaligned.
+        ///
+        /// # Safety
+        ///
+        /// Where it is neither, `p` points to a valid `T` that nothing else reaches meanwhile.
+        unsafe fn exclusive<'a, T>(p: *mut T) -> Option<&'a mut T> {
+            if p.is_aligned() {
+                // SAFETY: as in `shared`.
+                unsafe { p.as_mut() }
+            } else {
+                None
+            }
+        }
+
+        /// A copy of what `p` points to: `None` where it is null or misaligned.
+        ///
+        /// # Safety
+        ///
+        /// Where it is neither, `p` points to a valid `T`.
+        unsafe fn read<T>(p: *const T) -> Option<T> {
+            if p.is_null() || !p.is_aligned() {
+                None
+            } else {
+                // SAFETY: the caller's contract.
+                Some(unsafe { p.read() })
+            }
+        }
+    }
+}
+
+/// The module `c_api`, when the problem file asks for one.
+pub(in crate::emit) fn items(plan: &Plan, fields: &[Field]) -> TokenStream {
+    let Some(prefix) = &plan.problem.c_prefix else {
+        return TokenStream::new();
+    };
+    let structs = structs(plan);
+    let pointers = pointers();
     let codes = refusals(plan).into_iter().map(|r| {
         let (name, code) = (format_ident!("{}", r.name), r.code);
         quote!(SolveError::#name => #code,)
     });
-    let functions = functions(plan, fields).into_iter().map(|f| {
-        let symbol = format_ident!("{prefix}_{}", f.name);
-        let doc = format!(
-            " `{prefix}_{}` in the C header: {}\n\n # Safety\n\n Each pointer is NULL, or \
-             aligned and pointing to what the header says (an initialised solver but for \
-             `{prefix}_init`), and no array overlaps the solver; NULL or a misaligned pointer \
-             returns -1 and changes nothing.",
-            f.name, f.doc
-        );
-        let params = f.params.iter().map(|p| {
-            let (name, ty) = (format_ident!("{}", p.name()), p.rust_type());
-            quote!(#name: #ty)
-        });
-        let binds = f.params.iter().map(|p| p.bind());
-        let body = f.body;
-        quote! {
-            #[doc = #doc]
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn #symbol(#(#params),*) -> i32 {
-                #(#binds)*
-                #body
-            }
-        }
-    });
+    let functions = functions(plan, fields)
+        .into_iter()
+        .map(|f| wrapper(prefix, f));
     let doc = format!(
         " The C interface (`[c_api] prefix = \"{prefix}\"` in the problem file): the functions \
          `{prefix}_*` that `mpcgen emit --c-header` declares in a C header, each over the Rust \
@@ -573,35 +681,7 @@ pub(in crate::emit) fn items(plan: &Plan, fields: &[Field]) -> TokenStream {
                     && core::mem::align_of::<Solver>() <= 8
             );
 
-            /// `PREFIX_info`: what a solve did, as [`Info`] says.
-            #[repr(C)]
-            #[derive(Clone, Copy, Debug, PartialEq)]
-            pub struct CInfo {
-                #(#info_fields)*
-            }
-
-            impl CInfo {
-                fn of(i: &Info) -> Self {
-                    Self { #(#info_values)* }
-                }
-            }
-
-            /// `PREFIX_settings`: the run-time settings (see [`Settings`]).
-            #[repr(C)]
-            #[derive(Clone, Copy, Debug, PartialEq)]
-            pub struct CSettings {
-                #(#setting_fields)*
-            }
-
-            impl CSettings {
-                fn of(s: &Settings) -> Self {
-                    Self { #(#setting_names: s.#setting_names,)* }
-                }
-
-                fn rust(&self) -> Settings {
-                    Settings { #(#setting_names: self.#setting_names,)* }
-                }
-            }
+            #structs
 
             /// The C code of a refusal.
             fn code(e: SolveError) -> i32 {
@@ -610,48 +690,7 @@ pub(in crate::emit) fn items(plan: &Plan, fields: &[Field]) -> TokenStream {
                 }
             }
 
-            /// `p` as a shared reference: `None` where it is null or misaligned.
-            ///
-            /// # Safety
-            ///
-            /// Where it is neither, `p` points to a valid `T` that nothing changes meanwhile.
-            unsafe fn shared<'a, T>(p: *const T) -> Option<&'a T> {
-                if p.is_aligned() {
-                    // SAFETY: the caller's contract, and `as_ref` maps null to `None`.
-                    unsafe { p.as_ref() }
-                } else {
-                    None
-                }
-            }
-
-            /// `p` as an exclusive reference: `None` where it is null or misaligned.
-            ///
-            /// # Safety
-            ///
-            /// Where it is neither, `p` points to a valid `T` that nothing else reaches
-            /// meanwhile.
-            unsafe fn exclusive<'a, T>(p: *mut T) -> Option<&'a mut T> {
-                if p.is_aligned() {
-                    // SAFETY: as in `shared`.
-                    unsafe { p.as_mut() }
-                } else {
-                    None
-                }
-            }
-
-            /// A copy of what `p` points to: `None` where it is null or misaligned.
-            ///
-            /// # Safety
-            ///
-            /// Where it is neither, `p` points to a valid `T`.
-            unsafe fn read<T>(p: *const T) -> Option<T> {
-                if p.is_null() || !p.is_aligned() {
-                    None
-                } else {
-                    // SAFETY: the caller's contract.
-                    Some(unsafe { p.read() })
-                }
-            }
+            #pointers
 
             #(#functions)*
         }
