@@ -109,7 +109,11 @@ pub(in crate::emit) fn header(
     let n = Names {
         prefix,
         upper: prefix.to_ascii_uppercase(),
-        real: if plan.lits.bytes() == 8 { "double" } else { "float" },
+        real: if plan.lits.bytes() == 8 {
+            "double"
+        } else {
+            "float"
+        },
     };
     let mut h = String::new();
     let guard = format!("{}_MPCGEN_H", n.upper);
@@ -271,8 +275,11 @@ mod tests {
                         [-2.0]\nu_max = [2.0]\n";
 
     fn header(extra: &str) -> String {
-        crate::generate::c_header(&format!("{BASE}{extra}\n[c_api]\nprefix = \"p\"\n"), "p.toml")
-            .unwrap()
+        crate::generate::c_header(
+            &format!("{BASE}{extra}\n[c_api]\nprefix = \"p\"\n"),
+            "p.toml",
+        )
+        .unwrap()
     }
 
     #[test]
@@ -280,15 +287,25 @@ mod tests {
         let plain = header("");
         assert!(plain.contains("typedef double p_real;"));
         assert!(plain.contains("    bool polish;"));
-        assert!(plain.contains("int32_t p_predict(const p_real x[P_NX], const p_real u[P_NU], p_real x_next[P_NX]);"));
-        for absent in ["p_set_input_bounds", "p_set_previous_input", "P_ERR_INVALID_BOUNDS"] {
+        assert!(plain.contains(
+            "int32_t p_predict(const p_real x[P_NX], const p_real u[P_NU], p_real x_next[P_NX]);"
+        ));
+        for absent in [
+            "p_set_input_bounds",
+            "p_set_previous_input",
+            "P_ERR_INVALID_BOUNDS",
+        ] {
             assert!(!plain.contains(absent), "{absent}");
         }
         let f32 = header("[solver]\nscalar = \"f32\"\npolish = false\n");
         assert!(f32.contains("typedef float p_real;"));
         assert!(!f32.contains("polish;"), "no finish, no polish setting");
         let rates = header("du_min = [-0.5]\ndu_max = [0.5]\n[runtime]\nbounds = true\n");
-        for present in ["p_set_input_bounds", "p_set_previous_input", "P_ERR_INVALID_BOUNDS (-5)"] {
+        for present in [
+            "p_set_input_bounds",
+            "p_set_previous_input",
+            "P_ERR_INVALID_BOUNDS (-5)",
+        ] {
             assert!(rates.contains(present), "{present}");
         }
     }

@@ -481,31 +481,31 @@ fn settings_and_model() -> Vec<Function> {
     use Param::*;
     vec![
         function(
-        "get_settings",
-        "Writes the solver's run-time settings.",
-        &[Solver, SettingsOut],
-        quote!(*settings = CSettings::of(&solver.settings); #OK),
-    ),
+            "get_settings",
+            "Writes the solver's run-time settings.",
+            &[Solver, SettingsOut],
+            quote!(*settings = CSettings::of(&solver.settings); #OK),
+        ),
         function(
-        "set_settings",
-        "Changes the run-time settings. Refused, changing nothing, with the settings error \
+            "set_settings",
+            "Changes the run-time settings. Refused, changing nothing, with the settings error \
          where a tolerance is not positive and finite or max_iter is 0.",
-        &[SolverMut, SettingsIn],
-        quote! {
-            let settings = settings.rust();
-            if !settings.is_valid() {
-                return code(SolveError::InvalidSettings);
-            }
-            solver.settings = settings;
-            #OK
-        },
-    ),
+            &[SolverMut, SettingsIn],
+            quote! {
+                let settings = settings.rust();
+                if !settings.is_valid() {
+                    return code(SolveError::InvalidSettings);
+                }
+                solver.settings = settings;
+                #OK
+            },
+        ),
         function(
-        "predict",
-        "Writes the model's next state from x and u (x_next may be x).",
-        &[In("x", State), In("u", Input), Out("x_next", State)],
-        quote!(*x_next = predict(&x, &u); #OK),
-    ),
+            "predict",
+            "Writes the model's next state from x and u (x_next may be x).",
+            &[In("x", State), In("u", Input), Out("x_next", State)],
+            quote!(*x_next = predict(&x, &u); #OK),
+        ),
     ]
 }
 
@@ -560,7 +560,10 @@ fn structs(plan: &Plan) -> TokenStream {
             })
             .collect()
     };
-    let (statuses, finishes) = (arms(quote!(Status), &STATUSES), arms(quote!(Finish), &FINISHES));
+    let (statuses, finishes) = (
+        arms(quote!(Status), &STATUSES),
+        arms(quote!(Finish), &FINISHES),
+    );
     let info_values = INFO.iter().map(|(name, ..)| {
         let field = format_ident!("{name}");
         match *name {
