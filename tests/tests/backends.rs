@@ -5,25 +5,7 @@
 
 use mpcgen_tests::Lcg;
 
-/// Each back end's status (its `Debug` name), and both first inputs.
-type Answers = ((String, String), Vec<f64>, Vec<f64>);
-
-/// Both back ends of one fixture.
-pub struct Pair {
-    name: &'static str,
-    nx: usize,
-    f32: bool,
-    /// From `x0` at tolerance `eps`.
-    solve: fn(&[f64], f64) -> Option<Answers>,
-}
-
-// The glue widens f32 and f64 inputs alike.
-#[allow(clippy::useless_conversion)]
-mod pairs {
-    use super::Pair;
-    include!(concat!(env!("OUT_DIR"), "/backend_pairs.rs"));
-}
-use pairs::PAIRS;
+use mpcgen_test_solvers::pairs::PAIRS;
 
 const STATES: usize = 10;
 

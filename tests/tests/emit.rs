@@ -1,15 +1,13 @@
 //! `mpc_solver!` and `mpcgen emit` produce the same items, and emitting is deterministic.
 //!
-//! `tests/build.rs` writes what `mpcgen emit fixtures/double_integrator.toml` prints (the same
+//! `solvers/build.rs` writes what `mpcgen emit fixtures/double_integrator.toml` prints (the same
 //! `emit_source`), and the snapshot of that fixture pins its text; here it is compiled next to
 //! the macro's expansion of the same file, and the two must behave identically, bit for bit.
 
 use mpcgen_tests::Lcg;
 
 use crate::solvers::double_integrator as via_macro;
-mod via_cli {
-    include!(concat!(env!("OUT_DIR"), "/double_integrator_cli.rs"));
-}
+use mpcgen_test_solvers::via_cli;
 
 const FIXTURE: &str = "fixtures/double_integrator.toml";
 

@@ -7,35 +7,19 @@ use mpcgen_tests::Lcg;
 use mpcgen_tests::sparse::{self, Data};
 use nalgebra::DVector;
 
-use crate::solvers::double_integrator_soft as soft;
-mod soft_f32 {
-    mpcgen_macros::mpc_solver!("fixtures/extensions/soft_f32.toml");
-}
-mod soft_outputs {
-    mpcgen_macros::mpc_solver!("fixtures/extensions/soft_outputs.toml");
-}
-mod soft_exact {
-    mpcgen_macros::mpc_solver!("fixtures/extensions/soft_exact_penalty.toml");
-}
 use crate::solvers::double_integrator as hard;
 use crate::solvers::double_integrator_affine as affine_lqr;
-use crate::solvers::double_integrator_rates as rates;
-mod rates_lqr {
-    mpcgen_macros::mpc_solver!("fixtures/extensions/rates_lqr_soft.toml");
-}
-mod rates_cost {
-    mpcgen_macros::mpc_solver!("fixtures/extensions/rates_cost_only.toml");
-}
 use crate::solvers::double_integrator_outputs as outputs;
-mod outputs_all {
-    mpcgen_macros::mpc_solver!("fixtures/extensions/outputs_everything.toml");
-}
-mod everything_f32 {
-    mpcgen_macros::mpc_solver!("fixtures/extensions/everything_f32.toml");
-}
-mod affine_soft {
-    mpcgen_macros::mpc_solver!("fixtures/extensions/affine_soft_open_loop.toml");
-}
+use crate::solvers::double_integrator_rates as rates;
+use crate::solvers::double_integrator_soft as soft;
+use mpcgen_test_solvers::extensions::affine_soft;
+use mpcgen_test_solvers::extensions::everything_f32;
+use mpcgen_test_solvers::extensions::outputs_all;
+use mpcgen_test_solvers::extensions::rates_cost;
+use mpcgen_test_solvers::extensions::rates_lqr;
+use mpcgen_test_solvers::extensions::soft_exact;
+use mpcgen_test_solvers::extensions::soft_f32;
+use mpcgen_test_solvers::extensions::soft_outputs;
 
 /// The validated problem of a fixture.
 fn problem(file: &str) -> mpcgen::validate::Problem {

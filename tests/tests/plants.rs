@@ -10,13 +10,9 @@
 //!
 //! and TinyMPC's quadrotor hover with a Riccati terminal cost (36 variables).
 
-mod chain {
-    mpcgen_macros::mpc_solver!("fixtures/plants/chain_of_masses.toml");
-}
+use mpcgen_test_solvers::plants::chain;
 
-mod spring {
-    mpcgen_macros::mpc_solver!("fixtures/plants/mass_spring.toml");
-}
+use mpcgen_test_solvers::plants::spring;
 
 /// Loops from random starts, and steps per loop.
 const LOOPS: usize = 4;
@@ -107,9 +103,7 @@ fn the_mass_spring_chain_is_exact_at_the_defaults() {
     closed_loop!(spring, "mass_spring.toml", 4.0);
 }
 
-mod hover {
-    mpcgen_macros::mpc_solver!("fixtures/plants/hover_dare.toml");
-}
+use mpcgen_test_solvers::plants::hover;
 
 /// TinyMPC's quadrotor hover (`fixtures/plants/hover_dare.toml`: a DARE terminal cost, thrusts
 /// within 0.4 of hover, states within 5) at the defaults, in closed loop from states far from
@@ -164,23 +158,7 @@ fn the_hover_with_a_riccati_terminal_cost_is_exact_at_the_defaults() {
     assert!(most_saturated >= 12, "{most_saturated}");
 }
 
-/// The three plants in f32 (`fixtures/plants/*_f32.toml`; `check` warns about none of them,
-/// and applies `feedback = "lqr"` to the hover, whose open-loop cond(H) f32 does not resolve).
-#[allow(
-    deprecated,
-    reason = "mpcgen says where it prestabilised a file; that is the point"
-)]
-mod single {
-    pub mod chain {
-        mpcgen_macros::mpc_solver!("fixtures/plants/chain_of_masses_f32.toml");
-    }
-    pub mod spring {
-        mpcgen_macros::mpc_solver!("fixtures/plants/mass_spring_f32.toml");
-    }
-    pub mod hover {
-        mpcgen_macros::mpc_solver!("fixtures/plants/hover_dare_f32.toml");
-    }
-}
+use mpcgen_test_solvers::plants::single;
 
 /// In f32 the exact finish answers as it does in f64: from the same far-off states as above,
 /// the plant driven by the f64 solver's first input, the f32 solver polishes every QP, its

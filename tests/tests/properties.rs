@@ -1,6 +1,6 @@
 //! Property tests over seeded random problems (see `src/random.rs` for what is drawn): the
 //! generated solvers of 40 of them, every other one with `kkt = "eigen"` (`backends.rs` holds
-//! the two back ends to the same answers), are compiled in by `build.rs`. For each, from
+//! the two back ends to the same answers), are compiled by `solvers/build.rs`. For each, from
 //! x0 = 0 with eps = 1e-7, with the exact finish and with ADMM alone (a cold start's finish
 //! walks from the unconstrained minimum and usually needs no ADMM iteration), the solution must
 //! match Clarabel's objective and satisfy the KKT conditions of the condensed QP.
@@ -8,49 +8,7 @@
 use mpcgen_tests::{objective, reference_solution};
 use nalgebra::DVector;
 
-/// What one generated solver returned.
-pub struct Outcome {
-    solved: bool,
-    iterations: u32,
-    inputs: Vec<f64>,
-    duals: Vec<f64>,
-}
-
-/// One compiled random problem.
-pub struct Case {
-    toml: &'static str,
-    solve: fn(f64, u32, bool) -> Option<Outcome>,
-}
-
-include!(concat!(env!("OUT_DIR"), "/random_problems.rs"));
-
-/// One compiled random problem with the problem file's other features.
-pub struct ExtendedCase {
-    toml: &'static str,
-    solve: fn(f64) -> Option<(String, Vec<f64>)>,
-}
-
-include!(concat!(env!("OUT_DIR"), "/extended_problems.rs"));
-
-/// What one solve along a sequence of states returned.
-pub struct SequenceOutcome {
-    status: String,
-    finish: String,
-    inputs: Vec<f64>,
-}
-
-/// A warm-started solve of a sequence of states with the finish on or off (`None` for a state
-/// the solver refuses).
-type SolveAll = fn(&[Vec<f64>], bool) -> Vec<Option<SequenceOutcome>>;
-
-/// One compiled problem solved along a sequence of states: its TOML and its [`SolveAll`].
-pub struct SequenceCase {
-    toml: &'static str,
-    solve: SolveAll,
-}
-
-include!(concat!(env!("OUT_DIR"), "/unstable_problems.rs"));
-include!(concat!(env!("OUT_DIR"), "/precision_problems.rs"));
+use mpcgen_test_solvers::properties::{CASES, EXTENDED_CASES, PRECISION_CASES, UNSTABLE_CASES};
 
 const EPS: f64 = 1e-7;
 /// Objective: relative error against Clarabel (absolute below an objective of 1).

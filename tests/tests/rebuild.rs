@@ -1,17 +1,29 @@
 //! Editing a problem file rebuilds the crate that uses it. `mpc_solver!` expands to an
 //! `include_bytes!` of the file, so rustc lists the file in the dep-info it writes beside the
 //! crate it compiles, and cargo rebuilds a crate when a file listed there is newer than the
-//! build. The check reads the dep-info of this test binary, for two files that nothing but
-//! `mpc_solver!` reads at compile time; `--ignored`, the same end to end, with cargo
+//! build. The check reads the dep-info of the crate that expands the tests' solvers
+//! (`mpcgen-test-solvers`), for two files that nothing but `mpc_solver!` reads at compile time; `--ignored`, the same end to end, with cargo
 //! building `generated-example` twice in a target directory of its own (minutes, because it
 //! builds mpcgen and its dependencies once more).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// The files this binary's dep-info lists, canonical.
-fn listed_in_own_dep_info() -> Vec<PathBuf> {
-    let dep_info = std::env::current_exe().unwrap().with_extension("d");
+/// The files the dep-info of `mpcgen-test-solvers` lists, canonical: the newest of its name
+/// beside this binary in `deps/`, the one of this build.
+fn listed_in_solvers_dep_info() -> Vec<PathBuf> {
+    let exe = std::env::current_exe().unwrap();
+    let deps = exe.parent().unwrap();
+    let dep_info = std::fs::read_dir(deps)
+        .unwrap()
+        .filter_map(Result::ok)
+        .filter(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            name.starts_with("mpcgen_test_solvers-") && name.ends_with(".d")
+        })
+        .max_by_key(|e| e.metadata().and_then(|m| m.modified()).ok())
+        .map(|e| e.path())
+        .unwrap_or_else(|| panic!("no mpcgen_test_solvers-*.d in {}", deps.display()));
     let text = std::fs::read_to_string(&dep_info)
         .unwrap_or_else(|e| panic!("{}: {e}", dep_info.display()));
     // Relative paths are relative to where cargo ran rustc: the workspace's root.
@@ -43,7 +55,7 @@ fn listed_in_own_dep_info() -> Vec<PathBuf> {
 
 #[test]
 fn cargo_tracks_the_problem_files_of_mpc_solver() {
-    let listed = listed_in_own_dep_info();
+    let listed = listed_in_solvers_dep_info();
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     for file in [
         "fixtures/trust/double_integrator.toml",

@@ -10,15 +10,9 @@ use nalgebra::DVector;
 use crate::solvers::double_integrator as plain;
 use crate::solvers::double_integrator_lqr as plain_lqr;
 use crate::solvers::double_integrator_runtime as data;
-mod data_lqr {
-    mpcgen_macros::mpc_solver!("fixtures/extensions/runtime_lqr.toml");
-}
-mod tight {
-    mpcgen_macros::mpc_solver!("fixtures/extensions/tight_bounds.toml");
-}
-mod tracking {
-    mpcgen_macros::mpc_solver!("fixtures/extensions/tracking_long.toml");
-}
+use mpcgen_test_solvers::runtime::data_lqr;
+use mpcgen_test_solvers::runtime::tight;
+use mpcgen_test_solvers::runtime::tracking;
 
 /// A closed loop of `steps` warm-started solves from `x0` on the model, with the state
 /// reference `x_ref(k)` at step `k`: each step's status, iterations and input bits.

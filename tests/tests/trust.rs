@@ -2,14 +2,8 @@
 //! that set out to break it), each with the numbers it reported, and what the solver must do
 //! instead.
 
-/// A double integrator (`fixtures/trust/double_integrator.toml`), N = 10, warm started.
-mod di {
-    mpcgen_macros::mpc_solver!("fixtures/trust/double_integrator.toml");
-}
-/// The same in f32.
-mod di32 {
-    mpcgen_macros::mpc_solver!("fixtures/trust/double_integrator_f32.toml");
-}
+use mpcgen_test_solvers::trust::di;
+use mpcgen_test_solvers::trust::di32;
 
 /// What a solver must never hand an actuator.
 macro_rules! check_inputs {
@@ -276,12 +270,7 @@ fn unstable_plants_at_long_horizons_are_cured_or_refused_with_the_cure() {
     }
 }
 
-/// The cart-pendulum of the fixture, N = 20, at the defaults (exact finish on; prestabilised by
-/// mpcgen, which the test above checks it says).
-#[allow(deprecated, reason = "the warning that the cure was applied")]
-mod cart {
-    mpcgen_macros::mpc_solver!("fixtures/trust/cart_pendulum.toml");
-}
+use mpcgen_test_solvers::trust::cart;
 
 /// The cart-pendulum at N = 20, the cart bound active: of 50 seeded states, 18 of the feasible QPs ended
 /// at `MaxIterations` (about 0.8 ms each against a 20 µs median), and with max_iter = 20000 one
@@ -344,32 +333,7 @@ fn the_cart_pendulum_is_solved_exactly() {
     );
 }
 
-/// The AFTI-16 aircraft (`fixtures/trust/afti16/`): as a user writes it (prestabilised by
-/// mpcgen, which warns so), prestabilised as written, and at N = 30 condensed in the inputs.
-#[allow(deprecated, reason = "the warning that mpcgen prestabilised the file")]
-mod afti {
-    pub mod n30 {
-        mpcgen_macros::mpc_solver!("fixtures/trust/afti16/n30.toml");
-    }
-    pub mod n40 {
-        mpcgen_macros::mpc_solver!("fixtures/trust/afti16/n40.toml");
-    }
-    pub mod n30_open {
-        mpcgen_macros::mpc_solver!("fixtures/trust/afti16/n30_open.toml");
-    }
-    pub mod n40_lqr {
-        mpcgen_macros::mpc_solver!("fixtures/trust/afti16/n40_lqr.toml");
-    }
-    pub mod n60_lqr {
-        mpcgen_macros::mpc_solver!("fixtures/trust/afti16/n60_lqr.toml");
-    }
-    pub mod n10 {
-        mpcgen_macros::mpc_solver!("fixtures/trust/afti16/n10.toml");
-    }
-    pub mod n20 {
-        mpcgen_macros::mpc_solver!("fixtures/trust/afti16/n20.toml");
-    }
-}
+use mpcgen_test_solvers::trust::afti;
 
 /// The validated AFTI-16 problem of `file` (in `fixtures/trust/afti16/`).
 fn afti_problem(file: &str) -> mpcgen::validate::Problem {
@@ -547,33 +511,7 @@ fn afti16_in_closed_loop_says_solved_only_of_the_optimum() {
     fly!(afti::n60_lqr, "n60_lqr.toml");
 }
 
-#[allow(
-    deprecated,
-    reason = "mpcgen says where it prestabilised a file or left the finish out; that is the point"
-)]
-mod precision {
-    pub mod weight_1e4 {
-        mpcgen_macros::mpc_solver!("fixtures/trust/precision/weight_1e4.toml");
-    }
-    pub mod weight_1e6 {
-        mpcgen_macros::mpc_solver!("fixtures/trust/precision/weight_1e6.toml");
-    }
-    pub mod weight_1e8 {
-        mpcgen_macros::mpc_solver!("fixtures/trust/precision/weight_1e8.toml");
-    }
-    pub mod weight_1e4_f32 {
-        mpcgen_macros::mpc_solver!("fixtures/trust/precision/weight_1e4_f32.toml");
-    }
-    pub mod scalar_n32 {
-        mpcgen_macros::mpc_solver!("fixtures/trust/precision/scalar_n32.toml");
-    }
-    pub mod scalar_n32_open {
-        mpcgen_macros::mpc_solver!("fixtures/trust/precision/scalar_n32_open.toml");
-    }
-    pub mod scalar_n17_f32 {
-        mpcgen_macros::mpc_solver!("fixtures/trust/precision/scalar_n17_f32.toml");
-    }
-}
+use mpcgen_test_solvers::trust::precision;
 
 /// Solves the states in turn with one solver (warm started): per state whether it ended
 /// `Solved`, whether polished, and the plan, in f64.
@@ -704,17 +642,7 @@ fn the_finish_is_as_exact_as_it_says_where_it_was_not() {
     assert!(polished >= 20, "{polished}");
 }
 
-/// The AFTI-16 aircraft at N = 15 with soft output rows and rate bounds, with the default room
-/// for active rows (61, every set its QPs can have) and with `max_active = 24`
-/// (`tests/fixtures/trust/room`).
-mod room {
-    pub mod default {
-        mpcgen_macros::mpc_solver!("fixtures/trust/room/afti16_n15.toml");
-    }
-    pub mod narrow {
-        mpcgen_macros::mpc_solver!("fixtures/trust/room/afti16_n15_room24.toml");
-    }
-}
+use mpcgen_test_solvers::trust::room;
 
 /// More room for the finish does not make its attempts costlier: with the default room of 61
 /// rows as with `max_active = 24`, an attempt spends at most `FINISH_WORK_LIMIT`, the same

@@ -1,10 +1,11 @@
-//! Compiles the generated solvers of seeded random problems into the property tests
-//! (`tests/properties.rs`), every other one with `kkt = "eigen"`, and every fixture with both
-//! back ends into `tests/backends.rs`: each TOML goes through `mpcgen::emit_source`, the function behind
-//! `mpcgen emit` and `mpc_solver!`, and the emitted module is included as is, so the tests
-//! drive the real generated code, not a second copy of the algorithm.
+//! Writes the generated solvers of seeded random problems for the property tests
+//! (`tests/tests/properties.rs`), every other one with `kkt = "eigen"`, and every fixture with
+//! both back ends for `tests/tests/backends.rs`: each TOML goes through `mpcgen::emit_source`,
+//! the function behind `mpcgen emit` and `mpc_solver!`, and the emitted module is included as
+//! is (`src/lib.rs`), so the tests drive the real generated code, not a second copy of the
+//! algorithm.
 
-#[path = "src/random.rs"]
+#[path = "../src/random.rs"]
 #[allow(
     dead_code,
     reason = "shared with the test helpers, which use more of it"
@@ -50,9 +51,9 @@ fn alternate_kkt(toml: String, k: usize) -> String {
 }
 
 fn main() {
-    println!("cargo::rerun-if-changed=src/random.rs");
+    println!("cargo::rerun-if-changed=../src/random.rs");
     println!("cargo::rerun-if-changed=build.rs");
-    println!("cargo::rerun-if-changed=fixtures");
+    println!("cargo::rerun-if-changed=../fixtures");
     let out_dir = std::env::var("OUT_DIR").unwrap();
     let mut rng = random::Lcg(SEED);
     let mut out = String::new();
@@ -102,7 +103,7 @@ fn main() {
     );
     backends(&out_dir);
     // What `mpcgen emit fixtures/double_integrator.toml` prints, for `tests/emit.rs`.
-    let fixture = std::fs::read_to_string("fixtures/double_integrator.toml").unwrap();
+    let fixture = std::fs::read_to_string("../fixtures/double_integrator.toml").unwrap();
     let cli = mpcgen::emit_source(&fixture, "fixtures/double_integrator.toml").unwrap();
     std::fs::write(
         std::path::Path::new(&out_dir).join("double_integrator_cli.rs"),
@@ -219,10 +220,10 @@ fn extended(out_dir: &str) {
 
 /// `PAIRS`: per valid fixture a function that solves it with `kkt = "ladder"` and with
 /// `kkt = "eigen"` from a state at tight tolerances and returns both statuses and first inputs.
-/// The back end the file names is its module of `tests/solvers.rs`; only the other one is
-/// emitted here.
+/// The back end the file names is its module of `solvers` (`src/lib.rs`); only the other one
+/// is emitted here.
 fn backends(out_dir: &str) {
-    let mut names: Vec<_> = std::fs::read_dir("fixtures")
+    let mut names: Vec<_> = std::fs::read_dir("../fixtures")
         .unwrap()
         .map(|e| e.unwrap().path())
         .filter(|p| p.extension().is_some_and(|e| e == "toml"))
@@ -231,7 +232,8 @@ fn backends(out_dir: &str) {
     let (mut out, mut pairs) = (String::new(), String::new());
     for (i, path) in names.iter().enumerate() {
         let toml = std::fs::read_to_string(path).unwrap();
-        let name = path.display().to_string();
+        // As the tests name it, from `tests/`.
+        let name = path.display().to_string().replacen("../", "", 1);
         let stem = path.file_stem().unwrap().to_str().unwrap();
         let table: toml::Table = toml.parse().expect("a fixture parses");
         let own = table
