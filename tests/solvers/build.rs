@@ -18,13 +18,15 @@ use std::fmt::Write as _;
 const PROBLEMS: usize = 40;
 const SEED: u64 = 0x5eed_2026;
 
-/// The module text of the solver emitted from `toml`, as `pub mod name`.
+/// The module text of the solver emitted from `toml`, as `mod name`.
 fn module(name: &str, toml: &str, doc: &str) -> Option<String> {
     let code = mpcgen::emit_source(toml, "random.toml").ok()?;
     let body = code
         .split_once("\n\n")
         .map_or(code.as_str(), |(_, rest)| rest);
-    Some(format!("/// {doc}\npub mod {name} {{\n{body}\n}}\n"))
+    // Private: only the glue below it is used, and a private module's unused items are not
+    // compiled (a public one's are, in a library).
+    Some(format!("/// {doc}\nmod {name} {{\n{body}\n}}\n"))
 }
 
 /// `toml` with `solver.kkt` set to `kkt`.

@@ -1,8 +1,7 @@
 //! The generated solvers the integration tests (`tests/tests/`) drive, compiled once, in a crate
-//! of their own: 127 solvers, some 50 MB of generated source. Apart from the test binary they
-//! compile while the numerical crates the tests link (Clarabel, nalgebra) do, on the other
-//! core, and the test binary compiles only the tests; in the binary they were its critical
-//! path, building alone for the last minute and a half of CI's build.
+//! of their own: about 160 solvers, some 50 MB of generated source. Apart from the tests, the
+//! lints that the tests' own code gets can be left out of the generated code (below), and the
+//! crate, which needs only the macro, does not wait for the numerical crates the tests link.
 //!
 //! - [`solvers`]: each problem file that more than one test module drives, through
 //!   `mpc_solver!`, named for its file.
@@ -11,15 +10,15 @@
 //!   the function behind `mpcgen emit` and `mpc_solver!`, with the glue that runs them.
 //! - [`via_cli`]: what `mpcgen emit fixtures/double_integrator.toml` prints, compiled as is.
 
-// These two lints look at every float literal of 50 MB of tables: on the property tests'
-// modules alone they were 9 s of clippy's 50. They can only be allowed for the whole crate to
-// save that time; the generated code is held to every default lint where it is emitted
-// (`mpcgen/tests/cli.rs`).
-#![allow(
-    clippy::approx_constant,
-    clippy::excessive_precision,
-    reason = "cost, not findings: see above"
-)]
+// Generated code and the glue its build script writes: clippy's lints over its 50 MB were half
+// of clippy's work on it (on the property tests' modules alone 50 s, against 25 s for rustc's
+// own check), and rustc skips a lint pass only where it is allowed for the whole crate. The
+// generated code is held to every default lint where it is emitted (`mpcgen/tests/cli.rs`, in
+// a crate of its own); what is left is the few hand-written lines below.
+#![allow(clippy::all, reason = "cost, not findings: see above")]
+// `clippy --all-targets` checks a library's unit tests even with `test = false`: a second
+// check of the 50 MB. There are none.
+#![cfg(not(test))]
 
 /// Every generated solver that more than one test module drives, or that the trace and the
 /// API tests go through one by one: a quadcopter at N = 40 is some 6 MB of tables, compiled
