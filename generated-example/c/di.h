@@ -40,6 +40,12 @@ extern "C" {
 /** Bytes of one solver (RAM): exact on 64-bit targets, an upper bound on others. */
 #define DI_SOLVER_BYTES 5912
 
+/**
+ * Alignment of a solver, in bytes: the most the Rust type needs (checked when it compiles), and
+ * what the union below gives.
+ */
+#define DI_SOLVER_ALIGN 8
+
 /** Success. */
 #define DI_OK 0
 /** A pointer argument is NULL or not aligned for its type. */

@@ -37,8 +37,10 @@ pub enum Command {
         /// generated (for CI of projects that keep the generated file).
         #[arg(long, value_name = "OUT.rs", conflicts_with = "output")]
         check: Option<PathBuf>,
-        /// Also write the C header of the solver's C interface to this file (the problem file
-        /// needs a `[c_api]` table); with `--check`, check it instead.
+        /// Also write the C header of the solver's C interface to this file; with `--check`,
+        /// check it instead. A problem file without `[c_api]` gets the interface as if it had
+        /// one with the header's file name as the prefix (`quad.h`: `quad_solve`, ...), in the
+        /// solver too.
         #[arg(long, value_name = "OUT.h")]
         c_header: Option<PathBuf>,
     },
@@ -74,19 +76,24 @@ pub fn run(args: &Args) -> Result<Done, String> {
             c_header,
         } => {
             let (source, name) = read(file)?;
+            let mut prepared =
+                crate::prepare::prepare(&source, &name).map_err(|e| e.to_string())?;
+            if let Some(h) = c_header.as_deref()
+                && prepared.problem.c_prefix.is_none()
+            {
+                prepared.problem.c_prefix = Some(prefix_of_header(h)?);
+            }
             let header = c_header
                 .as_deref()
                 .map(|h| {
-                    let prepared =
-                        crate::prepare::prepare(&source, &name).map_err(|e| e.to_string())?;
-                    let text =
-                        crate::generate::header_of(&prepared, &name, &header_name(file, Some(h)))
-                            .map_err(|e| e.to_string())?;
-                    Ok::<_, String>((h, text))
+                    crate::generate::header_of(&prepared, &name, &header_name(file, Some(h)))
+                        .map(|text| (h, text))
+                        .map_err(|e| e.to_string())
                 })
                 .transpose()?;
             let written_to = check.as_deref().or(output.as_deref().filter(|o| *o != "-"));
-            let generated = crate::generate::generate(&source, &name).map_err(|e| e.to_string())?;
+            let generated =
+                crate::generate::generate_prepared(&prepared).map_err(|e| e.to_string())?;
             let warnings = generated
                 .warnings
                 .iter()
@@ -129,6 +136,22 @@ pub fn run(args: &Args) -> Result<Done, String> {
             };
             Ok(Done { out, warnings })
         }
+    }
+}
+
+/// The prefix `--c-header` gives a problem file without `[c_api]`: the header's file stem.
+fn prefix_of_header(header: &Path) -> Result<String, String> {
+    let stem = header
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    match crate::validate::c_prefix_problem(&stem) {
+        None => Ok(stem),
+        Some(problem) => Err(format!(
+            "{}: the file name cannot be the C prefix ({problem}); name the header otherwise, \
+             or give the prefix in the problem file: `[c_api]` with `prefix = \"...\"`",
+            header.display()
+        )),
     }
 }
 

@@ -19,10 +19,14 @@ pub struct Generated {
 /// The solver items for the TOML text `source` (to be placed inside a module): what
 /// `mpc_solver!` expands to, and what `mpcgen emit` formats.
 pub fn generate(source: &str, file: &str) -> Result<Generated, Error> {
-    let prepared = prepare(source, file)?;
+    generate_prepared(&prepare(source, file)?)
+}
+
+/// [`generate`] for a problem already prepared.
+pub(crate) fn generate_prepared(prepared: &Prepared) -> Result<Generated, Error> {
     Ok(Generated {
-        items: emit::emit(&prepared)?,
-        warnings: emit::warnings(&prepared),
+        items: emit::emit(prepared)?,
+        warnings: emit::warnings(prepared),
     })
 }
 

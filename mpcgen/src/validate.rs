@@ -525,11 +525,17 @@ fn check_name(cx: &mut Ctx, name: &Spanned<String>) {
 /// be an identifier that C leaves to programs (not `_` and a capital or `__`, which C reserves)
 /// and short enough for the linkers of small targets.
 fn check_c_prefix(cx: &mut Ctx, prefix: &Spanned<String>) {
+    if let Some(message) = c_prefix_problem(prefix.get_ref()) {
+        cx.err(prefix.span(), message);
+    }
+}
+
+/// What is wrong with `p` as the prefix of C names, if anything (see [`Problem::c_prefix`]).
+pub fn c_prefix_problem(p: &str) -> Option<String> {
     const MAX: usize = 24;
-    let p = prefix.get_ref();
     let identifier = p.starts_with(|c: char| c.is_ascii_alphabetic() || c == '_')
         && p.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
-    let problem = if !identifier {
+    if !identifier {
         Some(format!(
             "c_api.prefix must be a C identifier (ASCII letters, digits and `_`, not starting \
              with a digit), but it is {p:?}"
@@ -549,9 +555,6 @@ fn check_c_prefix(cx: &mut Ctx, prefix: &Spanned<String>) {
         ))
     } else {
         None
-    };
-    if let Some(message) = problem {
-        cx.err(prefix.span(), message);
     }
 }
 

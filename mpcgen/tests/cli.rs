@@ -171,7 +171,8 @@ fn emit_check_detects_drift() {
 }
 
 /// `--c-header` writes the header `mpcgen::c_header` gives, naming the problem file relative to
-/// it; `--check` holds both files to the problem file; a file without `[c_api]` is refused.
+/// it; `--check` holds both files to the problem file; a file without `[c_api]` gets the
+/// interface under the header's name, unless that is no C identifier.
 #[test]
 fn emit_writes_and_checks_the_c_header() {
     let dir = std::env::temp_dir().join(format!("mpcgen-cli-header-{}", std::process::id()));
@@ -202,18 +203,32 @@ fn emit_writes_and_checks_the_c_header() {
         "{}",
         stderr(&stale)
     );
-    let none = mpcgen(&[
+    // Without `[c_api]`, the header's name is the prefix, for the header and the solver alike.
+    let (plain_rs, plain_h) = (dir.join("plain.rs"), dir.join("dint.h"));
+    let plain = "tests/fixtures/double_integrator.toml";
+    let named = mpcgen(&[
         "emit",
-        "tests/fixtures/double_integrator.toml",
+        plain,
+        "-o",
+        plain_rs.to_str().unwrap(),
         "--c-header",
-        h_s,
+        plain_h.to_str().unwrap(),
     ]);
-    assert_eq!(none.status.code(), Some(1));
+    assert!(named.status.success(), "{}", stderr(&named));
+    let code = std::fs::read_to_string(&plain_rs).unwrap();
+    assert!(code.contains("pub unsafe extern \"C\" fn dint_solve("));
     assert!(
-        stderr(&none)
-            .starts_with("tests/fixtures/double_integrator.toml: the file has no [c_api] table"),
+        std::fs::read_to_string(&plain_h)
+            .unwrap()
+            .contains("int32_t dint_solve(")
+    );
+    let bad = dir.join("2-dint.h");
+    let refused = mpcgen(&["emit", plain, "--c-header", bad.to_str().unwrap()]);
+    assert_eq!(refused.status.code(), Some(1));
+    assert!(
+        stderr(&refused).contains("the file name cannot be the C prefix"),
         "{}",
-        stderr(&none)
+        stderr(&refused)
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }

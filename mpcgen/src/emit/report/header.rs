@@ -9,7 +9,8 @@ use crate::emit::part::Field;
 use crate::emit::plan::Plan;
 use crate::emit::solver::api::{refusals, settings_table};
 use crate::emit::solver::c_api::{
-    FINISHES, Function, INFO, NULL_POINTER, OK, Param, STATUSES, functions, setting_scalar,
+    FINISHES, Function, INFO, NULL_POINTER, OK, Param, SOLVER_ALIGN, STATUSES, functions,
+    setting_scalar,
 };
 
 /// Longest line of the header.
@@ -188,6 +189,12 @@ fn sizes(h: &mut String, plan: &Plan, costs: &Costs, upper: &str) {
             "SOLVER_BYTES",
             costs.solver_bytes,
             "Bytes of one solver (RAM): exact on 64-bit targets, an upper bound on others.",
+        ),
+        (
+            "SOLVER_ALIGN",
+            SOLVER_ALIGN,
+            "Alignment of a solver, in bytes: the most the Rust type needs (checked when it \
+             compiles), and what the union below gives.",
         ),
     ];
     for (name, value, doc) in sizes {

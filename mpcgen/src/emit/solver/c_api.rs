@@ -18,6 +18,9 @@ use crate::emit::plan::Plan;
 pub(in crate::emit) const OK: i32 = 0;
 /// The code of a null or misaligned pointer.
 pub(in crate::emit) const NULL_POINTER: i32 = -1;
+/// The alignment C gives a solver's memory (a union with a `double`, a `uint64_t` and a
+/// pointer), which the Rust type must not exceed.
+pub(in crate::emit) const SOLVER_ALIGN: usize = 8;
 
 /// `(variant, what it means)` of `Status`, in the order of their C codes 0, 1, ...
 pub(in crate::emit) const STATUSES: [(&str, &str); 4] = [
@@ -681,7 +684,7 @@ pub(in crate::emit) fn items(plan: &Plan, fields: &[Field]) -> TokenStream {
             // `uint64_t` and a pointer; the Rust type must fit in that on every target.
             const _: () = assert!(
                 core::mem::size_of::<Solver>() <= SOLVER_BYTES
-                    && core::mem::align_of::<Solver>() <= 8
+                    && core::mem::align_of::<Solver>() <= #SOLVER_ALIGN
             );
 
             #structs
