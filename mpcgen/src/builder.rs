@@ -98,8 +98,11 @@ impl Builder {
         let source = std::fs::read_to_string(&self.problem)
             .map_err(|e| BuildError(format!("{shown}: cannot read the file: {e}")))?;
         println!("cargo:rerun-if-changed={shown}");
+        // Prepared once for the solver and the header: condensing and the factors are the work.
+        let prepared =
+            crate::prepare::prepare(&source, &shown).map_err(|e| BuildError(e.to_string()))?;
         let generated =
-            crate::generate::generate(&source, &shown).map_err(|e| BuildError(e.to_string()))?;
+            crate::generate::generate_prepared(&prepared).map_err(|e| BuildError(e.to_string()))?;
         for w in &generated.warnings {
             println!("cargo:warning={shown}: {w}");
         }
@@ -118,7 +121,7 @@ impl Builder {
         let path = dir.join(name);
         write_if_changed(&path, &code)?;
         if let Some(header) = &self.c_header {
-            let text = crate::generate::c_header(&source, &shown)
+            let text = crate::generate::header_of(&prepared, &shown, &shown)
                 .map_err(|e| BuildError(e.to_string()))?;
             write_if_changed(&dir.join(header), &text)?;
         }

@@ -132,6 +132,17 @@ fn starts_a_block(word: &str) -> bool {
 /// Splits text into `///` lines of at most 88 characters (a few more where the next word
 /// must not start a line), paragraphs kept, each with the leading space rustdoc expects.
 fn doc_lines(text: &str) -> Vec<String> {
+    // A line must not start with what Markdown reads as a list item or a heading.
+    wrap(text, 87, |word| !starts_a_block(word))
+        .into_iter()
+        .map(|l| if l.is_empty() { l } else { format!(" {l}") })
+        .collect()
+}
+
+/// Greedy word wrap: each paragraph of `text` (they are split at blank lines, and an empty line
+/// stands between them) in lines of at most `width` characters, but that a line breaks before
+/// a word only where `may_start(word)`.
+pub(crate) fn wrap(text: &str, width: usize, may_start: impl Fn(&str) -> bool) -> Vec<String> {
     let mut out = Vec::new();
     for (i, para) in text.split("\n\n").enumerate() {
         if i > 0 {
@@ -139,11 +150,13 @@ fn doc_lines(text: &str) -> Vec<String> {
         }
         let mut line = String::new();
         for word in para.split_whitespace() {
-            // A line must not start with what Markdown reads as a list item or a heading.
-            if !line.is_empty() && line.len() + 1 + word.len() > 88 && !starts_a_block(word) {
-                out.push(std::mem::take(&mut line));
+            if !line.is_empty() {
+                if line.len() + 1 + word.len() > width && may_start(word) {
+                    out.push(std::mem::take(&mut line));
+                } else {
+                    line.push(' ');
+                }
             }
-            line.push(' ');
             line.push_str(word);
         }
         out.push(line);

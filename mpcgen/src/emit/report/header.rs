@@ -5,6 +5,7 @@
 use std::fmt::Write as _;
 
 use super::costs::Costs;
+use crate::emit::literal;
 use crate::emit::part::Field;
 use crate::emit::plan::Plan;
 use crate::emit::solver::api::{refusals, settings_table};
@@ -24,20 +25,8 @@ fn comment(out: &mut String, indent: &str, text: &str) {
         out.push('\n');
         return;
     }
-    out.push_str(indent);
-    out.push_str("/**\n");
-    let mut line = String::new();
-    for word in text.split_whitespace() {
-        if !line.is_empty() && indent.len() + 3 + line.len() + 1 + word.len() > WIDTH {
-            let _ = writeln!(out, "{indent} * {line}");
-            line.clear();
-        }
-        if !line.is_empty() {
-            line.push(' ');
-        }
-        line.push_str(word);
-    }
-    if !line.is_empty() {
+    let _ = writeln!(out, "{indent}/**");
+    for line in literal::wrap(text, WIDTH - indent.len() - 3, |_| true) {
         let _ = writeln!(out, "{indent} * {line}");
     }
     let _ = writeln!(out, "{indent} */");
