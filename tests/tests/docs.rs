@@ -138,10 +138,11 @@ fn the_quadcopter_file_reads_code_first() {
         .lines()
         .position(|l| l.contains("const RHO_LADDER:"))
         .unwrap();
-    // 2600 lines since the finish's walk is one file in every solver (its soft rows' states
+    // 2700 lines since the finish's walk is one file in every solver (its soft rows' states
     // compiled out by a constant where no row is soft), keeps its products and factor,
-    // updates the factor where a row leaves, and hands out its proof of infeasibility.
-    assert!(first < 2700, "the code before the tables is {first} lines");
+    // updates the factor where a row leaves, hands out its proof of infeasibility, and takes
+    // primal-dual passes on long walks.
+    assert!(first < 2800, "the code before the tables is {first} lines");
     // Tables hold several numbers per line.
     let table_lines = code.lines().count() - first;
     let p = mpcgen::prepare(&std::fs::read_to_string(&path).unwrap(), "quad.toml").unwrap();

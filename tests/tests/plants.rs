@@ -68,10 +68,11 @@ macro_rules! closed_loop {
                     "{file} loop {run} step {step}: {info:?}"
                 );
                 if step == 0 && info.iterations == 0 {
-                    // From no row (a cold start), each row at a bound joined in its own repair.
+                    // From no row (a cold start), the primal-dual passes took many rows in at
+                    // once: fewer repairs than rows at a bound (dual steps alone need one each).
                     let joined = saturated(&exact, 0.5);
                     assert!(
-                        info.repairs as usize >= joined,
+                        (info.repairs as usize) < joined,
                         "{file} loop {run}: {info:?}, {joined} rows"
                     );
                 }

@@ -198,9 +198,11 @@ pub(in crate::emit) fn items(plan: &Plan) -> TokenStream {
 
         /// The most multiply-adds one attempt of the exact finish spends, by the cost model
         /// of `repair_work`: what a walk of `4 POLISH_SIZED + 1` repairs on `POLISH_SIZED` rows
-        /// can, so that more room (`solver.max_active`) never makes an attempt that fails
-        /// slower than that. An attempt that would exceed it ends [`Finish::Budget`]; with room
-        /// for at most `POLISH_SIZED` rows the repairs run out first. A solve makes at most one
+        /// that keep nothing can, so that more room (`solver.max_active`) never makes an
+        /// attempt that fails slower than that. Each repair is charged the work it did, and
+        /// one that what is left would not cover if it kept nothing ends the attempt
+        /// [`Finish::Budget`]; with room for at most `POLISH_SIZED` rows the repairs run out
+        /// first. A solve makes at most one
         /// attempt before its first iteration and one per iteration; [`Info::finish_work`] says
         /// what they spent.
         pub const FINISH_WORK_LIMIT: u64 = (#per_row * POLISH_SIZED as u64 + 1) * repair_work(POLISH_SIZED);
@@ -542,8 +544,8 @@ mod tests {
         assert!(c_off.polish.is_none());
         // 5 variables: a factor of 15 numbers and an inverse of 25; room for 6 rows (a full set
         // and one that joins it): 6 columns of 5, a 6 x 6 system, 6 squares, 6 pairs of
-        // right-hand-side products (84 numbers), the 6 columns' rows and 4 counts (80 bytes),
-        // 6 flags, to 760 bytes; 4 repairs per row.
+        // right-hand-side products (84 numbers), the 6 columns' rows and first entries and 4
+        // counts (128 bytes), 6 flags, to 808 bytes; 4 repairs per row.
         assert_eq!(
             (
                 finish.table_bytes,
@@ -551,7 +553,7 @@ mod tests {
                 finish.max_active,
                 finish.repairs
             ),
-            (320, 760, 6, 24)
+            (320, 808, 6, 24)
         );
         assert_eq!(c_on.table_bytes - c_off.table_bytes, finish.table_bytes);
         assert!(c_on.solver_bytes >= c_off.solver_bytes + finish.workspace_bytes);

@@ -23,15 +23,29 @@ type Answer = (
     [Real; MAX_ACTIVE],
 );
 
-/// The multiply-adds of one repair on `k` rows, by the finish's cost model: two sweeps with
-/// the factor (or the basis) and one new column, `3 NV^2 / 2`; forming the small system,
-/// `NV k^2 / 2`, and applying its answer, `NV k`; factoring it, `k^3 / 6`. An upper bound:
-/// the [`Workspace`] keeps the products and factor rows a repair does not change, so most
-/// repairs form one row of the system and factor the rows from the first one that changed.
+/// The multiply-adds of one repair on `k` rows that keeps nothing, by the finish's cost
+/// model: two sweeps with the factor (or the basis) and one new column, `3 NV^2 / 2`; forming
+/// the small system, `NV k^2 / 2`, and applying its answer, `NV k`; factoring it, `k^3 / 6`.
+/// A repair runs only where what is left of its attempt's work covers this, and is then
+/// charged what it did ([`Finisher::solve_on`] counts it by the same model): the
+/// [`Workspace`] keeps the products and factor rows a repair does not change, so most repairs
+/// form one row of the system and factor the rows from the first one that changed, a tenth of
+/// this on 50 rows. Charged this instead, the chains of masses' cold walks ran out of work
+/// halfway and left their QPs to ADMM.
 const fn repair_work(k: usize) -> u64 {
     let (n, k) = (NV as u64, k as u64);
     3 * n * n / 2 + n * k * (k + 2) / 2 + k * k * k / 6
 }
+
+/// Dual steps a walk takes before it changes many rows at once: a walk that has not arrived by
+/// then started far from its answer (a cold start, a jump of the reference), and takes up to
+/// [`PRIMAL_DUAL_PASSES`] passes of [`Finisher::primal_dual_pass`]. Chosen on the chains of
+/// masses and the hover of the tests: from their cold starts the dual steps alone took 24 to
+/// 65 repairs, with the passes after 12 steps 15 to 17 (8 passes after 16 steps: 19 to 21).
+const DUAL_STEPS_FIRST: usize = 12;
+
+/// The most primal-dual passes of one attempt (see [`DUAL_STEPS_FIRST`]).
+const PRIMAL_DUAL_PASSES: u32 = 8;
 
 /// What the exact finish remembers within one solve.
 #[derive(Clone, Copy, Debug)]
@@ -212,6 +226,12 @@ fn without_entry<T: Copy + Default>(x: &[T; MAX_ACTIVE], a: usize) -> [T; MAX_AC
     rest
 }
 
+/// `x` from entry `from` on (empty past its end).
+#[inline(always)]
+fn tail(x: &[Real], from: usize) -> &[Real] {
+    x.get(from..).unwrap_or(&[])
+}
+
 /// Whether soft row `row` is beyond its bound (never where no row is soft).
 #[inline(always)]
 fn is_beyond(beyond: &[bool; NC], row: usize) -> bool {
@@ -239,6 +259,10 @@ struct Workspace {
     columns: [[[Real; NU]; HORIZON]; MAX_ACTIVE],
     /// The row of each of `columns` (`NC` for none).
     rows: [usize; MAX_ACTIVE],
+    /// Where each of `columns` may first be nonzero, a multiple of 4: an input row's column
+    /// `L^-1 e_i` is zero above entry `i`, so its products skip those entries, whole chunks of
+    /// [`dot`]'s four sums, whose terms are exact zeros (the same bits as the full products).
+    lead: [usize; MAX_ACTIVE],
     /// The products `m_c'm_a` of the columns above the diagonal (`c < a`); the factor of the
     /// small system on and below it.
     gram: [[Real; MAX_ACTIVE]; MAX_ACTIVE],
@@ -265,6 +289,7 @@ impl Workspace {
     const EMPTY: Workspace = Workspace {
         columns: [[[0.0; NU]; HORIZON]; MAX_ACTIVE],
         rows: [NC; MAX_ACTIVE],
+        lead: [0; MAX_ACTIVE],
         gram: [[0.0; MAX_ACTIVE]; MAX_ACTIVE],
         squares: [0.0; MAX_ACTIVE],
         beyond: [false; MAX_ACTIVE],
@@ -311,6 +336,7 @@ impl Workspace {
         }
         to_end(&mut self.columns, a, end);
         to_end(&mut self.rows, a, end);
+        to_end(&mut self.lead, a, end);
         to_end(&mut self.beyond, a, end);
         let dotted = self.dotted.min(end);
         to_end(&mut self.along, a, dotted);
@@ -367,6 +393,7 @@ impl Workspace {
         }
         self.columns.swap(a, b);
         self.rows.swap(a, b);
+        self.lead.swap(a, b);
         if b < self.dotted {
             self.along.swap(a, b);
         } else {
@@ -476,25 +503,35 @@ impl Finisher<'_> {
             }
         }
         let mut path: Option<Path> = None;
+        // Soft rows keep to the dual steps, whose states the passes do not track.
+        let all_hard = !SOFT_FINISH || (0..NC).all(|i| soft_weights(i).0 == Real::INFINITY);
+        let mut passes = 0;
+        // The set the passes started from, while they may still be rolled back.
+        let mut before: Option<Active> = None;
         // `L^-1 q`, the same for every set: one sweep per attempt, not one per repair.
         let mut half = None;
         // The plan of the last set solved, for a conflict.
         let mut reached = *self.u;
         for repair in 0..=POLISH_REPAIRS {
-            // Charged before it runs, so no attempt spends more than it was given.
-            let cost = repair_work(set.len());
-            if cost > *left {
+            // Run only where what is left covers a repair that keeps nothing, so no attempt
+            // spends more than it was given; charged what it did.
+            if repair_work(set.len()) > *left {
                 return Err(Finish::Budget);
             }
-            *left -= cost;
             if repair > 0 {
                 *repairs = repairs.saturating_add(1);
             }
-            let (u, lambda, floor) = match self.solve_on(&set, &beyond, &mut half) {
+            let mut spent = 0;
+            let solved = self.solve_on(&set, &beyond, &mut half, &mut spent);
+            *left = left.saturating_sub(spent);
+            let (u, lambda, floor) = match solved {
                 Ok(answer) => answer,
                 Err(dependent) => match self.make_room(set, dependent, path.take(), &mut beyond) {
                     Ok(next) => {
                         (set, path) = next;
+                        // Dependent rows are the dual steps' to sort out: a pass would put
+                        // the row back.
+                        passes = PRIMAL_DUAL_PASSES;
                         continue;
                     }
                     Err(ray) => {
@@ -539,20 +576,25 @@ impl Finisher<'_> {
                 }
             }
             // Active rows at their bounds (else the multipliers are not the answer's).
-            for a in 0..k {
-                if is_beyond(&beyond, set.rows[a]) {
+            let off_bound = (0..k).any(|a| {
+                let row = set.rows[a];
+                match (cu.get(row), self.lo.get(row), self.hi.get(row)) {
+                    _ if is_beyond(&beyond, row) => false,
+                    (Some(&c), Some(&lo), Some(&hi)) => {
+                        let at = if set.upper[a] { hi } else { lo };
+                        !(abs(c - at) <= POLISH_TOL * (1.0 + abs(c)))
+                    }
+                    _ => true,
+                }
+            });
+            if off_bound {
+                // A set of the passes too ill-conditioned to hold its rows: the dual steps
+                // go on from the set the passes started from.
+                if let Some(back) = before.take() {
+                    (set, path, passes) = (back, None, PRIMAL_DUAL_PASSES);
                     continue;
                 }
-                let row = set.rows[a];
-                let (Some(&c), Some(&lo), Some(&hi)) =
-                    (cu.get(row), self.lo.get(row), self.hi.get(row))
-                else {
-                    return Err(Finish::Refused);
-                };
-                let at = if set.upper[a] { hi } else { lo };
-                if !(abs(c - at) <= POLISH_TOL * (1.0 + abs(c))) {
-                    return Err(Finish::Refused);
-                }
+                return Err(Finish::Refused);
             }
             let (mut primal, mut worst_row, mut joining) = (0.0, 0.0, NC);
             let mut z = [0.0; NC];
@@ -590,6 +632,19 @@ impl Finisher<'_> {
                     }
                 }
             }
+            if all_hard
+                && path.is_none()
+                && repair >= DUAL_STEPS_FIRST
+                && passes < PRIMAL_DUAL_PASSES
+                && (leaving < k || joining < NC)
+            {
+                if passes == 0 {
+                    before = Some(set);
+                }
+                passes += 1;
+                set = self.primal_dual_pass(&set, &lambda, &floor, &cu);
+                continue;
+            }
             if leaving < k {
                 if goes_beyond {
                     set_beyond(&mut beyond, set.rows.get(leaving), true);
@@ -613,6 +668,10 @@ impl Finisher<'_> {
                         .zip(self.hi.get(joining))
                         .is_some_and(|(c, h)| c > h);
                     if set.contains(joining) {
+                        if let Some(back) = before.take() {
+                            (set, path, passes) = (back, None, PRIMAL_DUAL_PASSES);
+                            continue;
+                        }
                         return Err(Finish::Refused);
                     }
                     if !set.push(joining, upper) {
@@ -638,6 +697,38 @@ impl Finisher<'_> {
             }
         }
         Err(Finish::Budget)
+    }
+
+    /// One pass of the primal-dual active-set method (M. Hintermüller, K. Ito and K. Kunisch,
+    /// "The primal-dual active set strategy as a semismooth Newton method", SIAM Journal on
+    /// Optimization, 2002): the set without every row whose multiplier is of the wrong sign
+    /// past its floor, with every row outside its bounds by more than `POLISH_TOL` at the
+    /// bound it violates (as many as fit in [`MAX_ACTIVE`]), from the answer `lambda`, `cu`
+    /// on `set`. It changes every row a dual step would change one at a time, so a walk far
+    /// from its answer arrives in a few passes; it can cycle, so only
+    /// [`PRIMAL_DUAL_PASSES`] are taken, and the dual steps go on from where they end.
+    fn primal_dual_pass(
+        &self,
+        set: &Active,
+        lambda: &[Real; MAX_ACTIVE],
+        floor: &[Real; MAX_ACTIVE],
+        cu: &[Real; NC],
+    ) -> Active {
+        let mut next = Active::EMPTY;
+        for a in 0..set.len() {
+            let wrong = if set.upper[a] { -lambda[a] } else { lambda[a] };
+            if !(wrong > floor[a]) {
+                next.push(set.rows[a], set.upper[a]);
+            }
+        }
+        for i in 0..NC {
+            let (c, lo, hi) = (cu[i], self.lo[i], self.hi[i]);
+            let outside = abs(c - clamp(c, lo, hi)) - POLISH_TOL * (1.0 + abs(c));
+            if outside > 0.0 && !next.push(i, c > hi) {
+                break;
+            }
+        }
+        next
     }
 
     /// Room for row `j` of `set`, which depends on the rows before it (so the small system is
@@ -699,11 +790,14 @@ impl Finisher<'_> {
         }
         if blocking == j {
             // Rows beyond their bounds are no bounds; whatever they would add, the solver's
-            // test of the ray judges.
+            // test of the ray judges. A coefficient of the wrong sign is at rounding level
+            // (else its row would have blocked), so it is no part of the dependence: kept,
+            // it would pair a row with its other bound, infinite where that is.
             let mut ray = [0.0; NC];
             for p in 0..j {
                 let row = set.rows[p];
-                if let (false, Some(d)) = (is_beyond(beyond, row), ray.get_mut(row)) {
+                let wrong = joined * side(set.upper[p]) * alpha[p] > 0.0;
+                if let (false, false, Some(d)) = (is_beyond(beyond, row), wrong, ray.get_mut(row)) {
                     *d = -joined * alpha[p];
                 }
             }
@@ -734,20 +828,28 @@ impl Finisher<'_> {
     /// sign floor ([`sign_floors`]), or `Err(a)` when its row `a` depends on the rows before
     /// it. With `w = L^-1 q` (`half`, computed once per attempt), the multipliers solve `(M_A' M_A) lambda = -b_A - M_A' w` and
     /// `U = -L^-T (w + M_A lambda)` (through the eigenbasis `V'` for `L^-1`, `V` for `L^-T`).
+    /// Adds to `spent` the multiply-adds it did, by the model of [`repair_work`]: each sweep
+    /// or new column `NV^2 / 2`, each product `NV`, the factor's rows and the substitutions as
+    /// counted.
     fn solve_on(
         &mut self,
         set: &Active,
         beyond: &[bool; NC],
         half: &mut Option<[[Real; NU]; HORIZON]>,
+        spent: &mut u64,
     ) -> Result<Answer, usize> {
         let k = set.len();
+        let (n, k64) = (NV as u64, k as u64);
+        let sweep = n * n / 2;
         let work = &mut *self.work;
         for a in 0..k {
             let row = set.rows[a];
             // A row that left the set, or went to its end: the rows after it move up one
-            // slot, so the factor is updated for its loss rather than built anew from `a`.
+            // slot, so the factor is updated for its loss rather than built anew from `a`
+            // (over every slot held: a primal-dual pass may take several rows out at once).
             if work.rows[a] != row && work.rows.get(a + 1) == Some(&row) {
-                work.rotate_out(a, k + 1);
+                work.rotate_out(a, work.held);
+                *spent += ((k - a) * (k - a)) as u64;
             }
             if work.rows[a] == row {
                 continue;
@@ -758,6 +860,13 @@ impl Finisher<'_> {
                 continue;
             }
             polish_column(row, &mut work.columns[a]);
+            let zeros = work.columns[a]
+                .as_flattened()
+                .iter()
+                .take_while(|&&v| v == 0.0)
+                .count();
+            work.lead[a] = zeros - zeros % 4;
+            *spent += sweep;
             work.rows[a] = row;
             work.held = work.held.max(a + 1);
             work.known = work.known.min(a);
@@ -777,6 +886,7 @@ impl Finisher<'_> {
             None => {
                 let mut w = *self.q;
                 polish_half(&mut w);
+                *spent += sweep;
                 *half = Some(w);
                 // A new `w`: no product with it is known.
                 work.dotted = 0;
@@ -801,11 +911,14 @@ impl Finisher<'_> {
             }
         }
         for a in work.known..k {
-            let ma = work.columns[a].as_flattened();
+            *spent += (a as u64 + 1) * n;
+            let (ma, la) = (work.columns[a].as_flattened(), work.lead[a]);
             for c in 0..a {
-                work.gram[c][a] = dot(ma, work.columns[c].as_flattened());
+                let from = la.max(work.lead[c]);
+                let mc = work.columns[c].as_flattened();
+                work.gram[c][a] = dot(tail(ma, from), tail(mc, from));
             }
-            work.squares[a] = dot(ma, ma);
+            work.squares[a] = dot(tail(ma, la), tail(ma, la));
         }
         work.known = work.known.max(k);
         // The factor is kept up to the first row whose soft state changed.
@@ -843,6 +956,9 @@ impl Finisher<'_> {
                 1.0
             };
         }
+        // Row `i` of the factor: `i^2 / 2` for its entries, `i` for its pivot.
+        let f = from as u64;
+        *spent += (k64 * k64 * k64 - f * f * f) / 6 + (k64 * k64 - f * f) / 2;
         let factor = factor_rows(&mut work.gram, from, k);
         work.factored = match factor {
             Ok(()) => k,
@@ -851,6 +967,10 @@ impl Finisher<'_> {
         factor?;
         // Row a of the small system in its own scale: the size of its right-hand side's terms.
         let (mut lambda, mut size) = ([0.0; MAX_ACTIVE], [0.0; MAX_ACTIVE]);
+        // The products with `w` not kept, two substitutions and the floors on `k` rows,
+        // applying the answer and the sweep back.
+        let kept = if plain { work.dotted.min(k) as u64 } else { 0 };
+        *spent += (k64 - kept) * n + 3 * k64 * k64 + n * k64 + sweep;
         for a in 0..k {
             let ma = work.columns[a].as_flattened();
             let row = set.rows[a];
@@ -863,7 +983,8 @@ impl Finisher<'_> {
             let (along, across) = if plain && a < work.dotted {
                 work.along[a]
             } else {
-                dot_and_size(ma, w.as_flattened())
+                let from = work.lead[a];
+                dot_and_size(tail(ma, from), tail(w.as_flattened(), from))
             };
             if plain {
                 work.along[a] = (along, across);
@@ -878,7 +999,7 @@ impl Finisher<'_> {
             work.dotted = k;
         }
         substitute(&work.gram, &mut lambda, k);
-        let floor = sign_floors(&work.gram, &lambda, &size, &work.squares, k);
+        let floor = sign_floors(&work.gram, &lambda, &size, &work.squares, set);
         for a in 0..k {
             let ma = work.columns[a].as_flattened();
             for (t, m) in w.as_flattened_mut().iter_mut().zip(ma) {
@@ -910,17 +1031,23 @@ impl Finisher<'_> {
 /// of `gram`), over its diagonal. Per row, because a floor scaled by the largest multiplier let
 /// a wrong-signed one pass on a row that hardly couples to it (a weight of 1e4 on one state hid
 /// a multiplier of 1.3e-5 of the wrong sign on an input of another, whose answer was then
-/// 2.5e-6 off).
+/// 2.5e-6 off). A floor is compared only with a multiplier past a limit, of the wrong sign or
+/// (a soft row's) above `w1`; every other row's is left 0, which saves `k^2` per repair.
 fn sign_floors(
     gram: &[[Real; MAX_ACTIVE]; MAX_ACTIVE],
     lambda: &[Real; MAX_ACTIVE],
     size: &[Real; MAX_ACTIVE],
     diagonal: &[Real; MAX_ACTIVE],
-    k: usize,
+    set: &Active,
 ) -> [Real; MAX_ACTIVE] {
     let mut floor = [0.0; MAX_ACTIVE];
-    let k = if k < MAX_ACTIVE { k } else { MAX_ACTIVE };
+    let k = set.len();
     for a in 0..k {
+        let signed = if set.upper[a] { lambda[a] } else { -lambda[a] };
+        let past = signed < 0.0 || (SOFT_FINISH && signed > soft_weights(set.rows[a]).0);
+        if !past {
+            continue;
+        }
         let mut terms = size[a] + abs(diagonal[a] * lambda[a]);
         for c in 0..k {
             if c != a {
