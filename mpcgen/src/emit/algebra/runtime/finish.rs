@@ -39,9 +39,10 @@ const fn repair_work(k: usize) -> u64 {
 
 /// Dual steps a walk takes before it changes many rows at once: a walk that has not arrived by
 /// then started far from its answer (a cold start, a jump of the reference), and takes up to
-/// [`PRIMAL_DUAL_PASSES`] passes of [`Finisher::primal_dual_pass`]. Chosen on the chains of
-/// masses and the hover of the tests: from their cold starts the dual steps alone took 24 to
-/// 65 repairs, with the passes after 12 steps 15 to 17 (8 passes after 16 steps: 19 to 21).
+/// [`PRIMAL_DUAL_PASSES`] passes of [`Finisher::primal_dual_pass`]. Chosen on the closed loops
+/// of the chains of masses and the hover in mpcgen's benchmark: from their cold starts the
+/// dual steps alone took 24 to 65 repairs, with the passes after 12 steps 15 to 17; after 8
+/// steps the hover's slowest solve took longer, after 16 the chains' (19 to 21 repairs).
 const DUAL_STEPS_FIRST: usize = 12;
 
 /// The most primal-dual passes of one attempt (see [`DUAL_STEPS_FIRST`]).
@@ -483,7 +484,10 @@ impl Finisher<'_> {
     /// row most so leaves the set; then, as in a dual active-set method, the row furthest
     /// outside its bounds joins, and on the way to its bound the first multiplier to reach its
     /// limit stops the step and its row leaves ([`partial_step`], [`Finisher::make_room`]), so
-    /// the multipliers keep their signs and the set does not cycle. Changing nothing, why not
+    /// the multipliers keep their signs and the set does not cycle. A walk that has not arrived
+    /// after [`DUAL_STEPS_FIRST`] repairs takes up to [`PRIMAL_DUAL_PASSES`] passes that change
+    /// every such row at once ([`Finisher::primal_dual_pass`]), rolled back to where they
+    /// started if their set does not hold its rows. Changing nothing, why not
     /// when the rows cannot all hold ([`Finish::Infeasible`], the proof in `conflict`), no set
     /// passes ([`Finish::Refused`]), one would have more than [`MAX_ACTIVE`] rows
     /// ([`Finish::NoRoom`]) or the repairs or the work `left` run out ([`Finish::Budget`]).
