@@ -227,6 +227,13 @@ fn without_entry<T: Copy + Default>(x: &[T; MAX_ACTIVE], a: usize) -> [T; MAX_AC
     rest
 }
 
+/// How far row value `c` is from `z`, its clamp to the row's bounds, beyond the finish's
+/// tolerance `POLISH_TOL (1 + |c|)`: positive where the row is outside its bounds.
+#[inline(always)]
+fn outside_by(c: Real, z: Real) -> Real {
+    abs(c - z) - POLISH_TOL * (1.0 + abs(c))
+}
+
 /// `x` from entry `from` on (empty past its end).
 #[inline(always)]
 fn tail(x: &[Real], from: usize) -> &[Real] {
@@ -613,7 +620,7 @@ impl Finisher<'_> {
                     return Err(Finish::Refused);
                 }
                 primal += r * r;
-                let excess = abs(r) - POLISH_TOL * (1.0 + abs(cu[i]));
+                let excess = outside_by(cu[i], z[i]);
                 if excess > worst_row {
                     (worst_row, joining) = (excess, i);
                 }
@@ -646,7 +653,7 @@ impl Finisher<'_> {
                     before = Some(set);
                 }
                 passes += 1;
-                set = self.primal_dual_pass(&set, &lambda, &floor, &cu);
+                set = self.primal_dual_pass(&set, &lambda, &floor, &cu, &z);
                 continue;
             }
             if leaving < k {
@@ -708,15 +715,17 @@ impl Finisher<'_> {
     /// Optimization, 2002): the set without every row whose multiplier is of the wrong sign
     /// past its floor, with every row outside its bounds by more than `POLISH_TOL` at the
     /// bound it violates (as many as fit in [`MAX_ACTIVE`]), from the answer `lambda`, `cu`
-    /// on `set`. It changes every row a dual step would change one at a time, so a walk far
-    /// from its answer arrives in a few passes; it can cycle, so only
-    /// [`PRIMAL_DUAL_PASSES`] are taken, and the dual steps go on from where they end.
+    /// on `set` and `z`, the rows `cu` clamped to their bounds. It changes every row a dual
+    /// step would change one at a time, so a walk far from its answer arrives in a few passes;
+    /// it can cycle, so only [`PRIMAL_DUAL_PASSES`] are taken, and the dual steps go on from
+    /// where they end.
     fn primal_dual_pass(
         &self,
         set: &Active,
         lambda: &[Real; MAX_ACTIVE],
         floor: &[Real; MAX_ACTIVE],
         cu: &[Real; NC],
+        z: &[Real; NC],
     ) -> Active {
         let mut next = Active::EMPTY;
         for a in 0..set.len() {
@@ -726,9 +735,7 @@ impl Finisher<'_> {
             }
         }
         for i in 0..NC {
-            let (c, lo, hi) = (cu[i], self.lo[i], self.hi[i]);
-            let outside = abs(c - clamp(c, lo, hi)) - POLISH_TOL * (1.0 + abs(c));
-            if outside > 0.0 && !next.push(i, c > hi) {
+            if outside_by(cu[i], z[i]) > 0.0 && !next.push(i, cu[i] > self.hi[i]) {
                 break;
             }
         }
