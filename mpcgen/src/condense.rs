@@ -149,6 +149,58 @@ pub fn condense(p: &Problem) -> Result<Condensed, Error> {
     })
 }
 
+/// Row `row` of `C` in the decision variable, `c_i` with `(C V)_i = c_i'V` from x0 = 0, by the
+/// adjoint of the prediction: `O(N nx nu)` operations and `O(n)` memory, so that a stage may
+/// go over the rows one at a time where `C` is not written out.
+pub fn constraint_row(p: &Problem, c: &Condensed, row: usize) -> DVector<f64> {
+    let (nu, horizon) = (p.nu(), p.horizon);
+    let n = nu * horizon;
+    let kept = c.kept_states.len();
+    let (states, rates) = (n + kept * horizon, n + kept * horizon + c.rate_rows);
+    let mut out = DVector::zeros(n);
+    if row < n {
+        add_input(p, &mut out, row / nu, row % nu, 1.0);
+    } else if row < states {
+        let (k, s) = ((row - n) / kept, (row - n) % kept);
+        let g = DVector::from_fn(p.nx(), |i, _| f64::from(u8::from(i == c.kept_states[s])));
+        add_state(p, &mut out, g, k + 1, 1.0);
+    } else if row < rates {
+        let (k, r) = ((row - states) / nu, (row - states) % nu);
+        add_input(p, &mut out, k, r, 1.0);
+        if k > 0 {
+            add_input(p, &mut out, k - 1, r, -1.0);
+        }
+    } else if let Some((e, _, _)) = &p.outputs {
+        let (k, r) = ((row - rates) / e.nrows(), (row - rates) % e.nrows());
+        add_state(p, &mut out, e.row(r).transpose(), k + 1, 1.0);
+    }
+    out
+}
+
+/// Adds `sign` times the functional `g'x_t` of the response to `V` (`t >= 1`): its block `j < t`
+/// is `B'(A_K')^(t-1-j) g`.
+fn add_state(p: &Problem, out: &mut DVector<f64>, g: DVector<f64>, t: usize, sign: f64) {
+    let nu = p.nu();
+    let a_k = match &p.gain {
+        Some(k) => &p.a - &p.b * k,
+        None => p.a.clone(),
+    };
+    let mut lambda = g;
+    for j in (0..t).rev() {
+        let mut block = out.rows_mut(j * nu, nu);
+        block.axpy(sign, &(p.b.transpose() * &lambda), 1.0);
+        lambda = a_k.tr_mul(&lambda);
+    }
+}
+
+/// Adds `sign` times the functional `u_k[r] = v_k[r] - (K x_k)[r]`.
+fn add_input(p: &Problem, out: &mut DVector<f64>, k: usize, r: usize, sign: f64) {
+    out[k * p.nu() + r] += sign;
+    if let Some(gain) = &p.gain {
+        add_state(p, out, gain.row(r).transpose(), k, -sign);
+    }
+}
+
 /// `D T`: the input rates `u_k - u_(k-1)` (with `u_(-1) = 0`) of the decision variable, for
 /// x0 = 0. `T` maps `V` to the inputs (the identity without feedback); it is `n x n`, small
 /// next to the recursions' work, so it is formed by simulation.
@@ -588,6 +640,14 @@ mod tests {
             "trial {trial}: C'C"
         );
         assert_eq!((&c.lower, &c.upper), (&dense.lower, &dense.upper));
+        for i in 0..c.n_rows() {
+            let row = constraint_row(p, &c, i);
+            let written = dense.c.row(i).transpose();
+            assert!(
+                (&row - &written).amax() <= 1e-12 * written.amax().max(1.0),
+                "trial {trial}: row {i} of C"
+            );
+        }
         (c, dense)
     }
 

@@ -75,6 +75,9 @@ pub struct Ladder {
     /// Under `kkt = "eigen"`, the basis that serves every rho; the ladder then has no factors
     /// and its one "rung" is the initial rho.
     pub basis: Option<Basis>,
+    /// With the exact finish, per row of `C`, `1 / sqrt(c_i'(2H)^-1 c_i)` ([`row_scales`]);
+    /// empty without it.
+    pub row_scales: Vec<f64>,
 }
 
 /// What the exact finish solves its equality-constrained QPs with.
@@ -199,6 +202,11 @@ pub fn build(p: &Problem, c: &Condensed, k: &Conditioning) -> Result<Ladder, Err
             steps_up: 0,
             steps_down: 0,
             ratio: 1.0,
+            row_scales: if finish_allowed(p, k) {
+                row_scales(p, c, |ci| basis.v.tr_mul(ci).norm())
+            } else {
+                Vec::new()
+            },
             exact: finish_allowed(p, k).then_some(Finish::Basis),
             basis: Some(basis),
         });
@@ -239,6 +247,12 @@ pub fn build(p: &Problem, c: &Condensed, k: &Conditioning) -> Result<Ladder, Err
     } else {
         None
     };
+    let row_scales = match &exact {
+        Some(Finish::Factor { l, .. }) => row_scales(p, c, |ci| {
+            l.solve_lower_triangular(ci).map_or(0.0, |m| m.norm())
+        }),
+        _ => Vec::new(),
+    };
     let initial = nearest_rung(&rhos, s.rho);
     let (steps_up, steps_down) = if rhos.len() == 1 {
         (0, 0)
@@ -256,7 +270,28 @@ pub fn build(p: &Problem, c: &Condensed, k: &Conditioning) -> Result<Ladder, Err
         ratio,
         exact,
         basis: None,
+        row_scales,
     })
+}
+
+/// Per row of `C`, `1 / sqrt(c_i'(2H)^-1 c_i)`, with `size(c_i)` the square root (`|L^-1 c_i|`
+/// or `|V'c_i|`): the exact finish measures how far a row is outside its bounds in these
+/// units, so that the row to join is the one whose dual step gains most (Goldfarb and Idnani's
+/// choice on normalised rows, as DAQP makes it). In the problem's own units the AFTI-16
+/// aircraft's attack angle (within 0.5 degrees) lost every comparison to its inputs (within
+/// 25), and its cold walks at N = 10 took 15 to 39 repairs where this order takes 14. A row that no input
+/// moves (size 0) is given the largest scale, so a violation of it is taken in first.
+pub fn row_scales(p: &Problem, c: &Condensed, size: impl Fn(&DVector<f64>) -> f64) -> Vec<f64> {
+    let sizes: Vec<f64> = (0..c.n_rows())
+        .map(|i| size(&crate::condense::constraint_row(p, c, i)))
+        .collect();
+    let largest = sizes.iter().copied().fold(0.0, f64::max);
+    let floor = if largest > 0.0 {
+        f64::EPSILON * largest
+    } else {
+        1.0
+    };
+    sizes.iter().map(|&s| 1.0 / s.max(floor)).collect()
 }
 
 /// The exact finish's `L` and `(2H)^-1`, checked.
@@ -415,6 +450,36 @@ mod tests {
         let l = build(&p, &c, &conditioned(&p, &c)).unwrap();
         assert_eq!((l.len(), l.initial, l.rhos[9]), (19, 9, 1.0));
         assert!((l.rhos[0] - 1e-3).abs() < 1e-18 && (l.rhos[18] - 1e3).abs() < 1e-9);
+    }
+
+    /// The rows' scales through the factor and through the eigenbasis are both
+    /// `1 / sqrt(c_i'(2H)^-1 c_i)` of the written-out `C`.
+    #[test]
+    fn the_row_scales_are_the_rows_dual_sizes() {
+        let mut rng = Lcg(5);
+        for trial in 0..8 {
+            let mut p = random_problem(&mut rng, trial);
+            let c = crate::condense::condense(&p).unwrap();
+            let dense = crate::condense::DenseQp::new(&p);
+            let inverse = (&c.h * 2.0).try_inverse().unwrap();
+            let expected: Vec<f64> = (0..c.n_rows())
+                .map(|i| {
+                    let ci = dense.c.row(i).transpose();
+                    1.0 / ci.dot(&(&inverse * &ci)).sqrt()
+                })
+                .collect();
+            for kkt in [Kkt::Ladder, Kkt::Eigen] {
+                p.settings.kkt = kkt;
+                let l = build(&p, &c, &conditioned(&p, &c)).unwrap();
+                assert_eq!(l.row_scales.len(), c.n_rows(), "trial {trial}");
+                for (i, (a, b)) in l.row_scales.iter().zip(&expected).enumerate() {
+                    assert!(
+                        (a / b - 1.0).abs() < 1e-9,
+                        "trial {trial} {kkt:?} row {i}: {a} {b}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]

@@ -267,15 +267,15 @@ impl fmt::Display for Summary {
         match &self.costs.polish {
             Some(p) if self.kkt == crate::validate::Kkt::Eigen => writeln!(
                 f,
-                "exact finish      on, through the eigenbasis: workspace {} bytes (up to {} active \
-                 rows), ~{} multiply-adds per attempt + {} per active row",
-                p.workspace_bytes, p.max_active, p.base_macs, p.row_macs
+                "exact finish      on, through the eigenbasis: the rows' scales {} bytes, workspace \
+                 {} bytes (up to {} active rows), ~{} multiply-adds per attempt + {} per active row",
+                p.table_bytes, p.workspace_bytes, p.max_active, p.base_macs, p.row_macs
             )?,
             Some(p) => writeln!(
                 f,
-                "exact finish      on: {} of 2H {} bytes, workspace {} bytes (up to {} active \
-                 rows), ~{} multiply-adds per attempt + {} per active row",
-                p.tables_of_2h(),
+                "exact finish      on: {} {} bytes, workspace {} bytes (up to {} active rows), \
+                 ~{} multiply-adds per attempt + {} per active row",
+                p.tables(),
                 p.table_bytes,
                 p.workspace_bytes,
                 p.max_active,

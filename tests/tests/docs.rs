@@ -130,6 +130,7 @@ fn the_quadcopter_file_reads_code_first() {
             "X_LO",
             "X_HI",
             "FACTORS",
+            "POLISH_ROW_SCALE",
             "POLISH_FACTOR",
             "POLISH_INVERSE"
         ]

@@ -64,12 +64,20 @@ fn a_huge_reference_ends_non_finite() {
     assert_eq!(vec![(info, *s.inputs())], fresh([0.5, 0.2], 1));
 }
 
-/// A huge state in f32: x0 = [0, 1e19] overflows f32 inside the iteration.
+/// A huge state in f32: x0 = [0, 1e19] overflows f32 inside the iteration. The QP has no
+/// solution (the velocity, bounded by 1, starts at 1e19), so the solve ends `NonFinite`, or
+/// `PrimalInfeasible` where the finish's walk proves it before anything overflows.
 #[test]
 fn f32_overflow_ends_non_finite() {
     let mut s = di32::Solver::new();
     let info = s.solve(&[0.0, 1e19]).unwrap();
-    assert_eq!(info.status, di32::Status::NonFinite, "{info:?}");
+    assert!(
+        matches!(
+            info.status,
+            di32::Status::NonFinite | di32::Status::PrimalInfeasible
+        ),
+        "{info:?}"
+    );
     check_inputs!(di32, s);
     let info = s.solve(&[0.5, 0.2]).unwrap();
     assert_eq!(info.status, di32::Status::Solved, "{info:?}");

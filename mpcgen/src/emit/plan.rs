@@ -117,7 +117,14 @@ impl<'a> Plan<'a> {
             },
             exact: p.ladder.exact.as_ref().map(|f| {
                 let soft = soft.as_ref().map_or(0, |s| s.rows(problem.horizon));
-                Exact::new(f, condensed.n_vars, soft, s.max_active.map(|k| k as usize))
+                let scales = &p.ladder.row_scales;
+                Exact::new(
+                    f,
+                    scales,
+                    condensed.n_vars,
+                    soft,
+                    s.max_active.map(|k| k as usize),
+                )
             }),
             affine: problem.c.is_some(),
             strong_convexity: p.conditioning.strong_convexity,
@@ -249,13 +256,21 @@ pub(super) struct Exact<'a> {
     /// The rows the work of one attempt is sized for, `min(WORK_ROWS, n + soft + 1)`: one
     /// attempt may spend what a walk on that many rows can, however much room it has.
     pub sized: usize,
+    /// Per row, the scale the walk measures its violation in ([`crate::ladder::row_scales`]).
+    pub row_scales: &'a [f64],
 }
 
 impl<'a> Exact<'a> {
     /// The finish the ladder stage prepared, for `n` variables, `soft` soft rows and at most
     /// `max_active` rows (`solver.max_active`; by default every row the QP can hold, up to
     /// [`MAX_ROOM`]).
-    pub fn new(finish: &'a Finish, n: usize, soft: usize, max_active: Option<usize>) -> Self {
+    pub fn new(
+        finish: &'a Finish,
+        row_scales: &'a [f64],
+        n: usize,
+        soft: usize,
+        max_active: Option<usize>,
+    ) -> Self {
         let factor = match finish {
             Finish::Factor { l, inverse, .. } => Some((l, inverse.as_ref())),
             Finish::Basis => None,
@@ -266,6 +281,7 @@ impl<'a> Exact<'a> {
             max_active,
             repairs: REPAIRS_PER_ROW * max_active,
             sized: WORK_ROWS.min(n + soft + 1),
+            row_scales,
         }
     }
 }

@@ -71,12 +71,12 @@ pub struct PolishCosts {
 }
 
 impl PolishCosts {
-    /// What its tables of `2H` are, for `check` and the generated docs.
-    pub fn tables_of_2h(&self) -> &'static str {
+    /// What its tables are, for `check` and the generated docs.
+    pub fn tables(&self) -> &'static str {
         if self.inverse {
-            "factor and inverse"
+            "the rows' scales and the factor and inverse of 2H"
         } else {
-            "factor"
+            "the rows' scales and the factor of 2H"
         }
     }
 }

@@ -370,13 +370,13 @@ fn memory(plan: &Plan, costs: &Costs) -> String {
     };
     let exact = costs.polish.map_or(String::new(), |p| {
         let table = if plan.kkt == Kkt::Eigen {
-            "solves through the eigenbasis (no table of its own)".to_owned()
-        } else {
             format!(
-                "the {} of 2H, {} of the table bytes,",
-                p.tables_of_2h(),
+                "solves through the eigenbasis (the rows' scales, {} of the table bytes, its \
+                 only table)",
                 p.table_bytes
             )
+        } else {
+            format!("{}, {} of the table bytes,", p.tables(), p.table_bytes)
         };
         format!(
             "\n\nExact finish (see [`Info::polished`]): {table} and a workspace for up to {} \

@@ -38,13 +38,26 @@ pub(in crate::emit) fn fields(plan: &Plan) -> Vec<Field> {
     vec![Field::new("workspace", Ty::Workspace, "What the exact finish keeps from one repair, and one solve, to the next.")]
 }
 
-/// `POLISH_FACTOR`, the packed `L` of `2H`, and where kept, `POLISH_INVERSE`, `(2H)^-1` (none
-/// through the eigenbasis).
+/// `POLISH_ROW_SCALE`, the rows' scales, then `POLISH_FACTOR`, the packed `L` of `2H`, and
+/// where kept, `POLISH_INVERSE`, `(2H)^-1` (neither through the eigenbasis).
 pub(in crate::emit) fn tables(plan: &Plan) -> Vec<Table> {
-    let Some((l, inverse)) = plan.exact.as_ref().and_then(|e| e.factor) else {
+    let Some(exact) = &plan.exact else {
         return Vec::new();
     };
     let mut tables = vec![Table {
+        name: "POLISH_ROW_SCALE",
+        doc: "Per row `i` of `C`, `1 / sqrt(c_i'(2H)^-1 c_i)`: the walk measures how far a row \
+              is outside its bounds in these units, so that the row to join is the one whose \
+              dual step gains most, whatever the units of its bound.",
+        public: false,
+        ty: quote!([Real; NC]),
+        values: Values::Long(exact.row_scales.to_vec()),
+        bounds: false,
+    }];
+    let Some((l, inverse)) = exact.factor else {
+        return tables;
+    };
+    tables.push(Table {
         name: "POLISH_FACTOR",
         doc: "The Cholesky factor `L` of `2H` for the exact finish's columns, packed as \
               `FACTORS` are: the lower triangle by columns, each column starting with the \
@@ -53,7 +66,7 @@ pub(in crate::emit) fn tables(plan: &Plan) -> Vec<Table> {
         ty: quote!([Real; PACKED]),
         values: Values::Long(kkt::packed_factor(l)),
         bounds: false,
-    }];
+    });
     if let Some(inverse) = inverse {
         let rows = (0..inverse.nrows())
             .map(|i| inverse.row(i).iter().copied().collect())
@@ -358,6 +371,12 @@ fn kernels(plan: &Plan, exact: &Exact) -> TokenStream {
             #unconstrained
         }
 
+        /// The scale of row `i`'s violation, from [`POLISH_ROW_SCALE`].
+        #[inline(always)]
+        fn row_scale(i: usize) -> Real {
+            POLISH_ROW_SCALE.get(i).copied().unwrap_or(1.0)
+        }
+
         #all_hard
     }
 }
@@ -522,6 +541,7 @@ mod tests {
             crate::emit_source(&off, "t.toml").unwrap(),
         );
         for item in [
+            "static POLISH_ROW_SCALE",
             "static POLISH_FACTOR",
             "static POLISH_INVERSE",
             "fn polish(",
@@ -542,7 +562,7 @@ mod tests {
         let (c_on, c_off) = (crate::emit::costs(&p_on), crate::emit::costs(&p_off));
         let finish = c_on.polish.unwrap();
         assert!(c_off.polish.is_none());
-        // 5 variables: a factor of 15 numbers and an inverse of 25; room for 6 rows (a full set
+        // 5 variables: 5 rows' scales, a factor of 15 numbers and an inverse of 25; room for 6 rows (a full set
         // and one that joins it): 6 columns of 5, a 6 x 6 system, 6 squares, 6 pairs of
         // right-hand-side products (84 numbers), the 6 columns' rows and first entries and 4
         // counts (128 bytes), 6 flags, to 808 bytes; 4 repairs per row.
@@ -553,7 +573,7 @@ mod tests {
                 finish.max_active,
                 finish.repairs
             ),
-            (320, 808, 6, 24)
+            (360, 808, 6, 24)
         );
         assert_eq!(c_on.table_bytes - c_off.table_bytes, finish.table_bytes);
         assert!(c_on.solver_bytes >= c_off.solver_bytes + finish.workspace_bytes);

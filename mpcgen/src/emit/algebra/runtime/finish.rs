@@ -11,6 +11,7 @@
 // - `polish_half(w)`: `w <- L^-1 w` (`V'w`); `polish_back(w)`: `w <- L^-T w` (`V w`);
 // - `polish_unconstrained(q)`: `-(2H)^-1 q` where a dense inverse makes it one product;
 // - `c_mul(u, cu)`: `C U`; `soft_weights(i)`: `(w1, 2 w2)` of row `i`, `w1` infinite if hard;
+// - `row_scale(i)`: `1 / sqrt(c_i'(2H)^-1 c_i)`, the units the walk compares violations in;
 //
 // with `scalar.rs`, `dot.rs` and `exact.rs` beside it. mpcgen's own tests compile, lint and
 // check it against a dense reference (`emit::polish::tests`).
@@ -620,7 +621,8 @@ impl Finisher<'_> {
                     return Err(Finish::Refused);
                 }
                 primal += r * r;
-                let excess = outside_by(cu[i], z[i]);
+                // In the units of the row's dual step (`row_scale`), not of its bound.
+                let excess = outside_by(cu[i], z[i]) * row_scale(i);
                 if excess > worst_row {
                     (worst_row, joining) = (excess, i);
                 }
@@ -635,8 +637,9 @@ impl Finisher<'_> {
                         else {
                             return Err(Finish::Refused);
                         };
-                        let within = (if set.upper[a] { hi - c } else { c - lo })
-                            - POLISH_TOL * (1.0 + abs(c));
+                        let within = ((if set.upper[a] { hi - c } else { c - lo })
+                            - POLISH_TOL * (1.0 + abs(c)))
+                            * row_scale(row);
                         if within > worst_row {
                             (worst_row, joining, coming) = (within, row, a);
                         }

@@ -137,6 +137,14 @@ macro_rules! walk {
                 with(|k| (k.qp.w1[i], k.qp.w2x2[i]))
             }
 
+            fn row_scale(i: usize) -> Real {
+                with(|k| {
+                    let c = k.qp.c.row(i).transpose();
+                    let m = k.l.solve_lower_triangular(&c).expect("L is regular");
+                    1.0 / m.norm().max(1e-300)
+                })
+            }
+
             /// The walk from `guess` (per row: `1` upper, `-1` lower, `0` not active), with
             /// the iterate's multipliers `y` (which say which soft rows start beyond their
             /// bounds): the answer `(U, y)`, or why not.
