@@ -15,13 +15,15 @@ const QUAD: &str = "../generated-example/quad.toml";
 
 /// (module, file): the public plants of the tests, at their files' defaults, for the peers'
 /// comparison (`peers`).
-const PLANTS: [(&str, &str); 3] = [
+const PLANTS: [(&str, &str); 5] = [
     (
         "plant_chain",
         "../tests/fixtures/plants/chain_of_masses.toml",
     ),
     ("plant_spring", "../tests/fixtures/plants/mass_spring.toml"),
     ("plant_hover", "../tests/fixtures/plants/hover_dare.toml"),
+    ("plant_afti10", "../tests/fixtures/trust/afti16/n10.toml"),
+    ("plant_afti20", "../tests/fixtures/trust/afti16/n20.toml"),
 ];
 
 /// The paper's Table 1, shared by the three methods: eps_abs 1e-2, eps_rel 1e-4, 1000
@@ -125,6 +127,14 @@ fn random_system(nx: usize, nu: usize, horizon: usize) -> String {
     )
 }
 
+/// Whether the problem has a rate cost or rate bounds, so that its solver has
+/// `set_previous_input`.
+fn depends_on_previous_input(toml: &str) -> bool {
+    let t: toml::Table = toml.parse().unwrap();
+    let has = |table: &str, key: &str| t.get(table).and_then(|v| v.get(key)).is_some();
+    has("cost", "R_delta") || has("constraints", "du_min") || has("constraints", "du_max")
+}
+
 /// The one solver the library's unit tests drive: they are compiled with it alone, not with
 /// the 90 MB of every variant's tables.
 const TESTED: &str = "aadmm_n10";
@@ -200,6 +210,11 @@ fn main() {
         .filter(|(module, _)| every_variant || module == TESTED)
     {
         let file = format!("{module}.toml");
+        let previous = if depends_on_previous_input(toml) {
+            ", previous_input"
+        } else {
+            ""
+        };
         std::fs::write(Path::new(&out_dir).join(&file), toml).unwrap();
         let source = mpcgen::emit_source(toml, &file).unwrap_or_else(|e| panic!("{e}"));
         let body = source
@@ -208,7 +223,7 @@ fn main() {
         let item = format!(
             "/// Generated from `{file}` (in this build's `OUT_DIR`).\npub mod {module} {{\n\
              /// The TOML this solver was generated from.\npub const TOML: &str = {toml:?};\n{body}\n}}\n\
-             crate::generated_solver!({module});\n"
+             crate::generated_solver!({module}{previous});\n"
         );
         if *module == TESTED {
             for_tests.push_str(&item);

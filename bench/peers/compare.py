@@ -28,7 +28,7 @@ def exact_inputs(path):
     lines = path.read_text().splitlines()
     n, m, qps, nu, _identity, _steps = (int(v) for v in lines[0].split())
     at = 1 + n + m
-    return np.array([[float(v) for v in lines[at + 4 * k + 3].split()] for k in range(qps)])
+    return np.array([[float(v) for v in lines[at + 5 * k + 4].split()] for k in range(qps)])
 
 
 def read_rows(path):

@@ -30,8 +30,8 @@ def read(path):
     at = 1 + n + m
     problems = []
     for k in range(qps):
-        q, lo, hi, exact = rows[at + 4 * k : at + 4 * k + 4]
-        problems.append((q, lo, hi, exact))
+        q, lo, hi, offset, _exact = rows[at + 5 * k : at + 5 * k + 5]
+        problems.append((q, lo, hi, offset))
     return n, nu, bool(identity), steps, h, c, problems
 
 
@@ -49,6 +49,8 @@ def main():
         a = np.ascontiguousarray(c[n:] if identity else c)
         h2 = 2.0 * h
         bounds = [(np.clip(lo, -FREE, FREE), np.clip(hi, -FREE, FREE)) for _, lo, hi, _ in problems]
+        # The first input from the decision variable (u_0 = v_0 - K x0 where prestabilised).
+        first_rows = c[:nu]
         wall = np.full(len(problems), np.inf)
         internal = np.full(len(problems), np.inf)
         first = np.full((len(problems), nu), np.nan)
@@ -66,7 +68,7 @@ def main():
                     t1 = time.perf_counter()
                     wall[k] = min(wall[k], (t1 - t0) * 1e6)
                     internal[k] = min(internal[k], info["solve_time"] * 1e6)
-                    first[k] = x[:nu] if flag >= 1 else np.nan
+                    first[k] = first_rows @ x + problems[k][3] if flag >= 1 else np.nan
         for name, times in (("daqp", wall), ("daqp_internal", internal)):
             lines = [" ".join(f"{v:e}" for v in [t, *u]) for t, u in zip(times, first)]
             (out / f"{name}_{case}.txt").write_text("\n".join(lines) + "\n")

@@ -59,11 +59,12 @@ int main(int argc, char** argv) {
     std::vector<double> h = read_values(in, n * n), c = read_values(in, m * n);
     for (double& x : h) x *= 2.0;  // qpOASES minimises x'Hx/2 + g'x
     std::vector<double> a(c.begin() + bounds * n, c.end());
-    std::vector<std::vector<double>> q(qps), lb(qps), ub(qps), lba(qps), uba(qps);
+    std::vector<std::vector<double>> q(qps), lb(qps), ub(qps), lba(qps), uba(qps), offset(qps);
     for (std::size_t k = 0; k < qps; ++k) {
       q[k] = read_values(in, n);
       std::vector<double> lo = read_values(in, m), hi = read_values(in, m);
-      read_values(in, nu);  // the exact first input, compared by compare.py
+      offset[k] = read_values(in, nu);  // u_0 = (C V)_(0..nu) + offset
+      read_values(in, nu);              // the exact first input, compared by compare.py
       for (std::size_t i = 0; i < m; ++i) {
         (i < bounds ? lb[k] : lba[k]).push_back(clip(lo[i]));
         (i < bounds ? ub[k] : uba[k]).push_back(clip(hi[i]));
@@ -92,8 +93,11 @@ int main(int argc, char** argv) {
           best[k] = std::fmin(best[k], std::chrono::duration<double, std::micro>(t1 - t0).count());
           std::vector<double> x(n);
           solver.getPrimalSolution(x.data());
-          for (std::size_t i = 0; i < nu; ++i)
-            first[k][i] = status == SUCCESSFUL_RETURN ? x[i] : std::nan("");
+          for (std::size_t i = 0; i < nu; ++i) {
+            double u = offset[k][i];
+            for (std::size_t j = 0; j < n; ++j) u += c[i * n + j] * x[j];
+            first[k][i] = status == SUCCESSFUL_RETURN ? u : std::nan("");
+          }
         }
       }
     }

@@ -76,12 +76,25 @@ pub trait Generated: QpSolver + Sized {
     fn configured(tolerances: Option<(f64, f64)>, warm_start: bool, polish: bool) -> Self;
     /// The model's next state.
     fn predict(x: &[f64], u: &[f64]) -> Vec<f64>;
+    /// Sets the input the next solve takes as the previous one, `u_(-1)` (nothing to set
+    /// where the problem has neither a rate cost nor rate bounds).
+    fn set_previous_input(&mut self, u: &[f64]);
 }
 
-/// Implements [`QpSolver`] and [`Generated`] for a module emitted by `build.rs`.
+/// Implements [`QpSolver`] and [`Generated`] for a module emitted by `build.rs`; with
+/// `previous_input` after the name for a problem whose QP depends on the previous input.
 #[macro_export]
 macro_rules! generated_solver {
+    ($m:ident, previous_input) => {
+        $crate::generated_solver!($m, |solver: &mut $m::Solver, u: &[f64]| {
+            let u: [f64; $m::NU] = u.try_into().expect("input of the model's size");
+            solver.set_previous_input(&u);
+        });
+    };
     ($m:ident) => {
+        $crate::generated_solver!($m, |_: &mut $m::Solver, _: &[f64]| {});
+    };
+    ($m:ident, $previous:expr) => {
         impl $crate::QpSolver for $m::Solver {
             fn solve(&mut self, x0: &[f64]) -> $crate::Outcome {
                 let Ok(x0) = <&[f64; $m::NX]>::try_from(x0) else {
@@ -127,6 +140,9 @@ macro_rules! generated_solver {
                 let x: [f64; $m::NX] = x.try_into().expect("state of the model's size");
                 let u: [f64; $m::NU] = u.try_into().expect("input of the model's size");
                 $m::predict(&x, &u).to_vec()
+            }
+            fn set_previous_input(&mut self, u: &[f64]) {
+                ($previous)(self, u)
             }
         }
     };
@@ -209,6 +225,16 @@ impl Trajectory {
             exact.push(us);
         }
         Self { states, exact }
+    }
+
+    /// The previous input `u_(-1)` at each step of loop `run`: zero at its start, then the
+    /// exact input of the step before (the one the plant was given).
+    pub fn previous_inputs(&self, run: usize) -> Vec<Vec<f64>> {
+        let us = &self.exact[run];
+        let zero = us.first().map(|u| vec![0.0; u.len()]);
+        zero.into_iter()
+            .chain(us.iter().take(us.len().saturating_sub(1)).cloned())
+            .collect()
     }
 
     /// The loop from the first start alone.

@@ -82,12 +82,23 @@ impl StateQp {
         }
     }
 
-    /// `(q, l, u)` at the state `x0`.
+    /// `(q, l, u)` at the state `x0` (after a zero input, where the QP depends on the previous
+    /// one).
     pub fn at(&self, x0: &[f64]) -> (DVector<f64>, DVector<f64>, DVector<f64>) {
         let c = &self.dense;
         let x0 = DVector::from_column_slice(x0);
         let (lo, hi) = c.bounds(&x0);
         (c.linear_term(&x0, &self.x_ref, &self.u_ref), lo, hi)
+    }
+
+    /// `(q, l, u)` at the state `x0` after the input `u_prev`: the rate cost and the first
+    /// rate rows measure `u_0 - u_prev`.
+    pub fn after(&self, x0: &[f64], u_prev: &[f64]) -> (DVector<f64>, DVector<f64>, DVector<f64>) {
+        let (q, lo, hi) = self.at(x0);
+        let u_prev = DVector::from_column_slice(u_prev);
+        let c = &self.dense;
+        let shift = &c.rows_from_u_prev * &u_prev;
+        (q + &c.q_from_u_prev * &u_prev, lo - &shift, hi - shift)
     }
 
     /// The stacked inputs the QP's decision variable `v` stands for at the state `x0` (`v`

@@ -6,9 +6,11 @@
 //! `compare`), and three public plants at their test files' defaults (`tests/fixtures/plants`),
 //! 6 loops of 30 steps each from states far from rest: Wang and Boyd's chain of masses
 //! (`chain`), HPIPM's mass-spring chain (`spring`) and TinyMPC's quadrotor hover with a DARE
-//! terminal cost (`hover`). For each it writes `DIR/qp_CASE.txt`: the condensed QP
-//! `min V'HV + q'V, l <= CV <= u` once (`H`, `C`) and per QP `q`, `l`, `u` and the exact first
-//! input. It times mpcgen's a-ADMM at its defaults (eps 1e-4, warm start, exact finish) over
+//! terminal cost (`hover`), and the MPC toolbox's AFTI-16 aircraft at N = 10 and 20 (`afti10`,
+//! `afti20`; prestabilised as mpcgen condenses it, with a rate cost on the previous input).
+//! For each it writes `DIR/qp_CASE.txt`: the condensed QP `min V'HV + q'V, l <= CV <= u` once
+//! (`H`, `C`) and per QP `q`, `l`, `u`, the first input's offset (`u_0 = (C V)_(0..nu) +
+//! offset`: zero without feedback) and the exact first input. It times mpcgen's a-ADMM at its defaults (eps 1e-4, warm start, exact finish) over
 //! every loop, best of three rounds per QP (alternating between the two variants), and writes
 //! `DIR/mpcgen_CASE.txt`: per QP the time in µs and the first input;
 //! `DIR/mpcgen_nopolish_CASE.txt` likewise with the exact finish switched off. `DIR/cases.txt`
@@ -23,7 +25,8 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use mpcgen_bench::generated::{
-    aadmm_n10, aadmm_n20, aadmm_n30, aadmm_n40, plant_chain, plant_hover, plant_spring,
+    aadmm_n10, aadmm_n20, aadmm_n30, aadmm_n40, plant_afti10, plant_afti20, plant_chain,
+    plant_hover, plant_spring,
 };
 use mpcgen_bench::plot;
 use mpcgen_bench::{Generated, Trajectory, prepared, quad_starts};
@@ -47,13 +50,14 @@ fn line(out: &mut String, values: impl IntoIterator<Item = f64>) {
 /// infeasibility), from starts `draw` gives: a start whose loop meets a QP the reference does
 /// not solve is left out, so that every loop has all its steps.
 fn fly_plant<G: Generated>(p: &mpcgen::Prepared, mut draw: impl FnMut() -> Vec<f64>) -> Trajectory {
-    let data = mpcgen_tests::sparse::Data::of(&p.problem);
     let nu = p.problem.nu();
     let (mut states, mut exact, mut left_out) = (Vec::new(), Vec::new(), 0);
     while states.len() < PLANT_LOOPS {
         assert!(left_out < 4 * PLANT_LOOPS, "{left_out} starts left out");
         let (mut xs, mut us) = (Vec::new(), Vec::new());
         let mut x = draw();
+        // Each loop starts after a zero input, as `Trajectory::previous_inputs` says.
+        let mut data = mpcgen_tests::sparse::Data::of(&p.problem);
         for _ in 0..PLANT_STEPS {
             let mpcgen_tests::sparse::Verdict::Feasible(plan) =
                 mpcgen_tests::exact_plan(&p.problem, &data, &x)
@@ -62,6 +66,7 @@ fn fly_plant<G: Generated>(p: &mpcgen::Prepared, mut draw: impl FnMut() -> Vec<f
             };
             let u = plan[..nu].to_vec();
             let next = G::predict(&x, &u);
+            data.u_prev.copy_from_slice(&u);
             xs.push(std::mem::replace(&mut x, next));
             us.push(u);
         }
@@ -76,6 +81,18 @@ fn fly_plant<G: Generated>(p: &mpcgen::Prepared, mut draw: impl FnMut() -> Vec<f
         eprintln!("{left_out} starts left out: their loops met a QP the reference does not solve");
     }
     Trajectory { states, exact }
+}
+
+/// AFTI-16's starts: the toolbox demo's step to a 10-degree pitch from rest, then states off
+/// trim (degrees: forward speed, attack angle within its bound of 0.5, pitch rate, pitch).
+fn afti_starts(seed: u64) -> impl FnMut() -> Vec<f64> {
+    let (mut rng, mut at_rest) = (mpcgen_tests::Lcg(seed), true);
+    move || {
+        let r = [10.0, 0.4, 5.0, 10.0];
+        let x = r.map(|r| if at_rest { 0.0 } else { rng.uniform(-r, r) });
+        at_rest = false;
+        x.to_vec()
+    }
 }
 
 /// Writes case `name`'s QPs and mpcgen's results on the loops `t` of `steps` steps of the
@@ -110,12 +127,15 @@ fn case<G: Generated + 'static>(
     for r in 0..dense.n_rows() {
         line(&mut text, dense.c.row(r).iter().copied());
     }
-    for (states, exact) in t.states.iter().zip(&t.exact) {
-        for (x, u0) in states.iter().zip(exact) {
-            let (q, lo, hi) = qp.at(x);
+    for (run, (states, exact)) in t.states.iter().zip(&t.exact).enumerate() {
+        for ((x, u0), u_prev) in states.iter().zip(exact).zip(t.previous_inputs(run)) {
+            let (q, lo, hi) = qp.after(x, &u_prev);
             line(&mut text, q.iter().copied());
             line(&mut text, lo.iter().copied());
             line(&mut text, hi.iter().copied());
+            // u_0 = (C V)_(0..nu) + offset: the feedback's -K x0 where the QP is prestabilised.
+            let zero = vec![0.0; dense.n_vars];
+            line(&mut text, qp.inputs(&zero, x).iter().take(nu).copied());
             line(&mut text, u0.iter().copied());
         }
     }
@@ -167,9 +187,10 @@ impl Timed {
     fn round<G: Generated>(&mut self, t: &Trajectory, polish: bool) {
         let mut k = 0;
         self.polished = 0;
-        for states in &t.states {
+        for (run, states) in t.states.iter().enumerate() {
             let mut solver = G::configured(Some((1e-4, 1e-4)), true, polish);
-            for x in states {
+            for (x, u_prev) in states.iter().zip(t.previous_inputs(run)) {
+                solver.set_previous_input(&u_prev);
                 let start = Instant::now();
                 let outcome = solver.solve(x);
                 self.best[k] = self.best[k].min(start.elapsed().as_secs_f64() * 1e6);
@@ -270,5 +291,9 @@ fn main() {
     );
     let off_hover = || mpcgen_tests::hover_state(&mut rng).to_vec();
     plant::<plant_hover::Solver>(&dir, hover, off_hover, &mut list);
+    let afti10 = ("afti10", "AFTI-16 (MPC toolbox demo), N = 10");
+    plant::<plant_afti10::Solver>(&dir, afti10, afti_starts(0xaf10), &mut list);
+    let afti20 = ("afti20", "AFTI-16 (MPC toolbox demo), N = 20");
+    plant::<plant_afti20::Solver>(&dir, afti20, afti_starts(0xaf20), &mut list);
     std::fs::write(dir.join("cases.txt"), list).unwrap();
 }
