@@ -150,35 +150,59 @@ macro_rules! walk {
             /// bounds): the answer `(U, y)`, or why not.
             pub fn run(guess: &[i8], y: &[f64]) -> Result<(Vec<f64>, Vec<f64>), Failed> {
                 let mut work = Workspace::EMPTY;
-                walk_on(&mut work, guess, y)
+                walk_on(&mut work, set_of(guess), y)
+            }
+
+            /// [`run`] from the rows `order` (each with whether it is at its upper bound), in
+            /// that order.
+            pub fn run_in_order(
+                order: &[(usize, bool)],
+                y: &[f64],
+            ) -> Result<(Vec<f64>, Vec<f64>), Failed> {
+                let mut set = Active::EMPTY;
+                for &(row, upper) in order {
+                    assert!(set.push(row, upper));
+                }
+                let mut work = Workspace::EMPTY;
+                walk_on(&mut work, set, y)
             }
 
             /// [`run`] with the workspace a walk from `first` (its guess and multipliers)
             /// left behind, and `between` run after that walk, as a solver keeps it from one
-            /// solve to the next.
+            /// solve to the next; with the order the walk took the guess's rows in (the
+            /// workspace's, [`Active::in_order_of`]).
             pub fn run_after(
                 first: (&[i8], &[f64]),
                 between: impl FnOnce(),
                 guess: &[i8],
                 y: &[f64],
-            ) -> Result<(Vec<f64>, Vec<f64>), Failed> {
+            ) -> (Result<(Vec<f64>, Vec<f64>), Failed>, Vec<(usize, bool)>) {
                 let mut work = Workspace::EMPTY;
-                let _ = walk_on(&mut work, first.0, first.1);
+                let _ = walk_on(&mut work, set_of(first.0), first.1);
                 between();
-                walk_on(&mut work, guess, y)
+                let set = set_of(guess).in_order_of(&work);
+                let order = (0..set.len())
+                    .map(|a| (set.rows[a], set.upper[a]))
+                    .collect();
+                (walk_on(&mut work, set, y), order)
             }
 
-            fn walk_on(
-                work: &mut Workspace,
-                guess: &[i8],
-                y: &[f64],
-            ) -> Result<(Vec<f64>, Vec<f64>), Failed> {
+            /// The set of `guess`, by row index.
+            fn set_of(guess: &[i8]) -> Active {
                 let mut set = Active::EMPTY;
                 for (i, &s) in guess.iter().enumerate() {
                     if s != 0 {
                         assert!(set.push(i, s > 0));
                     }
                 }
+                set
+            }
+
+            fn walk_on(
+                work: &mut Workspace,
+                set: Active,
+                y: &[f64],
+            ) -> Result<(Vec<f64>, Vec<f64>), Failed> {
                 let (mut u, mut z, mut cu) = ([[0.0; NU]; HORIZON], [0.0; NC], [0.0; NC]);
                 let mut y_out = [0.0; NC];
                 y_out.copy_from_slice(y);
@@ -652,9 +676,20 @@ fn a_kept_workspace_changes_no_answer() {
         }
         let (first, then) = (random_guess(&mut rng), random_guess(&mut rng));
         set(&qp, false);
-        let kept =
+        let (kept, order) =
             soft_walk::run_after((&first.0, &first.1), || set(&next, false), &then.0, &then.1);
-        let fresh = soft_walk::run(&then.0, &then.1);
+        // The same rows in the same order: the kept workspace orders a guess as it holds it.
+        let mut sorted = order.clone();
+        sorted.sort_unstable();
+        let guessed: Vec<(usize, bool)> = (0..M)
+            .filter(|&i| then.0[i] != 0)
+            .map(|i| (i, then.0[i] > 0))
+            .collect();
+        assert_eq!(
+            sorted, guessed,
+            "trial {trial}: the guess's rows, reordered"
+        );
+        let fresh = soft_walk::run_in_order(&order, &then.1);
         if !same_to_rounding(&kept, &fresh) {
             // A verdict at the edge of a tolerance may go either way, and dependent rows leave
             // the multipliers free; but an answer given is the QP's.
