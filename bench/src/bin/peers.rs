@@ -3,14 +3,15 @@
 //!
 //! It flies closed loops under the exact MPC (Clarabel's first inputs applied) for each case:
 //! the quadcopter at N = 10, 20, 30, 40 (`n10` .. `n40`, the same 1050 QPs per horizon as
-//! `compare`), and three public plants at their test files' defaults (`tests/fixtures/plants`),
-//! 6 loops of 30 steps each from states far from rest: Wang and Boyd's chain of masses
-//! (`chain`), HPIPM's mass-spring chain (`spring`) and TinyMPC's quadrotor hover with a DARE
-//! terminal cost (`hover`), and the MPC toolbox's AFTI-16 aircraft at N = 10 and 20 (`afti10`,
-//! `afti20`; prestabilised as mpcgen condenses it, with a rate cost on the previous input).
-//! For each it writes `DIR/qp_CASE.txt`: the condensed QP `min V'HV + q'V, l <= CV <= u` once
-//! (`H`, `C`) and per QP `q`, `l`, `u`, the first input's offset (`u_0 = (C V)_(0..nu) +
-//! offset`: zero without feedback) and the exact first input. It times mpcgen's a-ADMM at its defaults (eps 1e-4, warm start, exact finish) over
+//! `compare`), and the tests' public plants at their files' defaults, 6 loops of 30 steps each
+//! from states far from rest: Wang and Boyd's chain of masses (`chain`), HPIPM's mass-spring
+//! chain (`spring`) and TinyMPC's quadrotor hover with a DARE terminal cost (`hover`) of
+//! `tests/fixtures/plants`, and the MPC toolbox's AFTI-16 aircraft at N = 10 and 20 (`afti10`,
+//! `afti20`, of `tests/fixtures/trust/afti16`: a rate cost on the previous input, and at N = 20
+//! prestabilised as mpcgen condenses it). For each it writes `DIR/qp_CASE.txt`: the condensed
+//! QP `min V'HV + q'V, l <= CV <= u` once (`H`, `C`) and per QP `q`, `l`, `u`, the first
+//! input's offset (`u_0 = (C V)_(0..nu) + offset`: zero without feedback) and the exact first
+//! input. It times mpcgen's a-ADMM at its defaults (eps 1e-4, warm start, exact finish) over
 //! every loop, best of three rounds per QP (alternating between the two variants), and writes
 //! `DIR/mpcgen_CASE.txt`: per QP the time in µs and the first input;
 //! `DIR/mpcgen_nopolish_CASE.txt` likewise with the exact finish switched off. `DIR/cases.txt`
@@ -127,6 +128,7 @@ fn case<G: Generated + 'static>(
     for r in 0..dense.n_rows() {
         line(&mut text, dense.c.row(r).iter().copied());
     }
+    let no_v = vec![0.0; dense.n_vars];
     for (run, (states, exact)) in t.states.iter().zip(&t.exact).enumerate() {
         for ((x, u0), u_prev) in states.iter().zip(exact).zip(t.previous_inputs(run)) {
             let (q, lo, hi) = qp.after(x, &u_prev);
@@ -134,8 +136,7 @@ fn case<G: Generated + 'static>(
             line(&mut text, lo.iter().copied());
             line(&mut text, hi.iter().copied());
             // u_0 = (C V)_(0..nu) + offset: the feedback's -K x0 where the QP is prestabilised.
-            let zero = vec![0.0; dense.n_vars];
-            line(&mut text, qp.inputs(&zero, x).iter().take(nu).copied());
+            line(&mut text, qp.inputs(&no_v, x).iter().take(nu).copied());
             line(&mut text, u0.iter().copied());
         }
     }

@@ -562,10 +562,10 @@ mod tests {
         let (c_on, c_off) = (crate::emit::costs(&p_on), crate::emit::costs(&p_off));
         let finish = c_on.polish.unwrap();
         assert!(c_off.polish.is_none());
-        // 5 variables: 5 rows' scales, a factor of 15 numbers and an inverse of 25; room for 6 rows (a full set
-        // and one that joins it): 6 columns of 5, a 6 x 6 system, 6 squares, 6 pairs of
-        // right-hand-side products (84 numbers), the 6 columns' rows and first entries and 4
-        // counts (128 bytes), 6 flags, to 808 bytes; 4 repairs per row.
+        // 5 variables: 5 rows' scales, a factor of 15 numbers and an inverse of 25; room for 6
+        // rows (a full set and one that joins it): 6 columns of 5, a 6 x 6 system, 6 squares,
+        // 6 pairs of right-hand-side products (84 numbers), the 6 columns' rows and first
+        // entries and 4 counts (128 bytes), 6 flags, to 808 bytes; 4 repairs per row.
         assert_eq!(
             (
                 finish.table_bytes,
