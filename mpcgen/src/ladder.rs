@@ -194,6 +194,7 @@ pub fn build(p: &Problem, c: &Condensed, k: &Conditioning) -> Result<Ladder, Err
     let s = &p.settings;
     if s.kkt == Kkt::Eigen {
         let basis = basis(p, c)?;
+        let finish = finish_allowed(p, k);
         return Ok(Ladder {
             rhos: vec![s.rho],
             factors: Vec::new(),
@@ -202,12 +203,12 @@ pub fn build(p: &Problem, c: &Condensed, k: &Conditioning) -> Result<Ladder, Err
             steps_up: 0,
             steps_down: 0,
             ratio: 1.0,
-            row_scales: if finish_allowed(p, k) {
+            row_scales: if finish {
                 row_scales(p, c, |ci| basis.v.tr_mul(ci).norm())
             } else {
                 Vec::new()
             },
-            exact: finish_allowed(p, k).then_some(Finish::Basis),
+            exact: finish.then_some(Finish::Basis),
             basis: Some(basis),
         });
     }
@@ -279,8 +280,9 @@ pub fn build(p: &Problem, c: &Condensed, k: &Conditioning) -> Result<Ladder, Err
 /// units, so that the row to join is the one whose dual step gains most (Goldfarb and Idnani's
 /// choice on normalised rows, as DAQP makes it). In the problem's own units the AFTI-16
 /// aircraft's attack angle (within 0.5 degrees) lost every comparison to its inputs (within
-/// 25), and its cold walks at N = 10 took 15 to 39 repairs where this order takes 14. A row that no input
-/// moves (size 0) is given the largest scale, so a violation of it is taken in first.
+/// 25), and its cold walks at N = 10 took 15 to 39 repairs where this order takes 14. A row
+/// that no input moves (size 0) is given the largest scale, so a violation of it is taken in
+/// first.
 pub fn row_scales(p: &Problem, c: &Condensed, size: impl Fn(&DVector<f64>) -> f64) -> Vec<f64> {
     let sizes: Vec<f64> = (0..c.n_rows())
         .map(|i| size(&crate::condense::constraint_row(p, c, i)))

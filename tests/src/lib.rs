@@ -94,11 +94,12 @@ impl StateQp {
     /// `(q, l, u)` at the state `x0` after the input `u_prev`: the rate cost and the first
     /// rate rows measure `u_0 - u_prev`.
     pub fn after(&self, x0: &[f64], u_prev: &[f64]) -> (DVector<f64>, DVector<f64>, DVector<f64>) {
-        let (q, lo, hi) = self.at(x0);
-        let u_prev = DVector::from_column_slice(u_prev);
-        let c = &self.dense;
-        let shift = &c.rows_from_u_prev * &u_prev;
-        (q + &c.q_from_u_prev * &u_prev, lo - &shift, hi - shift)
+        qp_after(
+            &self.dense,
+            &DVector::from_column_slice(x0),
+            &DVector::from_column_slice(u_prev),
+            (&self.x_ref, &self.u_ref),
+        )
     }
 
     /// The stacked inputs the QP's decision variable `v` stands for at the state `x0` (`v`
@@ -364,6 +365,20 @@ pub fn polished_accuracy(p: &Prepared) -> f64 {
     p.conditioning.accuracy.max(check) + p.condensed.h_condition * f64::EPSILON
 }
 
+/// `(q, l, u)` of `dense` at the state `x0` after the input `u_prev`, with the references
+/// `(x_ref, u_ref)`.
+fn qp_after(
+    dense: &mpcgen::condense::DenseQp,
+    x0: &DVector<f64>,
+    u_prev: &DVector<f64>,
+    (x_ref, u_ref): (&DVector<f64>, &DVector<f64>),
+) -> (DVector<f64>, DVector<f64>, DVector<f64>) {
+    let q = dense.linear_term(x0, x_ref, u_ref) + &dense.q_from_u_prev * u_prev;
+    let (lo, hi) = dense.bounds(x0);
+    let shift = &dense.rows_from_u_prev * u_prev;
+    (q, lo - &shift, hi - shift)
+}
+
 /// What Clarabel says of the QP from `x0` after the input `data.u_prev` (constant references,
 /// no affine term), its plan refined to the exact solution: Clarabel's answer on the sparse QP,
 /// refined on its active set ([`polish`]) in the condensed QP as generated, whose `H`
@@ -379,9 +394,7 @@ pub fn exact_plan(
     };
     let dense = mpcgen::condense::DenseQp::new(p);
     let x0 = DVector::from_column_slice(x0);
-    let q = dense.linear_term(&x0, &p.x_ref, &p.u_ref) + &dense.q_from_u_prev * &data.u_prev;
-    let (lo, hi) = dense.bounds(&x0);
-    let shift = &dense.rows_from_u_prev * &data.u_prev;
+    let (q, lo, hi) = qp_after(&dense, &x0, &data.u_prev, (&p.x_ref, &p.u_ref));
     let n = dense.n_vars;
     // The decision variable of the sparse answer: U = S x0 + T V.
     let t = dense.c.rows(0, n).into_owned();
@@ -389,7 +402,7 @@ pub fn exact_plan(
     let refined = t
         .lu()
         .solve(&(DVector::from_vec(plan) - free))
-        .and_then(|v| polish(&dense, &q, &(lo - &shift), &(hi - &shift), &v));
+        .and_then(|v| polish(&dense, &q, &lo, &hi, &v));
     match refined {
         Some(v) => sparse::Verdict::Feasible(dense.inputs(&v, &x0).as_slice().to_vec()),
         None => sparse::Verdict::Unknown,
