@@ -38,7 +38,7 @@ extern "C" {
 #define DI_TABLE_BYTES 6880
 
 /** Bytes of one solver (RAM): exact on 64-bit targets, an upper bound on others. */
-#define DI_SOLVER_BYTES 6048
+#define DI_SOLVER_BYTES 5912
 
 /**
  * Alignment of a solver, in bytes: the most the Rust type needs (checked when it compiles), and

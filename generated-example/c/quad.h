@@ -38,7 +38,7 @@ extern "C" {
 #define QUAD_TABLE_BYTES 139456
 
 /** Bytes of one solver (RAM): exact on 64-bit targets, an upper bound on others. */
-#define QUAD_SOLVER_BYTES 33776
+#define QUAD_SOLVER_BYTES 33448
 
 /**
  * Alignment of a solver, in bytes: the most the Rust type needs (checked when it compiles), and

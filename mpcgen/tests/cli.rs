@@ -52,16 +52,16 @@ fn check_compares_the_two_kkt_back_ends() {
         "eigenbasis        one table for every rho, rho continuous in 1e-6 .. 1e6, starts at rho = 0.7",
         "effective tau     incr 2.0000, decr 10.0000",
         "basis tables      206080 bytes as f64, 103040 bytes as f32",
-        "kkt = \"ladder\"    1964816 bytes of tables, 441416 bytes per Solver, ~35040 multiply-adds per iteration\n",
-        "kkt = \"eigen\"     212848 bytes of tables, 442696 bytes per Solver, ~60800 multiply-adds per iteration (this solver)",
+        "kkt = \"ladder\"    1964816 bytes of tables, 440128 bytes per Solver, ~35040 multiply-adds per iteration\n",
+        "kkt = \"eigen\"     212848 bytes of tables, 441408 bytes per Solver, ~60800 multiply-adds per iteration (this solver)",
         "exact finish      on, through the eigenbasis: the rows' scales 2240 bytes",
     ] {
         assert!(text.contains(line), "missing {line:?} in\n{text}");
     }
     // The ladder's own check names the same two rows, the other one chosen.
     let ladder = stdout(&mpcgen(&["check", "generated-example/quad_n40.toml"]));
-    assert!(ladder.contains("kkt = \"ladder\"    1964816 bytes of tables, 441416 bytes per Solver, ~35040 multiply-adds per iteration (this solver)"), "{ladder}");
-    assert!(ladder.contains("kkt = \"eigen\"     212848 bytes of tables, 442696 bytes per Solver, ~60800 multiply-adds per iteration\n"), "{ladder}");
+    assert!(ladder.contains("kkt = \"ladder\"    1964816 bytes of tables, 440128 bytes per Solver, ~35040 multiply-adds per iteration (this solver)"), "{ladder}");
+    assert!(ladder.contains("kkt = \"eigen\"     212848 bytes of tables, 441408 bytes per Solver, ~60800 multiply-adds per iteration\n"), "{ladder}");
 }
 
 #[test]

@@ -288,9 +288,9 @@ impl<'a> Exact<'a> {
 
 /// The bytes of the finish's `Workspace` on a 64-bit target, for `n` variables, room for `k`
 /// rows and `real` bytes per scalar: `k` columns of `n`, the `k x k` system, `k` squares and
-/// `k` pairs of products with the right-hand side, `2 k + 4` indices (each column's row and
+/// `k` products with the right-hand side, `2 k + 4` indices (each column's row and
 /// first entry that may be nonzero, four counts) and `k` flags, in a struct aligned to the
 /// larger of a scalar and an index.
 pub(super) fn workspace_bytes(n: usize, k: usize, real: usize) -> usize {
-    ((k * n + k * k + 3 * k) * real + (2 * k + 4) * 8 + k).next_multiple_of(real.max(8))
+    ((k * n + k * k + 2 * k) * real + (2 * k + 4) * 8 + k).next_multiple_of(real.max(8))
 }

@@ -398,8 +398,8 @@ mod tests {
         include!("../algebra/runtime/scalar.rs");
         include!("../algebra/runtime/dot.rs");
         include!("../algebra/runtime/exact.rs");
-        pub fn dots(a: &[Real], b: &[Real]) -> (Real, (Real, Real)) {
-            (dot(a, b), dot_and_size(a, b))
+        pub fn size(a: &[Real], b: &[Real]) -> Real {
+            abs_dot(a, b)
         }
         pub fn side(z: Real, w: Real, lo: Real, hi: Real) -> i8 {
             side_of(z, w, lo, hi)
@@ -425,16 +425,15 @@ mod tests {
         }
     }
 
-    /// The finish's fused product is `dot` to the bit, and its size `sum |a_i| |b_i|`, at
-    /// every length about the chunks of four.
+    /// The size of a product's terms is `sum |a_i| |b_i|` at every length about the chunks of
+    /// four.
     #[test]
-    fn the_fused_product_is_the_dot_product_and_its_size() {
+    fn the_size_of_a_product_is_the_sum_of_its_terms_magnitudes() {
         let mut rng = crate::testing::Lcg(17);
         for n in 0..=13 {
             let a: Vec<f64> = (0..n).map(|_| rng.uniform(-3.0, 3.0)).collect();
             let b: Vec<f64> = (0..n).map(|_| rng.uniform(-3.0, 3.0)).collect();
-            let (plain, (fused, size)) = algebra::dots(&a, &b);
-            assert_eq!(plain.to_bits(), fused.to_bits(), "n = {n}");
+            let size = algebra::size(&a, &b);
             let exact: f64 = a.iter().zip(&b).map(|(x, y)| (x * y).abs()).sum();
             assert!((size - exact).abs() <= 1e-14 * exact.max(1.0), "n = {n}");
         }
@@ -564,8 +563,8 @@ mod tests {
         assert!(c_off.polish.is_none());
         // 5 variables: 5 rows' scales, a factor of 15 numbers and an inverse of 25; room for 6
         // rows (a full set and one that joins it): 6 columns of 5, a 6 x 6 system, 6 squares,
-        // 6 pairs of right-hand-side products (84 numbers), the 6 columns' rows and first
-        // entries and 4 counts (128 bytes), 6 flags, to 808 bytes; 4 repairs per row.
+        // 6 right-hand-side products (78 numbers), the 6 columns' rows and first entries and
+        // 4 counts (128 bytes), 6 flags, to 760 bytes; 4 repairs per row.
         assert_eq!(
             (
                 finish.table_bytes,
@@ -573,7 +572,7 @@ mod tests {
                 finish.max_active,
                 finish.repairs
             ),
-            (360, 808, 6, 24)
+            (360, 760, 6, 24)
         );
         assert_eq!(c_on.table_bytes - c_off.table_bytes, finish.table_bytes);
         assert!(c_on.solver_bytes >= c_off.solver_bytes + finish.workspace_bytes);

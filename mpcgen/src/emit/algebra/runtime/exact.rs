@@ -25,28 +25,22 @@ fn max_abs<'a>(x: impl IntoIterator<Item = &'a Real>) -> Real {
     largest
 }
 
-/// `(a'b, sum |a_i| |b_i|)`: a dot product, accumulated as `dot` does (so to the same bits),
-/// and the size of its terms, for a rounding scale, in one pass with four independent sums
-/// each, which vectorise (a single running sum waits on each addition).
-fn dot_and_size(a: &[Real], b: &[Real]) -> (Real, Real) {
+/// `sum |a_i| |b_i|`, the size of the terms of `a'b`, for a rounding scale: four independent
+/// sums, which vectorise (a single running sum waits on each addition).
+fn abs_dot(a: &[Real], b: &[Real]) -> Real {
     let (ac, ar) = a.as_chunks::<4>();
     let (bc, br) = b.as_chunks::<4>();
-    let (mut sum, mut size) = ([0.0; 4], [0.0; 4]);
+    let mut size = [0.0; 4];
     for (x, y) in ac.iter().zip(bc) {
         for t in 0..4 {
-            sum[t] += x[t] * y[t];
             size[t] += abs(x[t]) * abs(y[t]);
         }
     }
-    let (mut sum_tail, mut size_tail) = (0.0, 0.0);
+    let mut tail = 0.0;
     for (x, y) in ar.iter().zip(br) {
-        sum_tail += x * y;
-        size_tail += abs(*x) * abs(*y);
+        tail += abs(*x) * abs(*y);
     }
-    (
-        (sum[0] + sum[2]) + (sum[1] + sum[3]) + sum_tail,
-        (size[0] + size[2]) + (size[1] + size[3]) + size_tail,
-    )
+    (size[0] + size[2]) + (size[1] + size[3]) + tail
 }
 
 /// Factors rows `from..k` of `S` in place (its lower triangle, by Cholesky, row by row), the
@@ -83,22 +77,27 @@ fn factor_rows(
 }
 
 /// Solves `S x = b` in place for the leading `k x k` block of `S`, with its Cholesky factor in
-/// the lower triangle of `s` ([`factor_rows`]).
+/// the lower triangle of `s` ([`factor_rows`]). Both sweeps read the factor by rows and keep
+/// no running sum from one entry to the next: forward each entry is a [`dot`] with four
+/// accumulators, backward each solved entry is taken out of the ones before it at once. A
+/// single running sum would wait on every addition, `k^2` of them in a row.
 fn substitute(s: &[[Real; MAX_ACTIVE]; MAX_ACTIVE], b: &mut [Real; MAX_ACTIVE], k: usize) {
     let k = if k < MAX_ACTIVE { k } else { MAX_ACTIVE };
     for j in 0..k {
-        let mut v = b[j];
-        for p in 0..j {
-            v -= s[j][p] * b[p];
+        let (done, rest) = b.split_at_mut(j);
+        if let Some(v) = rest.first_mut() {
+            *v = (*v - dot(&s[j][..j], done)) / s[j][j];
         }
-        b[j] = v / s[j][j];
     }
     for j in (0..k).rev() {
-        let mut v = b[j];
-        for p in j + 1..k {
-            v -= s[p][j] * b[p];
+        let (before, rest) = b.split_at_mut(j);
+        let Some(v) = rest.first_mut() else {
+            continue;
+        };
+        *v /= s[j][j];
+        for (t, l) in before.iter_mut().zip(&s[j]) {
+            *t -= *l * *v;
         }
-        b[j] = v / s[j][j];
     }
 }
 

@@ -307,9 +307,8 @@ struct Workspace {
     squares: [Real; MAX_ACTIVE],
     /// Whether each factor row was built for a soft row beyond its bound.
     beyond: [bool; MAX_ACTIVE],
-    /// The products `m_a'w` of the columns with `w = L^-1 q` of this attempt, and their sizes
-    /// `|m_a|'|w|`.
-    along: [(Real, Real); MAX_ACTIVE],
+    /// The products `m_a'w` of the columns with `w = L^-1 q` of this attempt.
+    along: [Real; MAX_ACTIVE],
     /// The columns `0..known` have their products in place.
     known: usize,
     /// The rows `0..factored` of the factor are in place.
@@ -330,7 +329,7 @@ impl Workspace {
         gram: [[0.0; MAX_ACTIVE]; MAX_ACTIVE],
         squares: [0.0; MAX_ACTIVE],
         beyond: [false; MAX_ACTIVE],
-        along: [(0.0, 0.0); MAX_ACTIVE],
+        along: [0.0; MAX_ACTIVE],
         known: 0,
         factored: 0,
         dotted: 0,
@@ -567,6 +566,14 @@ impl Finisher<'_> {
             *left = left.saturating_sub(spent);
             let (u, lambda, floor) = match solved {
                 Ok(answer) => answer,
+                // A set of the passes with a row that depends on others (a pass takes in every
+                // violated row, more than the QP has independent ones): back to where they
+                // started, as for a set that does not hold its rows below, rather than one
+                // repair for each row too many.
+                Err(_) if path.is_none() && before.is_some() => {
+                    (set, passes) = (before.take().unwrap_or(set), PRIMAL_DUAL_PASSES);
+                    continue;
+                }
                 Err(dependent) => match self.make_room(set, dependent, path.take(), &mut beyond) {
                     Ok(next) => {
                         (set, path) = next;
@@ -1008,8 +1015,8 @@ impl Finisher<'_> {
             Err(j) => j,
         };
         factor?;
-        // Row a of the small system in its own scale: the size of its right-hand side's terms.
-        let (mut lambda, mut size) = ([0.0; MAX_ACTIVE], [0.0; MAX_ACTIVE]);
+        // The bounds the rows are held at, for the sizes of their right-hand sides' terms.
+        let (mut lambda, mut bound) = ([0.0; MAX_ACTIVE], [0.0; MAX_ACTIVE]);
         // The products with `w` not kept, two substitutions and the floors on `k` rows,
         // applying the answer and the sweep back.
         let kept = if plain { work.dotted.min(k) as u64 } else { 0 };
@@ -1023,17 +1030,17 @@ impl Finisher<'_> {
                 self.lo.get(row)
             };
             let b = at.copied().unwrap_or(0.0);
-            let (along, across) = if plain && a < work.dotted {
+            let along = if plain && a < work.dotted {
                 work.along[a]
             } else {
                 let from = work.lead[a];
-                dot_and_size(tail(ma, from), tail(w.as_flattened(), from))
+                dot(tail(ma, from), tail(w.as_flattened(), from))
             };
             if plain {
-                work.along[a] = (along, across);
+                work.along[a] = along;
             }
             lambda[a] = -b - along;
-            size[a] = abs(b) + across;
+            bound[a] = b;
             if is_beyond(beyond, row) && soft_weights(row).1 <= 0.0 {
                 lambda[a] = 0.0;
             }
@@ -1042,7 +1049,13 @@ impl Finisher<'_> {
             work.dotted = k;
         }
         substitute(&work.gram, &mut lambda, k);
-        let floor = sign_floors(&work.gram, &lambda, &size, &work.squares, set);
+        // Row a of the small system in its own scale: the size of its right-hand side's terms,
+        // asked for only where a multiplier is past a limit.
+        let size = |a: usize| {
+            let from = work.lead[a];
+            abs(bound[a]) + abs_dot(tail(work.columns[a].as_flattened(), from), tail(w.as_flattened(), from))
+        };
+        let floor = sign_floors(&work.gram, &lambda, size, &work.squares, set);
         for a in 0..k {
             let ma = work.columns[a].as_flattened();
             for (t, m) in w.as_flattened_mut().iter_mut().zip(ma) {
@@ -1079,7 +1092,7 @@ impl Finisher<'_> {
 fn sign_floors(
     gram: &[[Real; MAX_ACTIVE]; MAX_ACTIVE],
     lambda: &[Real; MAX_ACTIVE],
-    size: &[Real; MAX_ACTIVE],
+    size: impl Fn(usize) -> Real,
     diagonal: &[Real; MAX_ACTIVE],
     set: &Active,
 ) -> [Real; MAX_ACTIVE] {
@@ -1091,7 +1104,7 @@ fn sign_floors(
         if !past {
             continue;
         }
-        let mut terms = size[a] + abs(diagonal[a] * lambda[a]);
+        let mut terms = size(a) + abs(diagonal[a] * lambda[a]);
         for c in 0..k {
             if c != a {
                 let s = if c > a { gram[a][c] } else { gram[c][a] };
