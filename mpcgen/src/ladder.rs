@@ -78,6 +78,10 @@ pub struct Ladder {
     /// With the exact finish, per row of `C`, `1 / sqrt(c_i'(2H)^-1 c_i)` ([`row_scales`]);
     /// empty without it.
     pub row_scales: Vec<f64>,
+    /// With the exact finish, per row of `C`, its column of the finish's small system:
+    /// `L^-1 c_i` through the factor, `V'c_i` through the eigenbasis (either way
+    /// `m_i'm_j = c_i'(2H)^-1 c_j`); empty without it.
+    pub columns: Vec<DVector<f64>>,
 }
 
 /// What the exact finish solves its equality-constrained QPs with.
@@ -195,6 +199,11 @@ pub fn build(p: &Problem, c: &Condensed, k: &Conditioning) -> Result<Ladder, Err
     if s.kkt == Kkt::Eigen {
         let basis = basis(p, c)?;
         let finish = finish_allowed(p, k);
+        let columns = if finish {
+            finish_columns(p, c, |ci| basis.v.tr_mul(ci))
+        } else {
+            Vec::new()
+        };
         return Ok(Ladder {
             rhos: vec![s.rho],
             factors: Vec::new(),
@@ -203,11 +212,8 @@ pub fn build(p: &Problem, c: &Condensed, k: &Conditioning) -> Result<Ladder, Err
             steps_up: 0,
             steps_down: 0,
             ratio: 1.0,
-            row_scales: if finish {
-                row_scales(p, c, |ci| basis.v.tr_mul(ci).norm())
-            } else {
-                Vec::new()
-            },
+            row_scales: row_scales(&columns),
+            columns,
             exact: finish.then_some(Finish::Basis),
             basis: Some(basis),
         });
@@ -248,9 +254,10 @@ pub fn build(p: &Problem, c: &Condensed, k: &Conditioning) -> Result<Ladder, Err
     } else {
         None
     };
-    let row_scales = match &exact {
-        Some(Finish::Factor { l, .. }) => row_scales(p, c, |ci| {
-            l.solve_lower_triangular(ci).map_or(0.0, |m| m.norm())
+    let columns = match &exact {
+        Some(Finish::Factor { l, .. }) => finish_columns(p, c, |ci| {
+            l.solve_lower_triangular(ci)
+                .unwrap_or_else(|| DVector::zeros(ci.len()))
         }),
         _ => Vec::new(),
     };
@@ -271,22 +278,35 @@ pub fn build(p: &Problem, c: &Condensed, k: &Conditioning) -> Result<Ladder, Err
         ratio,
         exact,
         basis: None,
-        row_scales,
+        row_scales: row_scales(&columns),
+        columns,
     })
 }
 
-/// Per row of `C`, `1 / sqrt(c_i'(2H)^-1 c_i)`, with `size(c_i)` the square root (`|L^-1 c_i|`
-/// or `|V'c_i|`): the exact finish measures how far a row is outside its bounds in these
-/// units, so that the row to join is the one whose dual step gains most (Goldfarb and Idnani's
-/// choice on normalised rows, as DAQP makes it). In the problem's own units the AFTI-16
-/// aircraft's attack angle (within 0.5 degrees) lost every comparison to its inputs (within
-/// 25), and its cold walks at N = 10 took 15 to 39 repairs where this order takes 14. A row
-/// that no input moves (size 0) is given the largest scale, so a violation of it is taken in
-/// first.
-pub fn row_scales(p: &Problem, c: &Condensed, size: impl Fn(&DVector<f64>) -> f64) -> Vec<f64> {
-    let sizes: Vec<f64> = (0..c.n_rows())
-        .map(|i| size(&crate::condense::constraint_row(p, c, i)))
-        .collect();
+/// Per row `i` of `C`, `column(c_i)`, the finish's column of the row, from the rows of `C` one
+/// at a time (`O(n)` memory beyond the columns themselves). Tabulated, the walk reads a row's
+/// column where it would otherwise run the adjoint of the prediction and a sweep with `L`:
+/// on the quadcopter's state rows and the AFTI-16's output rows, most of a repair.
+pub fn finish_columns(
+    p: &Problem,
+    c: &Condensed,
+    column: impl Fn(&DVector<f64>) -> DVector<f64>,
+) -> Vec<DVector<f64>> {
+    (0..c.n_rows())
+        .map(|i| column(&crate::condense::constraint_row(p, c, i)))
+        .collect()
+}
+
+/// Per row, `1 / sqrt(c_i'(2H)^-1 c_i)` from its column `m_i` ([`finish_columns`]), whose
+/// norm is the square root: the exact finish measures how far a row is outside its bounds in
+/// these units, so that the row to join is the one whose dual step gains most (Goldfarb and
+/// Idnani's choice on normalised rows, as DAQP makes it). In the problem's own units the
+/// AFTI-16 aircraft's attack angle (within 0.5 degrees) lost every comparison to its inputs
+/// (within 25), and its cold walks at N = 10 took 15 to 39 repairs where this order takes 14.
+/// A row that no input moves (size 0) is given the largest scale, so a violation of it is taken
+/// in first.
+pub fn row_scales(columns: &[DVector<f64>]) -> Vec<f64> {
+    let sizes: Vec<f64> = columns.iter().map(|m| m.norm()).collect();
     let largest = sizes.iter().copied().fold(0.0, f64::max);
     let floor = if largest > 0.0 {
         f64::EPSILON * largest
@@ -454,10 +474,11 @@ mod tests {
         assert!((l.rhos[0] - 1e-3).abs() < 1e-18 && (l.rhos[18] - 1e3).abs() < 1e-9);
     }
 
-    /// The rows' scales through the factor and through the eigenbasis are both
-    /// `1 / sqrt(c_i'(2H)^-1 c_i)` of the written-out `C`.
+    /// The rows' columns through the factor and through the eigenbasis both have the products
+    /// `c_i'(2H)^-1 c_j` of the written-out `C`, and the rows' scales are
+    /// `1 / sqrt(c_i'(2H)^-1 c_i)`.
     #[test]
-    fn the_row_scales_are_the_rows_dual_sizes() {
+    fn the_rows_columns_and_scales_are_those_of_the_written_out_c() {
         let mut rng = Lcg(5);
         for trial in 0..8 {
             let mut p = random_problem(&mut rng, trial);
@@ -474,6 +495,20 @@ mod tests {
                 p.settings.kkt = kkt;
                 let l = build(&p, &c, &conditioned(&p, &c)).unwrap();
                 assert_eq!(l.row_scales.len(), c.n_rows(), "trial {trial}");
+                assert_eq!(l.columns.len(), c.n_rows(), "trial {trial}");
+                for i in 0..c.n_rows() {
+                    let ci = dense.c.row(i).transpose();
+                    for j in 0..c.n_rows() {
+                        let cj = dense.c.row(j).transpose();
+                        let want = ci.dot(&(&inverse * &cj));
+                        let scale = (ci.dot(&(&inverse * &ci)) * cj.dot(&(&inverse * &cj))).sqrt();
+                        let got = l.columns[i].dot(&l.columns[j]);
+                        assert!(
+                            (got - want).abs() <= 1e-9 * scale.max(f64::MIN_POSITIVE),
+                            "trial {trial} {kkt:?} rows {i}, {j}: {got} {want}"
+                        );
+                    }
+                }
                 for (i, (a, b)) in l.row_scales.iter().zip(&expected).enumerate() {
                     assert!(
                         (a / b - 1.0).abs() < 1e-9,

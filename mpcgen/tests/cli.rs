@@ -31,16 +31,18 @@ fn check_summarises_the_quadcopter() {
         "variables         40",
         "constraint rows   70 (40 input rows + 30 state rows)",
         "ladder            18 rungs, rho 1.508e-3 .. 7e2, starts at rho = 0.7",
-        // 40 variables: the finish keeps (2H)^-1 (12,800 bytes) beside its factor (6,560) and
-        // the 70 rows' scales (560).
-        "exact finish      on: the rows' scales and the factor and inverse of 2H 19920 bytes",
+        // 40 variables: the finish keeps (2H)^-1 (12,800 bytes) beside its factor (6,560), the
+        // 70 rows' scales (560) and the 30 state rows' columns (9,600).
+        "exact finish      on: the rows' scales and columns and the factor and inverse of 2H 29520 bytes",
     ] {
         assert!(text.contains(line), "missing {line:?} in\n{text}");
     }
     // 80 variables: the inverse would leave the L1 cache, and the sweeps are faster.
     let n20 = stdout(&mpcgen(&["check", "generated-example/quad_n20.toml"]));
     assert!(
-        n20.contains("exact finish      on: the rows' scales and the factor of 2H 27040 bytes"),
+        n20.contains(
+            "exact finish      on: the rows' scales and columns and the factor of 2H 65440 bytes"
+        ),
         "{n20}"
     );
 }
@@ -52,7 +54,7 @@ fn check_compares_the_two_kkt_back_ends() {
         "eigenbasis        one table for every rho, rho continuous in 1e-6 .. 1e6, starts at rho = 0.7",
         "effective tau     incr 2.0000, decr 10.0000",
         "basis tables      206080 bytes as f64, 103040 bytes as f32",
-        "kkt = \"ladder\"    1964816 bytes of tables, 440128 bytes per Solver, ~35040 multiply-adds per iteration\n",
+        "kkt = \"ladder\"    2118416 bytes of tables, 440128 bytes per Solver, ~35040 multiply-adds per iteration\n",
         "kkt = \"eigen\"     212848 bytes of tables, 441408 bytes per Solver, ~60800 multiply-adds per iteration (this solver)",
         "exact finish      on, through the eigenbasis: the rows' scales 2240 bytes",
     ] {
@@ -60,7 +62,7 @@ fn check_compares_the_two_kkt_back_ends() {
     }
     // The ladder's own check names the same two rows, the other one chosen.
     let ladder = stdout(&mpcgen(&["check", "generated-example/quad_n40.toml"]));
-    assert!(ladder.contains("kkt = \"ladder\"    1964816 bytes of tables, 440128 bytes per Solver, ~35040 multiply-adds per iteration (this solver)"), "{ladder}");
+    assert!(ladder.contains("kkt = \"ladder\"    2118416 bytes of tables, 440128 bytes per Solver, ~35040 multiply-adds per iteration (this solver)"), "{ladder}");
     assert!(ladder.contains("kkt = \"eigen\"     212848 bytes of tables, 441408 bytes per Solver, ~60800 multiply-adds per iteration\n"), "{ladder}");
 }
 

@@ -131,6 +131,7 @@ fn the_quadcopter_file_reads_code_first() {
             "X_HI",
             "FACTORS",
             "POLISH_ROW_SCALE",
+            "POLISH_COLUMNS",
             "POLISH_FACTOR",
             "POLISH_INVERSE"
         ]
@@ -144,10 +145,18 @@ fn the_quadcopter_file_reads_code_first() {
     // updates the factor where a row leaves, hands out its proof of infeasibility, and takes
     // primal-dual passes on long walks.
     assert!(first < 2800, "the code before the tables is {first} lines");
-    // Tables hold several numbers per line.
+    // Tables hold several numbers per line: at least three, counting every table's numbers
+    // (`TABLE_BYTES` of f64).
     let table_lines = code.lines().count() - first;
-    let p = mpcgen::prepare(&std::fs::read_to_string(&path).unwrap(), "quad.toml").unwrap();
-    assert!(table_lines * 3 < p.ladder.numbers(p.condensed.n_vars));
+    let bytes: usize = code
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("pub const TABLE_BYTES: usize = "))
+        .and_then(|v| v.trim_end_matches(';').parse().ok())
+        .unwrap();
+    assert!(
+        table_lines * 3 < bytes / 8,
+        "{table_lines} lines for {bytes} bytes"
+    );
 }
 
 /// The TOML blocks of a markdown file, in order.

@@ -3,7 +3,7 @@
 //! The sections read the variant they need from here and keep the code of each variant next
 //! to the other, so no section matches on the settings itself.
 
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
 use proc_macro2::{Literal, TokenStream};
 use quote::quote;
 
@@ -117,10 +117,9 @@ impl<'a> Plan<'a> {
             },
             exact: p.ladder.exact.as_ref().map(|f| {
                 let soft = soft.as_ref().map_or(0, |s| s.rows(problem.horizon));
-                let scales = &p.ladder.row_scales;
                 Exact::new(
                     f,
-                    scales,
+                    &p.ladder,
                     condensed.n_vars,
                     soft,
                     s.max_active.map(|k| k as usize),
@@ -258,6 +257,8 @@ pub(super) struct Exact<'a> {
     pub sized: usize,
     /// Per row, the scale the walk measures its violation in ([`crate::ladder::row_scales`]).
     pub row_scales: &'a [f64],
+    /// Per row, its column of the small system ([`crate::ladder::finish_columns`]).
+    pub columns: &'a [DVector<f64>],
 }
 
 impl<'a> Exact<'a> {
@@ -266,7 +267,7 @@ impl<'a> Exact<'a> {
     /// [`MAX_ROOM`]).
     pub fn new(
         finish: &'a Finish,
-        row_scales: &'a [f64],
+        ladder: &'a Ladder,
         n: usize,
         soft: usize,
         max_active: Option<usize>,
@@ -281,7 +282,8 @@ impl<'a> Exact<'a> {
             max_active,
             repairs: REPAIRS_PER_ROW * max_active,
             sized: WORK_ROWS.min(n + soft + 1),
-            row_scales,
+            row_scales: &ladder.row_scales,
+            columns: &ladder.columns,
         }
     }
 }

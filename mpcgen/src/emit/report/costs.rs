@@ -74,9 +74,9 @@ impl PolishCosts {
     /// What its tables are, for `check` and the generated docs.
     pub fn tables(&self) -> &'static str {
         if self.inverse {
-            "the rows' scales and the factor and inverse of 2H"
+            "the rows' scales and columns and the factor and inverse of 2H"
         } else {
-            "the rows' scales and the factor of 2H"
+            "the rows' scales and columns and the factor of 2H"
         }
     }
 }
@@ -112,9 +112,14 @@ impl Costs {
                 } else {
                     0
                 };
-                // A column costs a forward sweep, or a product with the basis (an input row's
-                // is read off it).
-                let column = if e.factor.is_some() { n * n / 2 } else { n * n };
+                // Through the factor a column is read from `POLISH_COLUMNS`, but an input row's
+                // without feedback, a sweep from its unit vector, the dearer one; through the
+                // basis, a product with `C'` and with the basis (an input row's is read off it).
+                let column = match (e.factor, plan.gain) {
+                    (Some(_), Some(_)) => n,
+                    (Some(_), None) => n * n / 2,
+                    (None, _) => product_macs + closed_loop + n * n,
+                };
                 PolishCosts {
                     table_bytes: polish::numbers(plan) * real,
                     inverse: e.factor.is_some_and(|(_, inverse)| inverse.is_some()),
@@ -122,7 +127,7 @@ impl Costs {
                     max_active: k,
                     repairs: e.repairs,
                     base_macs: sweep_macs + product_macs + closed_loop,
-                    row_macs: product_macs + closed_loop + column + n * k / 2,
+                    row_macs: column + n * k / 2,
                 }
             }),
         }
@@ -130,8 +135,8 @@ impl Costs {
 }
 
 /// Both back ends, from the chosen one's counts: they differ only in the KKT tables (with the
-/// rungs' `RHO_LADDER`, `INV_RHO`, and the exact finish's factor of `2H` and its inverse where
-/// kept, which the eigenbasis replaces), the `Solver`'s rho (a rung, or rho and `NV` shrink
+/// rungs' `RHO_LADDER`, `INV_RHO`, and the exact finish's factor of `2H`, its inverse where
+/// kept and its columns, which the eigenbasis replaces), the `Solver`'s rho (a rung, or rho and `NV` shrink
 /// factors) and the solve's multiply-adds (`n^2` for two sweeps, `2 n^2 + n` through the basis).
 fn backends(
     plan: &Plan,
@@ -161,7 +166,8 @@ fn backends(
     } else {
         0
     };
-    let ladder_numbers = rungs * (packed + 2) + finish * (packed + inverse);
+    let columns = polish::table_rows(plan).len() * n;
+    let ladder_numbers = rungs * (packed + 2) + finish * (packed + inverse + columns);
     let eigen_numbers = n * n + n;
     let (shared_tables, ladder_macs, eigen_macs) = (
         table_bytes

@@ -38,8 +38,20 @@ pub(in crate::emit) fn fields(plan: &Plan) -> Vec<Field> {
     vec![Field::new("workspace", Ty::Workspace, "What the exact finish keeps from one repair, and one solve, to the next.")]
 }
 
-/// `POLISH_ROW_SCALE`, the rows' scales, then `POLISH_FACTOR`, the packed `L` of `2H`, and
-/// where kept, `POLISH_INVERSE`, `(2H)^-1` (neither through the eigenbasis).
+/// The rows whose columns are tabulated: every row where the feedback mixes the stages, else
+/// every row but the inputs' (the first `NV`), whose columns come from a unit vector. Through
+/// the eigenbasis none is.
+pub(in crate::emit) fn table_rows(plan: &Plan) -> std::ops::Range<usize> {
+    let rows = plan.condensed.n_rows();
+    match plan.gain {
+        Some(_) => 0..rows,
+        None => plan.condensed.n_vars.min(rows)..rows,
+    }
+}
+
+/// `POLISH_ROW_SCALE`, the rows' scales, then (none through the eigenbasis) `POLISH_COLUMNS`,
+/// the rows' columns, `POLISH_FACTOR`, the packed `L` of `2H`, and where kept,
+/// `POLISH_INVERSE`, `(2H)^-1`.
 pub(in crate::emit) fn tables(plan: &Plan) -> Vec<Table> {
     let Some(exact) = &plan.exact else {
         return Vec::new();
@@ -57,6 +69,26 @@ pub(in crate::emit) fn tables(plan: &Plan) -> Vec<Table> {
     let Some((l, inverse)) = exact.factor else {
         return tables;
     };
+    let rows = table_rows(plan);
+    tables.push(Table {
+        name: "POLISH_COLUMNS",
+        doc: "The exact finish's column `L^-1 c_i` of each tabulated row `i` of `C`, computed \
+              offline in f64: every row where feedback mixes the stages, else the rows from `NV` \
+              on (an input row's `c_i` is a unit vector, whose column is cheaper to form than to \
+              store).",
+        public: false,
+        ty: {
+            let count = proc_macro2::Literal::usize_unsuffixed(rows.len());
+            quote!([[Real; NV]; #count])
+        },
+        values: Values::Rows(
+            exact.columns[rows]
+                .iter()
+                .map(|m| m.iter().copied().collect())
+                .collect(),
+        ),
+        bounds: false,
+    });
     tables.push(Table {
         name: "POLISH_FACTOR",
         doc: "The Cholesky factor `L` of `2H` for the exact finish's columns, packed as \
@@ -267,6 +299,17 @@ fn kernels(plan: &Plan, exact: &Exact) -> TokenStream {
             *v = 1.0;
         }
     };
+    // A tabulated column ([`tables`]): the row's `c_i`, from the prediction's adjoint, and a
+    // sweep were most of a repair on the state and output rows.
+    let slot = match table_rows(plan).start {
+        0 => quote!(row),
+        _ => quote!(row - NV),
+    };
+    let tabulated = quote! {
+        if let Some(m) = POLISH_COLUMNS.get(#slot) {
+            w.as_flattened_mut().copy_from_slice(m);
+        }
+    };
     let (half, back, m_a, back_is) = match exact.factor {
         Some(_) => (
             quote!(forward_sweep(&POLISH_FACTOR, w.as_flattened_mut());),
@@ -281,14 +324,11 @@ fn kernels(plan: &Plan, exact: &Exact) -> TokenStream {
             "V",
         ),
     };
-    // For an input row `V'e_i` is row i of V, read off the basis without a product.
+    // An input row without feedback is a unit vector `e_i`: its `L^-1 e_i` is a sweep from
+    // entry `i` on, cheaper than a table of them, its `V'e_i` row `i` of `V`. Through the
+    // eigenbasis every other column is formed here, as a table of them would outweigh the basis.
     let column = match (plan.gain.is_some(), exact.factor.is_some()) {
-        (true, _) => quote! {
-            #unit
-            ct_mul(&e, w);
-            tt_mul(w);
-            polish_half(w);
-        },
+        (true, true) => tabulated,
         (false, true) => quote! {
             if row < NV {
                 *w = [[0.0; NU]; HORIZON];
@@ -297,10 +337,14 @@ fn kernels(plan: &Plan, exact: &Exact) -> TokenStream {
                 }
                 forward_sweep_from(&POLISH_FACTOR, w.as_flattened_mut(), row);
             } else {
-                #unit
-                ct_mul(&e, w);
-                polish_half(w);
+                #tabulated
             }
+        },
+        (true, false) => quote! {
+            #unit
+            ct_mul(&e, w);
+            tt_mul(w);
+            polish_half(w);
         },
         (false, false) => quote! {
             if row < NV {
@@ -541,6 +585,7 @@ mod tests {
         );
         for item in [
             "static POLISH_ROW_SCALE",
+            "static POLISH_COLUMNS",
             "static POLISH_FACTOR",
             "static POLISH_INVERSE",
             "fn polish(",
@@ -561,10 +606,11 @@ mod tests {
         let (c_on, c_off) = (crate::emit::costs(&p_on), crate::emit::costs(&p_off));
         let finish = c_on.polish.unwrap();
         assert!(c_off.polish.is_none());
-        // 5 variables: 5 rows' scales, a factor of 15 numbers and an inverse of 25; room for 6
-        // rows (a full set and one that joins it): 6 columns of 5, a 6 x 6 system, 6 squares,
-        // 6 right-hand-side products (78 numbers), the 6 columns' rows and first entries and
-        // 4 counts (128 bytes), 6 flags, to 760 bytes; 4 repairs per row.
+        // 5 variables: 5 rows' scales (and no tabulated column: the 5 rows are the input's),
+        // a factor of 15 numbers and an inverse of 25; room for 6 rows (a full set and one
+        // that joins it): 6 columns of 5, a 6 x 6 system, 6 squares, 6 right-hand-side
+        // products (78 numbers), the 6 columns' rows and first entries and 4 counts (128
+        // bytes), 6 flags, to 760 bytes; 4 repairs per row.
         assert_eq!(
             (
                 finish.table_bytes,

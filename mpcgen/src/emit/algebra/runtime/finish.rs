@@ -32,7 +32,9 @@ type Answer = (
 /// [`Workspace`] keeps the products and factor rows a repair does not change, so most repairs
 /// form one row of the system and factor the rows from the first one that changed, a tenth of
 /// this on 50 rows. Charged this instead, the chains of masses' cold walks ran out of work
-/// halfway and left their QPs to ADMM.
+/// halfway and left their QPs to ADMM. A column read from the problem's table costs `NV`, and is
+/// charged as a sweep all the same: the budget is in the model's units, whichever way a column
+/// is formed.
 const fn repair_work(k: usize) -> u64 {
     let (n, k) = (NV as u64, k as u64);
     3 * n * n / 2 + n * k * (k + 2) / 2 + k * k * k / 6
