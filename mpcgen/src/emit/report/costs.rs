@@ -136,8 +136,9 @@ impl Costs {
 
 /// Both back ends, from the chosen one's counts: they differ only in the KKT tables (with the
 /// rungs' `RHO_LADDER`, `INV_RHO`, and the exact finish's factor of `2H`, its inverse where
-/// kept and its columns, which the eigenbasis replaces), the `Solver`'s rho (a rung, or rho and `NV` shrink
-/// factors) and the solve's multiply-adds (`n^2` for two sweeps, `2 n^2 + n` through the basis).
+/// kept and its columns, which the eigenbasis replaces), the `Solver`'s rho (a rung, or rho and
+/// `NV` shrink factors) and the solve's multiply-adds (`n^2` for two sweeps, `2 n^2 + n`
+/// through the basis).
 fn backends(
     plan: &Plan,
     fields: &[Field],

@@ -38,9 +38,9 @@ pub(in crate::emit) fn fields(plan: &Plan) -> Vec<Field> {
     vec![Field::new("workspace", Ty::Workspace, "What the exact finish keeps from one repair, and one solve, to the next.")]
 }
 
-/// The rows whose columns are tabulated: every row where the feedback mixes the stages, else
-/// every row but the inputs' (the first `NV`), whose columns come from a unit vector. Through
-/// the eigenbasis none is.
+/// The rows whose columns the factor's finish tabulates ([`tables`]; the eigenbasis's forms
+/// them all): every row where the feedback mixes the stages, else every row but the inputs'
+/// (the first `NV`), whose columns come from a unit vector.
 pub(in crate::emit) fn table_rows(plan: &Plan) -> std::ops::Range<usize> {
     let rows = plan.condensed.n_rows();
     match plan.gain {

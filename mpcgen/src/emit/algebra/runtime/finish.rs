@@ -1055,7 +1055,8 @@ impl Finisher<'_> {
         // asked for only where a multiplier is past a limit.
         let size = |a: usize| {
             let from = work.lead[a];
-            abs(bound[a]) + abs_dot(tail(work.columns[a].as_flattened(), from), tail(w.as_flattened(), from))
+            abs(bound[a])
+                + abs_dot(tail(work.columns[a].as_flattened(), from), tail(w.as_flattened(), from))
         };
         let floor = sign_floors(&work.gram, &lambda, size, &work.squares, set);
         for a in 0..k {
