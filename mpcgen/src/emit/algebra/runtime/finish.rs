@@ -837,6 +837,18 @@ impl Finisher<'_> {
                 }
             }
         }
+        if SOFT_FINISH && !returning {
+            // A joining soft row's own multiplier stops at its `w1`: there its slack leaves
+            // its bound, the row goes beyond its bound, and the walk goes on from the set with
+            // it there (without this, a soft row that depends on hard ones at their bounds
+            // ended the walk with a ray that proves nothing).
+            let now = own * mu.get(j).copied().unwrap_or(0.0);
+            let w1 = set.rows.get(j).map_or(Real::INFINITY, |&row| soft_weights(row).0);
+            if w1 - now < step {
+                set_beyond(beyond, set.rows.get(j), true);
+                return Ok((set, None));
+            }
+        }
         if returning && own * mu.get(j).copied().unwrap_or(0.0) <= step {
             return Ok((set.without(j), None));
         }
