@@ -115,16 +115,12 @@ impl<'a> Plan<'a> {
             kept: Kept {
                 states: condensed.kept_states.clone(),
             },
-            exact: p.ladder.exact.as_ref().map(|f| {
-                let soft = soft.as_ref().map_or(0, |s| s.rows(problem.horizon));
-                Exact::new(
-                    f,
-                    &p.ladder,
-                    condensed.n_vars,
-                    soft,
-                    s.max_active.map(|k| k as usize),
-                )
-            }),
+            exact: Exact::new(
+                &p.ladder,
+                condensed.n_vars,
+                soft.as_ref().map_or(0, |s| s.rows(problem.horizon)),
+                s.max_active.map(|k| k as usize),
+            ),
             affine: problem.c.is_some(),
             strong_convexity: p.conditioning.strong_convexity,
             rate_rows: condensed.rate_rows > 0,
@@ -262,29 +258,28 @@ pub(super) struct Exact<'a> {
 }
 
 impl<'a> Exact<'a> {
-    /// The finish the ladder stage prepared, for `n` variables, `soft` soft rows and at most
-    /// `max_active` rows (`solver.max_active`; by default every row the QP can hold, up to
+    /// The finish the ladder stage prepared, if any, for `n` variables, `soft` soft rows and at
+    /// most `max_active` rows (`solver.max_active`; by default every row the QP can hold, up to
     /// [`MAX_ROOM`]).
     pub fn new(
-        finish: &'a Finish,
         ladder: &'a Ladder,
         n: usize,
         soft: usize,
         max_active: Option<usize>,
-    ) -> Self {
-        let factor = match finish {
+    ) -> Option<Self> {
+        let factor = match ladder.exact.as_ref()? {
             Finish::Factor { l, inverse, .. } => Some((l, inverse.as_ref())),
             Finish::Basis => None,
         };
         let max_active = max_active.unwrap_or(MAX_ROOM as usize).min(n + soft + 1);
-        Self {
+        Some(Self {
             factor,
             max_active,
             repairs: REPAIRS_PER_ROW * max_active,
             sized: WORK_ROWS.min(n + soft + 1),
             row_scales: &ladder.row_scales,
             columns: &ladder.columns,
-        }
+        })
     }
 }
 
