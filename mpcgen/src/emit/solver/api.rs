@@ -396,9 +396,14 @@ pub(in crate::emit) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) 
                 if warm && !polished {
                     self.shifted_rows();
                 }
-                let mut checkpoint = (self.y, self.cty);
+                // The finish's first attempt may have ended the solve, polished or infeasible:
+                // then there is nothing to keep for ADMM's infeasibility test.
+                let mut checkpoint = if status == Status::MaxIterations {
+                    (self.y, self.cty)
+                } else {
+                    ([0.0; NC], [[0.0; NU]; HORIZON])
+                };
                 #balancing
-                // The finish's first attempt may have ended the solve, polished or infeasible.
                 while status == Status::MaxIterations && iterations < self.settings.max_iter {
                     iterations += 1;
                     last = self.iterate();

@@ -16,13 +16,17 @@
 // with `scalar.rs`, `dot.rs` and `exact.rs` beside it. mpcgen's own tests compile, lint and
 // check it against a dense reference (`emit::polish::tests`).
 
-/// The answer of the equality-constrained QP on a set of rows: the inputs `U`, the multipliers
-/// and their sign floors (see [`Finisher::solve_on`]).
-type Answer = (
-    [[Real; NU]; HORIZON],
-    [Real; MAX_ACTIVE],
-    [Real; MAX_ACTIVE],
-);
+/// The answer of the equality-constrained QP on a set of rows (see [`Finisher::solve_on`]),
+/// written in place: moved out of a returned value, its 2 `MAX_ACTIVE + NV` numbers were
+/// copied twice per repair.
+struct Answer {
+    /// The inputs `U`.
+    u: [[Real; NU]; HORIZON],
+    /// The multipliers of the set's rows.
+    lambda: [Real; MAX_ACTIVE],
+    /// Their sign floors ([`sign_floors`]).
+    floor: [Real; MAX_ACTIVE],
+}
 
 /// The multiply-adds of one repair on `k` rows that keeps nothing, by the finish's cost
 /// model: two sweeps with the factor (or the basis) and one new column, `3 NV^2 / 2`; forming
@@ -408,13 +412,14 @@ impl Workspace {
             for j in a..f - 1 {
                 let (pivot, mj) = (self.at(j, j), m.get(j).copied().unwrap_or(0.0));
                 let r = sqrt(pivot * pivot + mj * mj);
-                let (cos, sin) = (r / pivot, mj / pivot);
+                // `1 / cos` once, not a division in each entry below.
+                let (cos, sin, inverse_cos) = (r / pivot, mj / pivot, pivot / r);
                 self.put(j, j, r);
                 for i in j + 1..f - 1 {
                     let Some(mi) = m.get_mut(i) else {
                         break;
                     };
-                    let l = (self.at(i, j) + sin * *mi) / cos;
+                    let l = (self.at(i, j) + sin * *mi) * inverse_cos;
                     *mi = cos * *mi - sin * l;
                     self.put(i, j, l);
                 }
@@ -552,8 +557,12 @@ impl Finisher<'_> {
         let mut before: Option<Active> = None;
         // `L^-1 q`, the same for every set: one sweep per attempt, not one per repair.
         let mut half = None;
-        // The plan of the last set solved, for a conflict.
-        let mut reached = *self.u;
+        // The last set's answer; its plan, that of the last set solved, for a conflict.
+        let mut answer = Answer {
+            u: *self.u,
+            lambda: [0.0; MAX_ACTIVE],
+            floor: [0.0; MAX_ACTIVE],
+        };
         for repair in 0..=POLISH_REPAIRS {
             // Run only where what is left covers a repair that keeps nothing, so no attempt
             // spends more than it was given; charged what it did.
@@ -564,10 +573,10 @@ impl Finisher<'_> {
                 *repairs = repairs.saturating_add(1);
             }
             let mut spent = 0;
-            let solved = self.solve_on(&set, &beyond, &mut half, &mut spent);
+            let solved = self.solve_on(&set, &beyond, &mut half, &mut answer, &mut spent);
             *left = left.saturating_sub(spent);
-            let (u, lambda, floor) = match solved {
-                Ok(answer) => answer,
+            match solved {
+                Ok(()) => {}
                 // A set of the passes with a row that depends on others (a pass takes in every
                 // violated row, more than the QP has independent ones): back to where they
                 // started, as for a set that does not hold its rows below, rather than one
@@ -585,15 +594,18 @@ impl Finisher<'_> {
                         continue;
                     }
                     Err(ray) => {
-                        *self.conflict = Some(Conflict { ray, plan: reached });
+                        *self.conflict = Some(Conflict {
+                            ray,
+                            plan: answer.u,
+                        });
                         return Err(Finish::Infeasible);
                     }
                 },
-            };
-            reached = u;
+            }
+            let Answer { u, lambda, floor } = &answer;
             let k = set.len();
             if let Some(on) = path.take() {
-                match partial_step(&mut set, &on, &lambda, &floor, &mut beyond) {
+                match partial_step(&mut set, &on, lambda, floor, &mut beyond) {
                     Step::Arrived => {}
                     Step::Stopped(on) => {
                         path = Some(on);
@@ -603,7 +615,7 @@ impl Finisher<'_> {
                 }
             }
             let mut cu = [0.0; NC];
-            c_mul(&u, &mut cu);
+            c_mul(u, &mut cu);
             // One change per repair: the multiplier most of the wrong sign leaves, else the row
             // most outside its bounds joins. `goes_beyond`, `coming` (the index of a soft row
             // that comes back, `k` for none): the change is a soft row's state instead.
@@ -694,7 +706,7 @@ impl Finisher<'_> {
                     before = Some(set);
                 }
                 passes += 1;
-                set = self.primal_dual_pass(&set, &lambda, &floor, &cu, &z);
+                set = self.primal_dual_pass(&set, lambda, floor, &cu, &z);
                 continue;
             }
             if leaving < k {
@@ -708,7 +720,7 @@ impl Finisher<'_> {
                     // It joins as the last row, stepping from the multiplier it had beyond.
                     set_beyond(&mut beyond, Some(&joining), false);
                     set = set.moved_to_end(coming);
-                    let mut mu = lambda;
+                    let mut mu = *lambda;
                     to_end(&mut mu, coming, k);
                     path = Some(Path {
                         mu,
@@ -730,19 +742,19 @@ impl Finisher<'_> {
                         return Err(Finish::NoRoom);
                     }
                     path = Some(Path {
-                        mu: lambda,
+                        mu: *lambda,
                         returning: false,
                     });
                 }
             } else {
                 let mut y = [0.0; NC];
-                for (&row, &l) in set.rows.iter().zip(&lambda).take(k) {
+                for (&row, &l) in set.rows.iter().zip(lambda).take(k) {
                     if let Some(v) = y.get_mut(row) {
                         *v = l;
                     }
                 }
                 *self.z = z;
-                *self.u = u;
+                *self.u = *u;
                 *self.cu = cu;
                 *self.y = y;
                 return Ok(primal);
@@ -889,8 +901,9 @@ impl Finisher<'_> {
     }
 
     /// The equality-constrained QP on the rows of `set`: `(U, lambda)` and each multiplier's
-    /// sign floor ([`sign_floors`]), or `Err(a)` when its row `a` depends on the rows before
-    /// it. With `w = L^-1 q` (`half`, computed once per attempt), the multipliers solve `(M_A' M_A) lambda = -b_A - M_A' w` and
+    /// sign floor ([`sign_floors`]) into `answer`, or `Err(a)` when its row `a` depends on the
+    /// rows before it, `answer` then untouched. With `w = L^-1 q` (`half`, computed once per
+    /// attempt), the multipliers solve `(M_A' M_A) lambda = -b_A - M_A' w` and
     /// `U = -L^-T (w + M_A lambda)` (through the eigenbasis `V'` for `L^-1`, `V` for `L^-T`).
     /// Adds to `spent` the multiply-adds it did, by the model of [`repair_work`]: each sweep
     /// or new column `NV^2 / 2`, each product `NV`, the factor's rows and the substitutions as
@@ -900,8 +913,9 @@ impl Finisher<'_> {
         set: &Active,
         beyond: &[bool; NC],
         half: &mut Option<[[Real; NU]; HORIZON]>,
+        answer: &mut Answer,
         spent: &mut u64,
-    ) -> Result<Answer, usize> {
+    ) -> Result<(), usize> {
         let k = set.len();
         let (n, k64) = (NV as u64, k as u64);
         let sweep = n * n / 2;
@@ -943,7 +957,8 @@ impl Finisher<'_> {
             None
         };
         if let Some(u) = unconstrained {
-            return Ok((u, [0.0; MAX_ACTIVE], [0.0; MAX_ACTIVE]));
+            (answer.u, answer.lambda, answer.floor) = (u, [0.0; MAX_ACTIVE], [0.0; MAX_ACTIVE]);
+            return Ok(());
         }
         let mut w = match half {
             Some(w) => *w,
@@ -1030,7 +1045,9 @@ impl Finisher<'_> {
         };
         factor?;
         // The bounds the rows are held at, for the sizes of their right-hand sides' terms.
-        let (mut lambda, mut bound) = ([0.0; MAX_ACTIVE], [0.0; MAX_ACTIVE]);
+        let mut bound = [0.0; MAX_ACTIVE];
+        let lambda = &mut answer.lambda;
+        *lambda = [0.0; MAX_ACTIVE];
         // The products with `w` not kept, two substitutions and the floors on `k` rows,
         // applying the answer and the sweep back.
         let kept = if plain { work.dotted.min(k) as u64 } else { 0 };
@@ -1062,7 +1079,7 @@ impl Finisher<'_> {
         if plain {
             work.dotted = k;
         }
-        substitute(&work.gram, &mut lambda, k);
+        substitute(&work.gram, lambda, k);
         // Row a of the small system in its own scale: the size of its right-hand side's terms,
         // asked for only where a multiplier is past a limit.
         let size = |a: usize| {
@@ -1070,7 +1087,7 @@ impl Finisher<'_> {
             abs(bound[a])
                 + abs_dot(tail(work.columns[a].as_flattened(), from), tail(w.as_flattened(), from))
         };
-        let floor = sign_floors(&work.gram, &lambda, size, &work.squares, set);
+        answer.floor = sign_floors(&work.gram, lambda, size, &work.squares, set);
         for a in 0..k {
             let ma = work.columns[a].as_flattened();
             for (t, m) in w.as_flattened_mut().iter_mut().zip(ma) {
@@ -1078,8 +1095,7 @@ impl Finisher<'_> {
             }
         }
         polish_back(&mut w);
-        let mut u = [[0.0; NU]; HORIZON];
-        for (v, t) in u.as_flattened_mut().iter_mut().zip(w.as_flattened()) {
+        for (v, t) in answer.u.as_flattened_mut().iter_mut().zip(w.as_flattened()) {
             *v = -*t;
         }
         if SOFT_FINISH {
@@ -1092,7 +1108,7 @@ impl Finisher<'_> {
                 }
             }
         }
-        Ok((u, lambda, floor))
+        Ok(())
     }
 }
 
