@@ -1,11 +1,12 @@
 """The table of mpcgen against DAQP and qpOASES on the same QPs: python3 compare.py DIR RESULTS.
 
-Reads, for every case of DIR/cases.txt, DIR/{mpcgen,daqp,qpoases}_CASE.txt (and the turns
+Reads, for every case of DIR/cases.txt, DIR/{mpcgen,daqp_c,daqp_internal,qpoases}_CASE.txt (and the turns
 run.sh kept, DIR/*_CASE.txt.turnK: each QP's best time over them counts) and the exact first
 inputs in DIR/qp_CASE.txt, and writes RESULTS/peers.md and RESULTS/peers.csv: per case and
 solver the median, p95 and max
 time per QP, the worst first-input error, the share of QPs whose first input is within 1e-6 of
-the exact one, and mpcgen's time ratios to DAQP's own solve_time.
+the exact one, and mpcgen's time ratios to DAQP's: to its update and solve timed in C, what a
+controller pays per QP, and to its own solve_time, which leaves out the update.
 """
 
 import csv
@@ -14,11 +15,11 @@ from pathlib import Path
 
 import numpy as np
 
-SOLVERS = ("mpcgen", "mpcgen_nopolish", "daqp", "daqp_internal", "qpoases")
+SOLVERS = ("mpcgen", "mpcgen_nopolish", "daqp_c", "daqp_internal", "qpoases")
 NAMES = {
     "mpcgen": "mpcgen a-ADMM (defaults: warm, polish)",
     "mpcgen_nopolish": "mpcgen a-ADMM (warm, polish off)",
-    "daqp": "DAQP (update + solve, wall)",
+    "daqp_c": "DAQP in C (update + solve)",
     "daqp_internal": "DAQP (its solve_time)",
     "qpoases": "qpOASES (hotstart)",
 }
@@ -68,15 +69,21 @@ def main():
                 np.mean(error <= 1e-6),
             )
         for solver, (median, p95, worst, error, exact_share) in stats.items():
-            ratios = ("", "", "")
-            # Against DAQP's own solve_time: the stricter yardstick (no Python call in it).
-            if "daqp_internal" in stats and solver.startswith("mpcgen"):
-                d = stats["daqp_internal"]
-                ratios = tuple(f"{a / b:.2f}" for a, b in zip((median, p95, worst), d[:3]))
+            # Median / p95 / max over DAQP's: its update + solve in C, then its solve_time
+            # alone (the stricter: mpcgen's times include forming q and the bounds).
+            ratios = []
+            for yardstick in ("daqp_c", "daqp_internal"):
+                d = stats.get(yardstick)
+                ratios.append(
+                    " / ".join(f"{a / b:.2f}" for a, b in zip((median, p95, worst), d[:3]))
+                    if d and solver.startswith("mpcgen")
+                    else ""
+                )
             table.append([label, NAMES[solver], f"{median:.2f}", f"{p95:.2f}", f"{worst:.2f}",
                           f"{error:.1e}", f"{100 * exact_share:.1f}", *ratios])
     header = ["problem", "solver", "median µs", "p95 µs", "max µs", "worst |u0 - u0*|",
-              "% within 1e-6", "median ÷ DAQP", "p95 ÷ DAQP", "max ÷ DAQP"]
+              "% within 1e-6", "÷ DAQP in C: median / p95 / max",
+              "÷ DAQP solve_time: median / p95 / max"]
     with open(dest / "peers.csv", "w", newline="") as f:
         writer = csv.writer(f)
         writer.writerow(header)

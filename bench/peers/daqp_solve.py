@@ -4,14 +4,13 @@ Reads DIR/qp_CASE.txt for every case of DIR/cases.txt (written by `cargo run --r
 mpcgen-bench --bin peers`) and flies
 each closed loop as DAQP's embedded interface is meant to be used: `Model.setup` once per loop
 (H and C do not change), then `update` of f and the bounds and `solve` for every QP, from
-DAQP's default cold start. Best of three rounds per QP, it writes DIR/daqp_CASE.txt (the wall
-time of update + solve, which includes the Python call overhead) and DIR/daqp_internal_CASE.txt
-(DAQP's own solve_time, which leaves out work done in update), each line the time in
-microseconds and the first input.
+DAQP's default cold start. Best of three rounds per QP, it writes DIR/daqp_internal_CASE.txt
+(DAQP's own solve_time, which leaves out the work done in update), each line the time in
+microseconds and the first input. daqp_solve.c times update and solve together, in C: from
+Python their wall time is mostly the calls' overhead.
 """
 
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -51,7 +50,6 @@ def main():
         bounds = [(np.clip(lo, -FREE, FREE), np.clip(hi, -FREE, FREE)) for _, lo, hi, _ in problems]
         # The first input from the decision variable (u_0 = v_0 - K x0 where prestabilised).
         first_rows = c[:nu]
-        wall = np.full(len(problems), np.inf)
         internal = np.full(len(problems), np.inf)
         first = np.full((len(problems), nu), np.nan)
         for _ in range(ROUNDS):
@@ -62,16 +60,12 @@ def main():
                 model.setup(h2, q0, a, hi0, lo0)
                 for k in range(start, min(start + steps, len(problems))):
                     lo, hi = bounds[k]
-                    t0 = time.perf_counter()
                     model.update(f=problems[k][0], bupper=hi, blower=lo)
                     x, _, flag, info = model.solve()
-                    t1 = time.perf_counter()
-                    wall[k] = min(wall[k], (t1 - t0) * 1e6)
                     internal[k] = min(internal[k], info["solve_time"] * 1e6)
                     first[k] = first_rows @ x + problems[k][3] if flag >= 1 else np.nan
-        for name, times in (("daqp", wall), ("daqp_internal", internal)):
-            lines = [" ".join(f"{v:e}" for v in [t, *u]) for t, u in zip(times, first)]
-            (out / f"{name}_{case}.txt").write_text("\n".join(lines) + "\n")
+        lines = [" ".join(f"{v:e}" for v in [t, *u]) for t, u in zip(internal, first)]
+        (out / f"daqp_internal_{case}.txt").write_text("\n".join(lines) + "\n")
         print(f"DAQP, {case}: {len(problems)} QPs", file=sys.stderr)
 
 

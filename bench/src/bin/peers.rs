@@ -12,7 +12,7 @@
 //! QP `min V'HV + q'V, l <= CV <= u` once (`H`, `C`) and per QP `q`, `l`, `u`, the first
 //! input's offset (`u_0 = (C V)_(0..nu) + offset`: zero without feedback) and the exact first
 //! input. It times mpcgen's a-ADMM at its defaults (eps 1e-4, warm start, exact finish) over
-//! every loop, best of three rounds per QP (alternating between the two variants), and writes
+//! every loop, best of three rounds per QP (each variant's rounds back to back), and writes
 //! `DIR/mpcgen_CASE.txt`: per QP the time in µs and the first input;
 //! `DIR/mpcgen_nopolish_CASE.txt` likewise with the exact finish switched off. `DIR/cases.txt`
 //! lists the cases, one per line with its label after a tab. DAQP and qpOASES
@@ -142,12 +142,14 @@ fn case<G: Generated + 'static>(
     }
     std::fs::write(dir.join(format!("qp_{name}.txt")), text).unwrap();
 
-    // mpcgen at its defaults (eps 1e-4, warm, polish), and without the exact finish, in
-    // alternating rounds so that a drift of the machine's speed touches both alike.
+    // mpcgen at its defaults (eps 1e-4, warm, polish), and without the exact finish, each
+    // variant's rounds back to back, as DAQP's and qpOASES's are: in rounds alternating
+    // between the two, a round's first QP found the caches full of the other variant's data
+    // (the AFTI-16's, a cold walk, took 33 µs so, 13 back to back, as its other loops' first).
     let variants = [(true, "mpcgen"), (false, "mpcgen_nopolish")];
     let mut times = variants.map(|_| Timed::new(qps));
-    for _ in 0..ROUNDS {
-        for (timed, &(polish, _)) in times.iter_mut().zip(&variants) {
+    for (timed, &(polish, _)) in times.iter_mut().zip(&variants) {
+        for _ in 0..ROUNDS {
             timed.round::<G>(t, polish);
         }
     }
