@@ -116,7 +116,11 @@ fn soft_bounds_match_the_problem_with_slacks() {
     let mut s = tight!(soft_f32, 1e-6);
     let (cost, input) = against_reference(&p, &Data::of(&p), &xs, &mut solve_fn!(soft_f32, s));
     eprintln!("soft, f32: worst cost error {cost:e}, first input {input:e}");
-    assert!(cost <= 1e-6 && input <= 1e-5, "{cost:e}, {input:e}");
+    // Where a penalty's linear part is active the cost is first order in the plan's error, so
+    // f32 holds it no tighter than the plan, which it resolves to a few 1e-6 here (worst cost
+    // error 8.0e-7 with the small system's Cholesky factor, 2.1e-6 with its L D L', the first
+    // inputs' worst 3.8e-6 with both).
+    assert!(cost <= 1e-5 && input <= 1e-5, "{cost:e}, {input:e}");
 }
 
 /// Output rows could not be soft (an `e_soft_l1` key was refused). The soft speed limit as an

@@ -1,7 +1,7 @@
 // The exact finish's active-set guess and small solve, copied verbatim into every solver that
 // polishes (its sweeps are those of `sweeps.rs`). Plain Rust over the generated module's
-// `Real`, `MAX_ACTIVE` and `sqrt`, so that mpcgen's own tests compile, lint and
-// check it (`emit::polish::tests`).
+// `Real` and `MAX_ACTIVE`, so that mpcgen's own tests compile, lint and check it
+// (`emit::polish::tests`).
 
 /// Which bound the active-set guess puts a row at, from its `z` and `w = y / rho`: `-1` the
 /// lower (`z - lo < -w`), `1` the upper (`hi - z < w`), `0` neither. An infinite bound is never
@@ -43,13 +43,16 @@ fn abs_dot(a: &[Real], b: &[Real]) -> Real {
     (size[0] + size[2]) + (size[1] + size[3]) + tail
 }
 
-/// Factors rows `from..k` of `S` in place (its lower triangle, by Cholesky, row by row), the
-/// rows before `from` already factored. `Err(j)` when pivot `j` falls to rounding level (16
-/// machine epsilons of its diagonal entry): active row `j` is then a combination of the rows
-/// before it, and its multiplier is not determined; rows before `j` are factored, and row `j`
-/// holds the entries left of its pivot. Nearly dependent rows pass; the check of the answer
-/// judges them. Each entry is computed the same way however the factor is built, so a factor
-/// extended row by row is the factor computed anew, to the bit.
+/// Factors rows `from..k` of `S` in place as `S = L D L'` (row by row: `L` unit lower
+/// triangular below the diagonal, `D` on it), the rows before `from` already factored. No
+/// square root: in `core` it is five Newton steps, each a division, and a pivot or a rotation
+/// waited on one (a build with the hardware instruction took the AFTI-16's p95 solve to 0.9
+/// of the time). `Err(j)` when pivot `d_j` falls to rounding level (16 machine epsilons of its
+/// diagonal entry): active row `j` is then a combination of the rows before it, and its
+/// multiplier is not determined; rows before `j` are factored, and row `j` holds its entries of
+/// `L` left of the pivot. Nearly dependent rows pass; the check of the answer judges them. Each
+/// entry is computed the same way however the factor is built, so a factor extended row by row
+/// is the factor computed anew, to the bit.
 fn factor_rows(
     s: &mut [[Real; MAX_ACTIVE]; MAX_ACTIVE],
     from: usize,
@@ -64,63 +67,64 @@ fn factor_rows(
         inverse[j] = 1.0 / s[j][j];
     }
     for i in from..k {
-        for j in 0..i {
-            let mut v = s[i][j];
-            for p in 0..j {
-                v -= s[i][p] * s[j][p];
-            }
-            s[i][j] = v * inverse[j];
-        }
+        // Row `i` of `L D`, from which its row of `L` and its pivot follow. Each entry is
+        // taken out of the later ones as soon as it is known (down column `j` of `L`), in the
+        // order a sum per entry would take them, to the bit: an entry then waits on one
+        // multiply-add, where a sum per entry waited on all `j` of its own.
+        let mut scaled = s[i];
         let mut d = s[i][i];
-        for p in 0..i {
-            d -= s[i][p] * s[i][p];
+        for j in 0..i {
+            let v = scaled[j];
+            let l = v * inverse[j];
+            s[i][j] = l;
+            d -= v * l;
+            for p in j + 1..i {
+                scaled[p] -= v * s[p][j];
+            }
         }
         if !(d > 16.0 * Real::EPSILON * s[i][i]) {
             return Err(i);
         }
-        s[i][i] = sqrt(d);
-        inverse[i] = 1.0 / s[i][i];
+        s[i][i] = d;
+        inverse[i] = 1.0 / d;
     }
     Ok(())
 }
 
-/// Solves `S x = b` in place for the leading `k x k` block of `S`, with its Cholesky factor in
+/// Solves `S x = b` in place for the leading `k x k` block of `S`, with its factor `L D L'` in
 /// the lower triangle of `s` ([`factor_rows`]). Each solved entry is taken out of the entries
-/// still to solve at once (forward down a column of the factor, backward along a row), so no
-/// sum runs from one entry to the next, and each entry is multiplied by its pivot's reciprocal,
-/// the `k` divisions done first and side by side: what one entry waits on before the next can
-/// start is then two multiply-adds, where a division (and, forward, a dot product's reduction)
-/// stood on that path `2 k` times. On the AFTI-16's warm solves, 20 rows, the median solve took
-/// 0.92 times as long as with the division in each entry.
+/// still to solve at once (forward down a column of `L`, backward along a row), so no sum runs
+/// from one entry to the next; between the two, each entry is divided by its pivot, the `k`
+/// divisions side by side. What one entry waits on before the next can start is one
+/// multiply-add, where a division (and, forward, a dot product's reduction) stood on that path
+/// `2 k` times: on the AFTI-16's warm solves, 20 rows, the median solve took 0.92 times as
+/// long as with the division in each entry.
 fn substitute(s: &[[Real; MAX_ACTIVE]; MAX_ACTIVE], b: &mut [Real; MAX_ACTIVE], k: usize) {
     let k = if k < MAX_ACTIVE { k } else { MAX_ACTIVE };
-    let mut inverse = [0.0; MAX_ACTIVE];
     for j in 0..k {
-        inverse[j] = 1.0 / s[j][j];
-    }
-    for j in 0..k {
-        let v = b[j] * inverse[j];
-        b[j] = v;
+        let v = b[j];
         for i in j + 1..k {
             b[i] -= s[i][j] * v;
         }
     }
+    for j in 0..k {
+        b[j] /= s[j][j];
+    }
     for j in (0..k).rev() {
         let (before, rest) = b.split_at_mut(j);
-        let Some(v) = rest.first_mut() else {
+        let Some(&v) = rest.first() else {
             continue;
         };
-        *v *= inverse[j];
         for (t, l) in before.iter_mut().zip(&s[j]) {
-            *t -= *l * *v;
+            *t -= *l * v;
         }
     }
 }
 
 /// After [`factor_rows`] refused pivot `j`, the coefficients `alpha` of the dependence
 /// `m_j = sum_(p < j) alpha_p m_p` of its column on the columns before it: the factor of the
-/// leading `j x j` block is complete, and row `j` of it holds `L_j^-1 M_j' m_j`, so
-/// `alpha = L_j^-T` of that. Entries from `j` on are zero.
+/// leading `j x j` block is complete, and row `j` of it holds `l_j = D_j^-1 L_j^-1 M_j' m_j`,
+/// so `alpha = (M_j' M_j)^-1 M_j' m_j = L_j^-T l_j`. Entries from `j` on are zero.
 fn dependence(s: &[[Real; MAX_ACTIVE]; MAX_ACTIVE], j: usize) -> [Real; MAX_ACTIVE] {
     let mut alpha = [0.0; MAX_ACTIVE];
     let Some(row) = s.get(j) else {
@@ -132,7 +136,7 @@ fn dependence(s: &[[Real; MAX_ACTIVE]; MAX_ACTIVE], j: usize) -> [Real; MAX_ACTI
         for q in p + 1..j {
             v -= s[q][p] * alpha[q];
         }
-        alpha[p] = v / s[p][p];
+        alpha[p] = v;
     }
     alpha
 }

@@ -367,10 +367,14 @@ impl Workspace {
     /// Moves the column in slot `a` to slot `end - 1`, those between one slot up, as when row
     /// `a` of the set leaves it (or goes to its end): the products move with their columns,
     /// and the factor of the rows after `a` is updated for the loss of row `a`, not built
-    /// anew: `O(f^2)` for `f` factored rows instead of `O(f^3)`. Writing the factor as
-    /// `[L11 0 0; l' d 0; L31 m L33]`, the factor without row and column `a` is `[L11 0; L31 T]`
-    /// with `T T' = L33 L33' + m m'`, a rank-one update by plane rotations (the answer is the
-    /// same to rounding, not to the bit). The moved column keeps its entries, not its products.
+    /// anew: `O(f^2)` for `f` factored rows instead of `O(f^3)`. Writing the factor `L D L'`
+    /// with `L = [L11 0 0; l' 1 0; L31 m L33]` and pivot `d` of row `a`, the factor without row
+    /// and column `a` is `L = [L11 0; L31 T]` with `T E T' = L33 D33 L33' + d m m'`, a
+    /// rank-one update with a positive weight, square-root free (method C1 of P. E. Gill,
+    /// G. H. Golub, W. Murray and M. A. Saunders, "Methods for modifying matrix
+    /// factorizations", Mathematics of Computation, 1974): one division per column. The answer
+    /// is the same to rounding, not to the bit. The moved column keeps its entries, not its
+    /// products.
     fn rotate_out(&mut self, a: usize, end: usize) {
         let end = end.min(self.held).min(MAX_ACTIVE);
         if a >= end || end - a < 2 {
@@ -398,7 +402,9 @@ impl Workspace {
         let f = self.factored.min(end);
         if f > a {
             // Rows after `a` move up one, their entries right of column `a` one left; `m`, the
-            // entries in column `a`, then goes into the trailing block.
+            // entries in column `a`, then goes into the trailing block with the weight of
+            // pivot `a`.
+            let mut weight = self.at(a, a);
             let mut m = [0.0; MAX_ACTIVE];
             for i in a + 1..f {
                 if let Some(v) = m.get_mut(i - 1) {
@@ -411,17 +417,18 @@ impl Workspace {
             }
             for j in a..f - 1 {
                 let (pivot, mj) = (self.at(j, j), m.get(j).copied().unwrap_or(0.0));
-                let r = sqrt(pivot * pivot + mj * mj);
-                // `1 / cos` once, not a division in each entry below.
-                let (cos, sin, inverse_cos) = (r / pivot, mj / pivot, pivot / r);
-                self.put(j, j, r);
+                let updated = pivot + weight * mj * mj;
+                let inverse = 1.0 / updated;
+                let gain = mj * weight * inverse;
+                weight *= pivot * inverse;
+                self.put(j, j, updated);
                 for i in j + 1..f - 1 {
                     let Some(mi) = m.get_mut(i) else {
                         break;
                     };
-                    let l = (self.at(i, j) + sin * *mi) * inverse_cos;
-                    *mi = cos * *mi - sin * l;
-                    self.put(i, j, l);
+                    let l = self.at(i, j);
+                    *mi -= mj * l;
+                    self.put(i, j, l + gain * *mi);
                 }
             }
         }

@@ -716,7 +716,7 @@ fn a_kept_workspace_changes_no_answer() {
 
 /// A row leaving the set: the kept workspace with its slot rotated out holds the other columns
 /// in order, their products, and the factor of their Gram matrix, to rounding, as one built
-/// without it (the update by plane rotations against the factor computed anew).
+/// without it (the rank-one update against the factor computed anew).
 #[test]
 fn a_row_that_leaves_takes_its_part_of_the_factor_with_it() {
     let mut rng = Lcg(5);
