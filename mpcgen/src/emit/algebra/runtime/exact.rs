@@ -97,8 +97,9 @@ fn factor_rows(
 /// from one entry to the next; between the two, each entry is divided by its pivot, the `k`
 /// divisions side by side. What one entry waits on before the next can start is one
 /// multiply-add, where a division (and, forward, a dot product's reduction) stood on that path
-/// `2 k` times: on the AFTI-16's warm solves, 20 rows, the median solve took 0.92 times as
-/// long as with the division in each entry.
+/// `2 k` times: on the AFTI-16's warm solves, 20 rows, taking the divisions off that path (with
+/// the Cholesky factor this replaced, by the pivots' reciprocals) made the median solve 0.92
+/// times as long.
 fn substitute(s: &[[Real; MAX_ACTIVE]; MAX_ACTIVE], b: &mut [Real; MAX_ACTIVE], k: usize) {
     let k = if k < MAX_ACTIVE { k } else { MAX_ACTIVE };
     for j in 0..k {
