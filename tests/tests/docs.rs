@@ -143,8 +143,9 @@ fn the_quadcopter_file_reads_code_first() {
     // 2800 lines since the finish's walk is one file in every solver (its soft rows' states
     // compiled out by a constant where no row is soft), keeps its products and factor,
     // updates the factor where a row leaves, hands out its proof of infeasibility, takes
-    // primal-dual passes on long walks, and writes each answer in place.
-    assert!(first < 2900, "the code before the tables is {first} lines");
+    // primal-dual passes on long walks, and writes each answer in place; 2950 since input
+    // rows' directions come from the dense inverse.
+    assert!(first < 3000, "the code before the tables is {first} lines");
     // Tables hold several numbers per line: at least three, counting every table's numbers
     // (`TABLE_BYTES` of f64).
     let table_lines = code.lines().count() - first;

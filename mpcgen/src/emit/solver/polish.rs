@@ -211,6 +211,7 @@ pub(in crate::emit) fn items(plan: &Plan) -> TokenStream {
     let per_row = Plan::int(REPAIRS_PER_ROW);
     let stable = proc_macro2::Literal::u32_unsuffixed(STABLE_ITERATIONS);
     let soft = plan.soft.is_some();
+    let direct = keeps_directions(plan, exact);
     let mut walk = runtime::exact();
     walk.extend(runtime::finish());
     // Unrolled KKT solves leave the packed sweeps to the finish.
@@ -240,6 +241,10 @@ pub(in crate::emit) fn items(plan: &Plan) -> TokenStream {
         /// Whether some rows are soft, so that the finish tracks which are beyond their
         /// bounds.
         const SOFT_FINISH: bool = #soft;
+
+        /// Whether some rows' directions `(2H)^-1 c_i` are kept (see `polish_direction`), so
+        /// that their share of an answer needs no sweep back.
+        const POLISH_DIRECT: bool = #direct;
 
         /// The most multiply-adds one attempt of the exact finish spends, by the cost model
         /// of `repair_work`: what a walk of `4 POLISH_SIZED + 1` repairs on `POLISH_SIZED` rows
@@ -287,6 +292,13 @@ pub(in crate::emit) fn items(plan: &Plan) -> TokenStream {
         #walk
         #sweeps
     }
+}
+
+/// Whether the finish reads the input rows' directions `(2H)^-1 e_i` from the dense inverse:
+/// where the ladder stage kept one and the input rows are unit vectors (no feedback). On the
+/// quadcopter's cold walks the sweep back that they save was a quarter of each repair.
+fn keeps_directions(plan: &Plan, exact: &Exact) -> bool {
+    plan.gain.is_none() && matches!(exact.factor, Some((_, Some(_))))
 }
 
 /// The problem's side of the finish, behind the signatures `algebra/runtime/finish.rs` calls.
@@ -373,6 +385,38 @@ fn kernels(plan: &Plan, exact: &Exact) -> TokenStream {
         ),
         _ => (quote!(_), quote!(None)),
     };
+    let direction = if keeps_directions(plan, exact) {
+        quote! {
+            /// Whether row `row` is an input row, whose `c_i` is a unit vector: its direction
+            /// `(2H)^-1 c_i` is its row of the dense inverse.
+            #[inline(always)]
+            fn has_direction(row: usize) -> bool {
+                row < NV
+            }
+
+            /// `u <- u - s (2H)^-1 c_i` for an input row ([`has_direction`]).
+            #[inline(always)]
+            fn polish_direction(row: usize, s: Real, u: &mut [[Real; NU]; HORIZON]) {
+                if let Some(d) = POLISH_INVERSE.get(row) {
+                    for (t, v) in u.as_flattened_mut().iter_mut().zip(d) {
+                        *t -= *v * s;
+                    }
+                }
+            }
+        }
+    } else {
+        quote! {
+            /// No row's direction is kept: every answer goes back through the sweep.
+            #[inline(always)]
+            fn has_direction(_: usize) -> bool {
+                false
+            }
+
+            /// Never called: no row has a direction ([`has_direction`]).
+            #[inline(always)]
+            fn polish_direction(_: usize, _: Real, _: &mut [[Real; NU]; HORIZON]) {}
+        }
+    };
     let all_hard = match plan.soft {
         Some(_) => quote!(),
         None => quote! {
@@ -420,6 +464,8 @@ fn kernels(plan: &Plan, exact: &Exact) -> TokenStream {
         fn row_scale(i: usize) -> Real {
             POLISH_ROW_SCALE.get(i).copied().unwrap_or(1.0)
         }
+
+        #direction
 
         #all_hard
     }

@@ -3,13 +3,16 @@
 // Idnani, "A numerically stable dual method for solving strictly convex quadratic programs",
 // 1983), every answer checked from scratch before it is returned. Plain Rust over the
 // generated module's sizes (`NU`, `HORIZON`, `NV`, `NC`, `MAX_ACTIVE`), its constants
-// (`POLISH_TOL`, `POLISH_STABLE`, `POLISH_REPAIRS`, `SOFT_FINISH`), its `Finish`, and the
-// problem's kernels, whose signatures are fixed:
+// (`POLISH_TOL`, `POLISH_STABLE`, `POLISH_REPAIRS`, `SOFT_FINISH`, `POLISH_DIRECT`), its
+// `Finish`, and the problem's kernels, whose signatures are fixed:
 //
 // - `polish_column(row, column)`: `M_A`'s column of a row, `L^-1 c_i` (`V'c_i` through the
 //   eigenbasis), with `c_i` the row of `C` in the decision variable;
 // - `polish_half(w)`: `w <- L^-1 w` (`V'w`); `polish_back(w)`: `w <- L^-T w` (`V w`);
 // - `polish_unconstrained(q)`: `-(2H)^-1 q` where a dense inverse makes it one product;
+// - `has_direction(row)`: whether the problem keeps the row's direction `(2H)^-1 c_i` (an
+//   input row's is a row of the dense inverse), and `polish_direction(row, s, u)`:
+//   `u <- u - s (2H)^-1 c_i` for such a row; `POLISH_DIRECT` says whether any row has one;
 // - `c_mul(u, cu)`: `C U`; `soft_weights(i)`: `(w1, 2 w2)` of row `i`, `w1` infinite if hard;
 // - `row_scale(i)`: `1 / sqrt(c_i'(2H)^-1 c_i)`, the units the walk compares violations in;
 //
@@ -26,6 +29,19 @@ struct Answer {
     lambda: [Real; MAX_ACTIVE],
     /// Their sign floors ([`sign_floors`]).
     floor: [Real; MAX_ACTIVE],
+    /// Whether `u` took some rows' directions from the problem's table rather than the sweep
+    /// back ([`Finisher::solve_on`]).
+    direct: bool,
+}
+
+/// What one attempt computes once for all the sets it solves: `L^-1 q`, and the answer
+/// without active rows that the rows' directions start from.
+struct Start {
+    /// `L^-1 q`.
+    half: Option<[[Real; NU]; HORIZON]>,
+    /// `-(2H)^-1 q`: from the dense inverse where the attempt solved the empty set, else
+    /// `-L^-T L^-1 q` once a set of rows with directions alone needed it.
+    free: Option<[[Real; NU]; HORIZON]>,
 }
 
 /// The multiply-adds of one repair on `k` rows that keeps nothing, by the finish's cost
@@ -563,24 +579,33 @@ impl Finisher<'_> {
         // The set the passes started from, while they may still be rolled back.
         let mut before: Option<Active> = None;
         // `L^-1 q`, the same for every set: one sweep per attempt, not one per repair.
-        let mut half = None;
+        let mut start = Start {
+            half: None,
+            free: None,
+        };
         // The last set's answer; its plan, that of the last set solved, for a conflict.
         let mut answer = Answer {
             u: *self.u,
             lambda: [0.0; MAX_ACTIVE],
             floor: [0.0; MAX_ACTIVE],
+            direct: false,
         };
+        // The same set solved again with every row through the sweep back, which is not a
+        // repair: its answer with the problem's directions did not hold its rows.
+        let mut again = false;
         for repair in 0..=POLISH_REPAIRS {
             // Run only where what is left covers a repair that keeps nothing, so no attempt
             // spends more than it was given; charged what it did.
             if repair_work(set.len()) > *left {
                 return Err(Finish::Budget);
             }
-            if repair > 0 {
+            if repair > 0 && !again {
                 *repairs = repairs.saturating_add(1);
             }
             let mut spent = 0;
-            let solved = self.solve_on(&set, &beyond, &mut half, &mut answer, &mut spent);
+            let direct = POLISH_DIRECT && !again;
+            again = false;
+            let solved = self.solve_on(&set, &beyond, &mut start, direct, &mut answer, &mut spent);
             *left = left.saturating_sub(spent);
             match solved {
                 Ok(()) => {}
@@ -609,7 +634,12 @@ impl Finisher<'_> {
                     }
                 },
             }
-            let Answer { u, lambda, floor } = &answer;
+            let Answer {
+                u,
+                lambda,
+                floor,
+                direct: used,
+            } = &answer;
             let k = set.len();
             if let Some(on) = path.take() {
                 match partial_step(&mut set, &on, lambda, floor, &mut beyond) {
@@ -657,6 +687,13 @@ impl Finisher<'_> {
                 }
             });
             if off_bound {
+                // The problem's directions are a dense inverse's, accurate to about cond(H)
+                // machine epsilons, the sweeps to rounding: where they are not enough, the
+                // sweeps decide.
+                if *used {
+                    again = true;
+                    continue;
+                }
                 // A set of the passes too ill-conditioned to hold its rows: the dual steps
                 // go on from the set the passes started from.
                 if let Some(back) = before.take() {
@@ -909,9 +946,15 @@ impl Finisher<'_> {
 
     /// The equality-constrained QP on the rows of `set`: `(U, lambda)` and each multiplier's
     /// sign floor ([`sign_floors`]) into `answer`, or `Err(a)` when its row `a` depends on the
-    /// rows before it, `answer` then untouched. With `w = L^-1 q` (`half`, computed once per
+    /// rows before it, `answer` then untouched. With `w = L^-1 q` (`start`, computed once per
     /// attempt), the multipliers solve `(M_A' M_A) lambda = -b_A - M_A' w` and
     /// `U = -L^-T (w + M_A lambda)` (through the eigenbasis `V'` for `L^-1`, `V` for `L^-T`).
+    /// With `direct`, a row whose direction `(2H)^-1 c_i = L^-T m_i` the problem keeps
+    /// ([`polish_direction`]) adds `-lambda_i` times it to `-L^-T w`, also kept in `start`:
+    /// the sweep back is then for the other rows alone, and left out where there are none.
+    /// That `-L^-T w` costs a sweep of its own, so it is formed only for a set of such rows
+    /// alone, and used by a set with others only where it is there (as after the empty set,
+    /// whose answer it is).
     /// Adds to `spent` the multiply-adds it did, by the model of [`repair_work`]: each sweep
     /// or new column `NV^2 / 2`, each product `NV`, the factor's rows and the substitutions as
     /// counted.
@@ -919,7 +962,8 @@ impl Finisher<'_> {
         &mut self,
         set: &Active,
         beyond: &[bool; NC],
-        half: &mut Option<[[Real; NU]; HORIZON]>,
+        start: &mut Start,
+        direct: bool,
         answer: &mut Answer,
         spent: &mut u64,
     ) -> Result<(), usize> {
@@ -965,15 +1009,18 @@ impl Finisher<'_> {
         };
         if let Some(u) = unconstrained {
             (answer.u, answer.lambda, answer.floor) = (u, [0.0; MAX_ACTIVE], [0.0; MAX_ACTIVE]);
+            answer.direct = false;
+            // The answer the rows' directions start from, a sweep saved for a walk from no row.
+            start.free = Some(u);
             return Ok(());
         }
-        let mut w = match half {
-            Some(w) => *w,
+        let mut w = match start.half {
+            Some(w) => w,
             None => {
                 let mut w = *self.q;
                 polish_half(&mut w);
                 *spent += sweep;
-                *half = Some(w);
+                start.half = Some(w);
                 // A new `w`: no product with it is known.
                 work.dotted = 0;
                 w
@@ -1095,15 +1142,23 @@ impl Finisher<'_> {
                 + abs_dot(tail(work.columns[a].as_flattened(), from), tail(w.as_flattened(), from))
         };
         answer.floor = sign_floors(&work.gram, lambda, size, &work.squares, set);
-        for a in 0..k {
-            let ma = work.columns[a].as_flattened();
-            for (t, m) in w.as_flattened_mut().iter_mut().zip(ma) {
-                *t += *m * lambda[a];
+        // Without a soft row beyond its bound, `w` is `L^-1 q` and `-L^-T w` is the attempt's.
+        answer.direct = direct
+            && plain
+            && (start.free.is_some() || set.rows.iter().take(k).all(|&row| has_direction(row)));
+        if answer.direct {
+            direct_answer(start, &w, set, lambda, &work.columns, &mut answer.u);
+        } else {
+            for a in 0..k {
+                let ma = work.columns[a].as_flattened();
+                for (t, m) in w.as_flattened_mut().iter_mut().zip(ma) {
+                    *t += *m * lambda[a];
+                }
             }
-        }
-        polish_back(&mut w);
-        for (v, t) in answer.u.as_flattened_mut().iter_mut().zip(w.as_flattened()) {
-            *v = -*t;
+            polish_back(&mut w);
+            for (v, t) in answer.u.as_flattened_mut().iter_mut().zip(w.as_flattened()) {
+                *v = -*t;
+            }
         }
         if SOFT_FINISH {
             // The whole multiplier of a soft row beyond its bound: the penalty's slope.
@@ -1116,6 +1171,53 @@ impl Finisher<'_> {
             }
         }
         Ok(())
+    }
+}
+
+/// `U = -L^-T (w + M_A lambda)` of [`Finisher::solve_on`] with the rows' directions: `-L^-T w`
+/// from `start` (formed here where it is not there yet), each row with a direction ([`has_direction`])
+/// adding `-lambda_a` times it, the others going back through the sweep, which is left out
+/// where there are none. Out of line: inlined, it made the compiled sweep path beside it
+/// slower (the AFTI-16's warm solves at N = 10, whose sets mix input and output rows, took
+/// 1.08 times as long).
+#[inline(never)]
+fn direct_answer(
+    start: &mut Start,
+    w: &[[Real; NU]; HORIZON],
+    set: &Active,
+    lambda: &[Real; MAX_ACTIVE],
+    columns: &[[[Real; NU]; HORIZON]; MAX_ACTIVE],
+    u: &mut [[Real; NU]; HORIZON],
+) {
+    *u = match start.free {
+        Some(free) => free,
+        None => {
+            let mut free = *w;
+            polish_back(&mut free);
+            for v in free.as_flattened_mut() {
+                *v = -*v;
+            }
+            start.free = Some(free);
+            free
+        }
+    };
+    let mut rest = [[0.0; NU]; HORIZON];
+    let mut swept = false;
+    for ((&row, &l), column) in set.rows.iter().zip(lambda).zip(columns).take(set.len()) {
+        if has_direction(row) {
+            polish_direction(row, l, u);
+        } else {
+            swept = true;
+            for (t, m) in rest.as_flattened_mut().iter_mut().zip(column.as_flattened()) {
+                *t += *m * l;
+            }
+        }
+    }
+    if swept {
+        polish_back(&mut rest);
+        for (v, t) in u.as_flattened_mut().iter_mut().zip(rest.as_flattened()) {
+            *v -= *t;
+        }
     }
 }
 

@@ -40,6 +40,9 @@ struct Kernels {
     qp: Qp,
     l: DMatrix<f64>,
     inverse: Option<DMatrix<f64>>,
+    /// The relative error of the input rows' directions read from `inverse`: 0 but where a
+    /// test asks for an inverse that is off.
+    direction_error: f64,
 }
 
 thread_local! {
@@ -68,6 +71,7 @@ macro_rules! walk {
             pub const POLISH_STABLE: u32 = 3;
             pub const POLISH_REPAIRS: usize = 4 * MAX_ACTIVE;
             pub const SOFT_FINISH: bool = $soft;
+            pub const POLISH_DIRECT: bool = true;
 
             #[derive(Clone, Copy, Debug, PartialEq, Eq)]
             pub enum Finish {
@@ -124,6 +128,23 @@ macro_rules! walk {
                         out
                     })
                 })
+            }
+
+            /// An input row's direction is kept where the QP has an inverse, as the
+            /// generator's kernel reads it from there.
+            fn has_direction(row: usize) -> bool {
+                with(|k| k.inverse.is_some() && row < N)
+            }
+
+            fn polish_direction(row: usize, s: Real, u: &mut [[Real; NU]; HORIZON]) {
+                with(|k| {
+                    if let Some(inv) = &k.inverse {
+                        let s = s * (1.0 + k.direction_error);
+                        for (t, v) in u.as_flattened_mut().iter_mut().zip(inv.row(row).iter()) {
+                            *t -= *v * s;
+                        }
+                    }
+                });
             }
 
             fn c_mul(u: &[[Real; NU]; HORIZON], out: &mut [Real; NC]) {
@@ -398,6 +419,7 @@ fn set(qp: &Qp, with_inverse: bool) {
             qp: qp.clone(),
             l,
             inverse,
+            direction_error: 0.0,
         });
     });
 }
@@ -605,7 +627,7 @@ fn guessed_walks(seed: u64, trials: usize) {
     for trial in 0..trials {
         let kind = KINDS[trial % KINDS.len()];
         let qp = random_qp(&mut rng, kind);
-        set(&qp, false);
+        set(&qp, trial % 2 == 1);
         let (guess, multipliers) = random_guess(&mut rng);
         if let Ok((u, y)) = soft_walk::run(&guess, &multipliers) {
             let e = kkt_error(&qp, &u, &y);
@@ -618,6 +640,36 @@ fn guessed_walks(seed: u64, trials: usize) {
     }
     println!("from a random guess: {solved} of {trials} answered");
     assert!(2 * solved >= trials, "only {solved} of {trials} answered");
+}
+
+/// An answer formed from input rows' directions that are off (a dense inverse is, by about
+/// cond(H) machine epsilons; here by 1e-6) misses its set's bounds, and the sweeps form it
+/// again: every QP with a solution is still solved to the optimum.
+#[test]
+fn directions_that_are_off_cost_no_answer() {
+    let mut rng = Lcg(31);
+    let mut solved = 0;
+    for trial in 0..300 {
+        let qp = random_qp(&mut rng, Kind::Plain);
+        set(&qp, true);
+        KERNELS.with(|k| {
+            if let Some(k) = k.borrow_mut().as_mut() {
+                k.direction_error = 1e-6;
+            }
+        });
+        match hard_walk::run(&[0; M], &[0.0; M]) {
+            Ok((u, y)) => {
+                let e = kkt_error(&qp, &u, &y);
+                assert!(e < 1e-8, "trial {trial}: optimality off by {e:e}\n{qp:?}");
+                solved += 1;
+            }
+            Err(why) => assert!(
+                !has_solution(&qp),
+                "trial {trial}: {why:?} on a QP with a solution\n{qp:?}"
+            ),
+        }
+    }
+    assert!(solved >= 100, "only {solved} of 300 solved");
 }
 
 /// A guess as ADMM's can be wrong: random rows at random bounds, some infinite, some
