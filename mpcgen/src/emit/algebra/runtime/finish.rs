@@ -746,12 +746,25 @@ impl Finisher<'_> {
                 && passes < PRIMAL_DUAL_PASSES
                 && (leaving < k || joining < NC)
             {
-                if passes == 0 {
-                    before = Some(set);
+                match self.primal_dual_pass(&set, lambda, floor, &cu, &z) {
+                    Some(next) => {
+                        if passes == 0 {
+                            before = Some(set);
+                        }
+                        passes += 1;
+                        set = next;
+                        continue;
+                    }
+                    // A set its rows' number shows dependent: back to where the passes
+                    // started, as for one found so below, but without solving it first.
+                    None => match before.take() {
+                        Some(back) => {
+                            (set, passes) = (back, PRIMAL_DUAL_PASSES);
+                            continue;
+                        }
+                        None => passes = PRIMAL_DUAL_PASSES,
+                    },
                 }
-                passes += 1;
-                set = self.primal_dual_pass(&set, lambda, floor, &cu, &z);
-                continue;
             }
             if leaving < k {
                 if goes_beyond {
@@ -815,7 +828,10 @@ impl Finisher<'_> {
     /// on `set` and `z`, the rows `cu` clamped to their bounds. It changes every row a dual
     /// step would change one at a time, so a walk far from its answer arrives in a few passes;
     /// it can cycle, so only [`PRIMAL_DUAL_PASSES`] are taken, and the dual steps go on from
-    /// where they end.
+    /// where they end. `None` where the pass would hold more rows than there are variables:
+    /// such rows depend on each other, and solved, the set would only be rolled back (on the
+    /// AFTI-16's cold walks at N = 20, 41 rows on 40 variables, whose columns' products and
+    /// factor cost a fifth of the walk).
     fn primal_dual_pass(
         &self,
         set: &Active,
@@ -823,7 +839,7 @@ impl Finisher<'_> {
         floor: &[Real; MAX_ACTIVE],
         cu: &[Real; NC],
         z: &[Real; NC],
-    ) -> Active {
+    ) -> Option<Active> {
         let mut next = Active::EMPTY;
         for a in 0..set.len() {
             let wrong = if set.upper[a] { -lambda[a] } else { lambda[a] };
@@ -836,7 +852,7 @@ impl Finisher<'_> {
                 break;
             }
         }
-        next
+        (next.len() <= NV).then_some(next)
     }
 
     /// Room for row `j` of `set`, which depends on the rows before it (so the small system is
