@@ -5,8 +5,8 @@
 //! The algorithm is plain Rust in `algebra/runtime/finish.rs`, the same in every solver and
 //! tested as ordinary code (`walk`); this file emits what differs by problem: the constants, the
 //! kernels the walk calls (a row's column `L^-1 c_i`, the sweeps or the eigenbasis products,
-//! the unconstrained answer from a dense `(2H)^-1` where it pays), the tables, the workspace
-//! fields and the calls from `solve`.
+//! the unconstrained answer from a dense `(2H)^-1` where it pays, and from that inverse the
+//! input rows' directions), the tables, the workspace fields and the calls from `solve`.
 
 use proc_macro2::TokenStream;
 use quote::quote;
