@@ -756,7 +756,7 @@ impl Finisher<'_> {
                         continue;
                     }
                     // A set its rows' number shows dependent: back to where the passes
-                    // started, as for one found so below, but without solving it first.
+                    // started, as for one whose factor shows it (above), without solving it.
                     None => match before.take() {
                         Some(back) => {
                             (set, passes) = (back, PRIMAL_DUAL_PASSES);
