@@ -6,11 +6,16 @@
 //!    in the inputs and with `feedback = "lqr"`: iterations, and the first-input error of each
 //!    against the tight f64 answer;
 //! 2. iterations of the f64 solver at N = 10 with ladders of 6, 12 and 18 rungs, and the bytes
-//!    each costs.
+//!    each costs;
+//! 3. the f32 solver at N = 10 with each KKT back end (the eigenbasis, f32's default, and the
+//!    ladder): bytes, answers polished, time per QP (each QP's best of five rounds, the two
+//!    back ends alternating), and how far apart their first inputs are.
 //!
 //! `cargo run --release -p generated-example --example f32_and_ladders`
 
 mod common;
+
+use std::time::Instant;
 
 use common::starts;
 
@@ -36,6 +41,13 @@ mod n10_f32 {
 )]
 mod n40_f32 {
     mpcgen_macros::mpc_solver!("quad_n40_f32.toml");
+}
+#[allow(
+    deprecated,
+    reason = "the precision warnings are what this example measures"
+)]
+mod n10_f32_ladder {
+    mpcgen_macros::mpc_solver!("ladder/quad_f32.toml");
 }
 mod n10_lqr {
     mpcgen_macros::mpc_solver!("feedback/quad_lqr.toml");
@@ -107,6 +119,91 @@ macro_rules! compare {
     }};
 }
 
+/// The closed loops' states at N = 10, flown by the tight f64 solver.
+fn loops() -> Vec<Vec<[f64; 12]>> {
+    starts()
+        .into_iter()
+        .map(|x0| {
+            let mut exact = n10::Solver::new();
+            let s = exact.settings_mut();
+            (s.eps_abs, s.eps_rel, s.max_iter) = (1e-7, 1e-7, 100_000);
+            let mut x = x0;
+            (0..50)
+                .map(|_| {
+                    let here = x;
+                    exact.solve(&x).unwrap();
+                    x = n10::predict(&x, &exact.first_input());
+                    here
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Solves each loop's states in order with a fresh `$m` solver, keeping each QP's best time in
+/// `$best`; returns the answers polished and the first inputs.
+macro_rules! fly_f32 {
+    ($m:ident, $loops:expr, $best:expr) => {{
+        let (mut polished, mut inputs, mut k) = (0, Vec::new(), 0);
+        for states in $loops {
+            let mut solver = $m::Solver::new();
+            for x in states {
+                let x: [f32; 12] = x.map(|v| v as f32);
+                let t = Instant::now();
+                let info = solver.solve(&x).unwrap();
+                $best[k] = $best[k].min(t.elapsed().as_secs_f64() * 1e6);
+                polished += usize::from(info.polished);
+                inputs.push(solver.first_input());
+                k += 1;
+            }
+        }
+        (polished, inputs)
+    }};
+}
+
+/// Median, p95 and max of per-QP times.
+fn times(mut v: Vec<f64>) -> String {
+    v.sort_by(f64::total_cmp);
+    let at = |p: f64| v[((v.len() - 1) as f64 * p).round() as usize];
+    format!("{:.2} | {:.2} | {:.2}", at(0.5), at(0.95), v[v.len() - 1])
+}
+
+/// Report 3: the two back ends in f32 at N = 10.
+fn back_ends_in_f32() {
+    let loops = loops();
+    let n = loops.iter().map(Vec::len).sum();
+    let (mut eigen, mut ladder) = (vec![f64::INFINITY; n], vec![f64::INFINITY; n]);
+    let (mut pe, mut pl, mut gap) = (0, 0, 0.0f32);
+    for _ in 0..5 {
+        let (p, a) = fly_f32!(n10_f32, &loops, eigen);
+        let (q, b) = fly_f32!(n10_f32_ladder, &loops, ladder);
+        (pe, pl) = (p, q);
+        for (a, b) in a.iter().zip(&b) {
+            for j in 0..4 {
+                gap = gap.max((a[j] - b[j]).abs());
+            }
+        }
+    }
+    println!("f32 at N = 10, each back end ({n} warm QPs; the eps of quad_f32.toml)");
+    println!(
+        "| kkt | TABLE_BYTES | SOLVER_BYTES | together | polished | median µs | p95 µs | max µs |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
+    let (te, se) = (n10_f32::TABLE_BYTES, n10_f32::SOLVER_BYTES);
+    let (tl, sl) = (n10_f32_ladder::TABLE_BYTES, n10_f32_ladder::SOLVER_BYTES);
+    println!(
+        "| eigen (f32's default) | {te} | {se} | {} | {pe} | {} |",
+        te + se,
+        times(eigen)
+    );
+    println!(
+        "| ladder | {tl} | {sl} | {} | {pl} | {} |",
+        tl + sl,
+        times(ladder)
+    );
+    println!("largest gap between the two back ends' first inputs: {gap:.2e}");
+}
+
 fn main() {
     println!("f32 against f64 (1050 QPs each; iterations median, p95, max, total)");
     println!(
@@ -155,4 +252,6 @@ fn main() {
     for (rungs, (it, err, unsolved), tb, sb) in rows {
         println!("| {rungs} | {it} | {err:.2e} | {unsolved} | {tb} | {sb} |");
     }
+    println!();
+    back_ends_in_f32();
 }

@@ -167,7 +167,8 @@ pub struct SolverSpec {
     pub feedback: Option<Spanned<Feedback>>,
     /// Generate a solver even where its scalar type does not resolve the condensed QP.
     pub allow_ill_conditioned: Option<Spanned<bool>>,
-    /// `"ladder"` or `"eigen"`: how the KKT system is solved for each rho.
+    /// `"ladder"` or `"eigen"`: how the KKT system is solved for each rho (by default
+    /// [`Kkt::default_for`] the scalar type).
     pub kkt: Option<Spanned<Kkt>>,
     /// `[solver.ladder]`.
     pub ladder: Option<Spanned<LadderSpec>>,
@@ -204,6 +205,19 @@ pub enum Kkt {
     /// One eigenbasis `V` with `V'(2H + sigma I)V = I` and `V'C'CV = D` for every rho; rho is
     /// continuous.
     Eigen,
+}
+
+impl Kkt {
+    /// The back end a file that names none gets: the ladder in f64, where time is what counts,
+    /// and the eigenbasis in f32, chosen for small targets, where one table for every rho
+    /// instead of a factor per rung is what lets the solver fit (the quadcopter at N = 10:
+    /// 24,680 bytes of tables and `Solver` instead of 91,624).
+    pub fn default_for(scalar: Scalar) -> Self {
+        match scalar {
+            Scalar::F64 => Self::Ladder,
+            Scalar::F32 => Self::Eigen,
+        }
+    }
 }
 
 /// Floating-point type of the generated solver.

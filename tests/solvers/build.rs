@@ -41,15 +41,18 @@ fn with_kkt(toml: &str, kkt: &str) -> String {
     toml::to_string(&t).expect("a table prints")
 }
 
-/// Problem `k` of a family as drawn (the ladder) for even `k`, with the eigenbasis for odd `k`:
-/// each back end meets half of the draws, and `backends.rs` holds the two to the same answers
-/// on every fixture.
+/// Problem `k` of a family with the ladder for even `k`, with the eigenbasis for odd `k`, named
+/// in the file whatever the scalar type's default: each back end meets half of the draws, and
+/// `backends.rs` holds the two to the same answers on every fixture.
 fn alternate_kkt(toml: String, k: usize) -> String {
-    if k.is_multiple_of(2) {
-        toml
-    } else {
-        with_kkt(&toml, "eigen")
-    }
+    with_kkt(
+        &toml,
+        if k.is_multiple_of(2) {
+            "ladder"
+        } else {
+            "eigen"
+        },
+    )
 }
 
 fn main() {
@@ -238,11 +241,14 @@ fn backends(out_dir: &str) {
         let name = path.display().to_string().replacen("../", "", 1);
         let stem = path.file_stem().unwrap().to_str().unwrap();
         let table: toml::Table = toml.parse().expect("a fixture parses");
-        let own = table
-            .get("solver")
-            .and_then(|s| s.get("kkt"))
-            .and_then(toml::Value::as_str)
-            .unwrap_or("ladder");
+        let solver = table.get("solver");
+        let key = |k: &str| solver.and_then(|s| s.get(k)).and_then(toml::Value::as_str);
+        // The back end a file that names none gets (`mpcgen::spec::Kkt::default_for`).
+        let own = key("kkt").unwrap_or(if key("scalar") == Some("f32") {
+            "eigen"
+        } else {
+            "ladder"
+        });
         for (m, kkt) in [(format!("l{i}"), "ladder"), (format!("e{i}"), "eigen")] {
             if kkt == own {
                 writeln!(out, "use crate::solvers::{stem} as {m};").unwrap();

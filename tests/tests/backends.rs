@@ -48,6 +48,7 @@ fn both_back_ends_give_the_same_answer_on_every_fixture() {
     );
 }
 
+use crate::solvers::quad_n10_f32 as f32_n10;
 use crate::solvers::quad_n40 as ladder_n40;
 use crate::solvers::quad_n40_eigen as eigen_n40;
 use crate::solvers::quad_n40_f32_lqr as ladder_f32_lqr;
@@ -58,6 +59,10 @@ use crate::solvers::quad_n40_f32_lqr_eigen as eigen_f32_lqr;
 // (checked when this file compiles).
 const _: () = assert!(eigen_n40::TABLE_BYTES * 8 <= ladder_n40::TABLE_BYTES);
 const _: () = assert!(eigen_f32_lqr::TABLE_BYTES + eigen_f32_lqr::SOLVER_BYTES <= 128_000);
+// And what f32's default back end is for: the quadcopter at N = 10 as its file says it (no
+// `kkt`, the finish's default room for every active set) in a 64 kB part, tables and `Solver`
+// together.
+const _: () = assert!(f32_n10::TABLE_BYTES + f32_n10::SOLVER_BYTES <= 64 * 1024);
 
 /// The byte counts those checks rest on are the real sizes.
 #[test]
@@ -73,6 +78,10 @@ fn the_eigenbasis_solvers_are_the_size_they_say() {
     assert_eq!(
         core::mem::size_of::<ladder_n40::Solver>(),
         ladder_n40::SOLVER_BYTES
+    );
+    assert_eq!(
+        core::mem::size_of::<f32_n10::Solver>(),
+        f32_n10::SOLVER_BYTES
     );
 }
 

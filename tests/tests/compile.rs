@@ -62,7 +62,7 @@ macro_rules! exercise {
 }
 
 exercise!(double_integrator);
-exercise!(double_integrator_f32);
+exercise!(double_integrator_f32, eigen);
 exercise!(oscillator);
 exercise!(relaxed_fixed_rho);
 exercise!(dare_terminal);

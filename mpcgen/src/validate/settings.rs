@@ -143,9 +143,10 @@ pub(super) fn settings(cx: &mut Ctx, s: &SolverSpec) -> Option<Settings> {
     if let Some(a) = &s.allow_ill_conditioned {
         out.allow_ill_conditioned = *a.get_ref();
     }
-    if let Some(k) = &s.kkt {
-        out.kkt = *k.get_ref();
-    }
+    out.kkt = s
+        .kkt
+        .as_ref()
+        .map_or(Kkt::default_for(out.scalar), |k| *k.get_ref());
     if out.kkt == Kkt::Eigen {
         // The basis diagonalises 2H + sigma I; with sigma = 0 its V V' is (2H)^-1, which the
         // exact finish needs (a positive sigma would cost it refinement passes, 3x its time).
@@ -194,20 +195,31 @@ fn ladder_is_sound(cx: &mut Ctx, s: &SolverSpec, out: &Settings) -> bool {
     let first =
         |spans: &[Option<Range<usize>>]| spans.iter().flatten().next().cloned().unwrap_or(0..0);
     if out.kkt == Kkt::Eigen {
+        // A file that names no back end may have meant the ladder the f64 default would give.
+        let cure = if s.kkt.is_none() {
+            "remove it, or set solver.kkt = \"ladder\" (with scalar = \"f32\" the default back \
+             end is kkt = \"eigen\")"
+        } else {
+            "remove it"
+        };
         let mut ok = true;
         if let Some(table) = &s.ladder {
             cx.err(
                 table.span(),
-                "[solver.ladder] sets up the ladder of kkt = \"ladder\"; with kkt = \"eigen\" rho \
-                 is continuous and there is no ladder: remove the table",
+                format!(
+                    "[solver.ladder] sets up the ladder of kkt = \"ladder\"; with kkt = \"eigen\" \
+                     rho is continuous and there is no ladder: {cure}"
+                ),
             );
             ok = false;
         }
         if let Some(sigma) = &s.sigma {
             cx.err(
                 sigma.span(),
-                "kkt = \"eigen\" takes no solver.sigma: its basis is that of 2H itself (H is \
-                 positive definite), so that the exact finish solves with it too; remove the key",
+                format!(
+                    "kkt = \"eigen\" takes no solver.sigma: its basis is that of 2H itself (H is \
+                     positive definite), so that the exact finish solves with it too: {cure}"
+                ),
             );
             ok = false;
         }
