@@ -249,7 +249,7 @@ impl Default for Settings {
             feedback: Feedback::None,
             feedback_chosen: false,
             allow_ill_conditioned: false,
-            kkt: Kkt::Ladder,
+            kkt: Kkt::default_for(Scalar::F64),
             rho_min: 1e-3,
             rho_max: 1e3,
             steps_per_decade: 3,

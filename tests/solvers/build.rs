@@ -240,15 +240,16 @@ fn backends(out_dir: &str) {
         // As the tests name it, from `tests/`.
         let name = path.display().to_string().replacen("../", "", 1);
         let stem = path.file_stem().unwrap().to_str().unwrap();
-        let table: toml::Table = toml.parse().expect("a fixture parses");
-        let solver = table.get("solver");
-        let key = |k: &str| solver.and_then(|s| s.get(k)).and_then(toml::Value::as_str);
-        // The back end a file that names none gets (`mpcgen::spec::Kkt::default_for`).
-        let own = key("kkt").unwrap_or(if key("scalar") == Some("f32") {
-            "eigen"
-        } else {
-            "ladder"
-        });
+        // The back end the file gets, named or by default.
+        let spec = mpcgen::spec::parse(&toml, &name).expect("a fixture parses");
+        let own = match mpcgen::validate::validate(&spec, &toml, &name)
+            .expect("a fixture is valid")
+            .settings
+            .kkt
+        {
+            mpcgen::validate::Kkt::Ladder => "ladder",
+            mpcgen::validate::Kkt::Eigen => "eigen",
+        };
         for (m, kkt) in [(format!("l{i}"), "ladder"), (format!("e{i}"), "eigen")] {
             if kkt == own {
                 writeln!(out, "use crate::solvers::{stem} as {m};").unwrap();
