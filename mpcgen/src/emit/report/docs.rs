@@ -329,9 +329,16 @@ fn method(plan: &Plan) -> String {
         format!("ADMM with fixed rho = {}", s.rho)
     };
     let sigma = if plan.kkt == Kkt::Eigen {
-        "sigma = 0 (kkt = \"eigen\": every KKT solve is `(2H + rho C'C)^-1 = V (I + rho \
-         D)^-1 V'` with one precomputed basis `V` for every rho)"
-            .to_owned()
+        // Said where the code is read: an f32 file that names no back end gets this one.
+        let default = if s.kkt == crate::validate::Kkt::default_for(s.scalar) {
+            ", the default in f32"
+        } else {
+            ""
+        };
+        format!(
+            "sigma = 0 (kkt = \"eigen\"{default}: every KKT solve is `(2H + rho C'C)^-1 = V (I + \
+             rho D)^-1 V'` with one precomputed basis `V` for every rho)"
+        )
     } else {
         format!("sigma = {:e}", s.sigma)
     };
