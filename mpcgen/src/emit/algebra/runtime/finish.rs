@@ -249,16 +249,22 @@ impl Active {
 /// Moves `x[a]` to `x[end - 1]`, the entries between one place up (nothing where `a..end`
 /// is not within `x`).
 fn to_end<T: Copy>(x: &mut [T], a: usize, end: usize) {
-    // A loop, not `rotate_left`, whose general algorithm the optimiser does not prove
-    // panic-free.
+    // Not `rotate_left`, whose general algorithm the optimiser does not prove panic-free.
+    // Entries that are columns move as one block: one by one, each was a call to `memcpy`
+    // (the AFTI-16's warm solves took 1.03 times as long); numbers move in a loop, which the
+    // compiler keeps inline (as a block, through a call, the quadcopter's took 1.02 times).
     let Some(part) = x.get_mut(a..end) else {
         return;
     };
     let Some(&moved) = part.first() else {
         return;
     };
-    for i in 1..part.len() {
-        part[i - 1] = part[i];
+    if core::mem::size_of::<T>() > 16 {
+        part.copy_within(1.., 0);
+    } else {
+        for i in 1..part.len() {
+            part[i - 1] = part[i];
+        }
     }
     if let Some(last) = part.last_mut() {
         *last = moved;
