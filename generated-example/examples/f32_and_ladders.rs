@@ -81,63 +81,59 @@ fn stats(mut v: Vec<u32>) -> String {
     )
 }
 
-/// Runs the closed loops with `reference` (tight f64) driving, and `$m` (f64 or f32 at its
-/// file's or the given tolerance) solving the same states; returns iterations, worst
-/// first-input error and unsolved count.
+/// The closed loops (x0 = 0 and the seeded starts, 50 steps each) flown by `$reference` at
+/// tight tolerances: each state with the first input it applied.
+macro_rules! flown {
+    ($reference:ident) => {
+        starts()
+            .into_iter()
+            .map(|x0| {
+                let mut exact = $reference::Solver::new();
+                let s = exact.settings_mut();
+                (s.eps_abs, s.eps_rel, s.max_iter) = (1e-7, 1e-7, 100_000);
+                let mut x = x0;
+                (0..50)
+                    .map(|_| {
+                        let here = x;
+                        exact.solve(&x).unwrap();
+                        let u = exact.first_input();
+                        x = $reference::predict(&x, &u);
+                        (here, u)
+                    })
+                    .collect::<Vec<_>>()
+            })
+            .collect::<Vec<_>>()
+    };
+}
+
+/// `$m` (f64 or f32 at its file's or the given tolerance) solving the states of `$loops`
+/// ([`flown`]), each loop with a fresh solver; returns iterations, worst first-input error
+/// against the loop's own input, and unsolved count.
 macro_rules! compare {
-    ($reference:ident, $m:ident, $eps:expr) => {{
+    ($loops:expr, $m:ident, $eps:expr) => {{
         let mut iterations = Vec::new();
         let (mut worst, mut unsolved) = (0.0f64, 0);
-        for x0 in starts() {
-            let mut exact = $reference::Solver::new();
-            let s = exact.settings_mut();
-            s.eps_abs = 1e-7;
-            s.eps_rel = 1e-7;
-            s.max_iter = 100_000;
+        for steps in $loops {
             let mut solver = $m::Solver::new();
             if let Some(eps) = $eps {
                 solver.settings_mut().eps_abs = eps;
                 solver.settings_mut().eps_rel = eps;
             }
-            let mut x = x0;
-            for _ in 0..50 {
-                exact.solve(&x).unwrap();
+            for (x, ue) in steps {
                 let xm: [$m::Real; 12] = x.map(|v| v as $m::Real);
                 let info = solver.solve(&xm).unwrap();
                 iterations.push(info.iterations);
                 if info.status != $m::Status::Solved {
                     unsolved += 1;
                 }
-                let (u, ue) = (solver.first_input(), exact.first_input());
+                let u = solver.first_input();
                 for j in 0..4 {
                     worst = worst.max((u[j] as f64 - ue[j]).abs());
                 }
-                x = $reference::predict(&x, &ue);
             }
         }
         (stats(iterations), worst, unsolved)
     }};
-}
-
-/// The closed loops' states at N = 10, flown by the tight f64 solver.
-fn loops() -> Vec<Vec<[f64; 12]>> {
-    starts()
-        .into_iter()
-        .map(|x0| {
-            let mut exact = n10::Solver::new();
-            let s = exact.settings_mut();
-            (s.eps_abs, s.eps_rel, s.max_iter) = (1e-7, 1e-7, 100_000);
-            let mut x = x0;
-            (0..50)
-                .map(|_| {
-                    let here = x;
-                    exact.solve(&x).unwrap();
-                    x = n10::predict(&x, &exact.first_input());
-                    here
-                })
-                .collect()
-        })
-        .collect()
 }
 
 /// Solves each loop's states in order with a fresh `$m` solver, keeping each QP's best time in
@@ -145,9 +141,9 @@ fn loops() -> Vec<Vec<[f64; 12]>> {
 macro_rules! fly_f32 {
     ($m:ident, $loops:expr, $best:expr) => {{
         let (mut polished, mut inputs, mut k) = (0, Vec::new(), 0);
-        for states in $loops {
+        for steps in $loops {
             let mut solver = $m::Solver::new();
-            for x in states {
+            for (x, _) in steps {
                 let x: [f32; 12] = x.map(|v| v as f32);
                 let t = Instant::now();
                 let info = solver.solve(&x).unwrap();
@@ -169,14 +165,13 @@ fn times(mut v: Vec<f64>) -> String {
 }
 
 /// Report 3: the two back ends in f32 at N = 10.
-fn back_ends_in_f32() {
-    let loops = loops();
+fn back_ends_in_f32(loops: &[Vec<([f64; 12], [f64; 4])>]) {
     let n = loops.iter().map(Vec::len).sum();
     let (mut eigen, mut ladder) = (vec![f64::INFINITY; n], vec![f64::INFINITY; n]);
     let (mut pe, mut pl, mut gap) = (0, 0, 0.0f32);
     for _ in 0..5 {
-        let (p, a) = fly_f32!(n10_f32, &loops, eigen);
-        let (q, b) = fly_f32!(n10_f32_ladder, &loops, ladder);
+        let (p, a) = fly_f32!(n10_f32, loops, eigen);
+        let (q, b) = fly_f32!(n10_f32_ladder, loops, ladder);
         (pe, pl) = (p, q);
         for (a, b) in a.iter().zip(&b) {
             for j in 0..4 {
@@ -205,20 +200,41 @@ fn back_ends_in_f32() {
 }
 
 fn main() {
+    let (n10_loops, n40_loops) = (flown!(n10), flown!(n40));
     println!("f32 against f64 (1050 QPs each; iterations median, p95, max, total)");
     println!(
         "| N | solver | feedback | eps | iterations (med p95 max total) | worst first-input error | unsolved |"
     );
     println!("|---|---|---|---|---|---|---|");
     let rows = [
-        (10, "f64", "none", compare!(n10, n10, Some(1e-3))),
-        (10, "f32", "none", compare!(n10, n10_f32, None::<f32>)),
-        (40, "f64", "none", compare!(n40, n40, Some(1e-3))),
-        (40, "f32", "none", compare!(n40, n40_f32, None::<f32>)),
-        (10, "f64", "lqr", compare!(n10, n10_lqr, Some(1e-3))),
-        (10, "f32", "lqr", compare!(n10, n10_f32_lqr, None::<f32>)),
-        (40, "f64", "lqr", compare!(n40, n40_lqr, Some(1e-3))),
-        (40, "f32", "lqr", compare!(n40, n40_f32_lqr, None::<f32>)),
+        (10, "f64", "none", compare!(&n10_loops, n10, Some(1e-3))),
+        (
+            10,
+            "f32",
+            "none",
+            compare!(&n10_loops, n10_f32, None::<f32>),
+        ),
+        (40, "f64", "none", compare!(&n40_loops, n40, Some(1e-3))),
+        (
+            40,
+            "f32",
+            "none",
+            compare!(&n40_loops, n40_f32, None::<f32>),
+        ),
+        (10, "f64", "lqr", compare!(&n10_loops, n10_lqr, Some(1e-3))),
+        (
+            10,
+            "f32",
+            "lqr",
+            compare!(&n10_loops, n10_f32_lqr, None::<f32>),
+        ),
+        (40, "f64", "lqr", compare!(&n40_loops, n40_lqr, Some(1e-3))),
+        (
+            40,
+            "f32",
+            "lqr",
+            compare!(&n40_loops, n40_f32_lqr, None::<f32>),
+        ),
     ];
     for (n, name, feedback, (it, err, unsolved)) in rows {
         println!("| {n} | {name} | {feedback} | 1e-3 | {it} | {err:.2e} | {unsolved} |");
@@ -232,19 +248,19 @@ fn main() {
     let rows = [
         (
             rungs7::RUNGS,
-            compare!(n10, rungs7, None::<f64>),
+            compare!(&n10_loops, rungs7, None::<f64>),
             rungs7::TABLE_BYTES,
             rungs7::SOLVER_BYTES,
         ),
         (
             rungs13::RUNGS,
-            compare!(n10, rungs13, None::<f64>),
+            compare!(&n10_loops, rungs13, None::<f64>),
             rungs13::TABLE_BYTES,
             rungs13::SOLVER_BYTES,
         ),
         (
             n10::RUNGS,
-            compare!(n10, n10, None::<f64>),
+            compare!(&n10_loops, n10, None::<f64>),
             n10::TABLE_BYTES,
             n10::SOLVER_BYTES,
         ),
@@ -253,5 +269,5 @@ fn main() {
         println!("| {rungs} | {it} | {err:.2e} | {unsolved} | {tb} | {sb} |");
     }
     println!();
-    back_ends_in_f32();
+    back_ends_in_f32(&n10_loops);
 }
