@@ -513,6 +513,13 @@ mod tests {
         pub fn dependence_of(s: &[[Real; MAX_ACTIVE]; MAX_ACTIVE], j: usize) -> [Real; MAX_ACTIVE] {
             dependence(s, j)
         }
+        pub fn solve_factored(
+            s: &[[Real; MAX_ACTIVE]; MAX_ACTIVE],
+            b: &mut [Real; MAX_ACTIVE],
+            k: usize,
+        ) {
+            substitute(s, b, k);
+        }
     }
 
     /// The size of a product's terms is `sum |a_i| |b_i|` at every length about the chunks of
@@ -598,6 +605,48 @@ mod tests {
             (alpha[0] - 3.0).abs() < 1e-12 && (alpha[1] + 1.0).abs() < 1e-12,
             "{alpha:?}"
         );
+    }
+
+    /// Two entries taken out per pass give the answer of one per pass to the bit, for every
+    /// size, odd and even, and leave the entries past `k` alone.
+    #[test]
+    fn the_paired_substitution_is_the_one_entry_per_pass_answer_to_the_bit() {
+        let mut rng = crate::testing::Lcg(23);
+        for trial in 0..50 {
+            let m = DMatrix::from_fn(4, 7, |_, _| rng.uniform(-1.0, 1.0));
+            let s = &m * m.transpose() + DMatrix::identity(4, 4) * 1e-3;
+            let b0: [f64; 4] = std::array::from_fn(|_| rng.uniform(-5.0, 5.0));
+            for k in 0..=4 {
+                let mut f = [[0.0; 4]; 4];
+                for i in 0..4 {
+                    for j in 0..4 {
+                        f[i][j] = s[(i, j)];
+                    }
+                }
+                assert_eq!(algebra::factor_from(&mut f, 0, k), Ok(()));
+                let mut want = b0;
+                for j in 0..k {
+                    for i in j + 1..k {
+                        want[i] -= f[i][j] * want[j];
+                    }
+                }
+                for j in 0..k {
+                    want[j] /= f[j][j];
+                }
+                for j in (0..k).rev() {
+                    for t in 0..j {
+                        want[t] -= f[j][t] * want[j];
+                    }
+                }
+                let mut got = b0;
+                algebra::solve_factored(&f, &mut got, k);
+                assert_eq!(
+                    got.map(f64::to_bits),
+                    want.map(f64::to_bits),
+                    "trial {trial}, k = {k}"
+                );
+            }
+        }
     }
 
     #[test]

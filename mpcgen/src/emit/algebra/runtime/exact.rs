@@ -99,26 +99,41 @@ fn factor_rows(
 /// multiply-add, where a division (and, forward, a dot product's reduction) stood on that path
 /// `2 k` times: on the AFTI-16's warm solves, 20 rows, taking the divisions off that path (with
 /// the Cholesky factor this replaced, by the pivots' reciprocals) made the median solve 0.92
-/// times as long.
+/// times as long. Two entries are taken out per pass over the rest, in the order one pass each
+/// would take them, so the answer is the same to the bit with half the loads and stores.
 fn substitute(s: &[[Real; MAX_ACTIVE]; MAX_ACTIVE], b: &mut [Real; MAX_ACTIVE], k: usize) {
     let k = if k < MAX_ACTIVE { k } else { MAX_ACTIVE };
-    for j in 0..k {
-        let v = b[j];
-        for i in j + 1..k {
-            b[i] -= s[i][j] * v;
+    let mut j = 0;
+    while j + 1 < k {
+        let v0 = b[j];
+        let v1 = b[j + 1] - s[j + 1][j] * v0;
+        b[j + 1] = v1;
+        for i in j + 2..k {
+            b[i] = (b[i] - s[i][j] * v0) - s[i][j + 1] * v1;
         }
+        j += 2;
     }
     for j in 0..k {
         b[j] /= s[j][j];
     }
-    for j in (0..k).rev() {
-        let (before, rest) = b.split_at_mut(j);
-        let Some(&v) = rest.first() else {
-            continue;
+    // Rows `j - 1` and `j - 2` of `L` per pass; with `k` odd, row 0 is left, with nothing
+    // before it.
+    let mut j = k;
+    while j >= 2 {
+        let (Some((before, rest)), Some(l0), Some(l1)) =
+            (b.split_at_mut_checked(j - 2), s.get(j - 1), s.get(j - 2))
+        else {
+            break;
         };
-        for (t, l) in before.iter_mut().zip(&s[j]) {
-            *t -= *l * v;
+        let ([v1, v0, ..], Some(&l10)) = (rest, l0.get(j - 2)) else {
+            break;
+        };
+        *v1 -= l10 * *v0;
+        let (v0, v1) = (*v0, *v1);
+        for ((t, l0), l1) in before.iter_mut().zip(l0).zip(l1) {
+            *t = (*t - *l0 * v0) - *l1 * v1;
         }
+        j -= 2;
     }
 }
 

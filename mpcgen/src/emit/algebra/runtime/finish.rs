@@ -224,6 +224,11 @@ impl Active {
     /// AFTI-16 at N = 20 the first warm solve after a cold walk, on 40 rows, took 23-27 µs
     /// where the next took 7; in the workspace's order 9-10).
     fn in_order_of(&self, work: &Workspace) -> Active {
+        // Most warm solves guess the set the last one ended on, already in this order.
+        let k = self.len();
+        if self.rows.iter().zip(&work.rows).take(k).all(|(a, b)| a == b) {
+            return *self;
+        }
         let mut side = [0i8; NC];
         for (&row, &upper) in self.rows.iter().zip(&self.upper).take(self.len()) {
             if let Some(s) = side.get_mut(row) {
@@ -711,18 +716,19 @@ impl Finisher<'_> {
             let (mut primal, mut worst_row, mut joining) = (0.0, 0.0, NC);
             let mut z = [0.0; NC];
             for i in 0..NC {
+                let c = cu[i];
                 z[i] = if SOFT_FINISH && beyond[i] && set.contains(i) {
-                    cu[i]
+                    c
                 } else {
-                    clamp(cu[i], self.lo[i], self.hi[i])
+                    clamp(c, self.lo[i], self.hi[i])
                 };
-                let r = cu[i] - z[i];
+                let r = c - z[i];
                 if r.is_nan() {
                     return Err(Finish::Refused);
                 }
                 primal += r * r;
                 // In the units of the row's dual step (`row_scale`), not of its bound.
-                let excess = outside_by(cu[i], z[i]) * row_scale(i);
+                let excess = outside_by(c, z[i]) * row_scale(i);
                 if excess > worst_row {
                     (worst_row, joining) = (excess, i);
                 }
@@ -810,16 +816,15 @@ impl Finisher<'_> {
                     });
                 }
             } else {
-                let mut y = [0.0; NC];
+                *self.y = [0.0; NC];
                 for (&row, &l) in set.rows.iter().zip(lambda).take(k) {
-                    if let Some(v) = y.get_mut(row) {
+                    if let Some(v) = self.y.get_mut(row) {
                         *v = l;
                     }
                 }
                 *self.z = z;
                 *self.u = *u;
                 *self.cu = cu;
-                *self.y = y;
                 return Ok(primal);
             }
         }
