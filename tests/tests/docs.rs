@@ -144,8 +144,9 @@ fn the_quadcopter_file_reads_code_first() {
     // compiled out by a constant where no row is soft), keeps its products and factor,
     // updates the factor where a row leaves, hands out its proof of infeasibility, takes
     // primal-dual passes on long walks, and writes each answer in place; 2950 since input
-    // rows' directions come from the dense inverse.
-    assert!(first < 3000, "the code before the tables is {first} lines");
+    // rows' directions come from the dense inverse; 3011 since the substitutions take two
+    // entries per pass and the passes' roll-back is one type.
+    assert!(first < 3050, "the code before the tables is {first} lines");
     // Tables hold several numbers per line: at least three, counting every table's numbers
     // (`TABLE_BYTES` of f64).
     let table_lines = code.lines().count() - first;

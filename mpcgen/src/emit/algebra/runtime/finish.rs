@@ -71,6 +71,28 @@ const DUAL_STEPS_FIRST: usize = 12;
 /// The most primal-dual passes of one attempt (see [`DUAL_STEPS_FIRST`]).
 const PRIMAL_DUAL_PASSES: u32 = 8;
 
+/// The primal-dual passes of one attempt ([`Finisher::primal_dual_pass`]).
+struct Passes {
+    /// Passes taken; [`PRIMAL_DUAL_PASSES`] once no more may be.
+    taken: u32,
+    /// The set the passes started from, while they may still be rolled back to it.
+    before: Option<Active>,
+}
+
+impl Passes {
+    /// No more passes in this attempt.
+    fn stop(&mut self) {
+        self.taken = PRIMAL_DUAL_PASSES;
+    }
+
+    /// The set the passes started from, where they may still be rolled back to it: a set of
+    /// theirs whose rows depend on each other or do not hold. No more passes either way.
+    fn roll_back(&mut self) -> Option<Active> {
+        self.stop();
+        self.before.take()
+    }
+}
+
 /// What the exact finish remembers within one solve.
 #[derive(Clone, Copy, Debug)]
 struct Polishing {
@@ -586,9 +608,10 @@ impl Finisher<'_> {
         let mut path: Option<Path> = None;
         // Soft rows keep to the dual steps, whose states the passes do not track.
         let all_hard = !SOFT_FINISH || (0..NC).all(|i| soft_weights(i).0 == Real::INFINITY);
-        let mut passes = 0;
-        // The set the passes started from, while they may still be rolled back.
-        let mut before: Option<Active> = None;
+        let mut passes = Passes {
+            taken: 0,
+            before: None,
+        };
         // `L^-1 q`, the same for every set: one sweep per attempt, not one per repair.
         let mut start = Start {
             half: None,
@@ -624,8 +647,8 @@ impl Finisher<'_> {
                 // violated row, more than the QP has independent ones): back to where they
                 // started, as for a set that does not hold its rows below, rather than one
                 // repair for each row too many.
-                Err(_) if path.is_none() && before.is_some() => {
-                    (set, passes) = (before.take().unwrap_or(set), PRIMAL_DUAL_PASSES);
+                Err(_) if path.is_none() && passes.before.is_some() => {
+                    set = passes.roll_back().unwrap_or(set);
                     continue;
                 }
                 Err(dependent) => match self.make_room(set, dependent, path.take(), &mut beyond) {
@@ -633,7 +656,7 @@ impl Finisher<'_> {
                         (set, path) = next;
                         // Dependent rows are the dual steps' to sort out: a pass would put
                         // the row back.
-                        passes = PRIMAL_DUAL_PASSES;
+                        passes.stop();
                         continue;
                     }
                     Err(ray) => {
@@ -707,8 +730,8 @@ impl Finisher<'_> {
                 }
                 // A set of the passes too ill-conditioned to hold its rows: the dual steps
                 // go on from the set the passes started from.
-                if let Some(back) = before.take() {
-                    (set, path, passes) = (back, None, PRIMAL_DUAL_PASSES);
+                if let Some(back) = passes.roll_back() {
+                    (set, path) = (back, None);
                     continue;
                 }
                 return Err(Finish::Refused);
@@ -755,27 +778,26 @@ impl Finisher<'_> {
             if all_hard
                 && path.is_none()
                 && repair >= DUAL_STEPS_FIRST
-                && passes < PRIMAL_DUAL_PASSES
+                && passes.taken < PRIMAL_DUAL_PASSES
                 && (leaving < k || joining < NC)
             {
                 match self.primal_dual_pass(&set, lambda, floor, &cu, &z) {
                     Some(next) => {
-                        if passes == 0 {
-                            before = Some(set);
+                        if passes.taken == 0 {
+                            passes.before = Some(set);
                         }
-                        passes += 1;
+                        passes.taken += 1;
                         set = next;
                         continue;
                     }
                     // A set its rows' number shows dependent: back to where the passes
                     // started, as for one whose factor shows it (above), without solving it.
-                    None => match before.take() {
-                        Some(back) => {
-                            (set, passes) = (back, PRIMAL_DUAL_PASSES);
+                    None => {
+                        if let Some(back) = passes.roll_back() {
+                            set = back;
                             continue;
                         }
-                        None => passes = PRIMAL_DUAL_PASSES,
-                    },
+                    }
                 }
             }
             if leaving < k {
@@ -801,8 +823,8 @@ impl Finisher<'_> {
                         .zip(self.hi.get(joining))
                         .is_some_and(|(c, h)| c > h);
                     if set.contains(joining) {
-                        if let Some(back) = before.take() {
-                            (set, path, passes) = (back, None, PRIMAL_DUAL_PASSES);
+                        if let Some(back) = passes.roll_back() {
+                            (set, path) = (back, None);
                             continue;
                         }
                         return Err(Finish::Refused);
