@@ -252,14 +252,14 @@ impl Active {
             return *self;
         }
         let mut side = [0i8; NC];
-        for (&row, &upper) in self.rows.iter().zip(&self.upper).take(self.len()) {
+        for (&row, &upper) in self.rows.iter().zip(&self.upper).take(k) {
             if let Some(s) = side.get_mut(row) {
                 *s = if upper { 1 } else { -1 };
             }
         }
         let mut ordered = Active::EMPTY;
         let held = work.rows.iter().take(work.held);
-        for &row in held.chain(self.rows.iter().take(self.len())) {
+        for &row in held.chain(self.rows.iter().take(k)) {
             // Not a let chain: the generated code must build in crates of any edition.
             let Some(s) = side.get_mut(row) else {
                 continue;
