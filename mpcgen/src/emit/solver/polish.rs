@@ -513,13 +513,6 @@ mod tests {
         pub fn dependence_of(s: &[[Real; MAX_ACTIVE]; MAX_ACTIVE], j: usize) -> [Real; MAX_ACTIVE] {
             dependence(s, j)
         }
-        pub fn solve_factored(
-            s: &[[Real; MAX_ACTIVE]; MAX_ACTIVE],
-            b: &mut [Real; MAX_ACTIVE],
-            k: usize,
-        ) {
-            substitute(s, b, k);
-        }
     }
 
     /// The size of a product's terms is `sum |a_i| |b_i|` at every length about the chunks of
@@ -617,12 +610,14 @@ mod tests {
             let s = &m * m.transpose() + DMatrix::identity(4, 4) * 1e-3;
             let b0: [f64; 4] = std::array::from_fn(|_| rng.uniform(-5.0, 5.0));
             for k in 0..=4 {
-                let mut f = [[0.0; 4]; 4];
+                let mut whole = [[0.0; 4]; 4];
                 for i in 0..4 {
                     for j in 0..4 {
-                        f[i][j] = s[(i, j)];
+                        whole[i][j] = s[(i, j)];
                     }
                 }
+                // The reference runs on the factor that `gram` forms before it substitutes.
+                let mut f = whole;
                 assert_eq!(algebra::factor_from(&mut f, 0, k), Ok(()));
                 let mut want = b0;
                 for j in 0..k {
@@ -639,7 +634,7 @@ mod tests {
                     }
                 }
                 let mut got = b0;
-                algebra::solve_factored(&f, &mut got, k);
+                assert_eq!(algebra::gram(&mut whole, &mut got, k), Ok(()));
                 assert_eq!(
                     got.map(f64::to_bits),
                     want.map(f64::to_bits),
