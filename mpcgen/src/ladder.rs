@@ -82,6 +82,11 @@ pub struct Ladder {
     /// `L^-1 c_i` through the factor, `V'c_i` through the eigenbasis (either way
     /// `m_i'm_j = c_i'(2H)^-1 c_j`); empty without it.
     pub columns: Vec<DVector<f64>>,
+    /// Where the finish keeps `(2H)^-1` beside its factor, per row of `C`, its direction
+    /// `(2H)^-1 c_i = L^-T m_i`, the change of the answer per unit of its multiplier; empty
+    /// otherwise. With them a repair forms its answer as a sum of kept vectors, where the sweep
+    /// back with `L` waited on each entry it had solved.
+    pub directions: Vec<DVector<f64>>,
 }
 
 /// What the exact finish solves its equality-constrained QPs with.
@@ -214,6 +219,7 @@ pub fn build(p: &Problem, c: &Condensed, k: &Conditioning) -> Result<Ladder, Err
             ratio: 1.0,
             row_scales: row_scales(&columns),
             columns,
+            directions: Vec::new(),
             exact: finish.then_some(Finish::Basis),
             basis: Some(basis),
         });
@@ -261,6 +267,20 @@ pub fn build(p: &Problem, c: &Condensed, k: &Conditioning) -> Result<Ladder, Err
         }),
         _ => Vec::new(),
     };
+    let directions = match &exact {
+        Some(Finish::Factor {
+            l,
+            inverse: Some(_),
+            ..
+        }) => columns
+            .iter()
+            .map(|m| {
+                l.tr_solve_lower_triangular(m)
+                    .unwrap_or_else(|| DVector::zeros(m.len()))
+            })
+            .collect(),
+        _ => Vec::new(),
+    };
     let initial = nearest_rung(&rhos, s.rho);
     let (steps_up, steps_down) = if rhos.len() == 1 {
         (0, 0)
@@ -280,6 +300,7 @@ pub fn build(p: &Problem, c: &Condensed, k: &Conditioning) -> Result<Ladder, Err
         basis: None,
         row_scales: row_scales(&columns),
         columns,
+        directions,
     })
 }
 

@@ -211,7 +211,7 @@ impl Kkt {
     /// The back end a file that names none gets: the ladder in f64, where time is what counts,
     /// and the eigenbasis in f32, chosen for small targets, where one table for every rho
     /// instead of a factor per rung is what lets the solver fit (the quadcopter at N = 10:
-    /// 24,680 bytes of tables and `Solver` instead of 91,624).
+    /// 24,680 bytes of tables and `Solver` instead of 96,424).
     pub fn default_for(scalar: Scalar) -> Self {
         match scalar {
             Scalar::F64 => Self::Ladder,

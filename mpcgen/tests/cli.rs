@@ -32,8 +32,8 @@ fn check_summarises_the_quadcopter() {
         "constraint rows   70 (40 input rows + 30 state rows)",
         "ladder            18 rungs, rho 1.508e-3 .. 7e2, starts at rho = 0.7",
         // 40 variables: the finish keeps (2H)^-1 (12,800 bytes) beside its factor (6,560), the
-        // 70 rows' scales (560) and the 30 state rows' columns (9,600).
-        "exact finish      on: the rows' scales and columns and the factor and inverse of 2H 29520 bytes",
+        // 70 rows' scales (560) and the 30 state rows' columns and directions (9,600 each).
+        "exact finish      on: the rows' scales, columns and directions and the factor and inverse of 2H 39120 bytes",
     ] {
         assert!(text.contains(line), "missing {line:?} in\n{text}");
     }

@@ -525,6 +525,60 @@ fn afti16_in_closed_loop_says_solved_only_of_the_optimum() {
     fly!(afti::n60_lqr, "n60_lqr.toml");
 }
 
+/// AFTI-16's cold walks from states off trim (the peers' benchmark draws them: level flight,
+/// then forward speed, attack angle, pitch rate and pitch uniform within 10, 0.4, 5 and 10
+/// degrees), each from a new solver after a zero input, as the first QP of a closed loop: every
+/// one that the reference solves is `Solved` by the exact finish, its first input within 1e-6
+/// of the optimum's. At N = 20 the longest walks keep 39 rows at their bounds, more than a
+/// primal-dual pass has room for once it would take in every violated row; one row per dual
+/// step, they took 39 repairs, and with block joins (`Blocks` in the finish) at most 30.
+#[test]
+fn afti16_cold_walks_are_exact_and_join_rows_in_blocks() {
+    macro_rules! cold {
+        ($m:path, $file:literal, $seed:expr) => {{
+            use $m as m;
+            let p = afti_problem($file);
+            let mut rng = mpcgen_tests::Lcg($seed);
+            let (mut solved, mut most_repairs) = (0, 0);
+            for draw in 0..8 {
+                let r = [10.0, 0.4, 5.0, 10.0];
+                let x: [f64; 4] = r.map(|r| if draw == 0 { 0.0 } else { rng.uniform(-r, r) });
+                let Some(exact) = afti_reference(&p, &x, &[0.0; 2]) else {
+                    continue;
+                };
+                let mut s = m::Solver::new();
+                s.set_previous_input(&[0.0; 2]);
+                let info = s.solve(&x).unwrap();
+                assert!(
+                    info.status == m::Status::Solved && info.polished,
+                    "{} draw {draw}: {info:?}",
+                    $file
+                );
+                let what = format!("{} draw {draw}", $file);
+                for (u, e) in s.first_input().iter().zip(&exact) {
+                    let error = (u - e).abs() / e.abs().max(1.0);
+                    assert!(error <= 1e-6, "{what}: first input {error:e} off, {info:?}");
+                }
+                solved += 1;
+                most_repairs = most_repairs.max(info.repairs);
+            }
+            eprintln!(
+                "{}: {solved} cold walks exact, most repairs {most_repairs}",
+                $file
+            );
+            (solved, most_repairs)
+        }};
+    }
+    let (solved, _) = cold!(afti::n10, "n10.toml", 0xaf10);
+    assert!(solved >= 6, "{solved} solved at N = 10");
+    let (solved, most_repairs) = cold!(afti::n20, "n20.toml", 0xaf20);
+    assert!(solved >= 6, "{solved} solved at N = 20");
+    assert!(
+        (20..=30).contains(&most_repairs),
+        "the longest walk at N = 20 took {most_repairs} repairs"
+    );
+}
+
 use mpcgen_test_solvers::trust::precision;
 
 /// Solves the states in turn with one solver (warm started): per state whether it ended

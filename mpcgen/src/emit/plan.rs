@@ -255,6 +255,9 @@ pub(super) struct Exact<'a> {
     pub row_scales: &'a [f64],
     /// Per row, its column of the small system ([`crate::ladder::finish_columns`]).
     pub columns: &'a [DVector<f64>],
+    /// Per row, its direction `(2H)^-1 c_i`, where the ladder stage kept the inverse; empty
+    /// otherwise ([`crate::ladder::Ladder::directions`]).
+    pub directions: &'a [DVector<f64>],
 }
 
 impl<'a> Exact<'a> {
@@ -279,6 +282,7 @@ impl<'a> Exact<'a> {
             sized: WORK_ROWS.min(n + soft + 1),
             row_scales: &ladder.row_scales,
             columns: &ladder.columns,
+            directions: &ladder.directions,
         })
     }
 }

@@ -74,7 +74,7 @@ impl PolishCosts {
     /// What its tables are, for `check` and the generated docs.
     pub fn tables(&self) -> &'static str {
         if self.inverse {
-            "the rows' scales and columns and the factor and inverse of 2H"
+            "the rows' scales, columns and directions and the factor and inverse of 2H"
         } else {
             "the rows' scales and columns and the factor of 2H"
         }
@@ -135,8 +135,8 @@ impl Costs {
 }
 
 /// Both back ends, from the chosen one's counts: they differ only in the KKT tables (with the
-/// rungs' `RHO_LADDER`, `INV_RHO`, and the exact finish's factor of `2H`, its inverse where
-/// kept and its columns, which the eigenbasis replaces), the `Solver`'s rho (a rung, or rho and
+/// rungs' `RHO_LADDER`, `INV_RHO`, and the exact finish's factor of `2H`, its columns and
+/// where kept its inverse and the rows' directions, which the eigenbasis replaces), the `Solver`'s rho (a rung, or rho and
 /// `NV` shrink factors) and the solve's multiply-adds (`n^2` for two sweeps, `2 n^2 + n`
 /// through the basis).
 fn backends(
@@ -168,7 +168,9 @@ fn backends(
         0
     };
     let columns = polish::table_rows(plan).len() * n;
-    let ladder_numbers = rungs * (packed + 2) + finish * (packed + inverse + columns);
+    // The same rows' directions are kept beside the inverse.
+    let directions = if inverse > 0 { columns } else { 0 };
+    let ladder_numbers = rungs * (packed + 2) + finish * (packed + inverse + columns + directions);
     let eigen_numbers = n * n + n;
     let (shared_tables, ladder_macs, eigen_macs) = (
         table_bytes

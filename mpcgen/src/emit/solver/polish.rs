@@ -5,8 +5,8 @@
 //! The algorithm is plain Rust in `algebra/runtime/finish.rs`, the same in every solver and
 //! tested as ordinary code (`walk`); this file emits what differs by problem: the constants, the
 //! kernels the walk calls (a row's column `L^-1 c_i`, the sweeps or the eigenbasis products,
-//! the unconstrained answer from a dense `(2H)^-1` where it pays, and from that inverse the
-//! input rows' directions), the tables, the workspace fields and the calls from `solve`.
+//! the unconstrained answer from a dense `(2H)^-1` where it pays, and with it the rows'
+//! directions `(2H)^-1 c_i`), the tables, the workspace fields and the calls from `solve`.
 
 use proc_macro2::TokenStream;
 use quote::quote;
@@ -51,7 +51,7 @@ pub(in crate::emit) fn table_rows(plan: &Plan) -> std::ops::Range<usize> {
 
 /// `POLISH_ROW_SCALE`, the rows' scales, then (none through the eigenbasis) `POLISH_COLUMNS`,
 /// the rows' columns, `POLISH_FACTOR`, the packed `L` of `2H`, and where kept,
-/// `POLISH_INVERSE`, `(2H)^-1`.
+/// `POLISH_DIRECTIONS`, the same rows' directions, and `POLISH_INVERSE`, `(2H)^-1`.
 pub(in crate::emit) fn tables(plan: &Plan) -> Vec<Table> {
     let Some(exact) = &plan.exact else {
         return Vec::new();
@@ -70,6 +70,15 @@ pub(in crate::emit) fn tables(plan: &Plan) -> Vec<Table> {
         return tables;
     };
     let rows = table_rows(plan);
+    let table_of = |vectors: &[nalgebra::DVector<f64>]| {
+        let count = proc_macro2::Literal::usize_unsuffixed(rows.len());
+        let values = vectors[rows.clone()]
+            .iter()
+            .map(|v| v.iter().copied().collect())
+            .collect();
+        (quote!([[Real; NV]; #count]), Values::Rows(values))
+    };
+    let (ty, values) = table_of(exact.columns);
     tables.push(Table {
         name: "POLISH_COLUMNS",
         doc: "The exact finish's column `L^-1 c_i` of each tabulated row `i` of `C`, computed \
@@ -77,18 +86,24 @@ pub(in crate::emit) fn tables(plan: &Plan) -> Vec<Table> {
               on (an input row's `c_i` is a unit vector, whose column is cheaper to form than to \
               store).",
         public: false,
-        ty: {
-            let count = proc_macro2::Literal::usize_unsuffixed(rows.len());
-            quote!([[Real; NV]; #count])
-        },
-        values: Values::Rows(
-            exact.columns[rows]
-                .iter()
-                .map(|m| m.iter().copied().collect())
-                .collect(),
-        ),
+        ty,
+        values,
         bounds: false,
     });
+    if keeps_directions(exact) {
+        let (ty, values) = table_of(exact.directions);
+        tables.push(Table {
+            name: "POLISH_DIRECTIONS",
+            doc: "The direction `(2H)^-1 c_i = L^-T m_i` of each row of `POLISH_COLUMNS`, computed \
+                  offline in f64 (an input row's, without feedback, is its row of \
+                  `POLISH_INVERSE`): a repair's answer is then the free answer minus the active \
+                  rows' directions times their multipliers, with no sweep back.",
+            public: false,
+            ty,
+            values,
+            bounds: false,
+        });
+    }
     tables.push(Table {
         name: "POLISH_FACTOR",
         doc: "The Cholesky factor `L` of `2H` for the exact finish's columns, packed as \
@@ -211,7 +226,9 @@ pub(in crate::emit) fn items(plan: &Plan) -> TokenStream {
     let per_row = Plan::int(REPAIRS_PER_ROW);
     let stable = proc_macro2::Literal::u32_unsuffixed(STABLE_ITERATIONS);
     let soft = plan.soft.is_some();
-    let direct = keeps_directions(plan, exact);
+    let direct = keeps_directions(exact);
+    // The rows before the tabulated ones are the input rows, unit vectors (no feedback).
+    let inverse_rows = Plan::int(if direct { table_rows(plan).start } else { 0 });
     let mut walk = runtime::exact();
     walk.extend(runtime::finish());
     // Unrolled KKT solves leave the packed sweeps to the finish.
@@ -242,9 +259,12 @@ pub(in crate::emit) fn items(plan: &Plan) -> TokenStream {
         /// bounds.
         const SOFT_FINISH: bool = #soft;
 
-        /// Whether some rows' directions `(2H)^-1 c_i` are kept (see `polish_direction`), so
-        /// that their share of an answer needs no sweep back.
+        /// Whether every row's direction `(2H)^-1 c_i` is kept (see `polish_direction`), so
+        /// that a repair's answer needs no sweep back.
         const POLISH_DIRECT: bool = #direct;
+
+        /// The rows whose directions are rows of the dense inverse: `0..INVERSE_ROWS`.
+        const INVERSE_ROWS: usize = #inverse_rows;
 
         /// The most multiply-adds one attempt of the exact finish spends, by the cost model
         /// of `repair_work`: what a walk of `4 POLISH_SIZED + 1` repairs on `POLISH_SIZED` rows
@@ -294,11 +314,11 @@ pub(in crate::emit) fn items(plan: &Plan) -> TokenStream {
     }
 }
 
-/// Whether the finish reads the input rows' directions `(2H)^-1 e_i` from the dense inverse:
-/// where the ladder stage kept one and the input rows are unit vectors (no feedback). On the
-/// quadcopter's cold walks the sweep back that they save was a quarter of each repair.
-fn keeps_directions(plan: &Plan, exact: &Exact) -> bool {
-    plan.gain.is_none() && matches!(exact.factor, Some((_, Some(_))))
+/// Whether the finish keeps every row's direction `(2H)^-1 c_i`: where the ladder stage kept
+/// the dense inverse (few variables, so the tables stay small). On the quadcopter's cold
+/// walks the sweep back that they save was a quarter of each repair.
+fn keeps_directions(exact: &Exact) -> bool {
+    !exact.directions.is_empty()
 }
 
 /// The problem's side of the finish, behind the signatures `algebra/runtime/finish.rs` calls.
@@ -385,37 +405,32 @@ fn kernels(plan: &Plan, exact: &Exact) -> TokenStream {
         ),
         _ => (quote!(_), quote!(None)),
     };
-    let direction = if keeps_directions(plan, exact) {
-        quote! {
-            /// Whether row `row` is an input row, whose `c_i` is a unit vector: its direction
-            /// `(2H)^-1 c_i` is its row of the dense inverse.
-            #[inline(always)]
-            fn has_direction(row: usize) -> bool {
-                row < NV
-            }
-
-            /// `u <- u - s (2H)^-1 c_i` for an input row ([`has_direction`]).
-            #[inline(always)]
-            fn polish_direction(row: usize, s: Real, u: &mut [[Real; NU]; HORIZON]) {
-                if let Some(d) = POLISH_INVERSE.get(row) {
-                    for (t, v) in u.as_flattened_mut().iter_mut().zip(d) {
-                        *t -= *v * s;
-                    }
-                }
-            }
-        }
-    } else {
-        quote! {
+    let direction = match (keeps_directions(exact), table_rows(plan).start) {
+        (false, _) => quote! {
             /// No row's direction is kept: every answer goes back through the sweep.
             #[inline(always)]
-            fn has_direction(_: usize) -> bool {
-                false
+            fn polish_direction(_: usize) -> Option<&'static [Real; NV]> {
+                None
             }
-
-            /// Never called: no row has a direction ([`has_direction`]).
+        },
+        (true, 0) => quote! {
+            /// Row `row`'s direction `(2H)^-1 c_i`, tabulated.
             #[inline(always)]
-            fn polish_direction(_: usize, _: Real, _: &mut [[Real; NU]; HORIZON]) {}
-        }
+            fn polish_direction(row: usize) -> Option<&'static [Real; NV]> {
+                POLISH_DIRECTIONS.get(row)
+            }
+        },
+        (true, _) => quote! {
+            /// Row `row`'s direction `(2H)^-1 c_i`: an input row's `c_i` is a unit vector, so
+            /// its direction is its row of the dense inverse; the others' are tabulated.
+            #[inline(always)]
+            fn polish_direction(row: usize) -> Option<&'static [Real; NV]> {
+                match row.checked_sub(NV) {
+                    None => POLISH_INVERSE.get(row),
+                    Some(slot) => POLISH_DIRECTIONS.get(slot),
+                }
+            }
+        },
     };
     let all_hard = match plan.soft {
         Some(_) => quote!(),
@@ -513,6 +528,9 @@ mod tests {
         pub fn dependence_of(s: &[[Real; MAX_ACTIVE]; MAX_ACTIVE], j: usize) -> [Real; MAX_ACTIVE] {
             dependence(s, j)
         }
+        pub fn sum_of(t: &mut [Real], terms: &[(Vec<Real>, Real)]) {
+            add_terms(t, terms.iter().map(|(x, s)| (x.as_slice(), *s)));
+        }
     }
 
     /// The size of a product's terms is `sum |a_i| |b_i|` at every length about the chunks of
@@ -602,6 +620,32 @@ mod tests {
 
     /// Two entries taken out per pass give the answer of one per pass to the bit, for every
     /// size, odd and even, and leave the entries past `k` alone.
+    #[test]
+    fn four_terms_per_pass_are_one_pass_per_term_to_the_bit() {
+        let mut rng = crate::testing::Lcg(29);
+        for trial in 0..20 {
+            for count in 0..=9 {
+                let t0: Vec<f64> = (0..7).map(|_| rng.uniform(-5.0, 5.0)).collect();
+                let terms: Vec<(Vec<f64>, f64)> = (0..count)
+                    .map(|_| {
+                        let x = (0..7).map(|_| rng.uniform(-1.0, 1.0)).collect();
+                        (x, rng.uniform(-1e3, 1e3))
+                    })
+                    .collect();
+                let mut want = t0.clone();
+                for (x, s) in &terms {
+                    for (v, a) in want.iter_mut().zip(x) {
+                        *v += a * s;
+                    }
+                }
+                let mut got = t0;
+                algebra::sum_of(&mut got, &terms);
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&got), bits(&want), "trial {trial}, {count} terms");
+            }
+        }
+    }
+
     #[test]
     fn the_paired_substitution_is_the_one_entry_per_pass_answer_to_the_bit() {
         let mut rng = crate::testing::Lcg(23);

@@ -43,6 +43,43 @@ fn abs_dot(a: &[Real], b: &[Real]) -> Real {
     (size[0] + size[2]) + (size[1] + size[3]) + tail
 }
 
+/// `t <- t + sum_a s_a x_a` over `terms` `(x_a, s_a)`, four terms per pass over `t`: each entry
+/// takes its terms in their order, so the sum is the same to the bit as one pass per term,
+/// with a quarter of the loads and stores of `t` (the AFTI-16's cold walks at N = 20, which
+/// form their answers from 20-40 rows' directions, took 0.83 times the instructions).
+#[inline(always)]
+fn add_terms<'x>(t: &mut [Real], mut terms: impl Iterator<Item = (&'x [Real], Real)>) {
+    loop {
+        match (terms.next(), terms.next(), terms.next(), terms.next()) {
+            (Some((x0, s0)), Some((x1, s1)), Some((x2, s2)), Some((x3, s3))) => {
+                let four = x0.iter().zip(x1).zip(x2).zip(x3);
+                for (v, (((a, b), c), d)) in t.iter_mut().zip(four) {
+                    *v = (((*v + *a * s0) + *b * s1) + *c * s2) + *d * s3;
+                }
+            }
+            (Some((x0, s0)), Some((x1, s1)), Some((x2, s2)), None) => {
+                for (v, ((a, b), c)) in t.iter_mut().zip(x0.iter().zip(x1).zip(x2)) {
+                    *v = ((*v + *a * s0) + *b * s1) + *c * s2;
+                }
+                return;
+            }
+            (Some((x0, s0)), Some((x1, s1)), None, _) => {
+                for (v, (a, b)) in t.iter_mut().zip(x0.iter().zip(x1)) {
+                    *v = (*v + *a * s0) + *b * s1;
+                }
+                return;
+            }
+            (Some((x0, s0)), None, _, _) => {
+                for (v, a) in t.iter_mut().zip(x0) {
+                    *v += *a * s0;
+                }
+                return;
+            }
+            _ => return,
+        }
+    }
+}
+
 /// Factors rows `from..k` of `S` in place as `S = L D L'` (row by row: `L` unit lower
 /// triangular below the diagonal, `D` on it), the rows before `from` already factored. No
 /// square root: in `core` it is five Newton steps, each a division, and a pivot or a rotation

@@ -3,16 +3,17 @@
 // Idnani, "A numerically stable dual method for solving strictly convex quadratic programs",
 // 1983), every answer checked from scratch before it is returned. Plain Rust over the
 // generated module's sizes (`NU`, `HORIZON`, `NV`, `NC`, `MAX_ACTIVE`), its constants
-// (`POLISH_TOL`, `POLISH_STABLE`, `POLISH_REPAIRS`, `SOFT_FINISH`, `POLISH_DIRECT`), its
+// (`POLISH_TOL`, `POLISH_STABLE`, `POLISH_REPAIRS`, `SOFT_FINISH`, `POLISH_DIRECT`,
+// `INVERSE_ROWS`), its
 // `Finish`, and the problem's kernels, whose signatures are fixed:
 //
 // - `polish_column(row, column)`: `M_A`'s column of a row, `L^-1 c_i` (`V'c_i` through the
 //   eigenbasis), with `c_i` the row of `C` in the decision variable;
 // - `polish_half(w)`: `w <- L^-1 w` (`V'w`); `polish_back(w)`: `w <- L^-T w` (`V w`);
 // - `polish_unconstrained(q)`: `-(2H)^-1 q` where a dense inverse makes it one product;
-// - `has_direction(row)`: whether the problem keeps the row's direction `(2H)^-1 c_i` (an
-//   input row's is a row of the dense inverse), and `polish_direction(row, s, u)`:
-//   `u <- u - s (2H)^-1 c_i` for such a row; `POLISH_DIRECT` says whether any row has one;
+// - `polish_direction(row)`: the row's direction `(2H)^-1 c_i`, where `POLISH_DIRECT` says
+//   the problem keeps every row's (those of the rows before `INVERSE_ROWS` are rows of the
+//   dense inverse);
 // - `c_mul(u, cu)`: `C U`; `soft_weights(i)`: `(w1, 2 w2)` of row `i`, `w1` infinite if hard;
 // - `row_scale(i)`: `1 / sqrt(c_i'(2H)^-1 c_i)`, the units the walk compares violations in;
 //
@@ -29,8 +30,8 @@ struct Answer {
     lambda: [Real; MAX_ACTIVE],
     /// Their sign floors ([`sign_floors`]).
     floor: [Real; MAX_ACTIVE],
-    /// Whether `u` took some rows' directions from the problem's table rather than the sweep
-    /// back ([`Finisher::solve_on`]).
+    /// Whether `u` is a sum of the rows' directions rather than a sweep back
+    /// ([`Finisher::solve_on`]).
     direct: bool,
 }
 
@@ -40,7 +41,7 @@ struct Start {
     /// `L^-1 q`.
     half: Option<[[Real; NU]; HORIZON]>,
     /// `-(2H)^-1 q`: from the dense inverse where the attempt solved the empty set, else
-    /// `-L^-T L^-1 q` once a set of rows with directions alone needed it.
+    /// `-L^-T L^-1 q` once a sum of directions needed it.
     free: Option<[[Real; NU]; HORIZON]>,
 }
 
@@ -90,6 +91,70 @@ impl Passes {
     fn roll_back(&mut self) -> Option<Active> {
         self.stop();
         self.before.take()
+    }
+}
+
+/// Repairs an attempt makes before it forms every answer from the rows' directions
+/// (`POLISH_DIRECT`, [`Directions`]). A short walk's sets keep to the sweep back unless
+/// every row's direction is a row of the dense inverse, or the attempt has the free answer
+/// from the empty set: a table of directions read once does not pay for the sweep of its own
+/// that the free answer costs (on the AFTI-16 at N = 10, whose warm solves repair once or
+/// twice, directions from the first repair took the p95 solve to 1.12 times as long).
+const DIRECT_FROM: usize = 3;
+
+/// Which sets [`Finisher::solve_on`] forms its answer for from the rows' directions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Directions {
+    /// None: every answer goes back through the sweep.
+    Off,
+    /// A set whose rows' directions are all rows of the dense inverse (the rows before
+    /// `INVERSE_ROWS`), or any set once the attempt has the free answer.
+    FromInverse,
+    /// Every set ([`DIRECT_FROM`] repairs on).
+    Every,
+}
+
+/// The most rows a block join takes in at once ([`Blocks`]). On the AFTI-16's two cold walks
+/// at N = 20 that reached them, blocks of up to 8 rows took 25 and 26 repairs, half their
+/// blocks refused; of up to 4, 20 and 28, in 0.56-0.74 times the instructions of the 39 dual
+/// steps each took before.
+const BLOCK_ROWS: usize = 4;
+
+/// Joins of several rows at once, for a walk whose primal-dual pass found no room (it would
+/// hold more rows than there are variables): the rows most outside their bounds join
+/// together, and their set is kept only where every multiplier keeps its sign. Such a set is
+/// a dual step: its multipliers are feasible, and its dual objective is at least the last
+/// set's (the last set's multipliers, zero on the new rows, are among those its equality QP
+/// maximises over), so blocks walk uphill as single joins do. Where a multiplier has the
+/// wrong sign, or the set does not hold its rows, the single join of the row most outside
+/// takes its place, and blocks narrow; each kept block widens them, up to [`BLOCK_ROWS`].
+struct Blocks {
+    /// Rows the next join takes in: 0 until a pass finds no room.
+    width: usize,
+    /// While a block is tried, the set and path of the single join it replaces.
+    single: Option<(Active, Path)>,
+}
+
+impl Blocks {
+    /// Joins of more than one row from now on.
+    fn start(&mut self) {
+        self.width = self.width.max(2);
+    }
+
+    /// The single join in place of the block tried, if one is: narrower blocks after it.
+    fn refuse(&mut self) -> Option<(Active, Path)> {
+        let single = self.single.take();
+        if single.is_some() {
+            self.width = (self.width / 2).max(1);
+        }
+        single
+    }
+
+    /// The block tried, if one is, is kept: wider blocks after it.
+    fn keep(&mut self) {
+        if self.single.take().is_some() {
+            self.width = (2 * self.width).min(BLOCK_ROWS);
+        }
     }
 }
 
@@ -273,6 +338,46 @@ impl Active {
     }
 }
 
+/// A block join ([`Blocks`]) on `set`, whose last row joins: the rows most outside their
+/// bounds after it, `C U` at `cu` and `z` its clamp, in the units of [`row_scale`], up to
+/// `width - 1` more and `NV` rows in all; `None` where that adds none.
+#[inline(never)]
+fn widened(
+    set: &Active,
+    width: usize,
+    cu: &[Real; NC],
+    z: &[Real; NC],
+    hi: &[Real; NC],
+) -> Option<Active> {
+    if width < 2 {
+        return None;
+    }
+    let mut wide = *set;
+    let mut taken = [false; NC];
+    for &row in set.rows.iter().take(set.len()) {
+        if let Some(t) = taken.get_mut(row) {
+            *t = true;
+        }
+    }
+    for _ in 1..width {
+        let (mut most, mut next) = (0.0, NC);
+        for i in 0..NC {
+            let over = outside_by(cu[i], z[i]) * row_scale(i);
+            if !taken[i] && over > most {
+                (most, next) = (over, i);
+            }
+        }
+        let (Some(t), Some(&c), Some(&h)) = (taken.get_mut(next), cu.get(next), hi.get(next)) else {
+            break;
+        };
+        if wide.len() >= NV || !wide.push(next, c > h) {
+            break;
+        }
+        *t = true;
+    }
+    (wide.len() > set.len()).then_some(wide)
+}
+
 /// Moves `x[a]` to `x[end - 1]`, the entries between one place up (nothing where `a..end`
 /// is not within `x`).
 fn to_end<T: Copy>(x: &mut [T], a: usize, end: usize) {
@@ -424,6 +529,8 @@ impl Workspace {
     /// factorizations", Mathematics of Computation, 1974): one division per column. The answer
     /// is the same to rounding, not to the bit. The moved column keeps its entries, not its
     /// products.
+    // Out of line, as the walk's other rare steps are (see `Finisher::polish`).
+    #[inline(never)]
     fn rotate_out(&mut self, a: usize, end: usize) {
         let end = end.min(self.held).min(MAX_ACTIVE);
         if a >= end || end - a < 2 {
@@ -486,6 +593,8 @@ impl Workspace {
 
     /// Swaps columns `a < b`, with their products where both are known; the factor from `a`
     /// on must be rebuilt.
+    // Out of line, as the walk's other rare steps are (see `Finisher::polish`).
+    #[inline(never)]
     fn swap(&mut self, a: usize, b: usize) {
         if a >= b || b >= MAX_ACTIVE {
             return;
@@ -589,7 +698,10 @@ impl Finisher<'_> {
     /// when the rows cannot all hold ([`Finish::Infeasible`], the proof in `conflict`), no set
     /// passes ([`Finish::Refused`]), one would have more than [`MAX_ACTIVE`] rows
     /// ([`Finish::NoRoom`]) or the repairs or the work `left` run out ([`Finish::Budget`]).
-    /// Each repair adds one to `repairs`.
+    /// Each repair adds one to `repairs`. The rare steps (a row made room for, a pass, a row
+    /// rotated out or swapped, a block widened, an answer from directions) are out of line:
+    /// inlined, they grew this function past the instruction cache's 32 kB, and the AFTI-16's
+    /// warm solves on 20 rows at N = 10 took 1.08-1.12 times as long (1.01-1.03 so).
     fn polish(
         &mut self,
         mut set: Active,
@@ -627,6 +739,10 @@ impl Finisher<'_> {
         // The same set solved again with every row through the sweep back, which is not a
         // repair: its answer with the problem's directions did not hold its rows.
         let mut again = false;
+        let mut blocks = Blocks {
+            width: 0,
+            single: None,
+        };
         for repair in 0..=POLISH_REPAIRS {
             // Run only where what is left covers a repair that keeps nothing, so no attempt
             // spends more than it was given; charged what it did.
@@ -637,12 +753,25 @@ impl Finisher<'_> {
                 *repairs = repairs.saturating_add(1);
             }
             let mut spent = 0;
-            let direct = POLISH_DIRECT && !again;
+            let direct = if !POLISH_DIRECT || again {
+                Directions::Off
+            } else if repair >= DIRECT_FROM {
+                Directions::Every
+            } else {
+                Directions::FromInverse
+            };
             again = false;
             let solved = self.solve_on(&set, &beyond, &mut start, direct, &mut answer, &mut spent);
             *left = left.saturating_sub(spent);
             match solved {
                 Ok(()) => {}
+                // A block with a row that depends on others: the single join instead.
+                Err(_) if blocks.single.is_some() => {
+                    if let Some((one, on)) = blocks.refuse() {
+                        (set, path) = (one, Some(on));
+                    }
+                    continue;
+                }
                 // A set of the passes with a row that depends on others (a pass takes in every
                 // violated row, more than the QP has independent ones): back to where they
                 // started, as for a set that does not hold its rows below, rather than one
@@ -675,6 +804,16 @@ impl Finisher<'_> {
                 direct: used,
             } = &answer;
             let k = set.len();
+            let wrong_sign = |a: usize| {
+                let wrong = if set.upper[a] { -lambda[a] } else { lambda[a] };
+                wrong > floor[a]
+            };
+            if blocks.single.is_some() && (0..k).any(wrong_sign) {
+                if let Some((one, on)) = blocks.refuse() {
+                    (set, path) = (one, Some(on));
+                }
+                continue;
+            }
             if let Some(on) = path.take() {
                 match partial_step(&mut set, &on, lambda, floor, &mut beyond) {
                     Step::Arrived => {}
@@ -721,6 +860,10 @@ impl Finisher<'_> {
                 }
             });
             if off_bound {
+                if let Some((one, on)) = blocks.refuse() {
+                    (set, path) = (one, Some(on));
+                    continue;
+                }
                 // The problem's directions are a dense inverse's, accurate to about cond(H)
                 // machine epsilons, the sweeps to rounding: where they are not enough, the
                 // sweeps decide.
@@ -736,6 +879,7 @@ impl Finisher<'_> {
                 }
                 return Err(Finish::Refused);
             }
+            blocks.keep();
             let (mut primal, mut worst_row, mut joining) = (0.0, 0.0, NC);
             let mut z = [0.0; NC];
             for i in 0..NC {
@@ -790,6 +934,11 @@ impl Finisher<'_> {
                         set = next;
                         continue;
                     }
+                    // A first pass with no room: block joins instead of passes.
+                    None if passes.before.is_none() => {
+                        passes.stop();
+                        blocks.start();
+                    }
                     // A set its rows' number shows dependent: back to where the passes
                     // started, as for one whose factor shows it (above), without solving it.
                     None => {
@@ -832,10 +981,17 @@ impl Finisher<'_> {
                     if !set.push(joining, upper) {
                         return Err(Finish::NoRoom);
                     }
-                    path = Some(Path {
+                    let on = Path {
                         mu: *lambda,
                         returning: false,
-                    });
+                    };
+                    match widened(&set, blocks.width, &cu, &z, self.hi) {
+                        Some(wide) => {
+                            blocks.single = Some((set, on));
+                            set = wide;
+                        }
+                        None => path = Some(on),
+                    }
                 }
             } else {
                 *self.y = [0.0; NC];
@@ -865,6 +1021,8 @@ impl Finisher<'_> {
     /// such rows depend on each other, and solved, the set would only be rolled back (on the
     /// AFTI-16's cold walks at N = 20, 41 rows on 40 variables, whose columns' products and
     /// factor cost a fifth of the walk).
+    // Out of line, as the walk's other rare steps are (see `Finisher::polish`).
+    #[inline(never)]
     fn primal_dual_pass(
         &self,
         set: &Active,
@@ -903,6 +1061,8 @@ impl Finisher<'_> {
         clippy::result_large_err,
         reason = "the solver allocates nothing: the ray is returned by value, once per solve at most"
     )]
+    // Out of line, as the walk's other rare steps are (see `Finisher::polish`).
+    #[inline(never)]
     fn make_room(
         &self,
         set: Active,
@@ -998,12 +1158,12 @@ impl Finisher<'_> {
     /// rows before it, `answer` then untouched. With `w = L^-1 q` (`start`, computed once per
     /// attempt), the multipliers solve `(M_A' M_A) lambda = -b_A - M_A' w` and
     /// `U = -L^-T (w + M_A lambda)` (through the eigenbasis `V'` for `L^-1`, `V` for `L^-T`).
-    /// With `direct`, a row whose direction `(2H)^-1 c_i = L^-T m_i` the problem keeps
-    /// ([`polish_direction`]) adds `-lambda_i` times it to `-L^-T w`, also kept in `start`:
-    /// the sweep back is then for the other rows alone, and left out where there are none.
-    /// That `-L^-T w` costs a sweep of its own, so it is formed only for a set of such rows
-    /// alone, and used by a set with others only where it is there (as after the empty set,
-    /// whose answer it is).
+    /// With `direct`, where no soft row is beyond its bound, `U` is instead
+    /// `-(2H)^-1 q - sum_a lambda_a (2H)^-1 c_a` from the rows' directions
+    /// ([`polish_direction`]) and the free answer in `start`, for the sets `direct` says
+    /// ([`Directions`]): sums of kept vectors, which vectorise, beside one sweep per attempt
+    /// that does not wait for the multipliers, where the sweep back waits on each entry it
+    /// solves.
     /// Adds to `spent` the multiply-adds it did, by the model of [`repair_work`]: each sweep
     /// or new column `NV^2 / 2`, each product `NV`, the factor's rows and the substitutions as
     /// counted.
@@ -1012,7 +1172,7 @@ impl Finisher<'_> {
         set: &Active,
         beyond: &[bool; NC],
         start: &mut Start,
-        direct: bool,
+        direct: Directions,
         answer: &mut Answer,
         spent: &mut u64,
     ) -> Result<(), usize> {
@@ -1191,19 +1351,18 @@ impl Finisher<'_> {
                 + abs_dot(tail(work.columns[a].as_flattened(), from), tail(w.as_flattened(), from))
         };
         answer.floor = sign_floors(&work.gram, lambda, size, &work.squares, set);
-        // Without a soft row beyond its bound, `w` is `L^-1 q` and `-L^-T w` is the attempt's.
-        answer.direct = direct
-            && plain
-            && (start.free.is_some() || set.rows.iter().take(k).all(|&row| has_direction(row)));
-        if answer.direct {
-            direct_answer(start, &w, set, lambda, &work.columns, &mut answer.u);
-        } else {
-            for a in 0..k {
-                let ma = work.columns[a].as_flattened();
-                for (t, m) in w.as_flattened_mut().iter_mut().zip(ma) {
-                    *t += *m * lambda[a];
-                }
-            }
+        // A soft row beyond its bound moves `w` away from `L^-1 q`, whose answer `free` is.
+        let from_inverse = || set.rows.iter().take(k).all(|r| (..INVERSE_ROWS).contains(r));
+        let directions = plain
+            && match direct {
+                Directions::Off => false,
+                Directions::FromInverse => start.free.is_some() || from_inverse(),
+                Directions::Every => true,
+            };
+        answer.direct = directions && direct_answer(start, &w, set, lambda, &mut answer.u);
+        if !answer.direct {
+            let columns = work.columns.get(..k).unwrap_or(&[]);
+            add_columns(w.as_flattened_mut(), columns, lambda.get(..k).unwrap_or(&[]));
             polish_back(&mut w);
             for (v, t) in answer.u.as_flattened_mut().iter_mut().zip(w.as_flattened()) {
                 *v = -*t;
@@ -1223,21 +1382,24 @@ impl Finisher<'_> {
     }
 }
 
-/// `U = -L^-T (w + M_A lambda)` of [`Finisher::solve_on`] with the rows' directions: `-L^-T w`
-/// from `start` (formed here where it is not there yet), each row with a direction ([`has_direction`])
-/// adding `-lambda_a` times it, the others going back through the sweep, which is left out
-/// where there are none. Out of line: inlined, it made the compiled sweep path beside it
-/// slower (the AFTI-16's warm solves at N = 10, whose sets mix input and output rows, took
-/// 1.08 times as long).
+/// `U = free - sum_a lambda_a (2H)^-1 c_a` of [`Finisher::solve_on`] into `u`, from the
+/// directions of the rows of `set` ([`polish_direction`]) and the free answer `-L^-T w` of
+/// `start` (formed here where it is not there yet: a sweep that does not wait for the
+/// multipliers); false, `u` untouched, where a row has none. Out of line: inlined, it made the
+/// compiled sweep path beside it slower (the AFTI-16's warm solves at N = 10 took 1.08 times
+/// as long).
 #[inline(never)]
 fn direct_answer(
     start: &mut Start,
     w: &[[Real; NU]; HORIZON],
     set: &Active,
     lambda: &[Real; MAX_ACTIVE],
-    columns: &[[[Real; NU]; HORIZON]; MAX_ACTIVE],
     u: &mut [[Real; NU]; HORIZON],
-) {
+) -> bool {
+    let rows = || set.rows.iter().take(set.len());
+    if !rows().all(|&row| polish_direction(row).is_some()) {
+        return false;
+    }
     *u = match start.free {
         Some(free) => free,
         None => {
@@ -1250,24 +1412,27 @@ fn direct_answer(
             free
         }
     };
-    let mut rest = [[0.0; NU]; HORIZON];
-    let mut swept = false;
-    for ((&row, &l), column) in set.rows.iter().zip(lambda).zip(columns).take(set.len()) {
-        if has_direction(row) {
-            polish_direction(row, l, u);
-        } else {
-            swept = true;
-            for (t, m) in rest.as_flattened_mut().iter_mut().zip(column.as_flattened()) {
-                *t += *m * l;
-            }
+    let directions = rows().filter_map(|&row| polish_direction(row));
+    let terms = directions.map(|d| d.as_slice()).zip(lambda.iter().map(|&l| -l));
+    add_terms(u.as_flattened_mut(), terms);
+    true
+}
+
+/// [`add_terms`] over `columns` with the multipliers `lambda`, four columns per pass taken as
+/// arrays, which leaves the loop nothing to check but its entries.
+#[inline(always)]
+fn add_columns(t: &mut [Real], columns: &[[[Real; NU]; HORIZON]], lambda: &[Real]) {
+    let (fours, rest) = columns.as_chunks::<4>();
+    let (lambdas, rest_lambda) = lambda.as_chunks::<4>();
+    for ([x0, x1, x2, x3], [s0, s1, s2, s3]) in fours.iter().zip(lambdas) {
+        let four = x0.as_flattened().iter().zip(x1.as_flattened());
+        let four = four.zip(x2.as_flattened()).zip(x3.as_flattened());
+        for (v, (((a, b), c), d)) in t.iter_mut().zip(four) {
+            *v = (((*v + *a * *s0) + *b * *s1) + *c * *s2) + *d * *s3;
         }
     }
-    if swept {
-        polish_back(&mut rest);
-        for (v, t) in u.as_flattened_mut().iter_mut().zip(rest.as_flattened()) {
-            *v -= *t;
-        }
-    }
+    let rest = rest.iter().map(|x| x.as_flattened());
+    add_terms(t, rest.zip(rest_lambda.iter().copied()));
 }
 
 /// How far each multiplier of the small system's answer may be of the wrong sign and still

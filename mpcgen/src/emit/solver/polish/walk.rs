@@ -40,9 +40,10 @@ struct Kernels {
     qp: Qp,
     l: DMatrix<f64>,
     inverse: Option<DMatrix<f64>>,
-    /// The relative error of the input rows' directions read from `inverse`: 0 but where a
-    /// test asks for an inverse that is off.
-    direction_error: f64,
+    /// Where there is an inverse, every row's direction `(2H)^-1 c_i` from it, as the
+    /// generator tabulates them: the kernel hands out a table that lives as long as the
+    /// generated one, so each QP's is leaked (a few hundred bytes).
+    directions: Option<&'static [[f64; N]; M]>,
 }
 
 thread_local! {
@@ -72,6 +73,7 @@ macro_rules! walk {
             pub const POLISH_REPAIRS: usize = 4 * MAX_ACTIVE;
             pub const SOFT_FINISH: bool = $soft;
             pub const POLISH_DIRECT: bool = true;
+            pub const INVERSE_ROWS: usize = N;
 
             #[derive(Clone, Copy, Debug, PartialEq, Eq)]
             pub enum Finish {
@@ -130,21 +132,10 @@ macro_rules! walk {
                 })
             }
 
-            /// An input row's direction is kept where the QP has an inverse, as the
-            /// generator's kernel reads it from there.
-            fn has_direction(row: usize) -> bool {
-                with(|k| k.inverse.is_some() && row < N)
-            }
-
-            fn polish_direction(row: usize, s: Real, u: &mut [[Real; NU]; HORIZON]) {
-                with(|k| {
-                    if let Some(inv) = &k.inverse {
-                        let s = s * (1.0 + k.direction_error);
-                        for (t, v) in u.as_flattened_mut().iter_mut().zip(inv.row(row).iter()) {
-                            *t -= *v * s;
-                        }
-                    }
-                });
+            /// Every row's direction is kept where the QP has an inverse, as the generator
+            /// keeps them.
+            fn polish_direction(row: usize) -> Option<&'static [Real; NV]> {
+                with(|k| k.directions.and_then(|d| d.get(row)))
             }
 
             fn c_mul(u: &[[Real; NU]; HORIZON], out: &mut [Real; NC]) {
@@ -407,6 +398,11 @@ fn random_qp(rng: &mut Lcg, kind: Kind) -> Qp {
 }
 
 fn set(qp: &Qp, with_inverse: bool) {
+    set_off(qp, with_inverse, 0.0);
+}
+
+/// [`set`], with the directions off by `error` relative.
+fn set_off(qp: &Qp, with_inverse: bool, error: f64) {
     let l = qp
         .h2
         .clone()
@@ -414,12 +410,20 @@ fn set(qp: &Qp, with_inverse: bool) {
         .expect("2H is positive definite")
         .l();
     let inverse = with_inverse.then(|| qp.h2.clone().try_inverse().expect("2H is regular"));
+    let directions = inverse.as_ref().map(|inv| {
+        let table: &'static mut [[f64; N]; M] = Box::leak(Box::new([[0.0; N]; M]));
+        for (i, d) in table.iter_mut().enumerate() {
+            let di = inv * qp.c.row(i).transpose() * (1.0 + error);
+            d.copy_from_slice(di.as_slice());
+        }
+        &*table
+    });
     KERNELS.with(|k| {
         *k.borrow_mut() = Some(Kernels {
             qp: qp.clone(),
             l,
             inverse,
-            direction_error: 0.0,
+            directions,
         });
     });
 }
@@ -642,8 +646,8 @@ fn guessed_walks(seed: u64, trials: usize) {
     assert!(2 * solved >= trials, "only {solved} of {trials} answered");
 }
 
-/// An answer formed from input rows' directions that are off (a dense inverse is, by about
-/// cond(H) machine epsilons; here by 1e-6) misses its set's bounds, and the sweeps form it
+/// An answer formed from rows' directions that are off (kept ones are, by about cond(H)
+/// machine epsilons; here by 1e-6) misses its set's bounds, and the sweeps form it
 /// again: every QP with a solution is still solved to the optimum.
 #[test]
 fn directions_that_are_off_cost_no_answer() {
@@ -651,12 +655,7 @@ fn directions_that_are_off_cost_no_answer() {
     let mut solved = 0;
     for trial in 0..300 {
         let qp = random_qp(&mut rng, Kind::Plain);
-        set(&qp, true);
-        KERNELS.with(|k| {
-            if let Some(k) = k.borrow_mut().as_mut() {
-                k.direction_error = 1e-6;
-            }
-        });
+        set_off(&qp, true, 1e-6);
         match hard_walk::run(&[0; M], &[0.0; M]) {
             Ok((u, y)) => {
                 let e = kkt_error(&qp, &u, &y);
