@@ -45,17 +45,14 @@ fn abs_dot(a: &[Real], b: &[Real]) -> Real {
 
 /// `t <- t + sum_a s_a x_a` over `terms` `(x_a, s_a)`, four terms per pass over `t`: each entry
 /// takes its terms in their order, so the sum is the same to the bit as one pass per term,
-/// with a quarter of the loads and stores of `t` (the AFTI-16's cold walks at N = 20, which
-/// form their answers from 20-40 rows' directions, took 0.83 times the instructions).
+/// with a quarter of the loads and stores of `t` (one pass per term, the AFTI-16's cold walks
+/// at N = 20, whose answers sum 20-40 rows' directions, took 1.13 times the instructions).
 #[inline(always)]
 fn add_terms<'x>(t: &mut [Real], mut terms: impl Iterator<Item = (&'x [Real], Real)>) {
     loop {
         match (terms.next(), terms.next(), terms.next(), terms.next()) {
             (Some((x0, s0)), Some((x1, s1)), Some((x2, s2)), Some((x3, s3))) => {
-                let four = x0.iter().zip(x1).zip(x2).zip(x3);
-                for (v, (((a, b), c), d)) in t.iter_mut().zip(four) {
-                    *v = (((*v + *a * s0) + *b * s1) + *c * s2) + *d * s3;
-                }
+                add_four(t, [x0, x1, x2, x3], [s0, s1, s2, s3]);
             }
             (Some((x0, s0)), Some((x1, s1)), Some((x2, s2)), None) => {
                 for (v, ((a, b), c)) in t.iter_mut().zip(x0.iter().zip(x1).zip(x2)) {
@@ -77,6 +74,16 @@ fn add_terms<'x>(t: &mut [Real], mut terms: impl Iterator<Item = (&'x [Real], Re
             }
             _ => return,
         }
+    }
+}
+
+/// `t <- t + sum_a s_a x_a` for four terms in one pass, each entry's in their order
+/// ([`add_terms`]).
+#[inline(always)]
+fn add_four(t: &mut [Real], [x0, x1, x2, x3]: [&[Real]; 4], [s0, s1, s2, s3]: [Real; 4]) {
+    let four = x0.iter().zip(x1).zip(x2).zip(x3);
+    for (v, (((a, b), c), d)) in t.iter_mut().zip(four) {
+        *v = (((*v + *a * s0) + *b * s1) + *c * s2) + *d * s3;
     }
 }
 

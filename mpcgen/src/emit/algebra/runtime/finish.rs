@@ -127,7 +127,8 @@ const BLOCK_ROWS: usize = 4;
 /// set's (the last set's multipliers, zero on the new rows, are among those its equality QP
 /// maximises over), so blocks walk uphill as single joins do. Where a multiplier has the
 /// wrong sign, or the set does not hold its rows, the single join of the row most outside
-/// takes its place, and blocks narrow; each kept block widens them, up to [`BLOCK_ROWS`].
+/// takes its place, and blocks narrow (to one row, and so to single joins for the rest of the
+/// attempt); each kept block widens them, up to [`BLOCK_ROWS`].
 struct Blocks {
     /// Rows the next join takes in: 0 until a pass finds no room.
     width: usize,
@@ -297,6 +298,13 @@ impl Active {
             moved.push(row, upper);
         }
         moved
+    }
+
+    /// Multiplier `lambda[a]` of the set's `a`-th row signed so that positive is the wrong sign
+    /// for its bound (an upper bound's multiplier is at least 0).
+    #[inline(always)]
+    fn wrong_way(&self, a: usize, lambda: &[Real; MAX_ACTIVE]) -> Real {
+        if self.upper[a] { -lambda[a] } else { lambda[a] }
     }
 
     /// Whether `row` is in the set.
@@ -804,10 +812,7 @@ impl Finisher<'_> {
                 direct: used,
             } = &answer;
             let k = set.len();
-            let wrong_sign = |a: usize| {
-                let wrong = if set.upper[a] { -lambda[a] } else { lambda[a] };
-                wrong > floor[a]
-            };
+            let wrong_sign = |a: usize| set.wrong_way(a, lambda) > floor[a];
             if blocks.single.is_some() && (0..k).any(wrong_sign) {
                 if let Some((one, on)) = blocks.refuse() {
                     (set, path) = (one, Some(on));
@@ -835,7 +840,7 @@ impl Finisher<'_> {
                 if is_beyond(&beyond, set.rows[a]) {
                     continue;
                 }
-                let wrong = if set.upper[a] { -lambda[a] } else { lambda[a] };
+                let wrong = set.wrong_way(a, lambda);
                 if wrong > floor[a] && wrong > worst_sign {
                     (worst_sign, leaving, goes_beyond) = (wrong, a, false);
                 }
@@ -1033,8 +1038,7 @@ impl Finisher<'_> {
     ) -> Option<Active> {
         let mut next = Active::EMPTY;
         for a in 0..set.len() {
-            let wrong = if set.upper[a] { -lambda[a] } else { lambda[a] };
-            if !(wrong > floor[a]) {
+            if !(set.wrong_way(a, lambda) > floor[a]) {
                 next.push(set.rows[a], set.upper[a]);
             }
         }
@@ -1424,12 +1428,8 @@ fn direct_answer(
 fn add_columns(t: &mut [Real], columns: &[[[Real; NU]; HORIZON]], lambda: &[Real]) {
     let (fours, rest) = columns.as_chunks::<4>();
     let (lambdas, rest_lambda) = lambda.as_chunks::<4>();
-    for ([x0, x1, x2, x3], [s0, s1, s2, s3]) in fours.iter().zip(lambdas) {
-        let four = x0.as_flattened().iter().zip(x1.as_flattened());
-        let four = four.zip(x2.as_flattened()).zip(x3.as_flattened());
-        for (v, (((a, b), c), d)) in t.iter_mut().zip(four) {
-            *v = (((*v + *a * *s0) + *b * *s1) + *c * *s2) + *d * *s3;
-        }
+    for (x, &s) in fours.iter().zip(lambdas) {
+        add_four(t, x.each_ref().map(|x| x.as_flattened()), s);
     }
     let rest = rest.iter().map(|x| x.as_flattened());
     add_terms(t, rest.zip(rest_lambda.iter().copied()));
