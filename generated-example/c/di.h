@@ -35,7 +35,7 @@ extern "C" {
 #define DI_NC 24
 
 /** Bytes of the solver's constant tables (flash), shared by every solver of this kind. */
-#define DI_TABLE_BYTES 8928
+#define DI_TABLE_BYTES 9216
 
 /** Bytes of one solver (RAM): exact on 64-bit targets, an upper bound on others. */
 #define DI_SOLVER_BYTES 5912

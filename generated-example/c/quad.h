@@ -35,7 +35,7 @@ extern "C" {
 #define QUAD_NC 70
 
 /** Bytes of the solver's constant tables (flash), shared by every solver of this kind. */
-#define QUAD_TABLE_BYTES 158656
+#define QUAD_TABLE_BYTES 165216
 
 /** Bytes of one solver (RAM): exact on 64-bit targets, an upper bound on others. */
 #define QUAD_SOLVER_BYTES 33448

@@ -32,8 +32,9 @@ fn check_summarises_the_quadcopter() {
         "constraint rows   70 (40 input rows + 30 state rows)",
         "ladder            18 rungs, rho 1.508e-3 .. 7e2, starts at rho = 0.7",
         // 40 variables: the finish keeps (2H)^-1 (12,800 bytes) beside its factor (6,560), the
-        // 70 rows' scales (560) and the 30 state rows' columns and directions (9,600 each).
-        "exact finish      on: the rows' scales, columns and directions and the factor and inverse of 2H 39120 bytes",
+        // 70 rows' scales (560), the 30 state rows' columns and directions (9,600 each) and
+        // the 40 input rows' columns (6,560, packed as the factor).
+        "exact finish      on: the rows' scales, columns and directions and the factor and inverse of 2H 45680 bytes",
     ] {
         assert!(text.contains(line), "missing {line:?} in\n{text}");
     }
@@ -41,7 +42,7 @@ fn check_summarises_the_quadcopter() {
     let n20 = stdout(&mpcgen(&["check", "generated-example/quad_n20.toml"]));
     assert!(
         n20.contains(
-            "exact finish      on: the rows' scales and columns and the factor of 2H 65440 bytes"
+            "exact finish      on: the rows' scales and columns and the factor of 2H 91360 bytes"
         ),
         "{n20}"
     );

@@ -134,6 +134,7 @@ fn the_quadcopter_file_reads_code_first() {
             "POLISH_COLUMNS",
             "POLISH_DIRECTIONS",
             "POLISH_FACTOR",
+            "POLISH_UNIT_COLUMNS",
             "POLISH_INVERSE"
         ]
     );

@@ -120,6 +120,38 @@ pub(in crate::emit) fn packed_factor(l: &DMatrix<f64>) -> Vec<f64> {
     out
 }
 
+/// The columns `L^-1 e_i` of every unit vector, packed as [`packed_factor`] packs `L` (entries
+/// `i..n` of column `i`; those above are zero), from the packed factor `l` of `n` variables by
+/// the generated `forward_sweep_from` (`runtime/sweeps.rs`): its operations in its order, two
+/// columns of `L` per pass from the pair that holds entry `i`, so that a column read from this
+/// table is the one that sweep forms, to the bit.
+pub(in crate::emit) fn unit_columns(l: &[f64], n: usize) -> Vec<f64> {
+    // Where column `j` of the packed factor starts: its reciprocal diagonal, then the entries
+    // below it.
+    let column = |j: usize| &l[j * n - j * j.saturating_sub(1) / 2..][..n - j];
+    let mut out = Vec::with_capacity(l.len());
+    for i in 0..n {
+        let mut b = vec![0.0; n];
+        b[i] = 1.0;
+        let mut j = i - i % 2;
+        while j + 1 < n {
+            let (c0, c1) = (column(j), column(j + 1));
+            let y0 = b[j] * c0[0];
+            let y1 = (b[j + 1] - c0[1] * y0) * c1[0];
+            (b[j], b[j + 1]) = (y0, y1);
+            for r in j + 2..n {
+                b[r] = (b[r] - c0[r - j] * y0) - c1[r - j - 1] * y1;
+            }
+            j += 2;
+        }
+        if j < n {
+            b[j] *= column(j)[0];
+        }
+        out.extend_from_slice(&b[i..]);
+    }
+    out
+}
+
 /// Straight-line sweeps, one block per rung, with the factor entries as literals.
 ///
 /// The sweeps work on one local per variable, loaded from `b` before the rung's block and
@@ -267,7 +299,8 @@ mod tests {
     }
 
     /// A sweep of a unit vector from its one nonzero entry gives the full sweep's result, to
-    /// the bit, at every entry (even and odd, so both ways the pairs fall) and past the end.
+    /// the bit, at every entry (even and odd, so both ways the pairs fall) and past the end, and
+    /// so does the generator's table of them ([`super::unit_columns`]).
     macro_rules! from {
         ($m:ident, $seed:expr) => {{
             let k = spd($m::NV, $seed);
@@ -282,6 +315,19 @@ mod tests {
                 $m::forward_from(&packed, &mut from, i);
                 let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
                 assert_eq!(bits(&full), bits(&from), "{} from {i}", stringify!($m));
+                // The generator's table of these columns holds the same bits.
+                if i < $m::NV {
+                    let table = super::unit_columns(&packed, $m::NV);
+                    let start = i * $m::NV - i * i.saturating_sub(1) / 2;
+                    let column = &table[start..start + $m::NV - i];
+                    assert_eq!(
+                        bits(column),
+                        bits(&from[i..]),
+                        "{} table {i}",
+                        stringify!($m)
+                    );
+                    assert!(from[..i].iter().all(|&v| v == 0.0));
+                }
             }
         }};
     }

@@ -112,11 +112,13 @@ impl Costs {
                 } else {
                     0
                 };
-                // Through the factor a column is read from `POLISH_COLUMNS`, but an input row's
-                // without feedback, a sweep from its unit vector, the dearer one; through the
-                // basis, a product with `C'` and with the basis (an input row's is read off it).
+                // Through the factor a column is read from a table, but an input row's without
+                // feedback where its table is not kept, a sweep from its unit vector, the dearer
+                // one; through the basis, a product with `C'` and with the basis (an input row's
+                // is read off it).
                 let column = match (e.factor, plan.gain) {
                     (Some(_), Some(_)) => n,
+                    (Some(_), None) if polish::keeps_unit_columns(plan) => n,
                     (Some(_), None) => n * n / 2,
                     (None, _) => product_macs + closed_loop + n * n,
                 };
@@ -170,7 +172,13 @@ fn backends(
     let columns = polish::table_rows(plan).len() * n;
     // The same rows' directions are kept beside the inverse.
     let directions = if inverse > 0 { columns } else { 0 };
-    let ladder_numbers = rungs * (packed + 2) + finish * (packed + inverse + columns + directions);
+    let units = if polish::keeps_unit_columns(plan) {
+        packed
+    } else {
+        0
+    };
+    let ladder_numbers =
+        rungs * (packed + 2) + finish * (packed + inverse + columns + directions + units);
     let eigen_numbers = n * n + n;
     let (shared_tables, ladder_macs, eigen_macs) = (
         table_bytes

@@ -49,9 +49,27 @@ pub(in crate::emit) fn table_rows(plan: &Plan) -> std::ops::Range<usize> {
     }
 }
 
+/// Most variables for which the factor's finish tabulates the input rows' columns `L^-1 e_i`
+/// (`POLISH_UNIT_COLUMNS`, `n (n + 1) / 2` numbers: 25.9 kB at 80 variables, 37.2 kB at 96).
+/// Formed by a sweep from entry `i`, a column costs `(n - i)^2 / 2` multiply-adds, read from
+/// the table `n - i` copies: on the quadcopter's cold walks at N = 20 (80 variables), whose
+/// rows joining are inputs, the sweeps were a fifth of the walk's instructions.
+pub(in crate::emit) const MAX_UNIT_COLUMN_VARIABLES: usize = 96;
+
+/// Whether a factor's finish for `plan` tabulates the input rows' columns: where they are unit
+/// vectors (no feedback), the table is at most [`MAX_UNIT_COLUMN_VARIABLES`] wide, and the
+/// scalar is `f64`, in which the table holds the bits the sweep forms (an `f32` literal read
+/// from the `f64` one could round twice).
+pub(in crate::emit) fn keeps_unit_columns(plan: &Plan) -> bool {
+    plan.gain.is_none()
+        && plan.condensed.n_vars <= MAX_UNIT_COLUMN_VARIABLES
+        && plan.problem.settings.scalar == Scalar::F64
+}
+
 /// `POLISH_ROW_SCALE`, the rows' scales, then (none through the eigenbasis) `POLISH_COLUMNS`,
 /// the rows' columns, `POLISH_FACTOR`, the packed `L` of `2H`, and where kept,
-/// `POLISH_DIRECTIONS`, the same rows' directions, and `POLISH_INVERSE`, `(2H)^-1`.
+/// `POLISH_UNIT_COLUMNS`, the input rows' columns, `POLISH_DIRECTIONS`, the tabulated rows'
+/// directions, and `POLISH_INVERSE`, `(2H)^-1`.
 pub(in crate::emit) fn tables(plan: &Plan) -> Vec<Table> {
     let Some(exact) = &plan.exact else {
         return Vec::new();
@@ -83,8 +101,8 @@ pub(in crate::emit) fn tables(plan: &Plan) -> Vec<Table> {
         name: "POLISH_COLUMNS",
         doc: "The exact finish's column `L^-1 c_i` of each tabulated row `i` of `C`, computed \
               offline in f64: every row where feedback mixes the stages, else the rows from `NV` \
-              on (an input row's `c_i` is a unit vector, whose column is cheaper to form than to \
-              store).",
+              on (an input row's `c_i` is a unit vector, whose column is `POLISH_UNIT_COLUMNS`'s \
+              or a sweep of its own).",
         public: false,
         ty,
         values,
@@ -114,6 +132,20 @@ pub(in crate::emit) fn tables(plan: &Plan) -> Vec<Table> {
         values: Values::Long(kkt::packed_factor(l)),
         bounds: false,
     });
+    if keeps_unit_columns(plan) {
+        let n = plan.condensed.n_vars;
+        tables.push(Table {
+            name: "POLISH_UNIT_COLUMNS",
+            doc: "The column `L^-1 e_i` of each input row `i`, packed as `POLISH_FACTOR` is: its \
+                  entries from `i` on (those above are zero), computed offline by the operations \
+                  of `forward_sweep_from`, so that a column read here is the one the sweep would \
+                  form, to the bit.",
+            public: false,
+            ty: quote!([Real; PACKED]),
+            values: Values::Long(kkt::unit_columns(&kkt::packed_factor(l), n)),
+            bounds: false,
+        });
+    }
     if let Some(inverse) = inverse {
         let rows = (0..inverse.nrows())
             .map(|i| inverse.row(i).iter().copied().collect())
@@ -356,11 +388,24 @@ fn kernels(plan: &Plan, exact: &Exact) -> TokenStream {
             "V",
         ),
     };
-    // An input row without feedback is a unit vector `e_i`: its `L^-1 e_i` is a sweep from
-    // entry `i` on, cheaper than a table of them, its `V'e_i` row `i` of `V`. Through the
-    // eigenbasis every other column is formed here, as a table of them would outweigh the basis.
+    // An input row without feedback is a unit vector `e_i`: its `L^-1 e_i` is read from
+    // `POLISH_UNIT_COLUMNS` where kept, else a sweep from entry `i` on; its `V'e_i` is row `i` of
+    // `V`. Through the eigenbasis every other column is formed here, as a table of them would
+    // outweigh the basis.
     let column = match (plan.gain.is_some(), exact.factor.is_some()) {
         (true, true) => tabulated,
+        (false, true) if keeps_unit_columns(plan) => quote! {
+            if row < NV {
+                *w = [[0.0; NU]; HORIZON];
+                let start = row * NV - row * row.saturating_sub(1) / 2;
+                let column = POLISH_UNIT_COLUMNS.get(start..start + (NV - row));
+                if let (Some(m), Some(t)) = (column, w.as_flattened_mut().get_mut(row..)) {
+                    t.copy_from_slice(m);
+                }
+            } else {
+                #tabulated
+            }
+        },
         (false, true) => quote! {
             if row < NV {
                 *w = [[0.0; NU]; HORIZON];
@@ -740,8 +785,9 @@ mod tests {
         let (c_on, c_off) = (crate::emit::costs(&p_on), crate::emit::costs(&p_off));
         let finish = c_on.polish.unwrap();
         assert!(c_off.polish.is_none());
-        // 5 variables: 5 rows' scales (and no tabulated column: the 5 rows are the input's),
-        // a factor of 15 numbers and an inverse of 25; room for 6 rows (a full set and one
+        // 5 variables: 5 rows' scales (and no tabulated row: the 5 rows are the input's),
+        // a factor of 15 numbers, the input rows' columns (15, packed as the factor) and an
+        // inverse of 25; room for 6 rows (a full set and one
         // that joins it): 6 columns of 5, a 6 x 6 system, 6 squares, 6 right-hand-side
         // products (78 numbers), the 6 columns' rows and first entries and 4 counts (128
         // bytes), 6 flags, to 760 bytes; 4 repairs per row.
@@ -752,7 +798,7 @@ mod tests {
                 finish.max_active,
                 finish.repairs
             ),
-            (360, 760, 6, 24)
+            (480, 760, 6, 24)
         );
         assert_eq!(c_on.table_bytes - c_off.table_bytes, finish.table_bytes);
         assert!(c_on.solver_bytes >= c_off.solver_bytes + finish.workspace_bytes);
