@@ -752,6 +752,30 @@ mod tests {
         assert_eq!(whole, grown);
     }
 
+    /// The input rows' columns are a table in f64 without feedback up to
+    /// [`super::MAX_UNIT_COLUMN_VARIABLES`] variables, and a sweep of their own everywhere else.
+    #[test]
+    fn the_input_rows_columns_are_a_table_only_where_kept() {
+        let file = |horizon: usize, solver: &str| {
+            format!(
+                "horizon = {horizon}\n[model]\nA = [[0.5, 0.1], [0.0, 0.5]]\nB = [[0.0], [0.1]]\n\
+                 [cost]\nQ = [1.0, 1.0]\nR = [0.1]\n[constraints]\nu_min = [-1.0]\n\
+                 u_max = [1.0]\n[solver]\n{solver}"
+            )
+        };
+        let kept = |toml: String| {
+            let code = crate::emit_source(&toml, "t.toml").unwrap();
+            code.contains("static POLISH_UNIT_COLUMNS")
+        };
+        let widest = super::MAX_UNIT_COLUMN_VARIABLES;
+        assert!(kept(file(5, "")));
+        assert!(kept(file(widest, "")));
+        assert!(!kept(file(widest + 1, "")));
+        assert!(!kept(file(5, "scalar = \"f32\"\nkkt = \"ladder\"\n")));
+        assert!(!kept(file(5, "feedback = \"lqr\"\n")));
+        assert!(!kept(file(5, "kkt = \"eigen\"\n")));
+    }
+
     #[test]
     fn polish_false_leaves_the_finish_out() {
         let toml = "horizon = 5\n[model]\nA = [[1.0, 0.1], [0.0, 1.0]]\nB = [[0.0], [0.1]]\n\
