@@ -261,6 +261,9 @@ mod tests {
                 pub fn forward_from(l: &[Real; PACKED], b: &mut [Real], start: usize) {
                     forward_sweep_from(l, b, start);
                 }
+                pub fn column_start(j: usize) -> usize {
+                    packed_start(j)
+                }
             }
         };
     }
@@ -318,7 +321,7 @@ mod tests {
                 // The generator's table of these columns holds the same bits.
                 if i < $m::NV {
                     let table = super::unit_columns(&packed, $m::NV);
-                    let start = i * $m::NV - i * i.saturating_sub(1) / 2;
+                    let start = $m::column_start(i);
                     let column = &table[start..start + $m::NV - i];
                     assert_eq!(
                         bits(column),

@@ -122,6 +122,7 @@ pub(in crate::emit) fn tables(plan: &Plan) -> Vec<Table> {
             bounds: false,
         });
     }
+    let packed = kkt::packed_factor(l);
     tables.push(Table {
         name: "POLISH_FACTOR",
         doc: "The Cholesky factor `L` of `2H` for the exact finish's columns, packed as \
@@ -129,7 +130,7 @@ pub(in crate::emit) fn tables(plan: &Plan) -> Vec<Table> {
               reciprocal of its diagonal entry.",
         public: false,
         ty: quote!([Real; PACKED]),
-        values: Values::Long(kkt::packed_factor(l)),
+        values: Values::Long(packed.clone()),
         bounds: false,
     });
     if keeps_unit_columns(plan) {
@@ -142,7 +143,7 @@ pub(in crate::emit) fn tables(plan: &Plan) -> Vec<Table> {
                   form, to the bit.",
             public: false,
             ty: quote!([Real; PACKED]),
-            values: Values::Long(kkt::unit_columns(&kkt::packed_factor(l), n)),
+            values: Values::Long(kkt::unit_columns(&packed, n)),
             bounds: false,
         });
     }
@@ -397,7 +398,7 @@ fn kernels(plan: &Plan, exact: &Exact) -> TokenStream {
         (false, true) if keeps_unit_columns(plan) => quote! {
             if row < NV {
                 *w = [[0.0; NU]; HORIZON];
-                let start = row * NV - row * row.saturating_sub(1) / 2;
+                let start = packed_start(row);
                 let column = POLISH_UNIT_COLUMNS.get(start..start + (NV - row));
                 if let (Some(m), Some(t)) = (column, w.as_flattened_mut().get_mut(row..)) {
                     t.copy_from_slice(m);

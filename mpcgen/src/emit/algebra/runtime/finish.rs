@@ -1453,7 +1453,7 @@ fn sign_floors(
     let mut floor = [0.0; MAX_ACTIVE];
     let k = set.len();
     for a in 0..k {
-        let signed = if set.upper[a] { lambda[a] } else { -lambda[a] };
+        let signed = -set.wrong_way(a, lambda);
         let past = signed < 0.0 || (SOFT_FINISH && signed > soft_weights(set.rows[a]).0);
         if !past {
             continue;

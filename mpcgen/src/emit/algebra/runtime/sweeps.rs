@@ -4,6 +4,13 @@
 // compile, lint and check it (`emit::kkt::tests`). Line comments do not reach the generated
 // code; doc comments do.
 
+/// Where column `j` of a packed factor starts: columns `0..j` hold `j NV - j (j - 1) / 2`
+/// entries.
+#[inline(always)]
+const fn packed_start(j: usize) -> usize {
+    j * NV - j * j.saturating_sub(1) / 2
+}
+
 /// `L y = b` in place with one packed factor: `L` column by column, lower triangle only, each
 /// column starting with the reciprocal of its diagonal entry, so that the sweeps walk
 /// contiguous memory. The columns go in pairs, so each entry of `b` below them is loaded and
@@ -22,8 +29,7 @@ fn forward_sweep(l: &[Real; PACKED], b: &mut [Real]) {
 #[inline(always)]
 fn forward_sweep_from(l: &[Real; PACKED], b: &mut [Real], start: usize) {
     let mut j = if start < NV { start - start % 2 } else { NV };
-    // Columns 0..j of the packed factor hold `j NV - j (j - 1) / 2` entries.
-    let Some(mut rest) = l.get(j * NV - j * j.saturating_sub(1) / 2..) else {
+    let Some(mut rest) = l.get(packed_start(j)..) else {
         return;
     };
     while j + 1 < NV {
