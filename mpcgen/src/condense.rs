@@ -537,6 +537,88 @@ impl DenseQp {
     }
 }
 
+/// The open-loop QP's setup written out as maps of the state and the reference: the rows of
+/// `q = F x0 + G_x x_ref - 2 Rbar U_ref` and the free response that shifts the kept state rows'
+/// and the output rows' bounds (`[Phi_f; E Phi] x0`). With them a generated solver forms each
+/// number of `q` and each shift as an independent product, where the forward and adjoint passes
+/// are chains of `N` dependent steps. `O(N nx^2 (nx + nu))` operations and `O(N nx (nx + nu))`
+/// numbers; `None` with feedback or an affine term, whose setup depends on more than `x0` and
+/// `x_ref` (the solver keeps the passes there).
+#[derive(Debug, Clone)]
+pub struct SetupMaps {
+    /// `F` (n x nx).
+    pub q_from_x0: DMatrix<f64>,
+    /// `G_x` (n x nx).
+    pub q_from_x_ref: DMatrix<f64>,
+    /// Row `k NS + s`: kept state `s` of `x_(k+1)` for `x0` (`N NS x nx`).
+    pub state_shift: DMatrix<f64>,
+    /// Row `k NE + r`: output row `r` of `E x_(k+1)` for `x0` (`N NE x nx`).
+    pub output_shift: DMatrix<f64>,
+}
+
+impl SetupMaps {
+    /// How many numbers the four maps hold.
+    pub fn numbers(&self) -> usize {
+        [
+            &self.q_from_x0,
+            &self.q_from_x_ref,
+            &self.state_shift,
+            &self.output_shift,
+        ]
+        .iter()
+        .map(|m| m.len())
+        .sum()
+    }
+}
+
+/// [`SetupMaps`] of a validated problem, by the recursions of the setup it replaces: the powers
+/// of `A` forward, and the adjoint `lambda_k = A' lambda_(k+1) + W_k (A^(k+1) x0 - x_ref)` back,
+/// one column of `x0` and of `x_ref` at a time.
+pub fn setup_maps(p: &Problem, c: &Condensed) -> Option<SetupMaps> {
+    if p.gain.is_some() || p.c.is_some() {
+        return None;
+    }
+    let (nx, nu, horizon) = (p.nx(), p.nu(), p.horizon);
+    let kept = &c.kept_states;
+    let e = p.outputs.as_ref().map(|(e, _, _)| e);
+    let ne = e.map_or(0, DMatrix::nrows);
+    let mut state_shift = DMatrix::zeros(horizon * kept.len(), nx);
+    let mut output_shift = DMatrix::zeros(horizon * ne, nx);
+    let mut powers = Vec::with_capacity(horizon);
+    let mut free = DMatrix::<f64>::identity(nx, nx);
+    for k in 0..horizon {
+        free = &p.a * &free;
+        for (s, &i) in kept.iter().enumerate() {
+            state_shift
+                .row_mut(k * kept.len() + s)
+                .copy_from(&free.row(i));
+        }
+        if let Some(e) = e {
+            output_shift.rows_mut(k * ne, ne).copy_from(&(e * &free));
+        }
+        powers.push(free.clone());
+    }
+    let n = nu * horizon;
+    let (mut q_from_x0, mut q_from_x_ref) = (DMatrix::zeros(n, nx), DMatrix::zeros(n, nx));
+    let (mut lam_x0, mut lam_x_ref) = (DMatrix::zeros(nx, nx), DMatrix::zeros(nx, nx));
+    let (at, bt) = (p.a.transpose(), p.b.transpose());
+    for (k, power) in powers.iter().enumerate().rev() {
+        let w = if k + 1 == horizon { &p.p } else { &p.q } * 2.0;
+        lam_x0 = &at * &lam_x0 + &w * power;
+        lam_x_ref = &at * &lam_x_ref - &w;
+        q_from_x0.rows_mut(k * nu, nu).copy_from(&(&bt * &lam_x0));
+        q_from_x_ref
+            .rows_mut(k * nu, nu)
+            .copy_from(&(&bt * &lam_x_ref));
+    }
+    Some(SetupMaps {
+        q_from_x0,
+        q_from_x_ref,
+        state_shift,
+        output_shift,
+    })
+}
+
 /// Why `H` is not positive definite, at the key to change: with an open-loop unstable `A` and
 /// no prestabilisation, the powers of `A` over the horizon swamp `R`, whatever its size.
 fn not_positive_definite(p: &Problem, smallest: f64) -> Error {
@@ -831,5 +913,52 @@ mod tests {
                 assert!(max.is_infinite() || ((up[row] - cv[row]) - (max - value)).abs() < 1e-9);
             }
         }
+    }
+
+    #[test]
+    fn setup_maps_match_the_dense_products() {
+        let mut rng = Lcg(23);
+        let mut open_loop = 0;
+        for trial in 0..16 {
+            let mut p = random_problem(&mut rng, trial);
+            if trial % 2 == 0 {
+                let e = DMatrix::from_fn(2, p.nx(), |_, _| rng.uniform(-1.0, 1.0));
+                p.outputs = Some((
+                    e,
+                    DVector::from_element(2, -1.0),
+                    DVector::from_element(2, 2.0),
+                ));
+            }
+            let (c, dense) = recursions_against_dense(&p, trial);
+            let Some(maps) = setup_maps(&p, &c) else {
+                assert!(p.gain.is_some() || p.c.is_some(), "trial {trial}");
+                continue;
+            };
+            open_loop += 1;
+            let close = |a: &DMatrix<f64>, b: DMatrix<f64>, what: &str| {
+                assert_eq!(a.shape(), b.shape(), "trial {trial}: {what}");
+                assert!(
+                    (a - &b).amax() <= 1e-12 * b.amax().max(1.0),
+                    "trial {trial}: {what}"
+                );
+            };
+            close(&maps.q_from_x0, dense.q_from_x0.clone(), "F");
+            close(&maps.q_from_x_ref, dense.q_from_x_ref.clone(), "G_x");
+            let (n, states) = (c.n_vars, c.state_rows());
+            close(
+                &maps.state_shift,
+                dense.free.rows(n, states).into_owned(),
+                "state rows",
+            );
+            close(
+                &maps.output_shift,
+                dense
+                    .free
+                    .rows(c.n_rows() - c.output_rows, c.output_rows)
+                    .into_owned(),
+                "output rows",
+            );
+        }
+        assert!(open_loop >= 4, "only {open_loop} open-loop problems drawn");
     }
 }

@@ -58,6 +58,7 @@ fn parts(plan: &Plan) -> (Vec<Field>, Vec<Table>) {
     fields.extend(penalty::fields(plan));
     let mut tables = penalty::tables(plan);
     tables.extend(tables::tables(plan));
+    tables.extend(setup::tables(plan));
     tables.extend(kkt::tables(plan));
     tables.extend(polish::tables(plan));
     (fields, tables)

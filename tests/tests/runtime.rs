@@ -1,7 +1,10 @@
 //! Run-time data (`[runtime]`): references per stage, bounds set at run time, the predicted
 //! states. Each setter must give the solver it stands for: a trajectory equal at every stage
-//! the solves of a constant reference, to the bit; bounds set at run time those of a solver
-//! generated with them; a moving reference the exact plan of the problem as written.
+//! the solves of a constant reference; bounds set at run time those of a solver generated with
+//! them; a moving reference the exact plan of the problem as written. "The same solves" is to
+//! the bit where both solvers form `q` and the bounds alike, and to rounding (the same status
+//! and iterations, inputs within 1e-12) where one forms them from tables and the other by its
+//! passes over the horizon, as a solver with references per stage does.
 
 use mpcgen_tests::Lcg;
 use mpcgen_tests::sparse::{self, Data};
@@ -41,6 +44,22 @@ macro_rules! closed_loop {
     }};
 }
 
+/// Two closed loops of [`closed_loop`] are the same solves to rounding: the same status and
+/// iterations at every step, and inputs within 1e-12 of each other.
+fn assert_same_to_rounding(a: &[(String, u32, Vec<u64>)], b: &[(String, u32, Vec<u64>)], at: &str) {
+    assert_eq!(a.len(), b.len(), "{at}");
+    for (k, (a, b)) in a.iter().zip(b).enumerate() {
+        assert_eq!((&a.0, a.1), (&b.0, b.1), "{at}, step {k}");
+        for (x, y) in a.2.iter().zip(&b.2) {
+            let (x, y) = (f64::from_bits(*x), f64::from_bits(*y));
+            assert!(
+                (x - y).abs() <= 1e-12 * x.abs().max(1.0),
+                "{at}, step {k}: {x} and {y}"
+            );
+        }
+    }
+}
+
 fn reference(k: usize) -> [f64; 2] {
     [0.4 * (0.3 * k as f64).sin(), 0.0]
 }
@@ -71,8 +90,10 @@ fn a_trajectory_equal_at_every_stage_is_the_constant_reference_to_the_bit() {
                 s.set_state_reference_trajectory(&[reference(k); data::HORIZON])
             }
         );
-        assert_eq!(constant, same, "from {x0:?}");
-        assert_eq!(constant, trajectory, "from {x0:?}");
+        // `plain` forms `q` from tables, `data` (references per stage) by its passes.
+        assert_same_to_rounding(&constant, &same, &format!("from {x0:?}"));
+        assert_same_to_rounding(&constant, &trajectory, &format!("from {x0:?}"));
+        assert_eq!(same, trajectory, "from {x0:?}");
         // The same with feedback = "lqr", whose feedforward follows the reference per stage.
         let constant = closed_loop!(
             plain_lqr::Solver::new(),
@@ -122,7 +143,8 @@ fn bounds_set_at_run_time_are_those_of_a_solver_generated_with_them() {
                 }
             }
         );
-        assert_eq!(generated, set, "from {x0:?}");
+        // `tight` forms `q` from tables, `data` (references per stage) by its passes.
+        assert_same_to_rounding(&generated, &set, &format!("from {x0:?}"));
     }
 }
 

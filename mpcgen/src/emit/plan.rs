@@ -8,7 +8,7 @@ use proc_macro2::{Literal, TokenStream};
 use quote::quote;
 
 use super::literal::Literals;
-use crate::condense::Condensed;
+use crate::condense::{self, Condensed, SetupMaps};
 use crate::ladder::{Finish, Ladder};
 use crate::prepare::Prepared;
 use crate::validate::{MAX_ROOM, Method, Problem, Scalar};
@@ -68,6 +68,14 @@ pub(super) struct Plan<'a> {
     /// A lower bound on the smallest eigenvalue of `2H` of the QP in the inputs
     /// ([`crate::Conditioning::strong_convexity`]).
     pub strong_convexity: f64,
+    /// The setup as products with tables ([`SetupMaps`]), where it has them, the back end is
+    /// the ladder, they hold no more numbers than its factors and they take no more
+    /// multiply-adds than the passes; otherwise the setup's forward and adjoint passes. The
+    /// eigenbasis is chosen for memory, and the tables grow with the state rows where the
+    /// factors grow with the inputs; the passes skip the zeros of `A`, `B`, `Q` and `E`, which
+    /// the dense tables cannot (the quadcopter's sparse model took 1.12-1.17 times as long per
+    /// median QP with tables).
+    pub setup: Option<SetupMaps>,
 }
 
 impl<'a> Plan<'a> {
@@ -127,6 +135,7 @@ impl<'a> Plan<'a> {
             rate_cost: problem.r_delta.is_some(),
             outputs: problem.outputs.as_ref().map(|(e, _, _)| e),
             soft,
+            setup: tabulated_setup(p),
         }
     }
 
@@ -161,6 +170,32 @@ impl<'a> Plan<'a> {
             quote!(p2_mul)
         }
     }
+}
+
+/// [`Plan::setup`]'s choice.
+fn tabulated_setup(p: &Prepared) -> Option<SetupMaps> {
+    if p.problem.runtime.trajectories || p.ladder.basis.is_some() {
+        return None;
+    }
+    ladder_setup(&p.problem, &p.condensed, p.ladder.factors.len())
+}
+
+/// The setup's tables with the ladder of `rungs` factors, where they hold no more numbers than
+/// the factors and take no more multiply-adds than the passes over the horizon.
+pub(super) fn ladder_setup(
+    problem: &Problem,
+    condensed: &Condensed,
+    rungs: usize,
+) -> Option<SetupMaps> {
+    let n = condensed.n_vars;
+    let nonzeros = |m: &DMatrix<f64>| m.iter().filter(|&&v| v != 0.0).count();
+    let e = problem.outputs.as_ref().map_or(0, |(e, _, _)| nonzeros(e));
+    // Per stage: `A` forward and back, `2 Q`, `B'` and `E`, against the tables' rows.
+    let passes = 2 * nonzeros(&problem.a) + nonzeros(&problem.q) + nonzeros(&problem.b) + e;
+    condense::setup_maps(problem, condensed).filter(|m| {
+        let numbers = m.numbers();
+        numbers <= rungs * n * (n + 1) / 2 && numbers <= passes * problem.horizon
+    })
 }
 
 /// The states with a finite bound, whose rows stage `k` keeps at `NV + k * NS + s`.

@@ -3,7 +3,7 @@
 
 use crate::emit::algebra::kkt;
 use crate::emit::part::{Field, Table};
-use crate::emit::plan::{Kkt, Plan, workspace_bytes};
+use crate::emit::plan::{Kkt, Plan, ladder_setup, workspace_bytes};
 use crate::emit::solver::{api, iteration, penalty, polish, products, state};
 use crate::ladder::Ladder;
 
@@ -138,7 +138,8 @@ impl Costs {
 
 /// Both back ends, from the chosen one's counts: they differ only in the KKT tables (with the
 /// rungs' `RHO_LADDER`, `INV_RHO`, and the exact finish's factor of `2H`, its columns and
-/// where kept its inverse and the rows' directions, which the eigenbasis replaces), the `Solver`'s rho (a rung, or rho and
+/// where kept its inverse and the rows' directions, which the eigenbasis replaces), the
+/// setup's tables where the ladder keeps them ([`Plan::setup`]), the `Solver`'s rho (a rung, or rho and
 /// `NV` shrink factors) and the solve's multiply-adds (`n^2` for two sweeps, `2 n^2 + n`
 /// through the basis).
 fn backends(
@@ -177,8 +178,16 @@ fn backends(
     } else {
         0
     };
+    // The setup's tables, which only the ladder keeps (with its rungs).
+    let setup = match &plan.setup {
+        Some(maps) => maps.numbers(),
+        None if plan.kkt == Kkt::Eigen && !plan.problem.runtime.trajectories => {
+            ladder_setup(plan.problem, plan.condensed, rungs).map_or(0, |m| m.numbers())
+        }
+        None => 0,
+    };
     let ladder_numbers =
-        rungs * (packed + 2) + finish * (packed + inverse + columns + directions + units);
+        rungs * (packed + 2) + finish * (packed + inverse + columns + directions + units) + setup;
     let eigen_numbers = n * n + n;
     let (shared_tables, ladder_macs, eigen_macs) = (
         table_bytes

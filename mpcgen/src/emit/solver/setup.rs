@@ -3,16 +3,24 @@
 //! One forward pass of the free response and one adjoint pass give
 //! `q = 2 Gamma' Qbar (Phi x0 - X_ref) - 2 Rbar U_ref` in the inputs. With feedback the free
 //! response is the closed loop's (`u_k = u_ref - K (x_k - x_ref)`), which also shifts the input
-//! rows and enters `q` through `R`, and `T'` takes the gradient to `v`.
+//! rows and enters `q` through `R`, and `T'` takes the gradient to `v`. Where the plan has the
+//! maps written out ([`crate::condense::SetupMaps`]), each number of `q` and each shift is one
+//! product of a table row with `x0` (and `x_ref`) instead: the passes are chains of `N`
+//! dependent steps, which on the AFTI-16 at N = 10 were a tenth of a warm solve's time.
 
+use nalgebra::DMatrix;
 use proc_macro2::TokenStream;
 use quote::quote;
 
 use crate::emit::literal;
+use crate::emit::part::{Table, Values};
 use crate::emit::plan::Plan;
 
 /// `fn setup` in its own `impl Solver`.
 pub(in crate::emit) fn items(plan: &Plan) -> TokenStream {
+    if plan.setup.is_some() {
+        return tabulated(plan);
+    }
     let base = plan.kept.base();
     let terminal = plan.terminal_weight_fn();
     let stage_weight = if plan.terminal_is_stage {
@@ -142,6 +150,130 @@ pub(in crate::emit) fn items(plan: &Plan) -> TokenStream {
     }
 }
 
+/// `fn setup` from the tables [`tables`] lists: open loop, no affine term, one reference.
+fn tabulated(plan: &Plan) -> TokenStream {
+    let super::data::Access {
+        x_ref,
+        r2u,
+        input_lo,
+        input_hi,
+        ..
+    } = super::data::Access::of(plan);
+    let input_rows = plan.problem.runtime.bounds.then(|| {
+        quote! {
+            self.lo[k * NU + j] = #input_lo;
+            self.hi[k * NU + j] = #input_hi;
+        }
+    });
+    let base = plan.kept.base();
+    let rows = plan.kept.each(|row, _, s| {
+        let (lo, hi) = super::data::Access::state_bounds(plan, s);
+        quote! {
+            let shift = free_dot(&SETUP_STATES[#row - NV], x0);
+            self.lo[#row] = #lo - shift;
+            self.hi[#row] = #hi - shift;
+        }
+    });
+    let outputs = plan.outputs.map(|_| {
+        quote! {
+            for r in 0..NE {
+                let row = OUTPUT_BASE + k * NE + r;
+                let shift = free_dot(&SETUP_OUTPUTS[k * NE + r], x0);
+                self.lo[row] = LO_INIT[row] - shift;
+                self.hi[row] = HI_INIT[row] - shift;
+            }
+        }
+    });
+    let rates = rates(plan);
+    quote! {
+        impl Solver {
+            /// `q` and the bounds of this solve's QP, each number one product with a table
+            /// row: `q = F x0 + G_x x_ref - 2 Rbar U_ref` (`SETUP_Q_X0`, `SETUP_Q_X_REF`), and
+            /// the free response `Phi x0` that shifts the state and output rows. The tables
+            /// replace a forward pass of the free response and an adjoint pass, chains of
+            /// `HORIZON` dependent steps, by independent products.
+            fn setup(&mut self, x0: &[Real; NX]) {
+                for k in 0..HORIZON {
+                    for j in 0..NU {
+                        let r = k * NU + j;
+                        self.q[k][j] = free_dot(&SETUP_Q_X0[r], x0)
+                            + free_dot(&SETUP_Q_X_REF[r], &#x_ref)
+                            - #r2u[j];
+                        #input_rows
+                    }
+                    #base
+                    #rows
+                    #outputs
+                }
+                #rates
+            }
+        }
+
+        /// `row' x`, summed in order.
+        #[inline(always)]
+        fn free_dot(row: &[Real; NX], x: &[Real; NX]) -> Real {
+            let mut v = 0.0;
+            for i in 0..NX {
+                v += row[i] * x[i];
+            }
+            v
+        }
+    }
+}
+
+/// The tables of a tabulated setup ([`Plan::setup`]): none where the setup runs its passes.
+pub(in crate::emit) fn tables(plan: &Plan) -> Vec<Table> {
+    let Some(maps) = &plan.setup else {
+        return Vec::new();
+    };
+    let rows = |m: &DMatrix<f64>| {
+        Values::Rows(m.row_iter().map(|r| r.iter().copied().collect()).collect())
+    };
+    let table = |name, doc, ty, m| Table {
+        name,
+        doc,
+        public: false,
+        ty,
+        values: rows(m),
+        bounds: false,
+    };
+    let mut tables = vec![
+        table(
+            "SETUP_Q_X0",
+            "`F` of `q = F x0 + G_x x_ref - 2 Rbar U_ref`, a row per decision variable: \
+             `2 Gamma' Qbar Phi`.",
+            quote!([[Real; NX]; NV]),
+            &maps.q_from_x0,
+        ),
+        table(
+            "SETUP_Q_X_REF",
+            "`G_x` of `q = F x0 + G_x x_ref - 2 Rbar U_ref`: `-2 Gamma' Qbar` summed over the \
+             stages' copies of `x_ref`.",
+            quote!([[Real; NX]; NV]),
+            &maps.q_from_x_ref,
+        ),
+    ];
+    if !plan.condensed.kept_states.is_empty() {
+        tables.push(table(
+            "SETUP_STATES",
+            "The free response of the kept states, row `k NS + s` for kept state `s` of \
+             `x_(k+1)`: the shift of that state row's bounds is the row times `x0`.",
+            quote!([[Real; NX]; HORIZON * NS]),
+            &maps.state_shift,
+        ));
+    }
+    if plan.outputs.is_some() {
+        tables.push(table(
+            "SETUP_OUTPUTS",
+            "`E A^(k+1)`, row `k NE + r`: the shift of output row `r` of stage `k` is the row \
+             times `x0`.",
+            quote!([[Real; NX]; HORIZON * NE]),
+            &maps.output_shift,
+        ));
+    }
+    tables
+}
+
 /// With feedback, the free input's feedforward `u_ref - K x_ref`: per stage with references
 /// per stage, where `x_0`'s reference is `x_1`'s.
 fn feedforward_pass(plan: &Plan) -> TokenStream {
@@ -262,5 +394,60 @@ fn rates(plan: &Plan) -> TokenStream {
                 #cost
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    /// A plant of three states with `model`'s `A` (and `c`), its states and inputs bounded, and
+    /// `tail` (a `[solver]` or `[runtime]` section) at the end.
+    fn file(model: &str, tail: &str) -> String {
+        format!(
+            "horizon = 8\n[model]\n{model}\nB = [[0.1, 0.0], [0.0, 0.2], [0.05, 0.1]]\n\
+             [cost]\nQ = [1.0, 2.0, 1.0]\nR = [0.1, 0.1]\n[constraints]\nu_min = [-1.0, -1.0]\n\
+             u_max = [1.0, 1.0]\nx_min = [-2.0, -2.0, -2.0]\nx_max = [2.0, 2.0, 2.0]\n{tail}"
+        )
+    }
+
+    /// A dense `A`, whose passes take more multiply-adds than the tables.
+    const DENSE: &str = "A = [[0.9, 0.2, 0.1], [-0.1, 0.8, 0.3], [0.2, -0.2, 0.7]]";
+
+    fn tabulated(toml: &str) -> bool {
+        crate::emit_source(toml, "t.toml")
+            .unwrap()
+            .contains("static SETUP_Q_X0")
+    }
+
+    /// The setup is a table product only open loop, without an affine term or references per
+    /// stage, through the ladder, and where the tables take fewer multiply-adds than the passes.
+    #[test]
+    fn the_setup_is_tabulated_only_where_it_is_cheaper() {
+        assert!(tabulated(&file(DENSE, "")));
+        let sparse = "A = [[1.0, 0.1, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]";
+        assert!(!tabulated(&file(sparse, "")));
+        assert!(!tabulated(&file(DENSE, "[solver]\nfeedback = \"lqr\"\n")));
+        assert!(!tabulated(&file(DENSE, "[solver]\nkkt = \"eigen\"\n")));
+        assert!(!tabulated(&file(
+            &format!("{DENSE}\nc = [0.0, 0.1, 0.0]"),
+            ""
+        )));
+        assert!(!tabulated(&file(DENSE, "[runtime]\ntrajectories = true\n")));
+    }
+
+    /// What `check` says of the other back end is what that back end generates, now that only
+    /// the ladder keeps the setup's tables.
+    #[test]
+    fn the_other_back_end_is_counted_with_its_own_setup() {
+        let costs = |toml: &str| {
+            let p = crate::prepare(toml, "t.toml").unwrap();
+            crate::emit::costs(&p)
+        };
+        let (ladder, eigen) = (
+            costs(&file(DENSE, "")),
+            costs(&file(DENSE, "[solver]\nkkt = \"eigen\"\n")),
+        );
+        assert!(tabulated(&file(DENSE, "")));
+        assert_eq!(ladder.backends[1].table_bytes, eigen.table_bytes);
+        assert_eq!(eigen.backends[0].table_bytes, ladder.table_bytes);
     }
 }
