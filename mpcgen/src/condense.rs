@@ -537,86 +537,174 @@ impl DenseQp {
     }
 }
 
-/// The open-loop QP's setup written out as maps of the state and the reference: the rows of
-/// `q = F x0 + G_x x_ref - 2 Rbar U_ref` and the free response that shifts the kept state rows'
-/// and the output rows' bounds (`[Phi_f; E Phi] x0`). With them a generated solver forms each
-/// number of `q` and each shift as an independent product, where the forward and adjoint passes
-/// are chains of `N` dependent steps. `O(N nx^2 (nx + nu))` operations and `O(N nx (nx + nu))`
-/// numbers; `None` with feedback or an affine term, whose setup depends on more than `x0` and
-/// `x_ref` (the solver keeps the passes there).
+/// A solver's setup written out as maps of its data: `q`, the shift of every row's bounds and,
+/// with feedback, every row's offset (the open-loop rows of the free input, by which the rows
+/// in `v` differ from those in the inputs), each a matrix with one column per number of
+/// `[x0; ff; x_ref; r2u; u_prev]` ([`SetupMaps::columns`]): the state, the feedforward
+/// `u_ref + K x_ref` of `feedback = "lqr"`, the state reference, `2 R u_ref` and the previous
+/// input. With them a generated solver forms each number of `q` and each shift as an
+/// independent product, where its forward and adjoint passes are chains of `N` dependent
+/// steps. `None` with an affine term, which the solver may change at run time.
 #[derive(Debug, Clone)]
 pub struct SetupMaps {
-    /// `F` (n x nx).
-    pub q_from_x0: DMatrix<f64>,
-    /// `G_x` (n x nx).
-    pub q_from_x_ref: DMatrix<f64>,
-    /// Row `k NS + s`: kept state `s` of `x_(k+1)` for `x0` (`N NS x nx`).
-    pub state_shift: DMatrix<f64>,
-    /// Row `k NE + r`: output row `r` of `E x_(k+1)` for `x0` (`N NE x nx`).
-    pub output_shift: DMatrix<f64>,
+    /// `q` (n rows).
+    pub q: DMatrix<f64>,
+    /// The rows' shifts: the bounds of row `i` are `lo_i - shift_i` and `hi_i - shift_i` (m
+    /// rows; zero for the input rows without feedback).
+    pub shift: DMatrix<f64>,
+    /// The rows' offsets (m rows; zero without feedback).
+    pub offset: DMatrix<f64>,
+}
+
+/// Where each of [`SetupMaps`]'s data starts among its columns, and how many numbers it has.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SetupColumns {
+    /// `x0`.
+    pub x0: (usize, usize),
+    /// The feedforward.
+    pub ff: (usize, usize),
+    /// `x_ref`.
+    pub x_ref: (usize, usize),
+    /// `2 R u_ref`.
+    pub r2u: (usize, usize),
+    /// `u_(-1)`.
+    pub u_prev: (usize, usize),
 }
 
 impl SetupMaps {
-    /// How many numbers the four maps hold.
-    pub fn numbers(&self) -> usize {
-        [
-            &self.q_from_x0,
-            &self.q_from_x_ref,
-            &self.state_shift,
-            &self.output_shift,
-        ]
-        .iter()
-        .map(|m| m.len())
-        .sum()
+    /// The layout of the columns for a problem with `nx` states and `nu` inputs.
+    pub fn columns(nx: usize, nu: usize) -> SetupColumns {
+        SetupColumns {
+            x0: (0, nx),
+            ff: (nx, nu),
+            x_ref: (nx + nu, nx),
+            r2u: (2 * nx + nu, nu),
+            u_prev: (2 * nx + 2 * nu, nu),
+        }
     }
 }
 
-/// [`SetupMaps`] of a validated problem, by the recursions of the setup it replaces: the powers
-/// of `A` forward, and the adjoint `lambda_k = A' lambda_(k+1) + W_k (A^(k+1) x0 - x_ref)` back,
-/// one column of `x0` and of `x_ref` at a time.
+/// [`SetupMaps`] of a validated problem, by the generated setup's own recursions run on
+/// matrices, one column per number of the data: the free response forward (in closed loop with
+/// feedback, with the open-loop one beside it for the offsets), the rates of the free input,
+/// the adjoint back, and with feedback `T'` to take the gradient to `v`.
 pub fn setup_maps(p: &Problem, c: &Condensed) -> Option<SetupMaps> {
-    if p.gain.is_some() || p.c.is_some() {
+    if p.c.is_some() {
         return None;
     }
     let (nx, nu, horizon) = (p.nx(), p.nu(), p.horizon);
-    let kept = &c.kept_states;
-    let e = p.outputs.as_ref().map(|(e, _, _)| e);
-    let ne = e.map_or(0, DMatrix::nrows);
-    let mut state_shift = DMatrix::zeros(horizon * kept.len(), nx);
-    let mut output_shift = DMatrix::zeros(horizon * ne, nx);
-    let mut powers = Vec::with_capacity(horizon);
-    let mut free = DMatrix::<f64>::identity(nx, nx);
-    for k in 0..horizon {
-        free = &p.a * &free;
-        for (s, &i) in kept.iter().enumerate() {
-            state_shift
-                .row_mut(k * kept.len() + s)
-                .copy_from(&free.row(i));
-        }
-        if let Some(e) = e {
-            output_shift.rows_mut(k * ne, ne).copy_from(&(e * &free));
-        }
-        powers.push(free.clone());
-    }
     let n = nu * horizon;
-    let (mut q_from_x0, mut q_from_x_ref) = (DMatrix::zeros(n, nx), DMatrix::zeros(n, nx));
-    let (mut lam_x0, mut lam_x_ref) = (DMatrix::zeros(nx, nx), DMatrix::zeros(nx, nx));
-    let (at, bt) = (p.a.transpose(), p.b.transpose());
-    for (k, power) in powers.iter().enumerate().rev() {
-        let w = if k + 1 == horizon { &p.p } else { &p.q } * 2.0;
-        lam_x0 = &at * &lam_x0 + &w * power;
-        lam_x_ref = &at * &lam_x_ref - &w;
-        q_from_x0.rows_mut(k * nu, nu).copy_from(&(&bt * &lam_x0));
-        q_from_x_ref
-            .rows_mut(k * nu, nu)
-            .copy_from(&(&bt * &lam_x_ref));
+    let cols = SetupMaps::columns(nx, nu);
+    let width = cols.u_prev.0 + nu;
+    let unit = |(start, len): (usize, usize)| {
+        DMatrix::from_fn(len, width, |r, col| f64::from(u8::from(col == start + r)))
+    };
+    let gain = p.gain.clone().unwrap_or_else(|| DMatrix::zeros(nu, nx));
+    let feedforward = if p.gain.is_some() {
+        unit(cols.ff)
+    } else {
+        DMatrix::zeros(nu, width)
+    };
+    let kept = &c.kept_states;
+    let m = c.n_rows();
+    let states = n;
+    let rates_at = n + kept.len() * horizon;
+    let outputs_at = m - c.output_rows;
+    let (mut q, mut shift, mut offset) = (
+        DMatrix::zeros(n, width),
+        DMatrix::zeros(m, width),
+        DMatrix::zeros(m, width),
+    );
+    let (mut xf, mut xo) = (unit(cols.x0), unit(cols.x0));
+    let mut free_inputs = Vec::with_capacity(horizon);
+    let mut weighted = Vec::with_capacity(horizon);
+    for k in 0..horizon {
+        let uf = -&gain * &xf + &feedforward;
+        q.rows_mut(k * nu, nu)
+            .copy_from(&(&p.r * &uf * 2.0 - unit(cols.r2u)));
+        if p.gain.is_some() {
+            shift.rows_mut(k * nu, nu).copy_from(&uf);
+            offset.rows_mut(k * nu, nu).copy_from(&uf);
+        }
+        xf = &p.a * &xf + &p.b * &uf;
+        xo = &p.a * &xo;
+        let w = if k + 1 == horizon { &p.p } else { &p.q };
+        weighted.push(w * (&xf - unit(cols.x_ref)) * 2.0);
+        for (s, &i) in kept.iter().enumerate() {
+            let row = states + k * kept.len() + s;
+            shift.row_mut(row).copy_from(&xf.row(i));
+            if p.gain.is_some() {
+                offset.row_mut(row).copy_from(&(xf.row(i) - xo.row(i)));
+            }
+        }
+        if let Some((e, _, _)) = &p.outputs {
+            let ne = e.nrows();
+            shift
+                .rows_mut(outputs_at + k * ne, ne)
+                .copy_from(&(e * &xf));
+            if p.gain.is_some() {
+                offset
+                    .rows_mut(outputs_at + k * ne, ne)
+                    .copy_from(&(e * (&xf - &xo)));
+            }
+        }
+        free_inputs.push(uf);
     }
-    Some(SetupMaps {
-        q_from_x0,
-        q_from_x_ref,
-        state_shift,
-        output_shift,
-    })
+    if p.rate_rows() || p.r_delta.is_some() {
+        let rates: Vec<DMatrix<f64>> = (0..horizon)
+            .map(|k| {
+                let before = if k > 0 {
+                    free_inputs[k - 1].clone()
+                } else {
+                    unit(cols.u_prev)
+                };
+                &free_inputs[k] - before
+            })
+            .collect();
+        if p.rate_rows() {
+            for (k, rate) in rates.iter().enumerate() {
+                shift.rows_mut(rates_at + k * nu, nu).copy_from(rate);
+                if p.gain.is_some() {
+                    let first = if k == 0 {
+                        unit(cols.u_prev)
+                    } else {
+                        DMatrix::zeros(nu, width)
+                    };
+                    offset
+                        .rows_mut(rates_at + k * nu, nu)
+                        .copy_from(&(rate + first));
+                }
+            }
+        }
+        if let Some(r_delta) = &p.r_delta {
+            for k in 0..horizon {
+                let mut d = rates[k].clone();
+                if k + 1 < horizon {
+                    d -= &rates[k + 1];
+                }
+                let mut rows = q.rows_mut(k * nu, nu);
+                rows += r_delta * d * 2.0;
+            }
+        }
+    }
+    let (at, bt) = (p.a.transpose(), p.b.transpose());
+    let mut lam = DMatrix::zeros(nx, width);
+    for k in (0..horizon).rev() {
+        lam = &at * &lam + &weighted[k];
+        let mut rows = q.rows_mut(k * nu, nu);
+        rows += &bt * &lam;
+    }
+    if p.gain.is_some() {
+        // `T'`: g_k = q_k + B' lambda_k, lambda_k = A' lambda_(k+1) - K' g_(k+1).
+        let kt = gain.transpose();
+        let (mut lam, mut g) = (DMatrix::zeros(nx, width), DMatrix::zeros(nu, width));
+        for k in (0..horizon).rev() {
+            lam = &at * &lam - &kt * &g;
+            g = &bt * &lam + q.rows(k * nu, nu);
+            q.rows_mut(k * nu, nu).copy_from(&g);
+        }
+    }
+    Some(SetupMaps { q, shift, offset })
 }
 
 /// Why `H` is not positive definite, at the key to change: with an open-loop unstable `A` and
@@ -918,47 +1006,78 @@ mod tests {
     #[test]
     fn setup_maps_match_the_dense_products() {
         let mut rng = Lcg(23);
-        let mut open_loop = 0;
-        for trial in 0..16 {
+        let mut kinds = [0; 2];
+        for trial in 0..24 {
             let mut p = random_problem(&mut rng, trial);
+            let (nx, nu) = (p.nx(), p.nu());
             if trial % 2 == 0 {
-                let e = DMatrix::from_fn(2, p.nx(), |_, _| rng.uniform(-1.0, 1.0));
+                let e = DMatrix::from_fn(2, nx, |_, _| rng.uniform(-1.0, 1.0));
                 p.outputs = Some((
                     e,
                     DVector::from_element(2, -1.0),
                     DVector::from_element(2, 2.0),
                 ));
             }
+            if trial % 3 == 0 {
+                p.r_delta = Some(DMatrix::from_fn(nu, nu, |i, j| {
+                    if i == j { 0.5 + i as f64 } else { 0.0 }
+                }));
+                p.du_min = DVector::from_element(nu, -0.3);
+                p.du_max = DVector::from_element(nu, f64::INFINITY);
+            }
             let (c, dense) = recursions_against_dense(&p, trial);
             let Some(maps) = setup_maps(&p, &c) else {
-                assert!(p.gain.is_some() || p.c.is_some(), "trial {trial}");
+                assert!(p.c.is_some(), "trial {trial}");
                 continue;
             };
-            open_loop += 1;
-            let close = |a: &DMatrix<f64>, b: DMatrix<f64>, what: &str| {
+            kinds[usize::from(p.gain.is_some())] += 1;
+            let cols = SetupMaps::columns(nx, nu);
+            let block =
+                |m: &DMatrix<f64>, (start, len): (usize, usize)| m.columns(start, len).into_owned();
+            let close = |a: DMatrix<f64>, b: DMatrix<f64>, what: &str| {
                 assert_eq!(a.shape(), b.shape(), "trial {trial}: {what}");
                 assert!(
-                    (a - &b).amax() <= 1e-12 * b.amax().max(1.0),
+                    (&a - &b).amax() <= 1e-11 * b.amax().max(1.0),
                     "trial {trial}: {what}"
                 );
             };
-            close(&maps.q_from_x0, dense.q_from_x0.clone(), "F");
-            close(&maps.q_from_x_ref, dense.q_from_x_ref.clone(), "G_x");
-            let (n, states) = (c.n_vars, c.state_rows());
+            // The dense QP's `v` is the solver's plus the feedforward at every stage, so at
+            // zero feedforward the two agree; the feedforward adds `2 H` times its stack.
+            close(block(&maps.q, cols.x0), dense.q_from_x0.clone(), "F");
             close(
-                &maps.state_shift,
-                dense.free.rows(n, states).into_owned(),
-                "state rows",
+                block(&maps.q, cols.x_ref),
+                dense.q_from_x_ref.clone(),
+                "G_x",
             );
             close(
-                &maps.output_shift,
-                dense
-                    .free
-                    .rows(c.n_rows() - c.output_rows, c.output_rows)
-                    .into_owned(),
-                "output rows",
+                block(&maps.q, cols.u_prev),
+                dense.q_from_u_prev.clone(),
+                "u_prev",
             );
+            close(
+                block(&maps.q, cols.r2u) * (&p.r * 2.0),
+                dense.q_from_u_ref.clone(),
+                "G_u",
+            );
+            close(block(&maps.shift, cols.x0), dense.free.clone(), "rows");
+            close(
+                block(&maps.shift, cols.u_prev),
+                dense.rows_from_u_prev.clone(),
+                "rows from u_prev",
+            );
+            if p.gain.is_some() {
+                let stack =
+                    DMatrix::from_fn(c.n_vars, nu, |r, col| f64::from(u8::from(r % nu == col)));
+                close(
+                    block(&maps.q, cols.ff),
+                    &dense.h * stack * 2.0,
+                    "feedforward",
+                );
+            } else {
+                assert_eq!(block(&maps.q, cols.ff).amax(), 0.0, "trial {trial}");
+                assert_eq!(maps.offset.amax(), 0.0, "trial {trial}");
+            }
         }
-        assert!(open_loop >= 4, "only {open_loop} open-loop problems drawn");
+        assert!(kinds.iter().all(|&k| k >= 4), "{kinds:?}");
     }
 }

@@ -68,14 +68,13 @@ pub(super) struct Plan<'a> {
     /// A lower bound on the smallest eigenvalue of `2H` of the QP in the inputs
     /// ([`crate::Conditioning::strong_convexity`]).
     pub strong_convexity: f64,
-    /// The setup as products with tables ([`SetupMaps`]), where it has them, the back end is
-    /// the ladder, they hold no more numbers than its factors and they take no more
-    /// multiply-adds than the passes; otherwise the setup's forward and adjoint passes. The
-    /// eigenbasis is chosen for memory, and the tables grow with the state rows where the
-    /// factors grow with the inputs; the passes skip the zeros of `A`, `B`, `Q` and `E`, which
-    /// the dense tables cannot (the quadcopter's sparse model took 1.12-1.17 times as long per
-    /// median QP with tables).
-    pub setup: Option<SetupMaps>,
+    /// The setup as products with tables ([`SetupTables`]), where the back end is the ladder,
+    /// they hold no more numbers than its factors and they take no more multiply-adds than the
+    /// passes; otherwise the setup's forward and adjoint passes. The eigenbasis is chosen for
+    /// memory, and the tables grow with the state rows where the factors grow with the inputs;
+    /// the passes skip the zeros of `A`, `B`, `K`, `Q` and `E`, which the dense tables cannot (the
+    /// quadcopter's sparse model took 1.12-1.17 times as long per median QP with tables).
+    pub setup: Option<SetupTables>,
 }
 
 impl<'a> Plan<'a> {
@@ -173,29 +172,144 @@ impl<'a> Plan<'a> {
 }
 
 /// [`Plan::setup`]'s choice.
-fn tabulated_setup(p: &Prepared) -> Option<SetupMaps> {
-    if p.problem.runtime.trajectories || p.ladder.basis.is_some() {
+fn tabulated_setup(p: &Prepared) -> Option<SetupTables> {
+    if p.ladder.basis.is_some() {
         return None;
     }
     ladder_setup(&p.problem, &p.condensed, p.ladder.factors.len())
 }
 
 /// The setup's tables with the ladder of `rungs` factors, where they hold no more numbers than
-/// the factors and take no more multiply-adds than the passes over the horizon.
+/// the factors and take no more multiply-adds than the passes over the horizon; never with
+/// references per stage, whose `x_ref` would take a column per stage.
 pub(super) fn ladder_setup(
     problem: &Problem,
     condensed: &Condensed,
     rungs: usize,
-) -> Option<SetupMaps> {
+) -> Option<SetupTables> {
+    if problem.runtime.trajectories {
+        return None;
+    }
     let n = condensed.n_vars;
     let nonzeros = |m: &DMatrix<f64>| m.iter().filter(|&&v| v != 0.0).count();
+    let (a, b, q) = (
+        nonzeros(&problem.a),
+        nonzeros(&problem.b),
+        nonzeros(&problem.q),
+    );
     let e = problem.outputs.as_ref().map_or(0, |(e, _, _)| nonzeros(e));
-    // Per stage: `A` forward and back, `2 Q`, `B'` and `E`, against the tables' rows.
-    let passes = 2 * nonzeros(&problem.a) + nonzeros(&problem.q) + nonzeros(&problem.b) + e;
-    condense::setup_maps(problem, condensed).filter(|m| {
-        let numbers = m.numbers();
-        numbers <= rungs * n * (n + 1) / 2 && numbers <= passes * problem.horizon
-    })
+    // Per stage, open loop: `A` forward and back, `2 Q`, `B'` and `E`. With feedback also `-K`
+    // and `2 R` on the free input, `B` in the step, `A` on the open-loop response, `E` on the
+    // offset, and `T'` (`A'`, `-K'`, `B'`).
+    let passes = match &problem.gain {
+        None => 2 * a + q + b + e,
+        Some(k) => {
+            let k = nonzeros(k);
+            k + nonzeros(&problem.r) + 2 * b + 2 * a + q + 2 * e + a + b + (a + k + b)
+        }
+    };
+    let maps = condense::setup_maps(problem, condensed)?;
+    let tables = SetupTables::select(problem, condensed, &maps);
+    let numbers = tables.numbers();
+    (numbers <= rungs * n * (n + 1) / 2 && numbers <= passes * problem.horizon).then_some(tables)
+}
+
+/// The numbers of [`SetupMaps`] a solver keeps, as its tables: open loop `q`'s rows over
+/// `[x0; x_ref]` (its `-2 R u_ref` and the first rate's `u_(-1)` are one term each) and the
+/// kept state rows' and output rows' shifts by `x0`; with feedback, `q`'s rows over
+/// `[x0; ff; x_ref; 2 R u_ref]` (and `u_(-1)` with the rates), and every row's shift and offset
+/// over `[x0; ff]` (and `u_(-1)` with rate rows).
+#[derive(Debug, Clone)]
+pub(super) struct SetupTables {
+    /// `q`'s rows.
+    pub q: DMatrix<f64>,
+    /// Open loop, the kept state rows' shifts then the output rows'; with feedback every row's.
+    pub shift: DMatrix<f64>,
+    /// With feedback, every row's offset.
+    pub offset: Option<DMatrix<f64>>,
+    /// The data `q` multiplies, in order.
+    pub data: Vec<Datum>,
+    /// The data the shifts and offsets multiply, in order.
+    pub free: Vec<Datum>,
+}
+
+/// One vector of a solve's data.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Datum {
+    /// `x0`.
+    State,
+    /// The feedforward `u_ref + K x_ref`.
+    Feedforward,
+    /// `x_ref`.
+    StateReference,
+    /// `2 R u_ref`.
+    InputReference,
+    /// `u_(-1)`.
+    PreviousInput,
+}
+
+impl SetupTables {
+    fn select(problem: &Problem, condensed: &Condensed, maps: &SetupMaps) -> Self {
+        let cols = SetupMaps::columns(problem.nx(), problem.nu());
+        let span = |d: Datum| match d {
+            Datum::State => cols.x0,
+            Datum::Feedforward => cols.ff,
+            Datum::StateReference => cols.x_ref,
+            Datum::InputReference => cols.r2u,
+            Datum::PreviousInput => cols.u_prev,
+        };
+        let gather = |m: &DMatrix<f64>, data: &[Datum]| {
+            let columns: Vec<usize> = data
+                .iter()
+                .flat_map(|&d| {
+                    let (start, len) = span(d);
+                    start..start + len
+                })
+                .collect();
+            m.select_columns(&columns)
+        };
+        let previous = problem.rate_rows() || problem.r_delta.is_some();
+        if problem.gain.is_none() {
+            let data = vec![Datum::State, Datum::StateReference];
+            let free = vec![Datum::State];
+            let (n, states) = (condensed.n_vars, condensed.state_rows());
+            let outputs = condensed.n_rows() - condensed.output_rows..condensed.n_rows();
+            let rows: Vec<usize> = (n..n + states).chain(outputs).collect();
+            let shift = gather(&maps.shift, &free).select_rows(&rows);
+            return Self {
+                q: gather(&maps.q, &data),
+                shift,
+                offset: None,
+                data,
+                free,
+            };
+        }
+        let mut data = vec![
+            Datum::State,
+            Datum::Feedforward,
+            Datum::StateReference,
+            Datum::InputReference,
+        ];
+        if previous {
+            data.push(Datum::PreviousInput);
+        }
+        let mut free = vec![Datum::State, Datum::Feedforward];
+        if problem.rate_rows() {
+            free.push(Datum::PreviousInput);
+        }
+        Self {
+            q: gather(&maps.q, &data),
+            shift: gather(&maps.shift, &free),
+            offset: Some(gather(&maps.offset, &free)),
+            data,
+            free,
+        }
+    }
+
+    /// How many numbers the tables hold.
+    pub fn numbers(&self) -> usize {
+        self.q.len() + self.shift.len() + self.offset.as_ref().map_or(0, DMatrix::len)
+    }
 }
 
 /// The states with a finite bound, whose rows stage `k` keeps at `NV + k * NS + s`.

@@ -3,9 +3,9 @@
 //! One forward pass of the free response and one adjoint pass give
 //! `q = 2 Gamma' Qbar (Phi x0 - X_ref) - 2 Rbar U_ref` in the inputs. With feedback the free
 //! response is the closed loop's (`u_k = u_ref - K (x_k - x_ref)`), which also shifts the input
-//! rows and enters `q` through `R`, and `T'` takes the gradient to `v`. Where the plan has the
-//! maps written out ([`crate::condense::SetupMaps`]), each number of `q` and each shift is one
-//! product of a table row with `x0` (and `x_ref`) instead: the passes are chains of `N`
+//! rows and enters `q` through `R`, and `T'` takes the gradient to `v`. Where the plan keeps
+//! the maps as tables ([`Plan::setup`]), each number of `q`, each shift and each offset is one
+//! product of a table row with the solve's data instead: the passes are chains of `N`
 //! dependent steps, which on the AFTI-16 at N = 10 were a tenth of a warm solve's time.
 
 use nalgebra::DMatrix;
@@ -14,12 +14,12 @@ use quote::quote;
 
 use crate::emit::literal;
 use crate::emit::part::{Table, Values};
-use crate::emit::plan::Plan;
+use crate::emit::plan::{Datum, Plan, SetupTables};
 
 /// `fn setup` in its own `impl Solver`.
 pub(in crate::emit) fn items(plan: &Plan) -> TokenStream {
-    if plan.setup.is_some() {
-        return tabulated(plan);
+    if let Some(tables) = &plan.setup {
+        return tabulated(plan, tables);
     }
     let base = plan.kept.base();
     let terminal = plan.terminal_weight_fn();
@@ -150,55 +150,110 @@ pub(in crate::emit) fn items(plan: &Plan) -> TokenStream {
     }
 }
 
-/// `fn setup` from the tables [`tables`] lists: open loop, no affine term, one reference.
-fn tabulated(plan: &Plan) -> TokenStream {
+/// `fn setup` from the tables [`tables`] lists ([`Plan::setup`]): each number of `q` one
+/// product of a table row with the solve's data, each row's shift (and with feedback its
+/// offset) one with `x0` and the feedforward.
+fn tabulated(plan: &Plan, tables: &SetupTables) -> TokenStream {
+    let access = super::data::Access::of(plan);
     let super::data::Access {
-        x_ref,
         r2u,
         input_lo,
         input_hi,
         ..
-    } = super::data::Access::of(plan);
-    let input_rows = plan.problem.runtime.bounds.then(|| {
-        quote! {
-            self.lo[k * NU + j] = #input_lo;
-            self.hi[k * NU + j] = #input_hi;
-        }
-    });
+    } = &access;
+    let data = gather(plan, &access, quote!(data), &tables.data);
+    let free =
+        (tables.shift.nrows() > 0).then(|| gather(plan, &access, quote!(free), &tables.free));
     let base = plan.kept.base();
+    let feedback = tables.offset.is_some();
+    let (q, input_rows, start) = if feedback {
+        (
+            quote!(table_dot(&SETUP_Q[r], &data)),
+            Some(quote! {
+                let shift = table_dot(&SETUP_SHIFT[r], &free);
+                self.lo[r] = #input_lo - shift;
+                self.hi[r] = #input_hi - shift;
+                self.offset[r] = table_dot(&SETUP_OFFSET[r], &free);
+            }),
+            feedforward_pass(plan),
+        )
+    } else {
+        (
+            quote!(table_dot(&SETUP_Q[r], &data) - #r2u[j]),
+            plan.problem.runtime.bounds.then(|| {
+                quote! {
+                    self.lo[r] = #input_lo;
+                    self.hi[r] = #input_hi;
+                }
+            }),
+            quote!(),
+        )
+    };
+    // Open loop the shifts of the state rows come first in their table, then the output
+    // rows'; with feedback the tables have every row.
+    let (state_at, output_at) = if feedback {
+        (quote!(row), quote!(row))
+    } else {
+        (quote!(row - NV), quote!(HORIZON * NS + k * NE + r))
+    };
+    let offset = |at: &TokenStream| {
+        feedback.then(|| quote!(self.offset[row] = table_dot(&SETUP_OFFSET[#at], &free);))
+    };
+    let state_offset = offset(&state_at);
     let rows = plan.kept.each(|row, _, s| {
         let (lo, hi) = super::data::Access::state_bounds(plan, s);
         quote! {
-            let shift = free_dot(&SETUP_STATES[#row - NV], x0);
-            self.lo[#row] = #lo - shift;
-            self.hi[#row] = #hi - shift;
+            let row = #row;
+            let shift = table_dot(&SETUP_SHIFT[#state_at], &free);
+            self.lo[row] = #lo - shift;
+            self.hi[row] = #hi - shift;
+            #state_offset
         }
     });
+    let output_offset = offset(&output_at);
     let outputs = plan.outputs.map(|_| {
         quote! {
             for r in 0..NE {
                 let row = OUTPUT_BASE + k * NE + r;
-                let shift = free_dot(&SETUP_OUTPUTS[k * NE + r], x0);
+                let shift = table_dot(&SETUP_SHIFT[#output_at], &free);
                 self.lo[row] = LO_INIT[row] - shift;
                 self.hi[row] = HI_INIT[row] - shift;
+                #output_offset
             }
         }
     });
-    let rates = rates(plan);
+    let rates = if feedback {
+        plan.rate_rows.then(|| {
+            quote! {
+                for row in RATE_BASE..RATE_BASE + NV {
+                    let shift = table_dot(&SETUP_SHIFT[row], &free);
+                    self.lo[row] = LO_INIT[row] - shift;
+                    self.hi[row] = HI_INIT[row] - shift;
+                    self.offset[row] = table_dot(&SETUP_OFFSET[row], &free);
+                }
+            }
+        })
+    } else {
+        Some(rates(plan))
+    };
+    let doc = literal::attrs(
+        "`q` and the bounds of this solve's QP, each number one product of a table row with \
+         this solve's data: `SETUP_Q` for `q`, `SETUP_SHIFT` for the rows' shifts by the free \
+         response (and `SETUP_OFFSET` for their offsets). The tables replace a forward pass of \
+         the free response and an adjoint pass, chains of `HORIZON` dependent steps, by \
+         independent products.",
+    );
     quote! {
         impl Solver {
-            /// `q` and the bounds of this solve's QP, each number one product with a table
-            /// row: `q = F x0 + G_x x_ref - 2 Rbar U_ref` (`SETUP_Q_X0`, `SETUP_Q_X_REF`), and
-            /// the free response `Phi x0` that shifts the state and output rows. The tables
-            /// replace a forward pass of the free response and an adjoint pass, chains of
-            /// `HORIZON` dependent steps, by independent products.
+            #doc
             fn setup(&mut self, x0: &[Real; NX]) {
+                #start
+                #data
+                #free
                 for k in 0..HORIZON {
                     for j in 0..NU {
                         let r = k * NU + j;
-                        self.q[k][j] = free_dot(&SETUP_Q_X0[r], x0)
-                            + free_dot(&SETUP_Q_X_REF[r], &#x_ref)
-                            - #r2u[j];
+                        self.q[k][j] = #q;
                         #input_rows
                     }
                     #base
@@ -211,9 +266,9 @@ fn tabulated(plan: &Plan) -> TokenStream {
 
         /// `row' x`, summed in order.
         #[inline(always)]
-        fn free_dot(row: &[Real; NX], x: &[Real; NX]) -> Real {
+        fn table_dot<const L: usize>(row: &[Real; L], x: &[Real; L]) -> Real {
             let mut v = 0.0;
-            for i in 0..NX {
+            for i in 0..L {
                 v += row[i] * x[i];
             }
             v
@@ -221,55 +276,88 @@ fn tabulated(plan: &Plan) -> TokenStream {
     }
 }
 
+/// `let name = [...]` with the vectors of `data` one after another, entry by entry (`x0`
+/// itself where it is the only one).
+fn gather(
+    plan: &Plan,
+    access: &super::data::Access,
+    name: TokenStream,
+    data: &[Datum],
+) -> TokenStream {
+    if data == [Datum::State] {
+        return quote!(let #name = *x0;);
+    }
+    let (nx, nu) = (plan.problem.nx(), plan.problem.nu());
+    let entries = data.iter().flat_map(|d| {
+        let (source, len) = match d {
+            Datum::State => (quote!(x0), nx),
+            Datum::Feedforward => (access.feedforward.clone(), nu),
+            Datum::StateReference => (access.x_ref.clone(), nx),
+            Datum::InputReference => (access.r2u.clone(), nu),
+            Datum::PreviousInput => (quote!(self.u_prev), nu),
+        };
+        (0..len).map(move |i| {
+            let i = crate::emit::plan::Plan::int(i);
+            quote!(#source[#i])
+        })
+    });
+    quote!(let #name = [#(#entries),*];)
+}
+
 /// The tables of a tabulated setup ([`Plan::setup`]): none where the setup runs its passes.
 pub(in crate::emit) fn tables(plan: &Plan) -> Vec<Table> {
-    let Some(maps) = &plan.setup else {
+    let Some(t) = &plan.setup else {
         return Vec::new();
     };
-    let rows = |m: &DMatrix<f64>| {
-        Values::Rows(m.row_iter().map(|r| r.iter().copied().collect()).collect())
+    let width = |m: &DMatrix<f64>| crate::emit::plan::Plan::int(m.ncols());
+    let table = |name, doc, rows: TokenStream, m: &DMatrix<f64>| {
+        let w = width(m);
+        Table {
+            name,
+            doc,
+            public: false,
+            ty: quote!([[Real; #w]; #rows]),
+            values: Values::Rows(m.row_iter().map(|r| r.iter().copied().collect()).collect()),
+            bounds: false,
+        }
     };
-    let table = |name, doc, ty, m| Table {
-        name,
-        doc,
-        public: false,
-        ty,
-        values: rows(m),
-        bounds: false,
-    };
-    let mut tables = vec![
-        table(
-            "SETUP_Q_X0",
-            "`F` of `q = F x0 + G_x x_ref - 2 Rbar U_ref`, a row per decision variable: \
-             `2 Gamma' Qbar Phi`.",
-            quote!([[Real; NX]; NV]),
-            &maps.q_from_x0,
-        ),
-        table(
-            "SETUP_Q_X_REF",
-            "`G_x` of `q = F x0 + G_x x_ref - 2 Rbar U_ref`: `-2 Gamma' Qbar` summed over the \
-             stages' copies of `x_ref`.",
-            quote!([[Real; NX]; NV]),
-            &maps.q_from_x_ref,
-        ),
-    ];
-    if !plan.condensed.kept_states.is_empty() {
-        tables.push(table(
-            "SETUP_STATES",
-            "The free response of the kept states, row `k NS + s` for kept state `s` of \
-             `x_(k+1)`: the shift of that state row's bounds is the row times `x0`.",
-            quote!([[Real; NX]; HORIZON * NS]),
-            &maps.state_shift,
-        ));
-    }
-    if plan.outputs.is_some() {
-        tables.push(table(
-            "SETUP_OUTPUTS",
-            "`E A^(k+1)`, row `k NE + r`: the shift of output row `r` of stage `k` is the row \
-             times `x0`.",
-            quote!([[Real; NX]; HORIZON * NE]),
-            &maps.output_shift,
-        ));
+    let mut tables = vec![table(
+        "SETUP_Q",
+        "`q`'s rows, one per decision variable, over this solve's data (`setup` gathers them): \
+         `2 Gamma' Qbar Phi` on `x0`, `-2 Gamma' Qbar` summed over the stages on `x_ref`, and with \
+         feedback the feedforward's and `2 R u_ref`'s (through `T'`).",
+        quote!(NV),
+        &t.q,
+    )];
+    match &t.offset {
+        None if t.shift.nrows() == 0 => {}
+        None => tables.push(table(
+            "SETUP_SHIFT",
+            "The free response of the kept states (row `k NS + s` for kept state `s` of \
+             `x_(k+1)`), then of the output rows (row `HORIZON NS + k NE + r`): a row's bounds \
+             shift by its table row times `x0`.",
+            {
+                let rows = crate::emit::plan::Plan::int(t.shift.nrows());
+                quote!(#rows)
+            },
+            &t.shift,
+        )),
+        Some(offset) => tables.extend([
+            table(
+                "SETUP_SHIFT",
+                "Every row's shift by the closed-loop free response, over `x0` and the \
+                 feedforward (and `u_(-1)` with rate rows).",
+                quote!(NC),
+                &t.shift,
+            ),
+            table(
+                "SETUP_OFFSET",
+                "Every row's offset, the free input's share of it (the open-loop rows differ \
+                 from the rows in `v` by it), over the same data as `SETUP_SHIFT`.",
+                quote!(NC),
+                offset,
+            ),
+        ]),
     }
     tables
 }
@@ -399,39 +487,55 @@ fn rates(plan: &Plan) -> TokenStream {
 
 #[cfg(test)]
 mod tests {
-    /// A plant of three states with `model`'s `A` (and `c`), its states and inputs bounded, and
-    /// `tail` (a `[solver]` or `[runtime]` section) at the end.
-    fn file(model: &str, tail: &str) -> String {
+    /// A plant of three states with `model`'s `A` (and `c`), its inputs bounded and its states
+    /// too where `states`, and `tail` (a `[solver]` or `[runtime]` section) at the end.
+    fn file(model: &str, states: bool, tail: &str) -> String {
+        let states = if states {
+            "x_min = [-2.0, -2.0, -2.0]\nx_max = [2.0, 2.0, 2.0]\n"
+        } else {
+            ""
+        };
         format!(
             "horizon = 8\n[model]\n{model}\nB = [[0.1, 0.0], [0.0, 0.2], [0.05, 0.1]]\n\
              [cost]\nQ = [1.0, 2.0, 1.0]\nR = [0.1, 0.1]\n[constraints]\nu_min = [-1.0, -1.0]\n\
-             u_max = [1.0, 1.0]\nx_min = [-2.0, -2.0, -2.0]\nx_max = [2.0, 2.0, 2.0]\n{tail}"
+             u_max = [1.0, 1.0]\n{states}{tail}"
         )
     }
 
     /// A dense `A`, whose passes take more multiply-adds than the tables.
     const DENSE: &str = "A = [[0.9, 0.2, 0.1], [-0.1, 0.8, 0.3], [0.2, -0.2, 0.7]]";
 
+    const LQR: &str = "[solver]\nfeedback = \"lqr\"\n";
+
     fn tabulated(toml: &str) -> bool {
         crate::emit_source(toml, "t.toml")
             .unwrap()
-            .contains("static SETUP_Q_X0")
+            .contains("static SETUP_Q:")
     }
 
-    /// The setup is a table product only open loop, without an affine term or references per
-    /// stage, through the ladder, and where the tables take fewer multiply-adds than the passes.
+    /// The setup is a table product only without an affine term or references per stage,
+    /// through the ladder, and where the tables take fewer multiply-adds than the passes: with
+    /// feedback every row has a shift and an offset, so three state rows a stage cost more than
+    /// the closed-loop passes.
     #[test]
     fn the_setup_is_tabulated_only_where_it_is_cheaper() {
-        assert!(tabulated(&file(DENSE, "")));
+        assert!(tabulated(&file(DENSE, true, "")));
+        assert!(tabulated(&file(DENSE, false, LQR)));
+        assert!(!tabulated(&file(DENSE, true, LQR)));
         let sparse = "A = [[1.0, 0.1, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]";
-        assert!(!tabulated(&file(sparse, "")));
-        assert!(!tabulated(&file(DENSE, "[solver]\nfeedback = \"lqr\"\n")));
-        assert!(!tabulated(&file(DENSE, "[solver]\nkkt = \"eigen\"\n")));
+        assert!(!tabulated(&file(sparse, true, "")));
         assert!(!tabulated(&file(
-            &format!("{DENSE}\nc = [0.0, 0.1, 0.0]"),
-            ""
+            DENSE,
+            true,
+            "[solver]\nkkt = \"eigen\"\n"
         )));
-        assert!(!tabulated(&file(DENSE, "[runtime]\ntrajectories = true\n")));
+        let affine = format!("{DENSE}\nc = [0.0, 0.1, 0.0]");
+        assert!(!tabulated(&file(&affine, true, "")));
+        assert!(!tabulated(&file(
+            DENSE,
+            true,
+            "[runtime]\ntrajectories = true\n"
+        )));
     }
 
     /// What `check` says of the other back end is what that back end generates, now that only
@@ -442,12 +546,13 @@ mod tests {
             let p = crate::prepare(toml, "t.toml").unwrap();
             crate::emit::costs(&p)
         };
-        let (ladder, eigen) = (
-            costs(&file(DENSE, "")),
-            costs(&file(DENSE, "[solver]\nkkt = \"eigen\"\n")),
-        );
-        assert!(tabulated(&file(DENSE, "")));
-        assert_eq!(ladder.backends[1].table_bytes, eigen.table_bytes);
-        assert_eq!(eigen.backends[0].table_bytes, ladder.table_bytes);
+        for (states, solver) in [(true, "[solver]\n"), (false, LQR)] {
+            let ladder = file(DENSE, states, solver);
+            let eigen = file(DENSE, states, &format!("{solver}kkt = \"eigen\"\n"));
+            assert!(tabulated(&ladder), "{ladder}");
+            let (ladder, eigen) = (costs(&ladder), costs(&eigen));
+            assert_eq!(ladder.backends[1].table_bytes, eigen.table_bytes);
+            assert_eq!(eigen.backends[0].table_bytes, ladder.table_bytes);
+        }
     }
 }
