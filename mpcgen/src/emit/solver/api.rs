@@ -342,6 +342,19 @@ pub(in crate::emit) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) 
             }
         }
     });
+    // With feedback a polished answer's inputs are its input rows plus their offsets, which
+    // the finish leaves in place: no closed-loop pass.
+    let answer_plan = if plan.gain.is_some() && plan.exact.is_some() {
+        quote! {
+            if polished {
+                self.polished_inputs()
+            } else {
+                self.planned_inputs(x0)
+            }
+        }
+    } else {
+        quote!(self.planned_inputs(x0))
+    };
     quote! {
         #doc
         #[derive(Clone, Debug)]
@@ -426,7 +439,8 @@ pub(in crate::emit) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) 
                     }
                     #adapt
                 }
-                if !self.publish(x0) {
+                let plan = #answer_plan;
+                if !self.publish(plan) {
                     status = Status::NonFinite;
                 }
                 #keep_state
@@ -552,10 +566,10 @@ pub(in crate::emit) fn accessors(plan: &Plan) -> TokenStream {
 
             #penalty
 
-            /// Stores the inputs of the solution, [`Solver::published`]; false when the plan
-            /// had a NaN or an infinity.
-            fn publish(&mut self, x0: &[Real; NX]) -> bool {
-                let (out, finite) = self.published(x0);
+            /// Stores the inputs of the solution's `plan`, [`Solver::published`]; false when
+            /// the plan had a NaN or an infinity.
+            fn publish(&mut self, plan: [[Real; NU]; HORIZON]) -> bool {
+                let (out, finite) = self.published(plan);
                 self.out = out;
                 finite
             }
@@ -565,8 +579,7 @@ pub(in crate::emit) fn accessors(plan: &Plan) -> TokenStream {
             /// an actuator command should never exceed its limit (the projection moves it by
             /// no more than that residual). A plan with a NaN or an infinity is replaced by
             /// `u_ref`, so that no actuator is ever handed one, and `false` says so.
-            fn published(&self, x0: &[Real; NX]) -> ([[Real; NU]; HORIZON], bool) {
-                let plan = self.planned_inputs(x0);
+            fn published(&self, plan: [[Real; NU]; HORIZON]) -> ([[Real; NU]; HORIZON], bool) {
                 let finite = plan.as_flattened().iter().all(|v| v.is_finite());
                 let mut out = [[0.0; NU]; HORIZON];
                 #publish_loop

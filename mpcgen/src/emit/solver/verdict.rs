@@ -66,12 +66,12 @@ pub(in crate::emit) fn items(plan: &Plan) -> TokenStream {
             /// certified distance to the optimum within `sqrt(eps_abs) (1 + max |u|)` (the
             /// [`Solver`] docs give the bound).
             fn certified(&self, x0: &[Real; NX]) -> bool {
-                let (out, finite) = self.published(x0);
+                let plan = self.planned_inputs(x0);
+                let (out, finite) = self.published(plan);
                 if !finite {
                     return false;
                 }
                 #bounds
-                let plan = self.planned_inputs(x0);
                 let (mut moved, mut largest) = (0.0, 0.0);
                 for (p, o) in plan.as_flattened().iter().zip(out.as_flattened()) {
                     moved += (p - o) * (p - o);
