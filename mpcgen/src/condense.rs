@@ -540,7 +540,7 @@ impl DenseQp {
 /// A solver's setup written out as maps of its data: `q`, the shift of every row's bounds and,
 /// with feedback, every row's offset (the open-loop rows of the free input, by which the rows
 /// in `v` differ from those in the inputs), each a matrix with one column per number of
-/// `[x0; ff; x_ref; r2u; u_prev]` ([`SetupMaps::columns`]): the state, the feedforward
+/// `[x0; ff; x_ref; r2u; u_prev]` ([`Datum::columns`]): the state, the feedforward
 /// `u_ref + K x_ref` of `feedback = "lqr"`, the state reference, `2 R u_ref` and the previous
 /// input. With them a generated solver forms each number of `q` and each shift as an
 /// independent product, where its forward and adjoint passes are chains of `N` dependent
@@ -556,30 +556,31 @@ pub struct SetupMaps {
     pub offset: DMatrix<f64>,
 }
 
-/// Where each of [`SetupMaps`]'s data starts among its columns, and how many numbers it has.
+/// One vector of a solve's data, a block of [`SetupMaps`]'s columns.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct SetupColumns {
+pub enum Datum {
     /// `x0`.
-    pub x0: (usize, usize),
-    /// The feedforward.
-    pub ff: (usize, usize),
+    State,
+    /// The feedforward `u_ref + K x_ref` of `feedback = "lqr"`.
+    Feedforward,
     /// `x_ref`.
-    pub x_ref: (usize, usize),
+    StateReference,
     /// `2 R u_ref`.
-    pub r2u: (usize, usize),
+    InputReference,
     /// `u_(-1)`.
-    pub u_prev: (usize, usize),
+    PreviousInput,
 }
 
-impl SetupMaps {
-    /// The layout of the columns for a problem with `nx` states and `nu` inputs.
-    pub fn columns(nx: usize, nu: usize) -> SetupColumns {
-        SetupColumns {
-            x0: (0, nx),
-            ff: (nx, nu),
-            x_ref: (nx + nu, nx),
-            r2u: (2 * nx + nu, nu),
-            u_prev: (2 * nx + 2 * nu, nu),
+impl Datum {
+    /// Where its block starts among the columns `[x0; ff; x_ref; 2 R u_ref; u_(-1)]` of a
+    /// problem with `nx` states and `nu` inputs, and how many columns it has.
+    pub fn columns(self, nx: usize, nu: usize) -> (usize, usize) {
+        match self {
+            Datum::State => (0, nx),
+            Datum::Feedforward => (nx, nu),
+            Datum::StateReference => (nx + nu, nx),
+            Datum::InputReference => (2 * nx + nu, nu),
+            Datum::PreviousInput => (2 * nx + 2 * nu, nu),
         }
     }
 }
@@ -594,14 +595,14 @@ pub fn setup_maps(p: &Problem, c: &Condensed) -> Option<SetupMaps> {
     }
     let (nx, nu, horizon) = (p.nx(), p.nu(), p.horizon);
     let n = nu * horizon;
-    let cols = SetupMaps::columns(nx, nu);
-    let width = cols.u_prev.0 + nu;
-    let unit = |(start, len): (usize, usize)| {
+    let width = 2 * nx + 3 * nu;
+    let unit = |d: Datum| {
+        let (start, len) = d.columns(nx, nu);
         DMatrix::from_fn(len, width, |r, col| f64::from(u8::from(col == start + r)))
     };
     let gain = p.gain.clone().unwrap_or_else(|| DMatrix::zeros(nu, nx));
     let feedforward = if p.gain.is_some() {
-        unit(cols.ff)
+        unit(Datum::Feedforward)
     } else {
         DMatrix::zeros(nu, width)
     };
@@ -615,13 +616,13 @@ pub fn setup_maps(p: &Problem, c: &Condensed) -> Option<SetupMaps> {
         DMatrix::zeros(m, width),
         DMatrix::zeros(m, width),
     );
-    let (mut xf, mut xo) = (unit(cols.x0), unit(cols.x0));
+    let (mut xf, mut xo) = (unit(Datum::State), unit(Datum::State));
     let mut free_inputs = Vec::with_capacity(horizon);
     let mut weighted = Vec::with_capacity(horizon);
     for k in 0..horizon {
         let uf = -&gain * &xf + &feedforward;
         q.rows_mut(k * nu, nu)
-            .copy_from(&(&p.r * &uf * 2.0 - unit(cols.r2u)));
+            .copy_from(&(&p.r * &uf * 2.0 - unit(Datum::InputReference)));
         if p.gain.is_some() {
             shift.rows_mut(k * nu, nu).copy_from(&uf);
             offset.rows_mut(k * nu, nu).copy_from(&uf);
@@ -629,7 +630,7 @@ pub fn setup_maps(p: &Problem, c: &Condensed) -> Option<SetupMaps> {
         xf = &p.a * &xf + &p.b * &uf;
         xo = &p.a * &xo;
         let w = if k + 1 == horizon { &p.p } else { &p.q };
-        weighted.push(w * (&xf - unit(cols.x_ref)) * 2.0);
+        weighted.push(w * (&xf - unit(Datum::StateReference)) * 2.0);
         for (s, &i) in kept.iter().enumerate() {
             let row = states + k * kept.len() + s;
             shift.row_mut(row).copy_from(&xf.row(i));
@@ -656,7 +657,7 @@ pub fn setup_maps(p: &Problem, c: &Condensed) -> Option<SetupMaps> {
                 let before = if k > 0 {
                     free_inputs[k - 1].clone()
                 } else {
-                    unit(cols.u_prev)
+                    unit(Datum::PreviousInput)
                 };
                 &free_inputs[k] - before
             })
@@ -666,7 +667,7 @@ pub fn setup_maps(p: &Problem, c: &Condensed) -> Option<SetupMaps> {
                 shift.rows_mut(rates_at + k * nu, nu).copy_from(rate);
                 if p.gain.is_some() {
                     let first = if k == 0 {
-                        unit(cols.u_prev)
+                        unit(Datum::PreviousInput)
                     } else {
                         DMatrix::zeros(nu, width)
                     };
@@ -1031,9 +1032,10 @@ mod tests {
                 continue;
             };
             kinds[usize::from(p.gain.is_some())] += 1;
-            let cols = SetupMaps::columns(nx, nu);
-            let block =
-                |m: &DMatrix<f64>, (start, len): (usize, usize)| m.columns(start, len).into_owned();
+            let block = |m: &DMatrix<f64>, d: Datum| {
+                let (start, len) = d.columns(nx, nu);
+                m.columns(start, len).into_owned()
+            };
             let close = |a: DMatrix<f64>, b: DMatrix<f64>, what: &str| {
                 assert_eq!(a.shape(), b.shape(), "trial {trial}: {what}");
                 assert!(
@@ -1043,25 +1045,25 @@ mod tests {
             };
             // The dense QP's `v` is the solver's plus the feedforward at every stage, so at
             // zero feedforward the two agree; the feedforward adds `2 H` times its stack.
-            close(block(&maps.q, cols.x0), dense.q_from_x0.clone(), "F");
+            close(block(&maps.q, Datum::State), dense.q_from_x0.clone(), "F");
             close(
-                block(&maps.q, cols.x_ref),
+                block(&maps.q, Datum::StateReference),
                 dense.q_from_x_ref.clone(),
                 "G_x",
             );
             close(
-                block(&maps.q, cols.u_prev),
+                block(&maps.q, Datum::PreviousInput),
                 dense.q_from_u_prev.clone(),
                 "u_prev",
             );
             close(
-                block(&maps.q, cols.r2u) * (&p.r * 2.0),
+                block(&maps.q, Datum::InputReference) * (&p.r * 2.0),
                 dense.q_from_u_ref.clone(),
                 "G_u",
             );
-            close(block(&maps.shift, cols.x0), dense.free.clone(), "rows");
+            close(block(&maps.shift, Datum::State), dense.free.clone(), "rows");
             close(
-                block(&maps.shift, cols.u_prev),
+                block(&maps.shift, Datum::PreviousInput),
                 dense.rows_from_u_prev.clone(),
                 "rows from u_prev",
             );
@@ -1069,12 +1071,16 @@ mod tests {
                 let stack =
                     DMatrix::from_fn(c.n_vars, nu, |r, col| f64::from(u8::from(r % nu == col)));
                 close(
-                    block(&maps.q, cols.ff),
+                    block(&maps.q, Datum::Feedforward),
                     &dense.h * stack * 2.0,
                     "feedforward",
                 );
             } else {
-                assert_eq!(block(&maps.q, cols.ff).amax(), 0.0, "trial {trial}");
+                assert_eq!(
+                    block(&maps.q, Datum::Feedforward).amax(),
+                    0.0,
+                    "trial {trial}"
+                );
                 assert_eq!(maps.offset.amax(), 0.0, "trial {trial}");
             }
         }

@@ -8,7 +8,7 @@ use proc_macro2::{Literal, TokenStream};
 use quote::quote;
 
 use super::literal::Literals;
-use crate::condense::{self, Condensed, SetupMaps};
+use crate::condense::{self, Condensed, Datum, SetupMaps};
 use crate::ladder::{Finish, Ladder};
 use crate::prepare::Prepared;
 use crate::validate::{MAX_ROOM, Method, Problem, Scalar};
@@ -233,31 +233,9 @@ pub(super) struct SetupTables {
     pub free: Vec<Datum>,
 }
 
-/// One vector of a solve's data.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(super) enum Datum {
-    /// `x0`.
-    State,
-    /// The feedforward `u_ref + K x_ref`.
-    Feedforward,
-    /// `x_ref`.
-    StateReference,
-    /// `2 R u_ref`.
-    InputReference,
-    /// `u_(-1)`.
-    PreviousInput,
-}
-
 impl SetupTables {
     fn select(problem: &Problem, condensed: &Condensed, maps: &SetupMaps) -> Self {
-        let cols = SetupMaps::columns(problem.nx(), problem.nu());
-        let span = |d: Datum| match d {
-            Datum::State => cols.x0,
-            Datum::Feedforward => cols.ff,
-            Datum::StateReference => cols.x_ref,
-            Datum::InputReference => cols.r2u,
-            Datum::PreviousInput => cols.u_prev,
-        };
+        let span = |d: Datum| d.columns(problem.nx(), problem.nu());
         let gather = |m: &DMatrix<f64>, data: &[Datum]| {
             let columns: Vec<usize> = data
                 .iter()

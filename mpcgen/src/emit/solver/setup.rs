@@ -12,9 +12,10 @@ use nalgebra::DMatrix;
 use proc_macro2::TokenStream;
 use quote::quote;
 
+use crate::condense::Datum;
 use crate::emit::literal;
 use crate::emit::part::{Table, Values};
-use crate::emit::plan::{Datum, Plan, SetupTables};
+use crate::emit::plan::{Plan, SetupTables};
 
 /// `fn setup` in its own `impl Solver`.
 pub(in crate::emit) fn items(plan: &Plan) -> TokenStream {
