@@ -110,26 +110,7 @@ pub(in crate::emit) fn items(plan: &Plan) -> TokenStream {
             },
         ),
     };
-    let polished = (plan.gain.is_some() && plan.exact.is_some()).then(|| {
-        quote! {
-            impl Solver {
-                /// The input sequence of a polished answer: its input rows `C V`, which the
-                /// finish leaves in `cu`, plus their offsets, the free input. The same plan as
-                /// [`Solver::planned_inputs`] to rounding, without the closed-loop pass, a chain
-                /// of `HORIZON` dependent steps (on the AFTI-16 at N = 20 a median warm solve
-                /// took 0.91-0.93 times as long without it).
-                fn polished_inputs(&self) -> [[Real; NU]; HORIZON] {
-                    let mut plan = [[0.0; NU]; HORIZON];
-                    for k in 0..HORIZON {
-                        for j in 0..NU {
-                            plan[k][j] = self.cu[k * NU + j] + self.offset[k * NU + j];
-                        }
-                    }
-                    plan
-                }
-            }
-        }
-    });
+    let polished = polished_inputs(plan);
     let c_doc = literal::attrs(c_doc);
     quote! {
         #c_doc
@@ -223,4 +204,29 @@ pub(in crate::emit) fn macs(plan: &Plan) -> (usize, usize) {
         problem.horizon * (nnz(&problem.a) + nnz(&problem.b)),
         problem.horizon * plan.gain.map_or(0, nnz),
     )
+}
+
+/// With feedback and the exact finish, `Solver::polished_inputs`: a polished answer's plan
+/// from its rows.
+fn polished_inputs(plan: &Plan) -> Option<TokenStream> {
+    (plan.gain.is_some() && plan.exact.is_some()).then(|| {
+        quote! {
+            impl Solver {
+                /// The input sequence of a polished answer: its input rows `C V`, which the
+                /// finish leaves in `cu`, plus their offsets, the free input. The same plan as
+                /// [`Solver::planned_inputs`] to rounding, without the closed-loop pass, a chain
+                /// of `HORIZON` dependent steps (on the AFTI-16 at N = 20 a median warm solve
+                /// took 0.91-0.93 times as long without it).
+                fn polished_inputs(&self) -> [[Real; NU]; HORIZON] {
+                    let mut plan = [[0.0; NU]; HORIZON];
+                    for k in 0..HORIZON {
+                        for j in 0..NU {
+                            plan[k][j] = self.cu[k * NU + j] + self.offset[k * NU + j];
+                        }
+                    }
+                    plan
+                }
+            }
+        }
+    })
 }
