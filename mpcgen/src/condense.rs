@@ -608,7 +608,7 @@ pub fn setup_maps(p: &Problem, c: &Condensed) -> Option<SetupMaps> {
     };
     let kept = &c.kept_states;
     let m = c.n_rows();
-    let states = n;
+    let states_at = n;
     let rates_at = n + kept.len() * horizon;
     let outputs_at = m - c.output_rows;
     let (mut q, mut shift, mut offset) = (
@@ -632,7 +632,7 @@ pub fn setup_maps(p: &Problem, c: &Condensed) -> Option<SetupMaps> {
         let w = if k + 1 == horizon { &p.p } else { &p.q };
         weighted.push(w * (&xf - unit(Datum::StateReference)) * 2.0);
         for (s, &i) in kept.iter().enumerate() {
-            let row = states + k * kept.len() + s;
+            let row = states_at + k * kept.len() + s;
             shift.row_mut(row).copy_from(&xf.row(i));
             if p.gain.is_some() {
                 offset.row_mut(row).copy_from(&(xf.row(i) - xo.row(i)));
@@ -651,7 +651,7 @@ pub fn setup_maps(p: &Problem, c: &Condensed) -> Option<SetupMaps> {
         }
         free_inputs.push(uf);
     }
-    if p.rate_rows() || p.r_delta.is_some() {
+    if p.previous_input() {
         let rates: Vec<DMatrix<f64>> = (0..horizon)
             .map(|k| {
                 let before = if k > 0 {

@@ -124,7 +124,7 @@ fn extensions(p: &Prepared, costs: &crate::emit::Costs) -> Vec<(&'static str, St
             format!("{}: {extra} bytes per Solver", data.join(", ")),
         ));
     }
-    if problem.r_delta.is_some() || problem.rate_rows() {
+    if problem.previous_input() {
         let mut what = Vec::new();
         if problem.rate_rows() {
             what.push(format!(

@@ -120,6 +120,10 @@ impl Problem {
             .chain(self.du_max.iter())
             .any(|b| b.is_finite())
     }
+    /// Whether the QP depends on the previous input `u_(-1)`: through rate rows or a rate cost.
+    pub fn previous_input(&self) -> bool {
+        self.rate_rows() || self.r_delta.is_some()
+    }
 }
 
 /// `(E, e_min, e_max)` of the output constraints: `E` with `nx` columns and no zero row, the

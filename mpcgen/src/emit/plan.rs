@@ -145,7 +145,7 @@ impl<'a> Plan<'a> {
 
     /// Whether the solver keeps the previous input `u_(-1)`: for rate rows or a rate cost.
     pub fn previous_input(&self) -> bool {
-        self.rate_rows || self.rate_cost
+        self.problem.previous_input()
     }
 
     /// `x += c` after a step of the model, where the dynamics have an affine term.
@@ -246,7 +246,6 @@ impl SetupTables {
                 .collect();
             m.select_columns(&columns)
         };
-        let previous = problem.rate_rows() || problem.r_delta.is_some();
         if problem.gain.is_none() {
             let data = vec![Datum::State, Datum::StateReference];
             let free = vec![Datum::State];
@@ -268,7 +267,7 @@ impl SetupTables {
             Datum::StateReference,
             Datum::InputReference,
         ];
-        if previous {
+        if problem.previous_input() {
             data.push(Datum::PreviousInput);
         }
         let mut free = vec![Datum::State, Datum::Feedforward];

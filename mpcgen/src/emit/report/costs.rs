@@ -181,7 +181,7 @@ fn backends(
     // The setup's tables, which only the ladder keeps (with its rungs).
     let setup = match &plan.setup {
         Some(maps) => maps.numbers(),
-        None if plan.kkt == Kkt::Eigen && !plan.problem.runtime.trajectories => {
+        None if plan.kkt == Kkt::Eigen => {
             ladder_setup(plan.problem, plan.condensed, rungs).map_or(0, |m| m.numbers())
         }
         None => 0,
