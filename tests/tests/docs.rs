@@ -148,8 +148,9 @@ fn the_quadcopter_file_reads_code_first() {
     // primal-dual passes on long walks, and writes each answer in place; 2950 since input
     // rows' directions come from the dense inverse; 3011 since the substitutions take two
     // entries per pass and the passes' roll-back is one type; 3182 since every row's direction
-    // is kept, four terms are summed per pass and long walks join rows in blocks.
-    assert!(first < 3250, "the code before the tables is {first} lines");
+    // is kept, four terms are summed per pass and long walks join rows in blocks; 3309 since
+    // the walk takes the free answer where a problem tabulates it and forms `w` only on use.
+    assert!(first < 3330, "the code before the tables is {first} lines");
     // Tables hold several numbers per line: at least three, counting every table's numbers
     // (`TABLE_BYTES` of f64).
     let table_lines = code.lines().count() - first;

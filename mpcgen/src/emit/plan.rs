@@ -171,21 +171,31 @@ impl<'a> Plan<'a> {
     }
 }
 
-/// [`Plan::setup`]'s choice.
+/// [`Plan::setup`]'s choice, with the finish's free answer where the finish keeps `(2H)^-1`
+/// and the rows' directions.
 fn tabulated_setup(p: &Prepared) -> Option<SetupTables> {
     if p.ladder.basis.is_some() {
         return None;
     }
-    ladder_setup(&p.problem, &p.condensed, p.ladder.factors.len())
+    let inverse = match &p.ladder.exact {
+        Some(Finish::Factor {
+            inverse: Some(inverse),
+            ..
+        }) if !p.ladder.directions.is_empty() => Some(inverse),
+        _ => None,
+    };
+    ladder_setup(&p.problem, &p.condensed, p.ladder.factors.len(), inverse)
 }
 
 /// The setup's tables with the ladder of `rungs` factors, where they hold no more numbers than
 /// the factors and take no more multiply-adds than the passes over the horizon; never with
-/// references per stage, whose `x_ref` would take a column per stage.
+/// references per stage, whose `x_ref` would take a column per stage. With `inverse`, the
+/// finish's `(2H)^-1`, also the free answer's table ([`SetupTables::answer`]).
 pub(super) fn ladder_setup(
     problem: &Problem,
     condensed: &Condensed,
     rungs: usize,
+    inverse: Option<&DMatrix<f64>>,
 ) -> Option<SetupTables> {
     if problem.runtime.trajectories {
         return None;
@@ -209,8 +219,10 @@ pub(super) fn ladder_setup(
         }
     };
     let maps = condense::setup_maps(problem, condensed)?;
-    let tables = SetupTables::select(problem, condensed, &maps);
-    let numbers = tables.numbers();
+    let tables = SetupTables::select(problem, condensed, &maps, inverse);
+    // The free answer replaces the finish's sweeps, not the passes, and is smaller than the
+    // inverse it comes from.
+    let numbers = tables.numbers() - tables.answer.as_ref().map_or(0, DMatrix::len);
     (numbers <= rungs * n * (n + 1) / 2 && numbers <= passes * problem.horizon).then_some(tables)
 }
 
@@ -231,10 +243,23 @@ pub(super) struct SetupTables {
     pub data: Vec<Datum>,
     /// The data the shifts and offsets multiply, in order.
     pub free: Vec<Datum>,
+    /// Where the finish keeps `(2H)^-1` and the rows' directions, its answer without active
+    /// rows, `-(2H)^-1 q`, as rows over [`SetupTables::answer_data`]: a product of `NV D`
+    /// independent multiply-adds, where `L^-1 q`, the products of the rows' columns with it and
+    /// the sweep back are chains (see `Finisher::free` in the runtime).
+    pub answer: Option<DMatrix<f64>>,
+    /// The data the free answer multiplies: `q`'s, and open loop also `2 R u_ref` and, with a
+    /// rate cost or rows, `u_(-1)`, which `q` takes as terms of their own.
+    pub answer_data: Vec<Datum>,
 }
 
 impl SetupTables {
-    fn select(problem: &Problem, condensed: &Condensed, maps: &SetupMaps) -> Self {
+    fn select(
+        problem: &Problem,
+        condensed: &Condensed,
+        maps: &SetupMaps,
+        inverse: Option<&DMatrix<f64>>,
+    ) -> Self {
         let span = |d: Datum| d.columns(problem.nx(), problem.nu());
         let gather = |m: &DMatrix<f64>, data: &[Datum]| {
             let columns: Vec<usize> = data
@@ -246,6 +271,7 @@ impl SetupTables {
                 .collect();
             m.select_columns(&columns)
         };
+        let answer = |data: &[Datum]| inverse.map(|inverse| -(inverse * gather(&maps.q, data)));
         if problem.gain.is_none() {
             let data = vec![Datum::State, Datum::StateReference];
             let free = vec![Datum::State];
@@ -253,12 +279,18 @@ impl SetupTables {
             let outputs = condensed.n_rows() - condensed.output_rows..condensed.n_rows();
             let rows: Vec<usize> = (n..n + states).chain(outputs).collect();
             let shift = gather(&maps.shift, &free).select_rows(&rows);
+            let mut answer_data = vec![Datum::State, Datum::StateReference, Datum::InputReference];
+            if problem.previous_input() {
+                answer_data.push(Datum::PreviousInput);
+            }
             return Self {
                 q: gather(&maps.q, &data),
                 shift,
                 offset: None,
                 data,
                 free,
+                answer: answer(&answer_data),
+                answer_data,
             };
         }
         let mut data = vec![
@@ -278,6 +310,8 @@ impl SetupTables {
             q: gather(&maps.q, &data),
             shift: gather(&maps.shift, &free),
             offset: Some(gather(&maps.offset, &free)),
+            answer: answer(&data),
+            answer_data: data.clone(),
             data,
             free,
         }
@@ -285,7 +319,15 @@ impl SetupTables {
 
     /// How many numbers the tables hold.
     pub fn numbers(&self) -> usize {
-        self.q.len() + self.shift.len() + self.offset.as_ref().map_or(0, DMatrix::len)
+        self.q.len()
+            + self.shift.len()
+            + self.offset.as_ref().map_or(0, DMatrix::len)
+            + self.answer.as_ref().map_or(0, DMatrix::len)
+    }
+
+    /// The columns of the free answer's table: the numbers of [`SetupTables::answer_data`].
+    pub fn answer_columns(&self, nx: usize, nu: usize) -> usize {
+        self.answer_data.iter().map(|d| d.columns(nx, nu).1).sum()
     }
 }
 

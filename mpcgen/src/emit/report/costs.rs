@@ -180,10 +180,13 @@ fn backends(
     };
     // The setup's tables, which only the ladder keeps (with its rungs).
     let setup = match &plan.setup {
-        Some(maps) => maps.numbers(),
-        None if plan.kkt == Kkt::Eigen => {
-            ladder_setup(plan.problem, plan.condensed, rungs).map_or(0, |m| m.numbers())
-        }
+        Some(tables) => tables.numbers(),
+        // With the inverse the ladder's finish would also tabulate its free answer.
+        None if plan.kkt == Kkt::Eigen => ladder_setup(plan.problem, plan.condensed, rungs, None)
+            .map_or(0, |t| {
+                let (nx, nu) = (plan.problem.nx(), plan.problem.nu());
+                t.numbers() + finish * usize::from(inverse > 0) * n * t.answer_columns(nx, nu)
+            }),
         None => 0,
     };
     let ladder_numbers =

@@ -147,6 +147,26 @@ pub(in crate::emit) fn tables(plan: &Plan) -> Vec<Table> {
             bounds: false,
         });
     }
+    if let Some(answer) = plan.setup.as_ref().and_then(|t| t.answer.as_ref()) {
+        tables.push(Table {
+            name: "POLISH_FREE",
+            doc: "The answer without active rows, `-(2H)^-1 q`, one row per decision variable over \
+                  the data `free_answer` gathers: `q`'s map through the inverse, computed offline \
+                  in f64. With it a set the rows' directions answer takes no sweep.",
+            public: false,
+            ty: {
+                let width = Plan::int(answer.ncols());
+                quote!([[Real; #width]; NV])
+            },
+            values: Values::Rows(
+                answer
+                    .row_iter()
+                    .map(|r| r.iter().copied().collect())
+                    .collect(),
+            ),
+            bounds: false,
+        });
+    }
     if let Some(inverse) = inverse {
         let rows = (0..inverse.nrows())
             .map(|i| inverse.row(i).iter().copied().collect())
@@ -162,6 +182,24 @@ pub(in crate::emit) fn tables(plan: &Plan) -> Vec<Table> {
         });
     }
     tables
+}
+
+/// The free answer `-(2H)^-1 q` from `POLISH_FREE` and this solve's data, an expression over
+/// `x0` and the solver's fields; `None` where the setup keeps no such table.
+fn free_answer(plan: &Plan) -> Option<TokenStream> {
+    let tables = plan.setup.as_ref().filter(|t| t.answer.is_some())?;
+    let access = super::data::Access::of(plan);
+    let data = super::setup::gather(plan, &access, quote!(data), &tables.answer_data);
+    Some(quote! {{
+        #data
+        let mut free = [[0.0; NU]; HORIZON];
+        for k in 0..HORIZON {
+            for j in 0..NU {
+                free[k][j] = table_dot(&POLISH_FREE[k * NU + j], &data);
+            }
+        }
+        free
+    }})
 }
 
 /// Numbers of [`tables`].
@@ -270,6 +308,10 @@ pub(in crate::emit) fn items(plan: &Plan) -> TokenStream {
         Kkt::Packed | Kkt::Eigen => quote!(),
     };
     let kernels = kernels(plan, exact);
+    let (free_answer, free) = match free_answer(plan) {
+        Some(answer) => (quote!(let free = #answer;), quote!(Some(&free))),
+        None => (quote!(), quote!(None)),
+    };
     quote! {
         /// Most rows the exact finish takes as active; a guess with more is not tried.
         const MAX_ACTIVE: usize = #max_active;
@@ -318,9 +360,11 @@ pub(in crate::emit) fn items(plan: &Plan) -> TokenStream {
             /// else [`Finish::Refused`].
             fn polish(&mut self, x0: &[Real; NX], set: Active, left: &mut u64, repairs: &mut u32) -> Result<Real, Finish> {
                 let mut conflict = None;
+                #free_answer
                 let answer = Finisher {
                     work: &mut self.workspace,
                     q: &self.q,
+                    free: #free,
                     lo: &self.lo,
                     hi: &self.hi,
                     u: &mut self.u,
@@ -792,6 +836,7 @@ mod tests {
             "static POLISH_COLUMNS",
             "static POLISH_FACTOR",
             "static POLISH_INVERSE",
+            "static POLISH_FREE",
             "fn polish(",
             "pub polish: bool",
             "MAX_ACTIVE",
@@ -811,8 +856,8 @@ mod tests {
         let finish = c_on.polish.unwrap();
         assert!(c_off.polish.is_none());
         // 5 variables: 5 rows' scales (and no tabulated row: the 5 rows are the input's),
-        // a factor of 15 numbers, the input rows' columns (15, packed as the factor) and an
-        // inverse of 25; room for 6 rows (a full set and one
+        // a factor of 15 numbers, the input rows' columns (15, packed as the factor), an
+        // inverse of 25 and the free answer over x0, x_ref and 2 R u_ref (25); room for 6 rows (a full set and one
         // that joins it): 6 columns of 5, a 6 x 6 system, 6 squares, 6 right-hand-side
         // products (78 numbers), the 6 columns' rows and first entries and 4 counts (128
         // bytes), 6 flags, to 760 bytes; 4 repairs per row.
@@ -823,7 +868,7 @@ mod tests {
                 finish.max_active,
                 finish.repairs
             ),
-            (480, 760, 6, 24)
+            (680, 760, 6, 24)
         );
         assert_eq!(c_on.table_bytes - c_off.table_bytes, finish.table_bytes);
         assert!(c_on.solver_bytes >= c_off.solver_bytes + finish.workspace_bytes);

@@ -279,7 +279,7 @@ fn tabulated(plan: &Plan, tables: &SetupTables) -> TokenStream {
 
 /// `let name = [...]` with the vectors of `data` one after another, entry by entry (`x0`
 /// itself where it is the only one).
-fn gather(
+pub(in crate::emit) fn gather(
     plan: &Plan,
     access: &super::data::Access,
     name: TokenStream,

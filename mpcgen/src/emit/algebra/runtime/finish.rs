@@ -17,6 +17,7 @@
 // - `c_mul(u, cu)`: `C U`; `soft_weights(i)`: `(w1, 2 w2)` of row `i`, `w1` infinite if hard;
 // - `row_scale(i)`: `1 / sqrt(c_i'(2H)^-1 c_i)`, the units the walk compares violations in;
 //
+// and, where the problem tabulates it, the free answer `-(2H)^-1 q` in `Finisher::free`,
 // with `scalar.rs`, `dot.rs` and `exact.rs` beside it. mpcgen's own tests compile, lint and
 // check it against a dense reference (`emit::polish::tests`).
 
@@ -38,11 +39,28 @@ struct Answer {
 /// What one attempt computes once for all the sets it solves: `L^-1 q`, and the answer
 /// without active rows that the rows' directions start from.
 struct Start {
-    /// `L^-1 q`.
+    /// `L^-1 q`, formed where a set first needs it ([`Start::half`]).
     half: Option<[[Real; NU]; HORIZON]>,
-    /// `-(2H)^-1 q`: from the dense inverse where the attempt solved the empty set, else
-    /// `-L^-T L^-1 q` once a sum of directions needed it.
+    /// `-(2H)^-1 q`: the problem's where it tabulates it ([`Finisher::free`]), from the dense
+    /// inverse where the attempt solved the empty set, else `-L^-T L^-1 q` once a sum of
+    /// directions needed it.
     free: Option<[[Real; NU]; HORIZON]>,
+    /// `C U_free` of the problem's free answer, formed where a set first needs it: `-m_i'w` of
+    /// every row `i`, so that a set answered from directions needs neither `w` nor a product
+    /// with it.
+    rows: Option<[Real; NC]>,
+}
+
+impl Start {
+    /// `w = L^-1 q`, a sweep (added to `spent`) the first time an attempt asks for it.
+    fn half(&mut self, q: &[[Real; NU]; HORIZON], spent: &mut u64) -> [[Real; NU]; HORIZON] {
+        *self.half.get_or_insert_with(|| {
+            let mut w = *q;
+            polish_half(&mut w);
+            *spent += (NV * NV / 2) as u64;
+            w
+        })
+    }
 }
 
 /// The multiply-adds of one repair on `k` rows that keeps nothing, by the finish's cost
@@ -328,6 +346,32 @@ impl Active {
         for (&row, &upper) in self.rows.iter().zip(&self.upper).take(k) {
             if let Some(s) = side.get_mut(row) {
                 *s = if upper { 1 } else { -1 };
+            }
+        }
+        // Next most, the same rows in another order (a guess lists them by index): where the
+        // first `k` rows the workspace holds are `k` different rows of the set, they are the
+        // set. Each is marked (`+-2`) as it is met, so that a row met twice fails.
+        let mut ordered = Active {
+            rows: work.rows,
+            upper: [false; MAX_ACTIVE],
+            k: 0,
+        };
+        if work.held >= k {
+            for (upper, &row) in ordered.upper.iter_mut().zip(&work.rows).take(k) {
+                let Some(s) = side.get_mut(row).filter(|s| s.abs() == 1) else {
+                    break;
+                };
+                *upper = *s > 0;
+                *s *= 2;
+                ordered.k += 1;
+            }
+        }
+        if ordered.k == k {
+            return ordered;
+        }
+        for &row in work.rows.iter().take(ordered.k) {
+            if let Some(s) = side.get_mut(row) {
+                *s /= 2;
             }
         }
         let mut ordered = Active::EMPTY;
@@ -665,6 +709,9 @@ struct Finisher<'a> {
     work: &'a mut Workspace,
     /// The QP's linear term `q`.
     q: &'a [[Real; NU]; HORIZON],
+    /// `-(2H)^-1 q`, where the problem forms it from a table of its data: with it, a set the
+    /// rows' directions answer takes no sweep (`None` elsewhere).
+    free: Option<&'a [[Real; NU]; HORIZON]>,
     /// The rows' lower bounds.
     lo: &'a [Real; NC],
     /// The rows' upper bounds.
@@ -732,11 +779,14 @@ impl Finisher<'_> {
             taken: 0,
             before: None,
         };
-        // `L^-1 q`, the same for every set: one sweep per attempt, not one per repair.
+        // `L^-1 q`, the same for every set: one sweep per attempt, not one per repair; so no
+        // product with an earlier attempt's is kept.
         let mut start = Start {
             half: None,
-            free: None,
+            free: self.free.copied(),
+            rows: None,
         };
+        self.work.dotted = 0;
         // The last set's answer; its plan, that of the last set solved, for a conflict.
         let mut answer = Answer {
             u: *self.u,
@@ -1216,7 +1266,7 @@ impl Finisher<'_> {
             work.factored = work.factored.min(a);
         }
         let unconstrained = if k == 0 {
-            polish_unconstrained(self.q)
+            start.free.or_else(|| polish_unconstrained(self.q))
         } else {
             None
         };
@@ -1227,22 +1277,30 @@ impl Finisher<'_> {
             start.free = Some(u);
             return Ok(());
         }
-        let mut w = match start.half {
-            Some(w) => w,
-            None => {
-                let mut w = *self.q;
-                polish_half(&mut w);
-                *spent += sweep;
-                start.half = Some(w);
-                // A new `w`: no product with it is known.
-                work.dotted = 0;
-                w
-            }
-        };
+        let q = self.q;
         // Where no soft row of the set is beyond its bound, `w` is this attempt's `L^-1 q`,
         // whose products with the columns are kept.
         let plain = !SOFT_FINISH || !set.rows.iter().take(k).any(|&row| is_beyond(beyond, row));
-        if SOFT_FINISH {
+        // A soft row beyond its bound moves `w` away from `L^-1 q`, whose answer `free` is.
+        let from_inverse = || set.rows.iter().take(k).all(|r| (..INVERSE_ROWS).contains(r));
+        let directions = plain
+            && match direct {
+                Directions::Off => false,
+                Directions::FromInverse => start.free.is_some() || from_inverse(),
+                Directions::Every => true,
+            };
+        // `m_a'w = c_a'(2H)^-1 q = -c_a'U_free`: where the answer is a sum of directions from
+        // the problem's free answer, its rows give the products. The sweeps' answer takes
+        // them with `w`, which it is exact against.
+        let free_rows = directions && self.free.is_some();
+        if let (true, None, Some(free)) = (free_rows, &start.rows, self.free) {
+            let mut rows = [0.0; NC];
+            c_mul(free, &mut rows);
+            start.rows = Some(rows);
+        }
+        // `w`, formed only where the products or the answer need it.
+        let mut w = (!free_rows).then(|| start.half(q, spent));
+        if let (true, Some(w)) = (SOFT_FINISH, w.as_mut()) {
             // The known force `+-w1 c_i` of each soft row beyond its bound.
             for a in 0..k {
                 let row = set.rows[a];
@@ -1317,7 +1375,11 @@ impl Finisher<'_> {
         *lambda = [0.0; MAX_ACTIVE];
         // The products with `w` not kept, two substitutions and the floors on `k` rows,
         // applying the answer and the sweep back.
-        let kept = if plain { work.dotted.min(k) as u64 } else { 0 };
+        let kept = match (free_rows, plain) {
+            (true, _) => k64,
+            (false, true) => work.dotted.min(k) as u64,
+            (false, false) => 0,
+        };
         *spent += (k64 - kept) * n + 3 * k64 * k64 + n * k64 + sweep;
         for a in 0..k {
             let ma = work.columns[a].as_flattened();
@@ -1328,43 +1390,52 @@ impl Finisher<'_> {
                 self.lo.get(row)
             };
             let b = at.copied().unwrap_or(0.0);
-            let along = if plain && a < work.dotted {
-                work.along[a]
-            } else {
-                let from = work.lead[a];
-                dot(tail(ma, from), tail(w.as_flattened(), from))
+            let along = match (&start.rows, &w) {
+                (Some(rows), _) if free_rows => -rows.get(row).copied().unwrap_or(0.0),
+                _ if plain && a < work.dotted => work.along[a],
+                (_, Some(w)) => {
+                    let from = work.lead[a];
+                    let along = dot(tail(ma, from), tail(w.as_flattened(), from));
+                    if plain {
+                        work.along[a] = along;
+                    }
+                    along
+                }
+                (_, None) => 0.0,
             };
-            if plain {
-                work.along[a] = along;
-            }
             lambda[a] = -b - along;
             bound[a] = b;
             if is_beyond(beyond, row) && soft_weights(row).1 <= 0.0 {
                 lambda[a] = 0.0;
             }
         }
-        if plain {
+        if plain && !free_rows {
             work.dotted = k;
         }
         substitute(&work.gram, lambda, k);
         // Row a of the small system in its own scale: the size of its right-hand side's terms,
         // asked for only where a multiplier is past a limit.
+        let (columns, lead) = (&work.columns, &work.lead);
         let size = |a: usize| {
-            let from = work.lead[a];
+            let w = w.get_or_insert_with(|| start.half(q, spent));
+            let from = lead[a];
             abs(bound[a])
-                + abs_dot(tail(work.columns[a].as_flattened(), from), tail(w.as_flattened(), from))
+                + abs_dot(tail(columns[a].as_flattened(), from), tail(w.as_flattened(), from))
         };
         answer.floor = sign_floors(&work.gram, lambda, size, &work.squares, set);
-        // A soft row beyond its bound moves `w` away from `L^-1 q`, whose answer `free` is.
-        let from_inverse = || set.rows.iter().take(k).all(|r| (..INVERSE_ROWS).contains(r));
-        let directions = plain
-            && match direct {
-                Directions::Off => false,
-                Directions::FromInverse => start.free.is_some() || from_inverse(),
-                Directions::Every => true,
-            };
-        answer.direct = directions && direct_answer(start, &w, set, lambda, &mut answer.u);
+        if directions && start.free.is_none() {
+            let w = w.get_or_insert_with(|| start.half(q, spent));
+            start.free = Some(swept_free(w));
+        }
+        answer.direct = match (directions, &start.free) {
+            (true, Some(free)) => direct_answer(free, set, lambda, &mut answer.u),
+            _ => false,
+        };
         if !answer.direct {
+            let mut w = match w {
+                Some(w) => w,
+                None => start.half(q, spent),
+            };
             let columns = work.columns.get(..k).unwrap_or(&[]);
             add_columns(w.as_flattened_mut(), columns, lambda.get(..k).unwrap_or(&[]));
             polish_back(&mut w);
@@ -1387,15 +1458,12 @@ impl Finisher<'_> {
 }
 
 /// `U = free - sum_a lambda_a (2H)^-1 c_a` of [`Finisher::solve_on`] into `u`, from the
-/// directions of the rows of `set` ([`polish_direction`]) and the free answer `-L^-T w` of
-/// `start` (formed here where it is not there yet: a sweep that does not wait for the
-/// multipliers); false, `u` untouched, where a row has none. Out of line: inlined, it made the
-/// compiled sweep path beside it slower (the AFTI-16's warm solves at N = 10 took 1.08 times
-/// as long).
+/// directions of the rows of `set` ([`polish_direction`]) and the free answer `free`; false,
+/// `u` untouched, where a row has none. Out of line: inlined, it made the compiled sweep path
+/// beside it slower (the AFTI-16's warm solves at N = 10 took 1.08 times as long).
 #[inline(never)]
 fn direct_answer(
-    start: &mut Start,
-    w: &[[Real; NU]; HORIZON],
+    free: &[[Real; NU]; HORIZON],
     set: &Active,
     lambda: &[Real; MAX_ACTIVE],
     u: &mut [[Real; NU]; HORIZON],
@@ -1404,22 +1472,23 @@ fn direct_answer(
     if !rows().all(|&row| polish_direction(row).is_some()) {
         return false;
     }
-    *u = match start.free {
-        Some(free) => free,
-        None => {
-            let mut free = *w;
-            polish_back(&mut free);
-            for v in free.as_flattened_mut() {
-                *v = -*v;
-            }
-            start.free = Some(free);
-            free
-        }
-    };
+    *u = *free;
     let directions = rows().filter_map(|&row| polish_direction(row));
     let terms = directions.map(|d| d.as_slice()).zip(lambda.iter().map(|&l| -l));
     add_terms(u.as_flattened_mut(), terms);
     true
+}
+
+/// `-L^-T w`, the free answer from `w = L^-1 q`: a sweep that does not wait for the
+/// multipliers, out of line as [`direct_answer`] is.
+#[inline(never)]
+fn swept_free(w: &[[Real; NU]; HORIZON]) -> [[Real; NU]; HORIZON] {
+    let mut free = *w;
+    polish_back(&mut free);
+    for v in free.as_flattened_mut() {
+        *v = -*v;
+    }
+    free
 }
 
 /// [`add_terms`] over `columns` with the multipliers `lambda`, four columns per pass taken as
@@ -1446,7 +1515,7 @@ fn add_columns(t: &mut [Real], columns: &[[[Real; NU]; HORIZON]], lambda: &[Real
 fn sign_floors(
     gram: &[[Real; MAX_ACTIVE]; MAX_ACTIVE],
     lambda: &[Real; MAX_ACTIVE],
-    size: impl Fn(usize) -> Real,
+    mut size: impl FnMut(usize) -> Real,
     diagonal: &[Real; MAX_ACTIVE],
     set: &Active,
 ) -> [Real; MAX_ACTIVE] {

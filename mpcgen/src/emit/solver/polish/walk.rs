@@ -44,6 +44,27 @@ struct Kernels {
     /// generator tabulates them: the kernel hands out a table that lives as long as the
     /// generated one, so each QP's is leaked (a few hundred bytes).
     directions: Option<&'static [[f64; N]; M]>,
+    /// Where the problem forms its free answer `-(2H)^-1 q` (from a table, in a solver), that
+    /// answer, for the walk's [`Finisher::free`].
+    free: Option<Vec<f64>>,
+}
+
+/// What the kernels keep beside `L`, as a solver's tables can.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Kept {
+    /// `L` only.
+    Factor,
+    /// `(2H)^-1` too, and every row's direction.
+    Inverse,
+    /// Those, and the free answer.
+    Free,
+}
+
+impl Kept {
+    /// Each in turn, a whole round of [`KINDS`] at a time, so that every kind meets each.
+    fn of_trial(trial: usize) -> Kept {
+        [Kept::Factor, Kept::Inverse, Kept::Free][(trial / KINDS.len()) % 3]
+    }
 }
 
 thread_local! {
@@ -228,9 +249,17 @@ macro_rules! walk {
                 });
                 let (mut left, mut repairs) = (u64::MAX, 0);
                 let mut conflict = None;
+                let free = with(|k| {
+                    k.free.as_ref().map(|f| {
+                        let mut free = [[0.0; NU]; HORIZON];
+                        free.as_flattened_mut().copy_from_slice(f);
+                        free
+                    })
+                });
                 Finisher {
                     work,
                     q: &q,
+                    free: free.as_ref(),
                     lo: &lo,
                     hi: &hi,
                     u: &mut u,
@@ -363,7 +392,7 @@ fn random_qp(rng: &mut Lcg, kind: Kind) -> Qp {
                 w1: w1.clone(),
                 w2x2: w2x2.clone(),
             };
-            set(&plain, false);
+            set(&plain, Kept::Factor);
             if let Ok((u, y)) = soft_walk::run(&[0; M], &[0.0; M]) {
                 let cu = &c * DVector::from_column_slice(&u);
                 for i in (0..M).filter(|&i| y[i] == 0.0).take(3) {
@@ -397,19 +426,24 @@ fn random_qp(rng: &mut Lcg, kind: Kind) -> Qp {
     }
 }
 
-fn set(qp: &Qp, with_inverse: bool) {
-    set_off(qp, with_inverse, 0.0);
+fn set(qp: &Qp, kept: Kept) {
+    set_off(qp, kept, 0.0);
 }
 
 /// [`set`], with the directions off by `error` relative.
-fn set_off(qp: &Qp, with_inverse: bool, error: f64) {
+fn set_off(qp: &Qp, kept: Kept, error: f64) {
     let l = qp
         .h2
         .clone()
         .cholesky()
         .expect("2H is positive definite")
         .l();
-    let inverse = with_inverse.then(|| qp.h2.clone().try_inverse().expect("2H is regular"));
+    let inverse =
+        (kept != Kept::Factor).then(|| qp.h2.clone().try_inverse().expect("2H is regular"));
+    let free = inverse
+        .as_ref()
+        .filter(|_| kept == Kept::Free)
+        .map(|inv| (-(inv * &qp.q)).as_slice().to_vec());
     let directions = inverse.as_ref().map(|inv| {
         let table: &'static mut [[f64; N]; M] = Box::leak(Box::new([[0.0; N]; M]));
         for (i, d) in table.iter_mut().enumerate() {
@@ -424,6 +458,7 @@ fn set_off(qp: &Qp, with_inverse: bool, error: f64) {
             l,
             inverse,
             directions,
+            free,
         });
     });
 }
@@ -573,7 +608,7 @@ fn cold_walks(seed: u64, trials: usize) {
     for trial in 0..trials {
         let kind = KINDS[trial % KINDS.len()];
         let qp = random_qp(&mut rng, kind);
-        set(&qp, trial % 2 == 0);
+        set(&qp, Kept::of_trial(trial));
         let none = [0i8; M];
         let answer = soft_walk::run(&none, &[0.0; M]);
         match &answer {
@@ -631,7 +666,7 @@ fn guessed_walks(seed: u64, trials: usize) {
     for trial in 0..trials {
         let kind = KINDS[trial % KINDS.len()];
         let qp = random_qp(&mut rng, kind);
-        set(&qp, trial % 2 == 1);
+        set(&qp, Kept::of_trial(trial + KINDS.len()));
         let (guess, multipliers) = random_guess(&mut rng);
         if let Ok((u, y)) = soft_walk::run(&guess, &multipliers) {
             let e = kkt_error(&qp, &u, &y);
@@ -655,7 +690,7 @@ fn directions_that_are_off_cost_no_answer() {
     let mut solved = 0;
     for trial in 0..300 {
         let qp = random_qp(&mut rng, Kind::Plain);
-        set_off(&qp, true, 1e-6);
+        set_off(&qp, [Kept::Inverse, Kept::Free][trial % 2], 1e-6);
         match hard_walk::run(&[0; M], &[0.0; M]) {
             Ok((u, y)) => {
                 let e = kkt_error(&qp, &u, &y);
@@ -707,6 +742,43 @@ fn same_to_rounding(
     }
 }
 
+/// The free answer a solver forms from its table (`Finisher::free`) changes no answer: from the
+/// same guess, each walk gives, to rounding, what it gives with the inverse alone (which forms
+/// its products with `w = L^-1 q` and its first answers by the sweeps), and where a verdict on
+/// the edge of a tolerance goes the other way (at most 1 in 50), any answer given is the QP's.
+#[test]
+fn the_free_answer_changes_no_answer() {
+    let mut rng = Lcg(43);
+    let (mut answered, mut differed) = (0, 0);
+    for trial in 0..600 {
+        let kind = KINDS[trial % KINDS.len()];
+        let qp = random_qp(&mut rng, kind);
+        let (guess, multipliers) = random_guess(&mut rng);
+        let [with, without] = [Kept::Free, Kept::Inverse].map(|kept| {
+            set(&qp, kept);
+            soft_walk::run(&guess, &multipliers)
+        });
+        if !same_to_rounding(&with, &without) {
+            for answer in [&with, &without] {
+                if let Ok((u, y)) = answer {
+                    let e = kkt_error(&qp, u, y);
+                    assert!(
+                        e < 1e-8,
+                        "trial {trial} ({kind:?}): {answer:?} off by {e:e}"
+                    );
+                }
+            }
+            differed += 1;
+        }
+        answered += usize::from(with.is_ok());
+    }
+    assert!(2 * answered >= 600, "only {answered} of 600 answered");
+    assert!(
+        50 * differed <= 600,
+        "{differed} of 600 walks differed beyond rounding"
+    );
+}
+
 /// The workspace a solver keeps from one solve to the next (the same `C` and `H`, another `q`
 /// and other bounds) changes no answer: each walk gives, to rounding, what it gives from an
 /// empty workspace, and where a verdict on the edge of a tolerance goes the other way (at most
@@ -726,9 +798,13 @@ fn a_kept_workspace_changes_no_answer() {
             (next.lo[i], next.hi[i]) = (qp.lo[i] + shift, qp.hi[i] + shift);
         }
         let (first, then) = (random_guess(&mut rng), random_guess(&mut rng));
-        set(&qp, false);
-        let (kept, order) =
-            soft_walk::run_after((&first.0, &first.1), || set(&next, false), &then.0, &then.1);
+        set(&qp, Kept::Factor);
+        let (kept, order) = soft_walk::run_after(
+            (&first.0, &first.1),
+            || set(&next, Kept::Factor),
+            &then.0,
+            &then.1,
+        );
         // The same rows in the same order: the kept workspace orders a guess as it holds it.
         let mut sorted = order.clone();
         sorted.sort_unstable();
@@ -859,7 +935,7 @@ fn a_soft_row_that_depends_on_hard_rows_at_their_bounds_goes_beyond_its_bound() 
             1.867765625718628, 1.7587672860480426, 0.0, 0.0, 2.3439638401089997,
         ],
     };
-    set(&qp, false);
+    set(&qp, Kept::Factor);
     assert!(has_solution(&hard_part(&qp)));
     let none = [0i8; M];
     let (u, y) = soft_walk::run(&none, &[0.0; M]).expect("an answer");
