@@ -1266,7 +1266,7 @@ impl Finisher<'_> {
             work.factored = work.factored.min(a);
         }
         let unconstrained = if k == 0 {
-            start.free.or_else(|| polish_unconstrained(self.q))
+            self.free.copied().or_else(|| polish_unconstrained(self.q))
         } else {
             None
         };
