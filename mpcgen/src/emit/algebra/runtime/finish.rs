@@ -1401,6 +1401,7 @@ impl Finisher<'_> {
                     }
                     along
                 }
+                // Not reached: `w` is formed wherever the free answer's rows are not used.
                 (_, None) => 0.0,
             };
             lambda[a] = -b - along;
