@@ -623,6 +623,34 @@ mod tests {
         }
     }
 
+    /// The small system's kernels with room for 11 rows: enough for passes of four entries,
+    /// then two, then one.
+    mod wide {
+        #![allow(dead_code, reason = "only the substitution is exercised")]
+        pub type Real = f64;
+        pub const MAX_ACTIVE: usize = 11;
+        pub const NV: usize = 11;
+        include!("../algebra/runtime/scalar.rs");
+        include!("../algebra/runtime/dot.rs");
+        include!("../algebra/runtime/exact.rs");
+        pub fn gram(
+            s: &mut [[Real; MAX_ACTIVE]; MAX_ACTIVE],
+            b: &mut [Real; MAX_ACTIVE],
+            k: usize,
+        ) -> Result<(), usize> {
+            factor_rows(s, 0, k)?;
+            substitute(s, b, k);
+            Ok(())
+        }
+        pub fn factor_from(
+            s: &mut [[Real; MAX_ACTIVE]; MAX_ACTIVE],
+            from: usize,
+            k: usize,
+        ) -> Result<(), usize> {
+            factor_rows(s, from, k)
+        }
+    }
+
     /// The size of a product's terms is `sum |a_i| |b_i|` at every length about the chunks of
     /// four.
     #[test]
@@ -737,22 +765,23 @@ mod tests {
     }
 
     #[test]
-    fn the_paired_substitution_is_the_one_entry_per_pass_answer_to_the_bit() {
+    fn the_substitution_by_several_entries_is_the_one_entry_per_pass_answer_to_the_bit() {
+        const W: usize = wide::MAX_ACTIVE;
         let mut rng = crate::testing::Lcg(23);
         for trial in 0..50 {
-            let m = DMatrix::from_fn(4, 7, |_, _| rng.uniform(-1.0, 1.0));
-            let s = &m * m.transpose() + DMatrix::identity(4, 4) * 1e-3;
-            let b0: [f64; 4] = std::array::from_fn(|_| rng.uniform(-5.0, 5.0));
-            for k in 0..=4 {
-                let mut whole = [[0.0; 4]; 4];
-                for i in 0..4 {
-                    for j in 0..4 {
+            let m = DMatrix::from_fn(W, W + 3, |_, _| rng.uniform(-1.0, 1.0));
+            let s = &m * m.transpose() + DMatrix::identity(W, W) * 1e-3;
+            let b0: [f64; W] = std::array::from_fn(|_| rng.uniform(-5.0, 5.0));
+            for k in 0..=W {
+                let mut whole = [[0.0; W]; W];
+                for i in 0..W {
+                    for j in 0..W {
                         whole[i][j] = s[(i, j)];
                     }
                 }
                 // The reference runs on the factor that `gram` forms before it substitutes.
                 let mut f = whole;
-                assert_eq!(algebra::factor_from(&mut f, 0, k), Ok(()));
+                assert_eq!(wide::factor_from(&mut f, 0, k), Ok(()));
                 let mut want = b0;
                 for j in 0..k {
                     for i in j + 1..k {
@@ -768,7 +797,7 @@ mod tests {
                     }
                 }
                 let mut got = b0;
-                assert_eq!(algebra::gram(&mut whole, &mut got, k), Ok(()));
+                assert_eq!(wide::gram(&mut whole, &mut got, k), Ok(()));
                 assert_eq!(
                     got.map(f64::to_bits),
                     want.map(f64::to_bits),

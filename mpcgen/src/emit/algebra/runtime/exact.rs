@@ -143,19 +143,31 @@ fn factor_rows(
 /// multiply-add, where a division (and, forward, a dot product's reduction) stood on that path
 /// `2 k` times: on the AFTI-16's warm solves, 20 rows, taking the divisions off that path (with
 /// the Cholesky factor this replaced, by the pivots' reciprocals) made the median solve 0.92
-/// times as long. Two entries are taken out per pass over the rest, in the order one pass each
-/// would take them, so the answer is the same to the bit with half the loads and stores.
+/// times as long. Forward, four entries are taken out per pass over the rest (backward two), in
+/// the order one pass each would take them, so the answer is the same to the bit with a
+/// quarter (a half) of the loads and stores.
 fn substitute(s: &[[Real; MAX_ACTIVE]; MAX_ACTIVE], b: &mut [Real; MAX_ACTIVE], k: usize) {
     let k = if k < MAX_ACTIVE { k } else { MAX_ACTIVE };
     let mut j = 0;
-    while j + 1 < k {
+    while j + 3 < k {
+        let v0 = b[j];
+        let v1 = b[j + 1] - s[j + 1][j] * v0;
+        let v2 = (b[j + 2] - s[j + 2][j] * v0) - s[j + 2][j + 1] * v1;
+        let v3 = ((b[j + 3] - s[j + 3][j] * v0) - s[j + 3][j + 1] * v1) - s[j + 3][j + 2] * v2;
+        (b[j + 1], b[j + 2], b[j + 3]) = (v1, v2, v3);
+        for i in j + 4..k {
+            let r = &s[i];
+            b[i] = (((b[i] - r[j] * v0) - r[j + 1] * v1) - r[j + 2] * v2) - r[j + 3] * v3;
+        }
+        j += 4;
+    }
+    if j + 1 < k {
         let v0 = b[j];
         let v1 = b[j + 1] - s[j + 1][j] * v0;
         b[j + 1] = v1;
         for i in j + 2..k {
             b[i] = (b[i] - s[i][j] * v0) - s[i][j + 1] * v1;
         }
-        j += 2;
     }
     for j in 0..k {
         b[j] /= s[j][j];
