@@ -585,71 +585,55 @@ mod tests {
 
     use nalgebra::{DMatrix, DVector};
 
-    mod algebra {
-        #![allow(dead_code, reason = "only the algebra is exercised")]
-        pub type Real = f64;
-        pub const MAX_ACTIVE: usize = 4;
-        pub const NV: usize = 4;
-        include!("../algebra/runtime/scalar.rs");
-        include!("../algebra/runtime/dot.rs");
-        include!("../algebra/runtime/exact.rs");
-        pub fn size(a: &[Real], b: &[Real]) -> Real {
-            abs_dot(a, b)
-        }
-        pub fn side(z: Real, w: Real, lo: Real, hi: Real) -> i8 {
-            side_of(z, w, lo, hi)
-        }
-        pub fn gram(
-            s: &mut [[Real; MAX_ACTIVE]; MAX_ACTIVE],
-            b: &mut [Real; MAX_ACTIVE],
-            k: usize,
-        ) -> Result<(), usize> {
-            factor_rows(s, 0, k)?;
-            substitute(s, b, k);
-            Ok(())
-        }
-        pub fn factor_from(
-            s: &mut [[Real; MAX_ACTIVE]; MAX_ACTIVE],
-            from: usize,
-            k: usize,
-        ) -> Result<(), usize> {
-            factor_rows(s, from, k)
-        }
-        pub fn dependence_of(s: &[[Real; MAX_ACTIVE]; MAX_ACTIVE], j: usize) -> [Real; MAX_ACTIVE] {
-            dependence(s, j)
-        }
-        pub fn sum_of(t: &mut [Real], terms: &[(Vec<Real>, Real)]) {
-            add_terms(t, terms.iter().map(|(x, s)| (x.as_slice(), *s)));
-        }
+    /// The small system's kernels in a module `$name` with room for `$room` rows.
+    macro_rules! small_system {
+        ($name:ident, $room:literal) => {
+            mod $name {
+                #![allow(dead_code, reason = "only the algebra is exercised")]
+                pub type Real = f64;
+                pub const MAX_ACTIVE: usize = $room;
+                pub const NV: usize = $room;
+                include!("../algebra/runtime/scalar.rs");
+                include!("../algebra/runtime/dot.rs");
+                include!("../algebra/runtime/exact.rs");
+                pub fn size(a: &[Real], b: &[Real]) -> Real {
+                    abs_dot(a, b)
+                }
+                pub fn side(z: Real, w: Real, lo: Real, hi: Real) -> i8 {
+                    side_of(z, w, lo, hi)
+                }
+                pub fn gram(
+                    s: &mut [[Real; MAX_ACTIVE]; MAX_ACTIVE],
+                    b: &mut [Real; MAX_ACTIVE],
+                    k: usize,
+                ) -> Result<(), usize> {
+                    factor_rows(s, 0, k)?;
+                    substitute(s, b, k);
+                    Ok(())
+                }
+                pub fn factor_from(
+                    s: &mut [[Real; MAX_ACTIVE]; MAX_ACTIVE],
+                    from: usize,
+                    k: usize,
+                ) -> Result<(), usize> {
+                    factor_rows(s, from, k)
+                }
+                pub fn dependence_of(
+                    s: &[[Real; MAX_ACTIVE]; MAX_ACTIVE],
+                    j: usize,
+                ) -> [Real; MAX_ACTIVE] {
+                    dependence(s, j)
+                }
+                pub fn sum_of(t: &mut [Real], terms: &[(Vec<Real>, Real)]) {
+                    add_terms(t, terms.iter().map(|(x, s)| (x.as_slice(), *s)));
+                }
+            }
+        };
     }
 
-    /// The small system's kernels with room for 11 rows: enough for passes of four entries,
-    /// then two, then one.
-    mod wide {
-        #![allow(dead_code, reason = "only the substitution is exercised")]
-        pub type Real = f64;
-        pub const MAX_ACTIVE: usize = 11;
-        pub const NV: usize = 11;
-        include!("../algebra/runtime/scalar.rs");
-        include!("../algebra/runtime/dot.rs");
-        include!("../algebra/runtime/exact.rs");
-        pub fn gram(
-            s: &mut [[Real; MAX_ACTIVE]; MAX_ACTIVE],
-            b: &mut [Real; MAX_ACTIVE],
-            k: usize,
-        ) -> Result<(), usize> {
-            factor_rows(s, 0, k)?;
-            substitute(s, b, k);
-            Ok(())
-        }
-        pub fn factor_from(
-            s: &mut [[Real; MAX_ACTIVE]; MAX_ACTIVE],
-            from: usize,
-            k: usize,
-        ) -> Result<(), usize> {
-            factor_rows(s, from, k)
-        }
-    }
+    small_system!(algebra, 4);
+    // Room for passes of four entries, then two, then one.
+    small_system!(wide, 11);
 
     /// The size of a product's terms is `sum |a_i| |b_i|` at every length about the chunks of
     /// four.

@@ -719,12 +719,12 @@ fn random_guess(rng: &mut Lcg) -> (Vec<i8>, Vec<f64>) {
     (guess, (0..M).map(|_| rng.uniform(-3.0, 3.0)).collect())
 }
 
+/// A walk's outcome: the answer `(U, y)`, or why not.
+type Walk = Result<(Vec<f64>, Vec<f64>), soft_walk::Failed>;
+
 /// Whether two walks' outcomes agree to rounding: the same verdict, and answers (or rays) that
 /// differ by at most `1e-10` relative to their size.
-fn same_to_rounding(
-    a: &Result<(Vec<f64>, Vec<f64>), soft_walk::Failed>,
-    b: &Result<(Vec<f64>, Vec<f64>), soft_walk::Failed>,
-) -> bool {
+fn same_to_rounding(a: &Walk, b: &Walk) -> bool {
     let close = |x: &[f64], y: &[f64]| {
         let size = x.iter().chain(y).fold(1.0_f64, |m, v| m.max(v.abs()));
         x.len() == y.len() && x.iter().zip(y).all(|(p, q)| (p - q).abs() <= 1e-10 * size)
@@ -758,18 +758,7 @@ fn the_free_answer_changes_no_answer() {
             set(&qp, kept);
             soft_walk::run(&guess, &multipliers)
         });
-        if !same_to_rounding(&with, &without) {
-            for answer in [&with, &without] {
-                if let Ok((u, y)) = answer {
-                    let e = kkt_error(&qp, u, y);
-                    assert!(
-                        e < 1e-8,
-                        "trial {trial} ({kind:?}): {answer:?} off by {e:e}"
-                    );
-                }
-            }
-            differed += 1;
-        }
+        differed += usize::from(differ_at_an_edge(&qp, [&with, &without], trial, kind));
         answered += usize::from(with.is_ok());
     }
     assert!(2 * answered >= 600, "only {answered} of 600 answered");
@@ -777,6 +766,25 @@ fn the_free_answer_changes_no_answer() {
         50 * differed <= 600,
         "{differed} of 600 walks differed beyond rounding"
     );
+}
+
+/// Whether two walks on `qp` differ beyond rounding, asserting that where they do, any answer
+/// given is the QP's: a verdict at the edge of a tolerance may go either way, and dependent
+/// rows leave the multipliers free.
+fn differ_at_an_edge(qp: &Qp, walks: [&Walk; 2], trial: usize, kind: Kind) -> bool {
+    if same_to_rounding(walks[0], walks[1]) {
+        return false;
+    }
+    for answer in walks {
+        if let Ok((u, y)) = answer {
+            let e = kkt_error(qp, u, y);
+            assert!(
+                e < 1e-8,
+                "trial {trial} ({kind:?}): {answer:?} off by {e:e}"
+            );
+        }
+    }
+    true
 }
 
 /// The workspace a solver keeps from one solve to the next (the same `C` and `H`, another `q`
@@ -817,20 +825,7 @@ fn a_kept_workspace_changes_no_answer() {
             "trial {trial}: the guess's rows, reordered"
         );
         let fresh = soft_walk::run_in_order(&order, &then.1);
-        if !same_to_rounding(&kept, &fresh) {
-            // A verdict at the edge of a tolerance may go either way, and dependent rows leave
-            // the multipliers free; but an answer given is the QP's.
-            for answer in [&kept, &fresh] {
-                if let Ok((u, y)) = answer {
-                    let e = kkt_error(&next, u, y);
-                    assert!(
-                        e < 1e-8,
-                        "trial {trial} ({kind:?}): {answer:?} off by {e:e}"
-                    );
-                }
-            }
-            differed += 1;
-        }
+        differed += usize::from(differ_at_an_edge(&next, [&kept, &fresh], trial, kind));
         answered += usize::from(fresh.is_ok());
     }
     assert!(4 * answered >= 600, "only {answered} of 600 answered");
