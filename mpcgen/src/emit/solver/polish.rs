@@ -400,25 +400,6 @@ fn keeps_directions(exact: &Exact) -> bool {
 
 /// The problem's side of the finish, behind the signatures `algebra/runtime/finish.rs` calls.
 fn kernels(plan: &Plan, exact: &Exact) -> TokenStream {
-    // The row's `c_i = C' e_i` in the decision variable: an input row is a unit vector, unless
-    // the feedback mixes the stages.
-    let unit = quote! {
-        let mut e = [0.0; NC];
-        if let Some(v) = e.get_mut(row) {
-            *v = 1.0;
-        }
-    };
-    // A tabulated column ([`tables`]): the row's `c_i`, from the prediction's adjoint, and a
-    // sweep were most of a repair on the state and output rows.
-    let slot = match table_rows(plan).start {
-        0 => quote!(row),
-        _ => quote!(row - NV),
-    };
-    let tabulated = quote! {
-        if let Some(m) = POLISH_COLUMNS.get(#slot) {
-            w.as_flattened_mut().copy_from_slice(m);
-        }
-    };
     let (half, back, m_a, back_is) = match exact.factor {
         Some(_) => (
             quote!(forward_sweep(&POLISH_FACTOR, w.as_flattened_mut());),
@@ -433,53 +414,7 @@ fn kernels(plan: &Plan, exact: &Exact) -> TokenStream {
             "V",
         ),
     };
-    // An input row without feedback is a unit vector `e_i`: its `L^-1 e_i` is read from
-    // `POLISH_UNIT_COLUMNS` where kept, else a sweep from entry `i` on; its `V'e_i` is row `i` of
-    // `V`. Through the eigenbasis every other column is formed here, as a table of them would
-    // outweigh the basis.
-    let column = match (plan.gain.is_some(), exact.factor.is_some()) {
-        (true, true) => tabulated,
-        (false, true) if keeps_unit_columns(plan) => quote! {
-            if row < NV {
-                *w = [[0.0; NU]; HORIZON];
-                let start = packed_start(row);
-                let column = POLISH_UNIT_COLUMNS.get(start..start + (NV - row));
-                if let (Some(m), Some(t)) = (column, w.as_flattened_mut().get_mut(row..)) {
-                    t.copy_from_slice(m);
-                }
-            } else {
-                #tabulated
-            }
-        },
-        (false, true) => quote! {
-            if row < NV {
-                *w = [[0.0; NU]; HORIZON];
-                if let Some(v) = w.as_flattened_mut().get_mut(row) {
-                    *v = 1.0;
-                }
-                forward_sweep_from(&POLISH_FACTOR, w.as_flattened_mut(), row);
-            } else {
-                #tabulated
-            }
-        },
-        (true, false) => quote! {
-            #unit
-            ct_mul(&e, w);
-            tt_mul(w);
-            polish_half(w);
-        },
-        (false, false) => quote! {
-            if row < NV {
-                for (c, v) in w.as_flattened_mut().iter_mut().zip(BASIS.iter()) {
-                    *c = v.get(row).copied().unwrap_or(0.0);
-                }
-            } else {
-                #unit
-                ct_mul(&e, w);
-                polish_half(w);
-            }
-        },
-    };
+    let column = column_kernel(plan, exact);
     // The answer without active rows from the dense inverse, where the ladder stage kept it.
     let (q, unconstrained) = match exact.factor {
         Some((_, Some(_))) => (
@@ -495,33 +430,7 @@ fn kernels(plan: &Plan, exact: &Exact) -> TokenStream {
         ),
         _ => (quote!(_), quote!(None)),
     };
-    let direction = match (keeps_directions(exact), table_rows(plan).start) {
-        (false, _) => quote! {
-            /// No row's direction is kept: every answer goes back through the sweep.
-            #[inline(always)]
-            fn polish_direction(_: usize) -> Option<&'static [Real; NV]> {
-                None
-            }
-        },
-        (true, 0) => quote! {
-            /// Row `row`'s direction `(2H)^-1 c_i`, tabulated.
-            #[inline(always)]
-            fn polish_direction(row: usize) -> Option<&'static [Real; NV]> {
-                POLISH_DIRECTIONS.get(row)
-            }
-        },
-        (true, _) => quote! {
-            /// Row `row`'s direction `(2H)^-1 c_i`: an input row's `c_i` is a unit vector, so
-            /// its direction is its row of the dense inverse; the others' are tabulated.
-            #[inline(always)]
-            fn polish_direction(row: usize) -> Option<&'static [Real; NV]> {
-                match row.checked_sub(NV) {
-                    None => POLISH_INVERSE.get(row),
-                    Some(slot) => POLISH_DIRECTIONS.get(slot),
-                }
-            }
-        },
-    };
+    let direction = direction_kernel(plan, exact);
     let all_hard = match plan.soft {
         Some(_) => quote!(),
         None => quote! {
@@ -573,6 +482,108 @@ fn kernels(plan: &Plan, exact: &Exact) -> TokenStream {
         #direction
 
         #all_hard
+    }
+}
+
+/// The body of `polish_column`: `M_A`'s column `L^-1 c_i` (`V'c_i` through the eigenbasis) of
+/// row `row`.
+fn column_kernel(plan: &Plan, exact: &Exact) -> TokenStream {
+    // The row's `c_i = C' e_i` in the decision variable: an input row is a unit vector, unless
+    // the feedback mixes the stages.
+    let unit = quote! {
+        let mut e = [0.0; NC];
+        if let Some(v) = e.get_mut(row) {
+            *v = 1.0;
+        }
+    };
+    // A tabulated column ([`tables`]): the row's `c_i`, from the prediction's adjoint, and a
+    // sweep were most of a repair on the state and output rows.
+    let slot = match table_rows(plan).start {
+        0 => quote!(row),
+        _ => quote!(row - NV),
+    };
+    let tabulated = quote! {
+        if let Some(m) = POLISH_COLUMNS.get(#slot) {
+            w.as_flattened_mut().copy_from_slice(m);
+        }
+    };
+    // An input row without feedback is a unit vector `e_i`: its `L^-1 e_i` is read from
+    // `POLISH_UNIT_COLUMNS` where kept, else a sweep from entry `i` on; its `V'e_i` is row `i` of
+    // `V`. Through the eigenbasis every other column is formed here, as a table of them would
+    // outweigh the basis.
+    match (plan.gain.is_some(), exact.factor.is_some()) {
+        (true, true) => tabulated,
+        (false, true) if keeps_unit_columns(plan) => quote! {
+            if row < NV {
+                *w = [[0.0; NU]; HORIZON];
+                let start = packed_start(row);
+                let column = POLISH_UNIT_COLUMNS.get(start..start + (NV - row));
+                if let (Some(m), Some(t)) = (column, w.as_flattened_mut().get_mut(row..)) {
+                    t.copy_from_slice(m);
+                }
+            } else {
+                #tabulated
+            }
+        },
+        (false, true) => quote! {
+            if row < NV {
+                *w = [[0.0; NU]; HORIZON];
+                if let Some(v) = w.as_flattened_mut().get_mut(row) {
+                    *v = 1.0;
+                }
+                forward_sweep_from(&POLISH_FACTOR, w.as_flattened_mut(), row);
+            } else {
+                #tabulated
+            }
+        },
+        (true, false) => quote! {
+            #unit
+            ct_mul(&e, w);
+            tt_mul(w);
+            polish_half(w);
+        },
+        (false, false) => quote! {
+            if row < NV {
+                for (c, v) in w.as_flattened_mut().iter_mut().zip(BASIS.iter()) {
+                    *c = v.get(row).copied().unwrap_or(0.0);
+                }
+            } else {
+                #unit
+                ct_mul(&e, w);
+                polish_half(w);
+            }
+        },
+    }
+}
+
+/// `polish_direction`: where kept, a row's direction `(2H)^-1 c_i` (see [`keeps_directions`]).
+fn direction_kernel(plan: &Plan, exact: &Exact) -> TokenStream {
+    match (keeps_directions(exact), table_rows(plan).start) {
+        (false, _) => quote! {
+            /// No row's direction is kept: every answer goes back through the sweep.
+            #[inline(always)]
+            fn polish_direction(_: usize) -> Option<&'static [Real; NV]> {
+                None
+            }
+        },
+        (true, 0) => quote! {
+            /// Row `row`'s direction `(2H)^-1 c_i`, tabulated.
+            #[inline(always)]
+            fn polish_direction(row: usize) -> Option<&'static [Real; NV]> {
+                POLISH_DIRECTIONS.get(row)
+            }
+        },
+        (true, _) => quote! {
+            /// Row `row`'s direction `(2H)^-1 c_i`: an input row's `c_i` is a unit vector, so
+            /// its direction is its row of the dense inverse; the others' are tabulated.
+            #[inline(always)]
+            fn polish_direction(row: usize) -> Option<&'static [Real; NV]> {
+                match row.checked_sub(NV) {
+                    None => POLISH_INVERSE.get(row),
+                    Some(slot) => POLISH_DIRECTIONS.get(slot),
+                }
+            }
+        },
     }
 }
 
