@@ -55,6 +55,8 @@ pub struct PolishCosts {
     pub table_bytes: usize,
     /// Whether it keeps `(2H)^-1` for the answer without active rows.
     pub inverse: bool,
+    /// Whether it forms that answer from a table over the solve's data (`POLISH_FREE`).
+    pub free: bool,
     /// Bytes of its workspace (counted in [`Costs::solver_bytes`]).
     pub workspace_bytes: usize,
     /// The most active rows it takes on.
@@ -73,7 +75,10 @@ pub struct PolishCosts {
 impl PolishCosts {
     /// What its tables are, for `check` and the generated docs.
     pub fn tables(&self) -> &'static str {
-        if self.inverse {
+        if self.free {
+            "the rows' scales, columns and directions, the factor and inverse of 2H and the free \
+             answer's map"
+        } else if self.inverse {
             "the rows' scales, columns and directions and the factor and inverse of 2H"
         } else {
             "the rows' scales and columns and the factor of 2H"
@@ -125,6 +130,7 @@ impl Costs {
                 PolishCosts {
                     table_bytes: polish::numbers(plan) * real,
                     inverse: e.factor.is_some_and(|(_, inverse)| inverse.is_some()),
+                    free: plan.setup.as_ref().is_some_and(|t| t.answer.is_some()),
                     workspace_bytes: workspace_bytes(n, k, real),
                     max_active: k,
                     repairs: e.repairs,
