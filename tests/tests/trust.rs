@@ -140,7 +140,9 @@ fn residual_balancing_does_not_cycle() {
 /// the state, at the defaults and then with ADMM alone (the finish off), which is where the
 /// cycles were. Under the paper's residual balancing 18,203 of them ended at `MaxIterations`,
 /// cycling. Now every solve that ends there must be a slow one, not a cycle: from the same
-/// start, ten times the iteration budget solves it. Long: run with
+/// start, ten times the iteration budget solves it. At the defaults every tenth solve is also
+/// held to Clarabel's exact plan: `Solved` only where the QP is feasible, its first input
+/// within 1e-6 of the optimum's (relative to max(1, |u|)), and none wrong. Long: run with
 /// `cargo test --release -p mpcgen-tests --test main trust:: -- --ignored --nocapture`.
 #[test]
 #[ignore = "10^6 solves; run in release with --ignored"]
@@ -161,6 +163,14 @@ fn soak(polish: bool) {
     let mut x = [0.0, 0.0];
     let mut x_ref = [0.0, 0.0];
     let (mut unfinished, mut longest, mut iterations) = (0, 0, 0u64);
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/fixtures/trust/double_integrator.toml"
+    );
+    let mut problem = mpcgen::prepare(&std::fs::read_to_string(path).unwrap(), path)
+        .unwrap()
+        .problem;
+    let (mut checked, mut wrong) = (0, 0);
     for step in 0..steps {
         if step % 50 == 0 {
             x_ref[0] = rng.uniform(-2.0, 2.0);
@@ -169,6 +179,24 @@ fn soak(polish: bool) {
         let before = s.clone();
         let info = s.solve(&x).unwrap();
         iterations += u64::from(info.iterations);
+        if polish && step % 10 == 0 {
+            problem.x_ref = nalgebra::DVector::from_column_slice(&x_ref);
+            let data = mpcgen_tests::sparse::Data::of(&problem);
+            let solved = info.status == di::Status::Solved;
+            let right = match mpcgen_tests::exact_plan(&problem, &data, &x) {
+                mpcgen_tests::sparse::Verdict::Feasible(plan) => {
+                    let (u, exact) = (s.first_input()[0], plan[0]);
+                    !solved || (u - exact).abs() <= 1e-6 * exact.abs().max(1.0)
+                }
+                mpcgen_tests::sparse::Verdict::Infeasible => !solved,
+                mpcgen_tests::sparse::Verdict::Unknown => true,
+            };
+            if !right {
+                eprintln!("step {step}: x0 = {x:?}, x_ref = {x_ref:?}: {info:?} is wrong");
+            }
+            checked += 1;
+            wrong += usize::from(!right);
+        }
         if info.status == di::Status::MaxIterations {
             unfinished += 1;
             let mut patient = before;
@@ -184,8 +212,9 @@ fn soak(polish: bool) {
     }
     eprintln!(
         "polish {polish}: {steps} solves, {iterations} iterations, {unfinished} at max_iter, each \
-         solved within {longest} iterations"
+         solved within {longest} iterations; {wrong} wrong of {checked} held to Clarabel's"
     );
+    assert_eq!(wrong, 0, "{wrong} of {checked} solves wrong");
 }
 
 /// The cart-pendulum of `fixtures/trust/cart_pendulum.toml` at `horizon`, with `extra` keys.
