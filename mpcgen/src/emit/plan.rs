@@ -148,6 +148,20 @@ impl<'a> Plan<'a> {
         self.problem.previous_input()
     }
 
+    /// The exact finish's free answer, where the solver tabulates it: its table
+    /// ([`SetupTables::answer`]) and the data that table multiplies.
+    pub fn free_answer(&self) -> Option<(&DMatrix<f64>, &[Datum])> {
+        let tables = self.setup.as_ref()?;
+        Some((tables.answer.as_ref()?, &tables.answer_data))
+    }
+
+    /// Whether a polished answer's plan is built from its input rows (`Solver::polished_inputs`):
+    /// with feedback and the exact finish, where the rows in `v` and their offsets give it
+    /// without a closed-loop pass.
+    pub fn plan_from_rows(&self) -> bool {
+        self.gain.is_some() && self.exact.is_some()
+    }
+
     /// `x += c` after a step of the model, where the dynamics have an affine term.
     pub fn add_affine(&self, x: TokenStream) -> TokenStream {
         if self.affine {

@@ -130,7 +130,7 @@ impl Costs {
                 PolishCosts {
                     table_bytes: polish::numbers(plan) * real,
                     inverse: e.factor.is_some_and(|(_, inverse)| inverse.is_some()),
-                    free: plan.setup.as_ref().is_some_and(|t| t.answer.is_some()),
+                    free: plan.free_answer().is_some(),
                     workspace_bytes: workspace_bytes(n, k, real),
                     max_active: k,
                     repairs: e.repairs,

@@ -344,7 +344,7 @@ pub(in crate::emit) fn solver(plan: &Plan, fields: &[Field], doc: &TokenStream) 
     });
     // With feedback a polished answer's inputs are its input rows plus their offsets, which
     // the finish leaves in place: no closed-loop pass.
-    let answer_plan = if plan.gain.is_some() && plan.exact.is_some() {
+    let answer_plan = if plan.plan_from_rows() {
         quote! {
             if polished {
                 self.polished_inputs()

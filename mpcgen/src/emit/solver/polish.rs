@@ -147,7 +147,7 @@ pub(in crate::emit) fn tables(plan: &Plan) -> Vec<Table> {
             bounds: false,
         });
     }
-    if let Some(answer) = plan.setup.as_ref().and_then(|t| t.answer.as_ref()) {
+    if let Some((answer, _)) = plan.free_answer() {
         tables.push(Table {
             name: "POLISH_FREE",
             doc: "The answer without active rows, `-(2H)^-1 q`, one row per decision variable over \
@@ -187,9 +187,9 @@ pub(in crate::emit) fn tables(plan: &Plan) -> Vec<Table> {
 /// The free answer `-(2H)^-1 q` from `POLISH_FREE` and this solve's data, an expression over
 /// `x0` and the solver's fields; `None` where the setup keeps no such table.
 fn free_answer(plan: &Plan) -> Option<TokenStream> {
-    let tables = plan.setup.as_ref().filter(|t| t.answer.is_some())?;
+    let (_, answer_data) = plan.free_answer()?;
     let access = super::data::Access::of(plan);
-    let data = super::setup::gather(plan, &access, quote!(data), &tables.answer_data);
+    let data = super::setup::gather(plan, &access, quote!(data), answer_data);
     Some(quote! {{
         #data
         let mut free = [[0.0; NU]; HORIZON];

@@ -209,7 +209,7 @@ pub(in crate::emit) fn macs(plan: &Plan) -> (usize, usize) {
 /// With feedback and the exact finish, `Solver::polished_inputs`: a polished answer's plan
 /// from its rows.
 fn polished_inputs(plan: &Plan) -> Option<TokenStream> {
-    (plan.gain.is_some() && plan.exact.is_some()).then(|| {
+    plan.plan_from_rows().then(|| {
         quote! {
             impl Solver {
                 /// The input sequence of a polished answer: its input rows `C V`, which the

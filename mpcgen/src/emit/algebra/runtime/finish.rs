@@ -57,7 +57,7 @@ impl Start {
         *self.half.get_or_insert_with(|| {
             let mut w = *q;
             polish_half(&mut w);
-            *spent += (NV * NV / 2) as u64;
+            *spent += SWEEP_WORK;
             w
         })
     }
@@ -78,6 +78,9 @@ const fn repair_work(k: usize) -> u64 {
     let (n, k) = (NV as u64, k as u64);
     3 * n * n / 2 + n * k * (k + 2) / 2 + k * k * k / 6
 }
+
+/// One sweep with the factor (or product with the basis) by [`repair_work`]'s model.
+const SWEEP_WORK: u64 = (NV as u64) * (NV as u64) / 2;
 
 /// Dual steps a walk takes before it changes many rows at once: a walk that has not arrived by
 /// then started far from its answer (a cold start, a jump of the reference), and takes up to
@@ -1232,7 +1235,7 @@ impl Finisher<'_> {
     ) -> Result<(), usize> {
         let k = set.len();
         let (n, k64) = (NV as u64, k as u64);
-        let sweep = n * n / 2;
+        let sweep = SWEEP_WORK;
         let work = &mut *self.work;
         for a in 0..k {
             let row = set.rows[a];
